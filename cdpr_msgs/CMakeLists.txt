@@ -1,0 +1,23 @@
+cmake_minimum_required(VERSION 3.8)
+project(cdpr_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/EndEffectorSample.msg"
+  "msg/Trajectory.msg"
+  "msg/FeedforwardReference.msg"
+  "msg/TorqueCommand.msg"
+  "msg/ActuatorState.msg"
+  "msg/PlantState.msg"
+  "msg/Status.msg"
+  "srv/LoadTrajectory.srv"
+  "srv/SetReferenceModel.srv"
+  DEPENDENCIES std_msgs builtin_interfaces
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

@@ -1,0 +1,17 @@
+# Output of the feed-forward unit for one tick (Sec. 3.1.3, Fig. 2): everything the PID loop needs.
+# Arrays have n entries (n = number of cables / winches), in the robot file's cable order.
+# Sign convention (one frame per winch): q_i = l_i / chi_i (Eq. 2), drum angle in rad, positive when
+# paying cable out; every torque is positive in that same pay-out direction, so a motor holding a
+# taut cable has a negative torque: zeta_rg = -chi * tau_rg.
+
+std_msgs/Header header   # stamp: the time this reference is for
+uint64 tick              # feed-forward tick index alpha this reference is for
+string reference_model   # "rigid", "elasto_static", "elasto_dynamic", ... (Sec. 3.2)
+float64[] q_ref          # rad, pre-compensated joint reference, Eq. (10)-(14)
+float64[] q_rg           # rad, rigid joint angles from the desired pose, Eq. (2)
+float64[] qd_rg          # rad/s, time derivative of q_rg
+float64[] qdd_rg         # rad/s^2, second time derivative of q_rg (used in h(t), Eq. 8)
+float64[] zeta_rg        # N m, torque set-point -chi * tau_rg balancing the tensions (Sec. 3)
+float64[] zeta_f         # N m, friction compensation torque, Eq. (9)
+float64[] tensions       # N, tension distribution tau_rg, Eq. (5)
+bool feasible            # false if tau_rg violates [tension_min, tension_max] or W tau + w != 0
