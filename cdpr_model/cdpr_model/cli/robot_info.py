@@ -1,0 +1,97 @@
+"""``cdpr-robot-info ROBOT --pose X Y Z [PHI THETA PSI] [--json]``: a robot's statics at one pose."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, Sequence
+
+import numpy as np
+
+from cdpr_model.elastic import natural_frequencies, unstrained_lengths_for
+from cdpr_model.kinematics import cable_geometry
+from cdpr_model.robot import RobotFileError, load_robot
+from cdpr_model.statics import rest_tensions, static_deflection
+
+EXIT_BAD_POSE = 2
+
+
+def analyse(robot_name: str, pose: Sequence[float]) -> dict[str, Any]:
+    """Statics of a robot at rest at ``pose``.
+
+    Args:
+        robot_name: shipped robot name or robot file path.
+        pose: pose, m (and rad).
+
+    Returns:
+        The report with the keys documented in cdpr_model/README.md.
+
+    Raises:
+        RobotFileError: bad robot.
+        ValueError: wrong pose size, or infeasible tensions at the pose (outside the workspace).
+    """
+    robot = load_robot(robot_name)
+    x = np.asarray(pose, dtype=float)
+    if x.shape != (robot.dof,):
+        raise ValueError(f'robot {robot.name!r} has {robot.dof} DOF: --pose needs {robot.dof} numbers, got {x.size}')
+    geom = cable_geometry(robot, x)
+    methods = ['direct'] if robot.n_cables == robot.dof else ['closed_form', 'qp']
+    results = {m: rest_tensions(robot, x, m) for m in methods}
+    primary = results[methods[0]]
+    if not any(r.feasible for r in results.values()):
+        raise ValueError(
+            f'pose {x.tolist()} is outside the static workspace of {robot.name!r}: {primary.message}'
+        )
+    tau = next(r.tensions for r in results.values() if r.feasible)
+    modes = natural_frequencies(robot, x, unstrained_lengths_for(robot, x, tau))
+    deflection = static_deflection(robot, x, tau)
+    return {
+        'robot': robot.name,
+        'pose': x.tolist(),
+        'lengths': geom.lengths.tolist(),
+        'wrench_matrix': geom.wrench_matrix.tolist(),
+        'tensions': {m: r.tensions.tolist() for m, r in results.items()},
+        'feasible': {m: bool(r.feasible) for m, r in results.items()},
+        'natural_frequencies_hz': modes.frequencies_hz.tolist(),
+        'static_deflection_m': {'rigid': deflection.rigid.tolist(), 'elasto_static': deflection.elasto_static.tolist()},
+    }
+
+
+def _print_table(report: dict[str, Any]) -> None:
+    np.set_printoptions(precision=6, suppress=True)
+    print(f"robot {report['robot']} at pose {report['pose']}")
+    print(f"  lengths (m):                {np.array(report['lengths'])}")
+    for m, t in report['tensions'].items():
+        print(f"  tensions {m:<12} (N):   {np.array(t)}  feasible={report['feasible'][m]}")
+    print(f"  natural frequencies (Hz):   {np.array(report['natural_frequencies_hz'])}")
+    d = report['static_deflection_m']
+    print(f"  static deflection rigid (m):         {np.array(d['rigid'])}  |p|={np.linalg.norm(d['rigid'][:3]):.6f}")
+    print(f"  static deflection elasto_static (m): {np.array(d['elasto_static'])}")
+    print('  wrench matrix W:')
+    for row in report['wrench_matrix']:
+        print(f'    {np.array(row)}')
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``cdpr-robot-info``."""
+    parser = argparse.ArgumentParser(prog='cdpr-robot-info', description=__doc__)
+    parser.add_argument('robot', help='shipped robot name (e.g. creator) or path to a robot YAML file')
+    parser.add_argument('--pose', type=float, nargs='+', required=True, help='X Y Z [PHI THETA PSI], m and rad')
+    parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
+    args = parser.parse_args(argv)
+    try:
+        report = analyse(args.robot, args.pose)
+    except (RobotFileError, ValueError) as exc:
+        print(f'cdpr-robot-info: error: {exc}', file=sys.stderr)
+        return EXIT_BAD_POSE
+    if args.json:
+        json.dump(report, sys.stdout, indent=2)
+        print()
+    else:
+        _print_table(report)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,368 @@
+"""Robot description files: loading, validation and the shipped robots.
+
+A robot file is YAML in SI units (documented key by key in ``cdpr_model/README.md``). Loading
+validates every key and fails with :class:`RobotFileError` naming the offending key, so a typo never
+turns into a silently wrong robot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from cdpr_model.actuation import pid_gains_from_motor, winding_ratio
+
+__all__ = [
+    'Actuator',
+    'Cable',
+    'Control',
+    'Robot',
+    'RobotFileError',
+    'TrajectorySpec',
+    'list_robots',
+    'load_robot',
+    'robot_from_dict',
+]
+
+
+class RobotFileError(ValueError):
+    """A robot file is missing a key, has a wrong shape, or holds a non-physical value."""
+
+
+@dataclass(frozen=True)
+class Cable:
+    """One cable: exit point on the base, anchor on the platform, elastic and tension limits."""
+
+    exit_point: np.ndarray      # b_i, base frame, m
+    anchor_point: np.ndarray    # a_i, platform frame, m
+    axial_rigidity: float       # E*S, N
+    tension_min: float          # N
+    tension_max: float          # N
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """Winch + motor + reducer, all seen at the drum (Eq. 7 and Eq. 9)."""
+
+    inertia: float              # I, kg m^2 at the drum, Eq. (7)
+    dry_friction: float         # zeta_d, N m, Eq. (9)
+    viscous_friction: float     # zeta_v, N m s/rad, Eq. (9)
+    torque_max: float           # |zeta_m| limit at the drum, N m
+    drum_radius: float          # m
+    pitch: float                # m per turn
+    chi: float                  # winding ratio, m/rad, Eq. (2)
+
+
+@dataclass(frozen=True)
+class Control:
+    """Discrete-time control settings (Sec. 3.1) and PID gains (Eq. 17)."""
+
+    dt_feedback: float          # Delta t_a, s
+    dt_feedforward: float       # Delta t_b, s
+    delay_ticks: int            # j_beta
+    kp: float                   # 1/s^2
+    kd: float                   # 1/s
+    ki: float                   # 1/s^3
+
+
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """The robot's default experiment motion: quintic point-to-point (Eq. 18-19), then a pause."""
+
+    start: np.ndarray           # pose, m (and rad)
+    goal: np.ndarray            # pose, m (and rad)
+    duration: float             # t_f, s
+    pause: float                # s at the goal
+    settle: float               # s before t = 0 for the smooth static-deflection compensation
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A validated CDPR description."""
+
+    name: str
+    dof: int                    # 3 (point mass) or 6 (rigid body)
+    gravity: np.ndarray         # m/s^2, base frame
+    mass: float                 # kg
+    inertia: np.ndarray         # kg m^2 about P, platform frame (3x3; zeros for a point mass)
+    cables: tuple[Cable, ...]
+    actuator: Actuator
+    control: Control
+    trajectory: TrajectorySpec
+    source: str = ''            # path the robot was loaded from
+    notes: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_cables(self) -> int:
+        """Number of cables n."""
+        return len(self.cables)
+
+    @property
+    def exit_points(self) -> np.ndarray:
+        """b_i as an (n, 3) array, base frame, m."""
+        return np.array([c.exit_point for c in self.cables])
+
+    @property
+    def anchor_points(self) -> np.ndarray:
+        """a_i as an (n, 3) array, platform frame, m."""
+        return np.array([c.anchor_point for c in self.cables])
+
+    @property
+    def axial_rigidity(self) -> np.ndarray:
+        """E*S per cable, N."""
+        return np.array([c.axial_rigidity for c in self.cables])
+
+    @property
+    def tension_min(self) -> np.ndarray:
+        """Lower tension bound per cable, N."""
+        return np.array([c.tension_min for c in self.cables])
+
+    @property
+    def tension_max(self) -> np.ndarray:
+        """Upper tension bound per cable, N."""
+        return np.array([c.tension_max for c in self.cables])
+
+    def with_changes(
+        self,
+        axial_rigidity_scale: float = 1.0,
+        mass_scale: float = 1.0,
+        friction_scale: float = 1.0,
+    ) -> 'Robot':
+        """Return a copy with scaled E*S, mass/inertia and friction (for Monte Carlo plants).
+
+        Args:
+            axial_rigidity_scale: factor on every cable's E*S.
+            mass_scale: factor on the platform mass and inertia.
+            friction_scale: factor on dry and viscous friction.
+
+        Returns:
+            The perturbed robot.
+        """
+        cables = tuple(
+            replace(c, axial_rigidity=c.axial_rigidity * axial_rigidity_scale) for c in self.cables
+        )
+        act = replace(
+            self.actuator,
+            dry_friction=self.actuator.dry_friction * friction_scale,
+            viscous_friction=self.actuator.viscous_friction * friction_scale,
+        )
+        return replace(
+            self,
+            cables=cables,
+            actuator=act,
+            mass=self.mass * mass_scale,
+            inertia=self.inertia * mass_scale,
+        )
+
+
+def _robots_dir() -> Path:
+    return Path(str(resources.files('cdpr_model') / 'robots'))
+
+
+def list_robots() -> list[str]:
+    """Names of the robot files shipped with cdpr_model (also installed to share/cdpr_model/robots).
+
+    Returns:
+        Sorted robot names, usable with :func:`load_robot`.
+    """
+    return sorted(p.stem for p in _robots_dir().glob('*.yaml'))
+
+
+def load_robot(name_or_path: str | Path) -> Robot:
+    """Load and validate a robot file.
+
+    Args:
+        name_or_path: a shipped robot name (see :func:`list_robots`) or a path to a YAML file.
+
+    Returns:
+        The validated robot.
+
+    Raises:
+        RobotFileError: unknown name, unreadable file, or invalid content (the message names the key).
+    """
+    text = str(name_or_path)
+    path = Path(text)
+    if not (text.endswith(('.yaml', '.yml')) or path.exists()):
+        candidate = _robots_dir() / f'{text}.yaml'
+        if not candidate.exists():
+            raise RobotFileError(
+                f'unknown robot {text!r}: not a file, and not one of the shipped robots '
+                f'{", ".join(list_robots())}'
+            )
+        path = candidate
+    try:
+        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+    except OSError as exc:
+        raise RobotFileError(f'cannot read robot file {path}: {exc}') from exc
+    except yaml.YAMLError as exc:
+        raise RobotFileError(f'robot file {path} is not valid YAML: {exc}') from exc
+    if not isinstance(data, dict):
+        raise RobotFileError(f'robot file {path}: the top level must be a mapping')
+    try:
+        return robot_from_dict(data, source=str(path))
+    except RobotFileError as exc:
+        raise RobotFileError(f'robot file {path}: {exc}') from exc
+
+
+def _get(data: Mapping[str, Any], key: str, where: str) -> Any:
+    if not isinstance(data, Mapping):
+        raise RobotFileError(f'{where} must be a mapping')
+    if key not in data:
+        raise RobotFileError(f'missing key {where}.{key}' if where else f'missing key {key}')
+    return data[key]
+
+
+def _number(value: Any, key: str, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RobotFileError(f'{key} must be a number, got {value!r}')
+    x = float(value)
+    if not math.isfinite(x):
+        raise RobotFileError(f'{key} must be finite, got {value!r}')
+    if positive and x <= 0.0:
+        raise RobotFileError(f'{key} must be > 0, got {x}')
+    if nonneg and x < 0.0:
+        raise RobotFileError(f'{key} must be >= 0, got {x}')
+    return x
+
+
+def _vector(value: Any, key: str, size: int) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise RobotFileError(f'{key} must be a list of {size} numbers, got {value!r}') from exc
+    if arr.shape != (size,):
+        raise RobotFileError(f'{key} must have {size} entries, got shape {arr.shape}')
+    if not np.all(np.isfinite(arr)):
+        raise RobotFileError(f'{key} must be finite, got {value!r}')
+    return arr
+
+
+def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
+    """Validate a parsed robot file.
+
+    Args:
+        data: the parsed YAML mapping.
+        source: where it came from, kept in :attr:`Robot.source`.
+
+    Returns:
+        The validated robot.
+
+    Raises:
+        RobotFileError: the message names the offending key.
+    """
+    name = _get(data, 'name', '')
+    if not isinstance(name, str) or not name:
+        raise RobotFileError('name must be a non-empty string')
+    dof = _get(data, 'dof', '')
+    if dof not in (3, 6):
+        raise RobotFileError(f'dof must be 3 (point mass) or 6 (rigid body), got {dof!r}')
+    gravity = _vector(_get(data, 'gravity', ''), 'gravity', 3)
+
+    platform = _get(data, 'platform', '')
+    mass = _number(_get(platform, 'mass', 'platform'), 'platform.mass', positive=True)
+    if dof == 6:
+        inertia = np.asarray(_get(platform, 'inertia', 'platform'), dtype=float)
+        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
+            raise RobotFileError('platform.inertia must be a finite 3x3 matrix (kg m^2)')
+        if not np.allclose(inertia, inertia.T) or np.min(np.linalg.eigvalsh(inertia)) <= 0.0:
+            raise RobotFileError('platform.inertia must be symmetric positive definite')
+    else:
+        inertia = np.zeros((3, 3))
+
+    defaults = data.get('cable_defaults', {}) or {}
+    if not isinstance(defaults, Mapping):
+        raise RobotFileError('cable_defaults must be a mapping')
+    raw_cables = _get(data, 'cables', '')
+    if not isinstance(raw_cables, list) or len(raw_cables) < dof:
+        raise RobotFileError(f'cables must be a list of at least dof = {dof} entries')
+    cables = []
+    for i, raw in enumerate(raw_cables):
+        where = f'cables[{i}]'
+        if not isinstance(raw, Mapping):
+            raise RobotFileError(f'{where} must be a mapping')
+        merged = {**defaults, **raw}
+        exit_point = _vector(_get(merged, 'exit_point', where), f'{where}.exit_point', 3)
+        anchor = _vector(merged.get('anchor_point', [0.0, 0.0, 0.0]), f'{where}.anchor_point', 3)
+        if dof == 3 and np.any(anchor != 0.0):
+            raise RobotFileError(f'{where}.anchor_point must be zero for a point mass (dof 3)')
+        es = _number(_get(merged, 'axial_rigidity', where), f'{where}.axial_rigidity', positive=True)
+        tmin = _number(_get(merged, 'tension_min', where), f'{where}.tension_min', nonneg=True)
+        tmax = _number(_get(merged, 'tension_max', where), f'{where}.tension_max', positive=True)
+        if tmax <= tmin:
+            raise RobotFileError(f'{where}.tension_max ({tmax}) must exceed tension_min ({tmin})')
+        cables.append(Cable(exit_point, anchor, es, tmin, tmax))
+
+    winch = _get(data, 'winch', '')
+    radius = _number(_get(winch, 'drum_radius', 'winch'), 'winch.drum_radius', positive=True)
+    pitch = _number(_get(winch, 'pitch', 'winch'), 'winch.pitch', nonneg=True)
+    act = _get(data, 'actuator', '')
+    actuator = Actuator(
+        inertia=_number(_get(act, 'inertia', 'actuator'), 'actuator.inertia', positive=True),
+        dry_friction=_number(_get(act, 'dry_friction', 'actuator'), 'actuator.dry_friction', nonneg=True),
+        viscous_friction=_number(
+            _get(act, 'viscous_friction', 'actuator'), 'actuator.viscous_friction', nonneg=True
+        ),
+        torque_max=_number(_get(act, 'torque_max', 'actuator'), 'actuator.torque_max', positive=True),
+        drum_radius=radius,
+        pitch=pitch,
+        chi=winding_ratio(radius, pitch),
+    )
+
+    ctl = _get(data, 'control', '')
+    dt_a = _number(_get(ctl, 'dt_feedback', 'control'), 'control.dt_feedback', positive=True)
+    dt_b = _number(_get(ctl, 'dt_feedforward', 'control'), 'control.dt_feedforward', positive=True)
+    if dt_b > dt_a * (1 + 1e-12):
+        raise RobotFileError('control.dt_feedforward must be <= control.dt_feedback (Sec. 3.1)')
+    ratio = dt_a / dt_b
+    if abs(ratio - round(ratio)) > 1e-9:
+        raise RobotFileError('control.dt_feedback must be an integer multiple of control.dt_feedforward')
+    delay = _get(ctl, 'delay_ticks', 'control')
+    if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+        raise RobotFileError(f'control.delay_ticks must be an integer >= 0, got {delay!r}')
+    if 'gains' in ctl:
+        gains = _get(ctl, 'gains', 'control')
+        kp = _number(_get(gains, 'kp', 'control.gains'), 'control.gains.kp', positive=True)
+        kd = _number(_get(gains, 'kd', 'control.gains'), 'control.gains.kd', positive=True)
+        ki = _number(_get(gains, 'ki', 'control.gains'), 'control.gains.ki', nonneg=True)
+    elif 'motor' in data:
+        motor = _get(data, 'motor', '')
+        kp, kd, ki = pid_gains_from_motor(
+            torque_constant=_number(_get(motor, 'torque_constant', 'motor'), 'motor.torque_constant', positive=True),
+            back_emf_constant=_number(
+                _get(motor, 'back_emf_constant', 'motor'), 'motor.back_emf_constant', positive=True
+            ),
+            resistance=_number(_get(motor, 'resistance', 'motor'), 'motor.resistance', positive=True),
+            inertia=actuator.inertia,
+        )
+    else:
+        raise RobotFileError('missing key control.gains (or a motor section to derive them, Eq. 17)')
+    control = Control(dt_a, dt_b, delay, kp, kd, ki)
+
+    traj = _get(data, 'trajectory', '')
+    trajectory = TrajectorySpec(
+        start=_vector(_get(traj, 'start', 'trajectory'), 'trajectory.start', dof),
+        goal=_vector(_get(traj, 'goal', 'trajectory'), 'trajectory.goal', dof),
+        duration=_number(_get(traj, 'duration', 'trajectory'), 'trajectory.duration', positive=True),
+        pause=_number(traj.get('pause', 0.0), 'trajectory.pause', nonneg=True),
+        settle=_number(traj.get('settle', 2.0), 'trajectory.settle', nonneg=True),
+    )
+    notes = data.get('notes', {}) or {}
+    return Robot(
+        name=name,
+        dof=int(dof),
+        gravity=gravity,
+        mass=mass,
+        inertia=inertia,
+        cables=tuple(cables),
+        actuator=actuator,
+        control=control,
+        trajectory=trajectory,
+        source=source,
+        notes=notes if isinstance(notes, Mapping) else {'text': str(notes)},
+    )
