@@ -18,6 +18,7 @@ __all__ = [
     'CableGeometry',
     'angular_velocity_map',
     'cable_geometry',
+    'cable_geometry_batch',
     'cable_lengths',
     'forward_kinematics',
     'joint_angles',
@@ -200,3 +201,30 @@ def forward_kinematics(robot: Robot, lengths: np.ndarray, guess: np.ndarray, tol
     if not sol.success:
         raise ValueError(f'forward kinematics did not converge: {sol.message}')
     return sol.x
+
+
+def cable_geometry_batch(robot: Robot, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Cable lengths and wrench matrices along a trajectory (Eq. 1 and Eq. 3, N poses at once).
+
+    Args:
+        robot: the robot.
+        poses: (N, m) poses.
+
+    Returns:
+        (lengths (N, n) in m, W (N, m, n)).
+
+    Raises:
+        ValueError: wrong shape or non-finite poses.
+    """
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[1] != robot.dof:
+        raise ValueError(f'poses must be (N, {robot.dof}), got {poses.shape}')
+    if not np.all(np.isfinite(poses)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(poses), axis=1))[0])
+        raise ValueError(f'pose {bad} is not finite: {poses[bad].tolist()}')
+    if robot.dof == 3:
+        vec = robot.exit_points[None, :, :] - poses[:, None, :]
+        lengths = np.linalg.norm(vec, axis=2)
+        return lengths, np.swapaxes(vec / lengths[..., None], 1, 2)
+    geoms = [cable_geometry(robot, x) for x in poses]
+    return np.array([g.lengths for g in geoms]), np.array([g.wrench_matrix for g in geoms])

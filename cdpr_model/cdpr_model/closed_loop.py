@@ -1,0 +1,130 @@
+"""The discrete-time closed loop of Fig. 3: feed-forward samples -> PID (Eq. 6-8) -> delay j_beta
+and zero-order hold -> elastic plant, tick by tick at Delta t_a.
+
+:func:`simulate_closed_loop` runs the loop in one compiled kernel that calls the same PID and plant
+kernels the ROS nodes call per tick (:func:`cdpr_model.controller.pid_torque`,
+:func:`cdpr_model.plant.plant_advance`), so the offline and the lockstep ROS runs agree to
+numerical precision.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from cdpr_model.controller import PidGains, _pid
+from cdpr_model.plant import PlantModel, _advance, plant_outputs
+
+__all__ = ['ClosedLoopLog', 'LoopInputs', 'initial_controller_state', 'simulate_closed_loop']
+
+
+@dataclass(frozen=True)
+class LoopInputs:
+    """Per-tick inputs of the feedback loop (one row per Delta t_a tick)."""
+
+    time: np.ndarray            # (K,), s
+    q_ref: np.ndarray           # (K, n), rad
+    qd_ref: np.ndarray          # (K, n), rad/s
+    qdd_rg: np.ndarray          # (K, n), rad/s^2
+    zeta_rg: np.ndarray         # (K, n), N m
+    zeta_f: np.ndarray          # (K, n), N m
+
+
+@dataclass(frozen=True)
+class ClosedLoopLog:
+    """What the loop produced, one row per tick (state measured at the start of the tick)."""
+
+    time: np.ndarray            # (K,), s
+    states: np.ndarray          # (K, size): plant state at tick k
+    torques: np.ndarray         # (K, n): zeta_m computed at tick k, N m
+    applied: np.ndarray         # (K, n): zeta_m held by the actuators over [k, k+1], N m
+    saturations: int            # clamped winch-ticks
+
+    def poses(self, model: PlantModel) -> np.ndarray:
+        """End-effector poses (K, m)."""
+        off = 2 * model.n
+        return self.states[:, off:off + model.dof]
+
+    def tensions(self, model: PlantModel) -> np.ndarray:
+        """Cable tensions (K, n), N."""
+        return np.array([plant_outputs(model, y).tensions for y in self.states])
+
+
+def initial_controller_state(zeta_hold: np.ndarray, zeta_rg0: np.ndarray, zeta_f0: np.ndarray, gains: PidGains) -> np.ndarray:
+    """Integrator value that makes the first PID output equal the holding torque (bumpless start).
+
+    Args:
+        zeta_hold: torque that holds the plant at rest, N m.
+        zeta_rg0: first torque set-point, N m.
+        zeta_f0: first friction compensation, N m.
+        gains: PID gains.
+
+    Returns:
+        The initial int e dt, rad s.
+    """
+    if gains.ki == 0.0:
+        return np.zeros_like(zeta_hold)
+    return (zeta_hold - zeta_rg0 - zeta_f0) / (gains.inertia * gains.ki)
+
+
+@numba.njit(cache=True)
+def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,
+          kp, kd, ki, iact_ctl, tmax, dt,
+          substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law):
+    ticks = q_ref.shape[0]
+    states = np.empty((ticks, y0.size))
+    torques = np.empty((ticks, n))
+    applied = np.empty((ticks, n))
+    sat = np.zeros(n, dtype=np.bool_)
+    zeta = np.empty(n)
+    y = y0.copy()
+    count = 0
+    for k in range(ticks):
+        states[k] = y
+        count += _pid(y[:n], y[n:2 * n], q_ref[k], qd_ref[k], qdd_rg[k], zeta_rg[k], zeta_f[k], integral,
+                      kp, kd, ki, iact_ctl, tmax, dt, zeta, sat)
+        torques[k] = zeta
+        src = k - delay                       # controller.applied_command_tick
+        hold = zeta0 if src < 0 else torques[src]
+        applied[k] = hold
+        if k + 1 < ticks:
+            y = _advance(y, hold, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law)
+    return states, torques, applied, count
+
+
+def simulate_closed_loop(
+    plant: PlantModel,
+    gains: PidGains,
+    inputs: LoopInputs,
+    y0: np.ndarray,
+    zeta0: np.ndarray,
+    delay_ticks: int,
+) -> ClosedLoopLog:
+    """Run the feedback loop against the plant over every tick of ``inputs``.
+
+    At tick k the state y_k is measured, the PID computes zeta_k, and the actuators hold the command
+    of tick k - j_beta (``zeta0`` before the first one arrives) until tick k + 1.
+
+    Args:
+        plant: plant model.
+        gains: PID gains.
+        inputs: per-tick references.
+        y0: plant state at the first tick.
+        zeta0: torque held before the first delayed command, N m.
+        delay_ticks: j_beta.
+
+    Returns:
+        The log of the run.
+    """
+    integral = initial_controller_state(zeta0, inputs.zeta_rg[0], inputs.zeta_f[0], gains)
+    states, torques, applied, count = _loop(
+        np.asarray(y0, dtype=float), inputs.q_ref, inputs.qd_ref, inputs.qdd_rg, inputs.zeta_rg, inputs.zeta_f,
+        integral, np.asarray(zeta0, dtype=float), int(delay_ticks),
+        gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt,
+        plant.substeps, plant.n, plant.dof, plant.exit_points, plant.anchor_points, plant.es, plant.chi,
+        plant.inertia_act, plant.dry, plant.viscous, plant.eps, plant.mass, plant.inertia_inv, plant.inertia,
+        plant.gravity, plant.law,
+    )
+    return ClosedLoopLog(inputs.time.copy(), states, torques, applied, int(count))

@@ -1,0 +1,181 @@
+"""The paper's numerical study (Sec. 5): each reference model driven through the closed loop on the
+elastic plant, with the metrics of Sec. 5-6. Also a Monte Carlo over plant-parameter errors."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from cdpr_model.closed_loop import ClosedLoopLog, simulate_closed_loop
+from cdpr_model.elastic import natural_frequencies, unstrained_lengths_for
+from cdpr_model.metrics import error_at, residual_vibration
+from cdpr_model.plant import PlantModel, make_plant_model, plant_outputs
+from cdpr_model.reference_models import IterationSettings, Reference, reference_trajectory
+from cdpr_model.robot import Robot
+from cdpr_model.scenario import Scenario, SimSettings, build_scenario
+
+__all__ = ['PAPER', 'ModelRun', 'evaluate_run', 'first_natural_frequency', 'monte_carlo', 'run_model', 'run_experiment']
+
+# The paper's figures for CREATOR (Sec. 5 numerical; Sec. 6.3 experimental), for side-by-side tables.
+PAPER: dict[str, Any] = {
+    'f1_hz': 3.67,
+    'numerical': {'error_at_tf_mm': {'rigid': 13.14, 'elasto_static': 2.18, 'elasto_dynamic': 0.58},
+                  'p2p_improvement_vs_rigid': {'first': 0.35, 'fifth': 0.26}},
+    'experimental': {'error_at_tf_mm': {'rigid': 12.05, 'elasto_static': 3.45, 'elasto_dynamic': 2.01},
+                     'p2p_first_mm': {'rigid': 2.64, 'elasto_static': 2.48, 'elasto_dynamic': 1.32},
+                     'p2p_fifth_mm': {'rigid': 0.31, 'elasto_static': 0.82, 'elasto_dynamic': 0.21},
+                     'decrement': {'rigid': 8.51, 'elasto_static': 2.94, 'elasto_dynamic': 6.28}},
+}
+
+
+@dataclass(frozen=True)
+class ModelRun:
+    """One reference model run through the closed loop."""
+
+    model: str
+    reference: Reference
+    log: ClosedLoopLog
+    metrics: dict[str, float]
+    series: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def first_natural_frequency(sc: Scenario) -> float:
+    """f1 at the start pose with the rigid tension distribution (ref. [38] method), Hz."""
+    x0 = sc.trajectory.pose[0]
+    l0 = unstrained_lengths_for(sc.robot, x0, sc.rigid.tensions[0], 'eq13' if sc.plant.law == 0 else 'linear')
+    return float(natural_frequencies(sc.robot, x0, l0).frequencies_hz[0])
+
+
+def evaluate_run(sc: Scenario, plant: PlantModel, log: ClosedLoopLog) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Metrics of a closed-loop run against the desired motion (Sec. 5: dp = p - p_rg).
+
+    Args:
+        sc: the scenario.
+        plant: the plant that was run.
+        log: its log.
+
+    Returns:
+        (metrics, time series): metrics in mm, N and N m as their names say.
+    """
+    t = log.time
+    poses = log.poses(plant)
+    desired = sc.trajectory.pose[:: sc.ratio]
+    dp = poses[:, :3] - desired[:, :3]
+    norm = np.linalg.norm(dp, axis=1)
+    t_f = sc.trajectory.motion_end
+    after = t >= 0.0
+    vib = residual_vibration(t, norm, t_f)
+    vib_z = residual_vibration(t, dp[:, 2], t_f)
+    outs = [plant_outputs(plant, y) for y in log.states]
+    tensions = np.array([o.tensions for o in outs])
+    metrics = {
+        'error_at_tf_mm': 1e3 * error_at(t, norm, t_f),
+        'max_error_mm': 1e3 * float(np.max(norm[after])),
+        'final_error_mm': 1e3 * float(norm[-1]),
+        'p2p_first_mm': 1e3 * vib.first,
+        'p2p_fifth_mm': 1e3 * vib.fifth,
+        'p2p_dz_first_mm': 1e3 * vib_z.first,
+        'p2p_dz_fifth_mm': 1e3 * vib_z.fifth,
+        'decrement': vib.decrement,
+        'min_tension_n': float(np.min(tensions)),
+        'min_tension_rg_n': sc.rigid.min_tension,
+        'max_torque_nm': float(np.max(np.abs(log.torques))),
+        'saturations': float(log.saturations),
+        'slack_ticks': float(np.sum(tensions <= 0.0)),
+    }
+    series = {'time': t, 'dp': dp, 'dp_norm': norm, 'torque': log.torques, 'tensions': tensions}
+    return metrics, series
+
+
+def run_model(sc: Scenario, model: str, plant: PlantModel | None = None, iteration: IterationSettings | None = None,
+              reference: Reference | None = None) -> ModelRun:
+    """Compute a model's q_ref with the nominal model and run it on ``plant`` (default: nominal).
+
+    Args:
+        sc: the scenario.
+        model: reference model name.
+        plant: the plant to run on (Monte Carlo passes a perturbed one).
+        iteration: settings of the iterated model.
+        reference: a precomputed reference (skips computing it).
+
+    Returns:
+        The run with its metrics.
+    """
+    ref = reference or reference_trajectory(sc, model, iteration)
+    plant = plant or sc.true_plant()
+    y0, zeta0 = (sc.y0, sc.zeta0) if plant is sc.plant else sc.rest_of(plant)
+    log = simulate_closed_loop(plant, sc.gains, sc.loop_inputs(ref.q_ref), y0, zeta0, sc.robot.control.delay_ticks)
+    metrics, series = evaluate_run(sc, plant, log)
+    for key, value in ref.info.items():
+        if isinstance(value, (int, float)):
+            metrics[f'iter_{key}'] = float(value)
+    return ModelRun(model, ref, log, metrics, series)
+
+
+def run_experiment(robot: Robot, models: Sequence[str], settings: SimSettings | None = None,
+                   trajectory: Any = None, progress: Callable[[str], None] | None = None) -> tuple[Scenario, list[ModelRun]]:
+    """Run every model on the nominal plant.
+
+    Args:
+        robot: the robot.
+        models: reference model names.
+        settings: simulation settings.
+        trajectory: desired motion (default: the robot file's).
+        progress: called with each model name before it runs.
+
+    Returns:
+        (scenario, runs).
+    """
+    sc = build_scenario(robot, settings, trajectory)
+    runs = []
+    for name in models:
+        if progress:
+            progress(name)
+        runs.append(run_model(sc, name))
+    return sc, runs
+
+
+def monte_carlo(sc: Scenario, models: Sequence[str], percent: float, samples: int, seed: int = 0,
+                progress: Callable[[int], None] | None = None) -> dict[str, dict[str, dict[str, float]]]:
+    """Robustness to model error: plant ES, mass and friction drawn uniformly in +-percent.
+
+    The references are computed once with the nominal model (the controller does not know the
+    error) and each is run on every perturbed plant.
+
+    Args:
+        sc: the nominal scenario.
+        models: reference model names.
+        percent: half-width of the uniform perturbation, %.
+        samples: number of perturbed plants.
+        seed: random seed.
+        progress: called with the sample index.
+
+    Returns:
+        {model: {metric: {'median', 'p05', 'p95'}}}.
+    """
+    rng = np.random.default_rng(seed)
+    refs = {m: reference_trajectory(sc, m) for m in models}
+    values: dict[str, dict[str, list[float]]] = {m: {} for m in models}
+    s = sc.settings
+    for k in range(samples):
+        if progress:
+            progress(k)
+        f = 1.0 + rng.uniform(-percent, percent, 3) / 100.0
+        robot = sc.robot.with_changes(axial_rigidity_scale=f[0], mass_scale=f[1], friction_scale=f[2])
+        plant = make_plant_model(robot, s.friction, s.law, s.substeps, s.near_dry_velocity)
+        for m in models:
+            run = run_model(sc, m, plant=plant, reference=refs[m])
+            for key, v in run.metrics.items():
+                values[m].setdefault(key, []).append(v)
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for m, per in values.items():
+        out[m] = {}
+        for key, vals in per.items():
+            arr = np.array(vals, dtype=float)
+            arr = arr[np.isfinite(arr)]
+            out[m][key] = ({'median': float(np.median(arr)), 'p05': float(np.percentile(arr, 5)), 'p95': float(np.percentile(arr, 95))}
+                           if arr.size else {'median': math.nan, 'p05': math.nan, 'p95': math.nan})
+    return out

@@ -1,0 +1,119 @@
+"""The feed-forward unit of Sec. 3.1.3 along a whole desired motion (computed off-line, Sec. 3.2).
+
+From the desired pose, twist and acceleration it computes: the tension distribution tau_rg (Eq. 5),
+the torque set-point zeta_rg = -chi tau_rg (pay-out positive torques), the rigid joint motion
+q_rg = l(x_rg) / chi (Eq. 2) with its derivatives, and the friction compensation zeta_f (Eq. 9).
+The reference models in :mod:`cdpr_model.reference_models` then give q_ref.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cdpr_model.actuation import friction_torque
+from cdpr_model.dynamics import gravity_wrench
+from cdpr_model.kinematics import cable_geometry_batch, rotation_matrix
+from cdpr_model.robot import Robot
+from cdpr_model.tension_distribution import distribute_tensions_batch
+from cdpr_model.trajectory import SampledTrajectory
+
+__all__ = ['InfeasibleTrajectoryError', 'RigidFeedforward', 'rigid_feedforward']
+
+
+class InfeasibleTrajectoryError(ValueError):
+    """A desired motion cannot be followed with tensions inside [tau_min, tau_max]."""
+
+    def __init__(self, sample: int, time: float, reason: str) -> None:
+        super().__init__(f'trajectory infeasible at sample {sample} (t = {time:.4f} s): {reason}')
+        self.sample = sample
+        self.time = time
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class RigidFeedforward:
+    """Rigid feed-forward quantities along a trajectory (N samples of Delta t_b)."""
+
+    trajectory: SampledTrajectory
+    lengths: np.ndarray         # l_rg (N, n), m
+    q_rg: np.ndarray            # (N, n), rad
+    qd_rg: np.ndarray           # (N, n), rad/s
+    qdd_rg: np.ndarray          # (N, n), rad/s^2
+    tensions: np.ndarray        # tau_rg (N, n), N
+    zeta_rg: np.ndarray         # (N, n), N m
+    zeta_f: np.ndarray          # (N, n), N m
+    method: str                 # tension distribution method used
+
+    @property
+    def min_tension(self) -> float:
+        """Lowest tension along the motion, N."""
+        return float(np.min(self.tensions))
+
+
+def _external_wrench_batch(robot: Robot, traj: SampledTrajectory) -> np.ndarray:
+    wg = gravity_wrench(robot)
+    if robot.dof == 3:
+        return wg[None, :] - robot.mass * traj.acceleration
+    out = np.empty_like(traj.acceleration)
+    for k in range(len(traj)):
+        r = rotation_matrix(traj.pose[k, 3:])
+        ib = r @ robot.inertia @ r.T
+        w = traj.twist[k, 3:]
+        out[k, :3] = wg[:3] - robot.mass * traj.acceleration[k, :3]
+        out[k, 3:] = -(ib @ traj.acceleration[k, 3:]) - np.cross(w, ib @ w)
+    return out
+
+
+def rigid_feedforward(
+    robot: Robot,
+    traj: SampledTrajectory,
+    method: str = 'auto',
+    solver: str | None = None,
+    friction_velocity_scale: float = 1.0,
+) -> RigidFeedforward:
+    """Tension distribution and rigid joint references along a desired motion.
+
+    Args:
+        robot: the robot.
+        traj: desired motion sampled at Delta t_b.
+        method: tension distribution method (see :mod:`cdpr_model.tension_distribution`).
+        solver: QP backend for method 'qp'.
+        friction_velocity_scale: eps of Eq. (9)'s tanh(q' / eps) used for zeta_f (1: as printed).
+
+    Returns:
+        The rigid feed-forward.
+
+    Raises:
+        InfeasibleTrajectoryError: a sample needs tensions outside the bounds (never clipped).
+        ValueError: malformed trajectory.
+    """
+    if traj.pose.shape[1] != robot.dof:
+        raise ValueError(f'trajectory has {traj.pose.shape[1]} DOF, robot {robot.name!r} has {robot.dof}')
+    for name, arr in (('pose', traj.pose), ('twist', traj.twist), ('acceleration', traj.acceleration)):
+        if not np.all(np.isfinite(arr)):
+            bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
+            raise InfeasibleTrajectoryError(bad, float(traj.time[bad]), f'{name} is not finite')
+    lengths, w = cable_geometry_batch(robot, traj.pose)
+    chi = robot.actuator.chi
+    # dl/dt = -W^T t (Eq. 3 maps the twist to the cable velocities), q' = l' / chi (Eq. 2)
+    qd = -np.einsum('kmn,km->kn', w, traj.twist) / chi
+    qdd = np.gradient(qd, traj.dt, axis=0, edge_order=2)
+    batch = distribute_tensions_batch(w, _external_wrench_batch(robot, traj), robot.tension_min, robot.tension_max, method, solver)
+    failure = batch.first_failure()
+    if failure is not None:
+        k, why = failure
+        raise InfeasibleTrajectoryError(k, float(traj.time[k]), why)
+    a = robot.actuator
+    return RigidFeedforward(
+        trajectory=traj,
+        lengths=lengths,
+        q_rg=lengths / chi,
+        qd_rg=qd,
+        qdd_rg=qdd,
+        tensions=batch.tensions,
+        zeta_rg=-chi * batch.tensions,
+        zeta_f=friction_torque(qd, a.dry_friction, a.viscous_friction, friction_velocity_scale),
+        method=batch.method,
+    )

@@ -1,0 +1,378 @@
+"""The elastic plant: actuators + elastic cables + end-effector (Sec. 3.1.1 and Sec. 5).
+
+State y = [q (n), q' (n), pose (m), twist (m)]. Equations (pay-out positive q and torques, see
+:mod:`cdpr_model.actuation`):
+
+* actuators: I q'' = zeta_m + chi tau - zeta_d tanh(q' / eps) - zeta_v q'   (Eq. 7, Eq. 9)
+* cables: tau = ES dl / (dl + l0), dl = l(x) - chi q, zero when slack        (Eq. 13)
+* end-effector: M t' + C t = W tau + w_g                                      (Eq. 4)
+
+The torque is held over each control period (zero-order hold) and the state is integrated with
+classical RK4 on ``substeps`` equal sub-steps. The kernels are compiled with numba because the
+1 kHz simulator node and the offline experiment both need them far faster than numpy's per-call
+overhead on 3-vectors allows; :func:`plant_derivative_numpy` is the plain numpy reference they are
+tested against.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from cdpr_model.dynamics import gravity_wrench, mass_matrix
+from cdpr_model.elastic import CABLE_LAWS, cable_tensions, static_equilibrium
+from cdpr_model.kinematics import angular_velocity_map, cable_geometry
+from cdpr_model.robot import Robot
+
+__all__ = [
+    'FRICTION_MODELS',
+    'PlantModel',
+    'PlantOutputs',
+    'make_plant_model',
+    'plant_advance',
+    'plant_derivative_numpy',
+    'plant_outputs',
+    'prescribed_advance',
+    'rest_state',
+]
+
+FRICTION_MODELS = ('literal', 'near_dry')
+NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
+
+
+@dataclass(frozen=True)
+class PlantModel:
+    """Numeric parameters of the plant, packed for the compiled kernels."""
+
+    dof: int
+    n: int
+    exit_points: np.ndarray     # (n, 3), m
+    anchor_points: np.ndarray   # (n, 3), m, platform frame
+    es: np.ndarray              # (n,), N
+    chi: float                  # m/rad
+    inertia_act: float          # kg m^2
+    dry: float                  # N m
+    viscous: float              # N m s/rad
+    eps: float                  # rad/s, tanh velocity scale (1 for the literal Eq. 9)
+    mass: float                 # kg
+    inertia_inv: np.ndarray     # (3, 3), platform frame, 1/(kg m^2) (zeros for a point mass)
+    inertia: np.ndarray         # (3, 3), platform frame, kg m^2
+    gravity: np.ndarray         # (3,), m/s^2
+    law: int                    # 0: Eq. (13), 1: Hooke
+    friction: str               # 'literal' or 'near_dry'
+    substeps: int               # RK4 sub-steps per control period
+
+    @property
+    def state_size(self) -> int:
+        """Length of the state vector."""
+        return 2 * self.n + 2 * self.dof
+
+
+def make_plant_model(
+    robot: Robot,
+    friction: str = 'literal',
+    law: str = 'eq13',
+    substeps: int = 10,
+    near_dry_velocity: float = NEAR_DRY_VELOCITY,
+) -> PlantModel:
+    """Pack a robot into plant parameters.
+
+    Args:
+        robot: the robot.
+        friction: 'literal' (zeta_d tanh(q'), Eq. 9 as printed) or 'near_dry' (tanh(q'/eps)).
+        law: cable law, 'eq13' or 'linear'.
+        substeps: RK4 sub-steps per control period (>= 1).
+        near_dry_velocity: eps in rad/s for 'near_dry'.
+
+    Returns:
+        The plant model.
+
+    Raises:
+        ValueError: unknown friction model or cable law, or substeps < 1.
+    """
+    if friction not in FRICTION_MODELS:
+        raise ValueError(f'unknown friction model {friction!r}; known: {", ".join(FRICTION_MODELS)}')
+    if law not in CABLE_LAWS:
+        raise ValueError(f'unknown cable law {law!r}; known: {", ".join(CABLE_LAWS)}')
+    if substeps < 1:
+        raise ValueError(f'substeps must be >= 1, got {substeps}')
+    inertia = np.array(robot.inertia, dtype=float)
+    inv = np.linalg.inv(inertia) if robot.dof == 6 else np.zeros((3, 3))
+    a = robot.actuator
+    return PlantModel(
+        dof=robot.dof,
+        n=robot.n_cables,
+        exit_points=np.ascontiguousarray(robot.exit_points),
+        anchor_points=np.ascontiguousarray(robot.anchor_points),
+        es=robot.axial_rigidity.copy(),
+        chi=a.chi,
+        inertia_act=a.inertia,
+        dry=a.dry_friction,
+        viscous=a.viscous_friction,
+        eps=1.0 if friction == 'literal' else near_dry_velocity,
+        mass=robot.mass,
+        inertia_inv=inv,
+        inertia=inertia,
+        gravity=robot.gravity.copy(),
+        law=CABLE_LAWS.index(law),
+        friction=friction,
+        substeps=int(substeps),
+    )
+
+
+@numba.njit(cache=True)
+def _rotation(phi: float, theta: float, psi: float) -> np.ndarray:
+    c1, c2, c3 = np.cos(phi), np.cos(theta), np.cos(psi)
+    s1, s2, s3 = np.sin(phi), np.sin(theta), np.sin(psi)
+    r = np.empty((3, 3))
+    r[0, 0] = c2 * c3
+    r[0, 1] = -c2 * s3
+    r[0, 2] = s2
+    r[1, 0] = c1 * s3 + s1 * s2 * c3
+    r[1, 1] = c1 * c3 - s1 * s2 * s3
+    r[1, 2] = -s1 * c2
+    r[2, 0] = s1 * s3 - c1 * s2 * c3
+    r[2, 1] = s1 * c3 + c1 * s2 * s3
+    r[2, 2] = c1 * c2
+    return r
+
+
+@numba.njit(cache=True)
+def _cables(y, n, dof, b, a, es, chi, law, lengths, units, anchors_b, tau):
+    """Fill cable lengths, unit vectors, rotated anchors and tensions (Eq. 1, 3, 13)."""
+    off = 2 * n
+    if dof == 6:
+        r = _rotation(y[off + 3], y[off + 4], y[off + 5])
+    for i in range(n):
+        if dof == 6:
+            for k in range(3):
+                anchors_b[i, k] = r[k, 0] * a[i, 0] + r[k, 1] * a[i, 1] + r[k, 2] * a[i, 2]
+        else:
+            for k in range(3):
+                anchors_b[i, k] = 0.0
+        v0 = b[i, 0] - y[off] - anchors_b[i, 0]
+        v1 = b[i, 1] - y[off + 1] - anchors_b[i, 1]
+        v2 = b[i, 2] - y[off + 2] - anchors_b[i, 2]
+        length = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        lengths[i] = length
+        units[i, 0] = v0 / length
+        units[i, 1] = v1 / length
+        units[i, 2] = v2 / length
+        l0 = chi * y[i]
+        dl = length - l0
+        if dl > 0.0:
+            tau[i] = es[i] * dl / (length if law == 0 else l0)
+        else:
+            tau[i] = 0.0
+
+
+@numba.njit(cache=True)
+def _derivative(y, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, out):
+    lengths = np.empty(n)
+    units = np.empty((n, 3))
+    anchors_b = np.empty((n, 3))
+    tau = np.empty(n)
+    _cables(y, n, dof, b, a, es, chi, law, lengths, units, anchors_b, tau)
+    for i in range(n):
+        qd = y[n + i]
+        out[i] = qd
+        if iact > 0.0:
+            out[n + i] = (zeta[i] + chi * tau[i] - dry * np.tanh(qd / eps) - visc * qd) / iact
+        else:
+            out[n + i] = zeta[i]               # prescribed winch acceleration (end-effector-only model)
+    off = 2 * n
+    fx = mass * g[0]
+    fy = mass * g[1]
+    fz = mass * g[2]
+    for i in range(n):
+        fx += tau[i] * units[i, 0]
+        fy += tau[i] * units[i, 1]
+        fz += tau[i] * units[i, 2]
+    out[off] = y[off + dof]
+    out[off + 1] = y[off + dof + 1]
+    out[off + 2] = y[off + dof + 2]
+    out[off + dof] = fx / mass
+    out[off + dof + 1] = fy / mass
+    out[off + dof + 2] = fz / mass
+    if dof == 6:
+        phi, theta = y[off + 3], y[off + 4]
+        wx, wy, wz = y[off + 9], y[off + 10], y[off + 11]
+        mx = 0.0
+        my = 0.0
+        mz = 0.0
+        for i in range(n):
+            # moment of tau_i d_i about P: (R a_i) x d_i, Eq. (3)
+            mx += tau[i] * (anchors_b[i, 1] * units[i, 2] - anchors_b[i, 2] * units[i, 1])
+            my += tau[i] * (anchors_b[i, 2] * units[i, 0] - anchors_b[i, 0] * units[i, 2])
+            mz += tau[i] * (anchors_b[i, 0] * units[i, 1] - anchors_b[i, 1] * units[i, 0])
+        r = _rotation(phi, theta, y[off + 5])
+        ib = r @ ip @ r.T
+        ibinv = r @ iinv @ r.T
+        hx = ib[0, 0] * wx + ib[0, 1] * wy + ib[0, 2] * wz
+        hy = ib[1, 0] * wx + ib[1, 1] * wy + ib[1, 2] * wz
+        hz = ib[2, 0] * wx + ib[2, 1] * wy + ib[2, 2] * wz
+        # Euler's equation in the base frame: I_b w' = moment - w x (I_b w)
+        ex = mx - (wy * hz - wz * hy)
+        ey = my - (wz * hx - wx * hz)
+        ez = mz - (wx * hy - wy * hx)
+        out[off + 9] = ibinv[0, 0] * ex + ibinv[0, 1] * ey + ibinv[0, 2] * ez
+        out[off + 10] = ibinv[1, 0] * ex + ibinv[1, 1] * ey + ibinv[1, 2] * ez
+        out[off + 11] = ibinv[2, 0] * ex + ibinv[2, 1] * ey + ibinv[2, 2] * ez
+        c1, s1 = np.cos(phi), np.sin(phi)
+        c2, s2 = np.cos(theta), np.sin(theta)
+        psid = (c1 * wz - s1 * wy) / c2        # inverse of omega = E(o) o'
+        out[off + 3] = wx - s2 * psid
+        out[off + 4] = c1 * wy + s1 * wz
+        out[off + 5] = psid
+
+
+@numba.njit(cache=True)
+def _advance(y, zeta, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law):
+    size = y.size
+    h = dt / substeps
+    k1 = np.empty(size)
+    k2 = np.empty(size)
+    k3 = np.empty(size)
+    k4 = np.empty(size)
+    tmp = np.empty(size)
+    out = y.copy()
+    for _ in range(substeps):
+        _derivative(out, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k1)
+        for j in range(size):
+            tmp[j] = out[j] + 0.5 * h * k1[j]
+        _derivative(tmp, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k2)
+        for j in range(size):
+            tmp[j] = out[j] + 0.5 * h * k2[j]
+        _derivative(tmp, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k3)
+        for j in range(size):
+            tmp[j] = out[j] + h * k3[j]
+        _derivative(tmp, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k4)
+        for j in range(size):
+            out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+    return out
+
+
+def prescribed_advance(model: PlantModel, y: np.ndarray, qdd: np.ndarray, dt: float) -> np.ndarray:
+    """Advance the end-effector alone while the winches follow a prescribed acceleration.
+
+    This is the end-effector-only elasto-dynamic model: the same cables and platform as the plant,
+    with the unstrained lengths chi q driven kinematically instead of by the actuator equation.
+
+    Args:
+        model: plant parameters (actuator inertia and friction unused).
+        y: state [q, q', pose, twist].
+        qdd: winch accelerations held over dt, rad/s^2.
+        dt: period, s.
+
+    Returns:
+        The new state.
+    """
+    return _advance(
+        y, qdd, dt, model.substeps, model.n, model.dof, model.exit_points, model.anchor_points,
+        model.es, model.chi, -1.0, 0.0, 0.0, 1.0, model.mass,
+        model.inertia_inv, model.inertia, model.gravity, model.law,
+    )
+
+
+def plant_advance(model: PlantModel, y: np.ndarray, zeta: np.ndarray, dt: float) -> np.ndarray:
+    """Advance the plant by one control period dt under the held torque zeta (RK4 sub-steps).
+
+    Args:
+        model: plant parameters.
+        y: state [q, q', pose, twist].
+        zeta: motor torques zeta_m, N m (pay-out positive), held over dt.
+        dt: control period, s.
+
+    Returns:
+        The new state.
+    """
+    return _advance(
+        y, zeta, dt, model.substeps, model.n, model.dof, model.exit_points, model.anchor_points,
+        model.es, model.chi, model.inertia_act, model.dry, model.viscous, model.eps, model.mass,
+        model.inertia_inv, model.inertia, model.gravity, model.law,
+    )
+
+
+@dataclass(frozen=True)
+class PlantOutputs:
+    """Measured and ground-truth quantities of a plant state."""
+
+    q: np.ndarray               # rad
+    qd: np.ndarray              # rad/s
+    pose: np.ndarray            # m (and rad)
+    twist: np.ndarray           # m/s (and rad/s)
+    tensions: np.ndarray        # N
+    elongations: np.ndarray     # m, l - chi q
+    unstrained: np.ndarray      # m, chi q
+    slack: np.ndarray           # bool
+
+
+def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
+    """Split a state and compute the cable quantities (Eq. 1, Eq. 13).
+
+    Args:
+        model: plant parameters.
+        y: state.
+
+    Returns:
+        The outputs.
+    """
+    n, m = model.n, model.dof
+    lengths = np.empty(n)
+    units = np.empty((n, 3))
+    anchors = np.empty((n, 3))
+    tau = np.empty(n)
+    _cables(y, n, m, model.exit_points, model.anchor_points, model.es, model.chi, model.law, lengths, units, anchors, tau)
+    unstrained = model.chi * y[:n]
+    return PlantOutputs(
+        q=y[:n].copy(), qd=y[n:2 * n].copy(), pose=y[2 * n:2 * n + m].copy(), twist=y[2 * n + m:].copy(),
+        tensions=tau, elongations=lengths - unstrained, unstrained=unstrained, slack=tau <= 0.0,
+    )
+
+
+def plant_derivative_numpy(robot: Robot, model: PlantModel, y: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """Plain numpy right-hand side of the plant, built from the library's Eq. (1)-(13) functions.
+
+    Slow; the reference the compiled kernel is tested against.
+
+    Args:
+        robot: the robot.
+        model: plant parameters (friction, law).
+        y: state.
+        zeta: motor torques, N m.
+
+    Returns:
+        dy/dt.
+    """
+    n, m = model.n, model.dof
+    q, qd, x, t = y[:n], y[n:2 * n], y[2 * n:2 * n + m], y[2 * n + m:]
+    g = cable_geometry(robot, x)
+    tau = cable_tensions(g.lengths, model.chi * q, model.es, CABLE_LAWS[model.law])
+    qdd = (zeta + model.chi * tau - model.dry * np.tanh(qd / model.eps) - model.viscous * qd) / model.inertia_act
+    mm = mass_matrix(robot, x)
+    rhs = g.wrench_matrix @ tau + gravity_wrench(robot)
+    if m == 6:
+        ib = mm[3:, 3:]
+        rhs[3:] -= np.cross(t[3:], ib @ t[3:])
+        xd = np.concatenate([t[:3], np.linalg.solve(angular_velocity_map(x[3:]), t[3:])])
+    else:
+        xd = t
+    return np.concatenate([qd, qdd, xd, np.linalg.solve(mm, rhs)])
+
+
+def rest_state(robot: Robot, model: PlantModel, q: np.ndarray, guess: np.ndarray) -> np.ndarray:
+    """Plant state at rest in static elastic equilibrium for winch angles q.
+
+    Args:
+        robot: the robot.
+        model: plant parameters.
+        q: winch angles, rad (unstrained lengths chi q).
+        guess: pose guess (the rigid pose).
+
+    Returns:
+        The state [q, 0, pose_eq, 0].
+    """
+    eq = static_equilibrium(robot, model.chi * np.asarray(q, dtype=float), guess, CABLE_LAWS[model.law])
+    return np.concatenate([q, np.zeros(model.n), eq.pose, np.zeros(model.dof)])

@@ -1,0 +1,139 @@
+"""Everything one closed-loop run needs: robot, desired motion, rigid feed-forward, gains, plant
+model and the initial rest state. Shared by the reference models, the offline experiment and the
+ROS nodes so that they all start from the same numbers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cdpr_model.closed_loop import LoopInputs
+from cdpr_model.controller import PidGains
+from cdpr_model.elastic import CABLE_LAWS, cable_tensions
+from cdpr_model.feedforward import RigidFeedforward, rigid_feedforward
+from cdpr_model.kinematics import cable_geometry
+from cdpr_model.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, rest_state
+from cdpr_model.robot import Robot
+from cdpr_model.trajectory import SampledTrajectory, point_to_point
+
+__all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory']
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Simulation choices the paper leaves open (see docs/experiment.md)."""
+
+    friction: str = 'literal'   # plant friction: 'literal' Eq. (9) as printed, or 'near_dry'
+    model_friction: str = 'literal'   # friction the controller's model assumes (zeta_f, reference models)
+    law: str = 'eq13'           # cable law: 'eq13' or 'linear'
+    substeps: int = 10          # RK4 sub-steps per Delta t_a (0.1 ms at 1 kHz)
+    tension_method: str = 'auto'
+    near_dry_velocity: float = NEAR_DRY_VELOCITY   # rad/s
+
+    @property
+    def model_friction_scale(self) -> float:
+        """eps of tanh(q'/eps) in the controller's friction compensation zeta_f."""
+        return 1.0 if self.model_friction == 'literal' else self.near_dry_velocity
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A prepared run."""
+
+    robot: Robot
+    settings: SimSettings
+    rigid: RigidFeedforward
+    gains: PidGains
+    plant: PlantModel           # the controller's nominal model of the plant (model_friction)
+    y0: np.ndarray              # rest state at the first tick (l0 = l_rg(start), sagged)
+    zeta0: np.ndarray           # torque holding y0 at rest, N m
+    ratio: int                  # Delta t_a / Delta t_b
+
+    def true_plant(self) -> PlantModel:
+        """The simulated robot: the nominal robot with the plant friction of the settings."""
+        s = self.settings
+        if s.friction == s.model_friction:
+            return self.plant
+        return make_plant_model(self.robot, s.friction, s.law, s.substeps, s.near_dry_velocity)
+
+    @property
+    def trajectory(self) -> SampledTrajectory:
+        """The desired motion."""
+        return self.rigid.trajectory
+
+    @property
+    def tick_time(self) -> np.ndarray:
+        """Times of the feedback ticks, s."""
+        return self.trajectory.time[:: self.ratio]
+
+    def loop_inputs(self, q_ref: np.ndarray) -> LoopInputs:
+        """Per-tick loop inputs for a reference q_ref sampled at Delta t_b.
+
+        Args:
+            q_ref: (N, n) reference, rad.
+
+        Returns:
+            The inputs, held per feedback tick (Sec. 3.1.3).
+        """
+        dt_b = self.trajectory.dt
+        qd_ref = np.gradient(q_ref, dt_b, axis=0, edge_order=2)
+        s = slice(None, None, self.ratio)
+        r = self.rigid
+        return LoopInputs(
+            self.tick_time.copy(),
+            np.ascontiguousarray(q_ref[s]),
+            np.ascontiguousarray(qd_ref[s]),
+            np.ascontiguousarray(r.qdd_rg[s]),
+            np.ascontiguousarray(r.zeta_rg[s]),
+            np.ascontiguousarray(r.zeta_f[s]),
+        )
+
+    def rest_of(self, plant: PlantModel) -> tuple[np.ndarray, np.ndarray]:
+        """Rest state and holding torque of a (possibly perturbed) plant at the start pose.
+
+        Args:
+            plant: the plant model.
+
+        Returns:
+            (y0, zeta0).
+        """
+        x0 = self.trajectory.pose[0]
+        y0 = rest_state(self.robot, plant, self.rigid.q_rg[0], x0)
+        geom = cable_geometry(self.robot, y0[2 * plant.n:2 * plant.n + plant.dof])
+        tau = cable_tensions(geom.lengths, plant.chi * y0[:plant.n], plant.es, CABLE_LAWS[plant.law])
+        return y0, -plant.chi * tau
+
+
+def default_trajectory(robot: Robot) -> SampledTrajectory:
+    """The robot file's experiment motion, sampled at Delta t_b with the settle time before t = 0."""
+    spec = robot.trajectory
+    return point_to_point(spec.start, spec.goal, spec.duration, spec.pause, robot.control.dt_feedforward, spec.settle)
+
+
+def build_scenario(robot: Robot, settings: SimSettings | None = None, trajectory: SampledTrajectory | None = None) -> Scenario:
+    """Prepare a run of ``robot`` along ``trajectory`` (default: the robot file's motion).
+
+    Args:
+        robot: the robot (the controller's nominal model).
+        settings: simulation settings.
+        trajectory: desired motion sampled at Delta t_b, starting at rest.
+
+    Returns:
+        The scenario.
+
+    Raises:
+        InfeasibleTrajectoryError: tensions out of bounds somewhere along the motion.
+    """
+    settings = settings or SimSettings()
+    traj = trajectory if trajectory is not None else default_trajectory(robot)
+    ctl = robot.control
+    if abs(traj.dt - ctl.dt_feedforward) > 1e-12:
+        raise ValueError(f'trajectory sampled at {traj.dt} s, robot dt_feedforward is {ctl.dt_feedforward} s')
+    rigid = rigid_feedforward(robot, traj, settings.tension_method, friction_velocity_scale=settings.model_friction_scale)
+    gains = PidGains(ctl.kp, ctl.kd, ctl.ki, robot.actuator.inertia, robot.actuator.torque_max, ctl.dt_feedback)
+    plant = make_plant_model(robot, settings.model_friction, settings.law, settings.substeps, settings.near_dry_velocity)
+    ratio = int(round(ctl.dt_feedback / ctl.dt_feedforward))
+    scenario = Scenario(robot, settings, rigid, gains, plant, np.zeros(0), np.zeros(0), ratio)
+    y0, zeta0 = scenario.rest_of(plant)
+    return Scenario(robot, settings, rigid, gains, plant, y0, zeta0, ratio)
