@@ -18,5 +18,11 @@ case ":$AMENT_PREFIX_PATH:" in
   *":$_cdpr_venv:"*) ;;
   *) export AMENT_PREFIX_PATH="$AMENT_PREFIX_PATH:$_cdpr_venv" ;;
 esac
+# Console scripts live in install/<pkg>/lib/<pkg> (where `ros2 run` looks): put them on PATH too.
+for _cdpr_bin in "$_cdpr_root"/install/*/lib/*/; do
+  case ":$PATH:" in *":${_cdpr_bin%/}:"*) ;; *) PATH="${_cdpr_bin%/}:$PATH" ;; esac
+done
+export PATH
 export CDPR_WS="$_cdpr_root"
+unset _cdpr_bin
 unset _cdpr_root _cdpr_venv

@@ -22,7 +22,7 @@ setup(
     entry_points={
         'console_scripts': [
             'cdpr-experiment = cdpr_bringup_scripts.experiment_cli:main',
-            'cdpr-demo = cdpr_bringup_scripts.demo:main',
+            'cdpr-demo = cdpr_bringup_scripts.experiment_cli:demo',
         ],
     },
 )

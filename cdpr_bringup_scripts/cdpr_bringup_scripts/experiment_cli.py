@@ -1,0 +1,129 @@
+"""``cdpr-experiment``: the paper's numerical study on any robot, and ``cdpr-demo`` (CREATOR)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from cdpr_model.experiment import first_natural_frequency, monte_carlo, run_model
+from cdpr_model.feedforward import InfeasibleTrajectoryError
+from cdpr_model.plant import FRICTION_MODELS
+from cdpr_model.reference_models import REFERENCE_MODELS
+from cdpr_model.robot import RobotFileError, load_robot
+from cdpr_model.scenario import SimSettings, build_scenario
+
+from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
+from cdpr_bringup_scripts.trajectory_file import load_trajectory_file
+
+EXIT_USAGE = 2
+
+
+class _Progress:
+    """A one-line progress bar on stderr, shown only once the run has lasted a second."""
+
+    def __init__(self, total: int, label: str) -> None:
+        self.total, self.label, self.start, self.done = total, label, time.perf_counter(), 0
+
+    def step(self, what: str) -> None:
+        elapsed = time.perf_counter() - self.start
+        if elapsed > 1.0:
+            bar = '#' * int(20 * self.done / max(self.total, 1))
+            print(f'\r{self.label} [{bar:<20}] {self.done}/{self.total} {what:<26} {elapsed:6.1f} s',
+                  end='', file=sys.stderr, flush=True)
+        self.done += 1
+
+    def close(self) -> None:
+        if time.perf_counter() - self.start > 1.0:
+            print(file=sys.stderr)
+
+
+def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
+    """The command-line interface."""
+    p = argparse.ArgumentParser(prog=prog, description=__doc__)
+    p.add_argument('--robot', default='creator', help='shipped robot name or robot file path (default creator)')
+    p.add_argument('--models', default='rigid,elasto_static,elasto_dynamic,elasto_dynamic_ee,elasto_dynamic_iterated',
+                   help=f'comma-separated reference models, from: {", ".join(REFERENCE_MODELS)}')
+    p.add_argument('--out', type=Path, default=Path('out/experiment'), help='output folder for results.json and PNGs')
+    p.add_argument('--json', action='store_true', help='print results.json to stdout instead of the table')
+    p.add_argument('--backend', choices=('offline', 'ros'), default='offline')
+    p.add_argument('--friction', choices=FRICTION_MODELS, default='literal',
+                   help="plant friction: Eq. (9) as printed ('literal') or near-dry tanh(q'/0.01)")
+    p.add_argument('--law', choices=('eq13', 'linear'), default='eq13', help='cable law of plant and model')
+    p.add_argument('--substeps', type=int, default=10, help='RK4 sub-steps per control tick (default 10)')
+    p.add_argument('--trajectory', type=Path, help='motion YAML file (default: the robot file\'s motion)')
+    p.add_argument('--uncertainty', type=float, default=0.0, help='Monte Carlo half-width on plant ES, mass, friction, %%')
+    p.add_argument('--samples', type=int, default=20, help='Monte Carlo samples (with --uncertainty)')
+    p.add_argument('--seed', type=int, default=0, help='Monte Carlo seed')
+    p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
+    return p
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the experiment described by parsed arguments; returns the exit code."""
+    models = [m.strip() for m in args.models.split(',') if m.strip()]
+    unknown = [m for m in models if m not in REFERENCE_MODELS]
+    if unknown or not models:
+        print(f'error: unknown reference model(s) {unknown}; known: {", ".join(REFERENCE_MODELS)}', file=sys.stderr)
+        return EXIT_USAGE
+    if args.backend == 'ros':
+        print('error: --backend ros needs the node set, which is not built yet; use --backend offline', file=sys.stderr)
+        return EXIT_USAGE
+    if args.substeps < 1 or args.samples < 1 or args.uncertainty < 0:
+        print('error: --substeps and --samples must be >= 1, --uncertainty >= 0', file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        robot = load_robot(args.robot)
+        settings = SimSettings(friction=args.friction, law=args.law, substeps=args.substeps)
+        traj = load_trajectory_file(args.trajectory, robot.control.dt_feedforward) if args.trajectory else None
+        sc = build_scenario(robot, settings, traj)
+    except (RobotFileError, InfeasibleTrajectoryError, ValueError) as exc:
+        print(f'error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    steps = len(models) + (args.samples if args.uncertainty > 0 else 0)
+    bar = _Progress(steps, f'{robot.name}')
+    runs = []
+    for m in models:
+        bar.step(m)
+        runs.append(run_model(sc, m))
+    mc = None
+    if args.uncertainty > 0:
+        mc = {'percent': args.uncertainty, 'samples': args.samples, 'seed': args.seed,
+              'models': monte_carlo(sc, models, args.uncertainty, args.samples, args.seed,
+                                    progress=lambda k: bar.step(f'monte carlo {k + 1}'))}
+    bar.close()
+    results = results_dict(robot.name, first_natural_frequency(sc), runs,
+                           {**dataclasses.asdict(settings), 'backend': args.backend, 'robot_source': robot.source}, mc)
+    write_results(args.out, results)
+    if not args.no_plots:
+        write_figures(args.out, runs, sc.trajectory.motion_end)
+    if args.json:
+        json.dump(results, sys.stdout, indent=2)
+        print()
+    else:
+        print(format_table(results))
+        print(f'wrote {args.out / "results.json"}' + ('' if args.no_plots else ' and figures'))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``cdpr-experiment``."""
+    return run(build_parser().parse_args(argv))
+
+
+def demo(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``cdpr-demo`` (``make demo``): CREATOR with both plant friction variants."""
+    args = list(argv if argv is not None else sys.argv[1:])
+    code = 0
+    for friction in FRICTION_MODELS:
+        print(f'=== CREATOR, plant friction {friction} ===')
+        code |= main(['--robot', 'creator', '--friction', friction, '--out', f'out/demo/{friction}', *args])
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
