@@ -252,6 +252,10 @@ def static_equilibrium(
     sol = optimize.root(residual, np.asarray(guess, dtype=float), method='hybr', tol=tol)
     res = float(np.linalg.norm(residual(sol.x)))
     if not sol.success and res > 1e-8:
+        # Slack cables make the residual kinked; Levenberg-Marquardt copes better there.
+        sol = optimize.root(residual, sol.x, method='lm', tol=tol)
+        res = float(np.linalg.norm(residual(sol.x)))
+    if not sol.success and res > 1e-8:
         raise ValueError(f'no elastic equilibrium found: {sol.message} (residual {res:.3g} N)')
     g = cable_geometry(robot, sol.x)
     tau = cable_tensions(g.lengths, unstrained, robot.axial_rigidity, law)

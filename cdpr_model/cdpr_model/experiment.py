@@ -58,7 +58,8 @@ def evaluate_run(sc: Scenario, plant: PlantModel, log: ClosedLoopLog) -> tuple[d
         log: its log.
 
     Returns:
-        (metrics, time series): metrics in mm, N and N m as their names say.
+        (metrics, time series): metrics in mm, N and N m as their names say; tensions and slack are
+        counted along the motion (t >= 0), not during the settle time before it.
     """
     t = log.time
     poses = log.poses(plant)
@@ -80,11 +81,11 @@ def evaluate_run(sc: Scenario, plant: PlantModel, log: ClosedLoopLog) -> tuple[d
         'p2p_dz_first_mm': 1e3 * vib_z.first,
         'p2p_dz_fifth_mm': 1e3 * vib_z.fifth,
         'decrement': vib.decrement,
-        'min_tension_n': float(np.min(tensions)),
+        'min_tension_n': float(np.min(tensions[after])),
         'min_tension_rg_n': sc.rigid.min_tension,
         'max_torque_nm': float(np.max(np.abs(log.torques))),
         'saturations': float(log.saturations),
-        'slack_ticks': float(np.sum(tensions <= 0.0)),
+        'slack_ticks': float(np.sum(tensions[after] <= 0.0)),
     }
     series = {'time': t, 'dp': dp, 'dp_norm': norm, 'torque': log.torques, 'tensions': tensions}
     return metrics, series

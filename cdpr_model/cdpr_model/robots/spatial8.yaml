@@ -1,5 +1,8 @@
 # A redundant fully-constrained spatial CDPR: 8 cables, rigid-body EE (6 DOF), exit points at the
-# corners of a 2 m cube, anchors at the corners of a 0.2 x 0.2 x 0.1 m platform. Not in the paper. Units SI, base frame z up.
+# corners of a 2 m cube, anchors at the corners of a 0.2 x 0.2 x 0.1 m platform.
+# Starting from unstrained lengths equal to the rigid lengths (the paper's procedure for a suspended
+# robot) leaves this fully-constrained robot without pretension: under the rigid model its cables go
+# slack; the elastic models build the pretension up during the settle time. Not in the paper. Units SI, base frame z up.
 name: spatial8
 dof: 6                       # pose = [x, y, z, phi, theta, psi]: m and rad, R = Rx Ry Rz
 gravity: [0.0, 0.0, -9.81]   # m/s^2
@@ -34,7 +37,9 @@ control:
   dt_feedback: 0.001         # s
   dt_feedforward: 0.001      # s
   delay_ticks: 1             # ticks
-  gains: {kp: 1125.8, kd: 58.12, ki: 7269.6}   # 1/s^2, 1/s, 1/s^3
+  # Eq. (17) with Upsilon_n = 60 rad/s: CREATOR's 19.4 rad/s leaves the winches far softer than the
+  # 13 kN/m cables of this antagonistic robot, and its pretension is then lost in oscillation.
+  gains: {kp: 10800.0, kd: 180.0, ki: 216000.0}   # 1/s^2, 1/s, 1/s^3
 trajectory:
   start: [0.0, 0.0, 0.9, 0.0, 0.0, 0.0]     # m, rad
   goal: [0.2, 0.1, 1.1, 0.0, 0.0, 0.1]      # m, rad

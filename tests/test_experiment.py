@@ -1,0 +1,83 @@
+"""The paper's numerical study: orderings the paper claims, redundant robots, JSON, CLI."""
+
+import json
+import math
+import subprocess
+
+import numpy as np
+import pytest
+
+from cdpr_model.experiment import first_natural_frequency, run_experiment
+from cdpr_model.robot import load_robot
+from cdpr_model.scenario import SimSettings
+
+MODELS = ['rigid', 'elasto_static', 'elasto_dynamic', 'elasto_dynamic_iterated']
+
+
+@pytest.fixture(scope='module', params=['literal', 'near_dry'])
+def creator_runs(request):
+    sc, runs = run_experiment(load_robot('creator'), MODELS, SimSettings(friction=request.param))
+    return request.param, sc, {r.model: r.metrics for r in runs}
+
+
+def test_creator_reproduces_the_papers_ordering(creator_runs):
+    friction, sc, m = creator_runs
+    assert first_natural_frequency(sc) == pytest.approx(3.67, rel=0.02)
+    assert 10.0 < m['rigid']['error_at_tf_mm'] < 16.0             # paper: 13.14 mm
+    assert m['rigid']['error_at_tf_mm'] > m['elasto_static']['error_at_tf_mm']
+    assert m['elasto_dynamic']['error_at_tf_mm'] < m['elasto_static']['error_at_tf_mm']
+    if friction == 'literal':
+        assert m['elasto_dynamic_iterated']['max_error_mm'] <= 0.01 * m['rigid']['max_error_mm']
+
+
+@pytest.mark.parametrize('name, models', [('suspended4', ['rigid', 'elasto_static']),
+                                          ('spatial8', ['elasto_static', 'elasto_dynamic'])])
+def test_redundant_robots_keep_tensions_above_the_minimum(name, models):
+    robot = load_robot(name)
+    sc, runs = run_experiment(robot, models)
+    for r in runs:
+        assert r.metrics['min_tension_rg_n'] >= np.min(robot.tension_min) - 1e-9
+        assert r.metrics['min_tension_n'] >= np.min(robot.tension_min) * 0.9   # plant tensions stay near the plan
+        assert r.metrics['slack_ticks'] == 0
+        assert r.metrics['error_at_tf_mm'] < 20.0
+    if name == 'suspended4':
+        assert runs[1].metrics['error_at_tf_mm'] < runs[0].metrics['error_at_tf_mm']
+
+
+def test_experiment_cli_writes_finite_json(tmp_path):
+    out = tmp_path / 'exp'
+    proc = subprocess.run(['cdpr-experiment', '--robot', 'creator', '--models', 'rigid,elasto_static',
+                           '--out', str(out), '--json', '--no-plots'], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    printed = json.loads(proc.stdout)
+    saved = json.loads((out / 'results.json').read_text())
+    assert printed == saved
+    assert saved['robot'] == 'creator' and math.isfinite(saved['f1_hz'])
+    for name in ('rigid', 'elasto_static'):
+        for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'p2p_fifth_mm', 'p2p_dz_first_mm',
+                    'decrement', 'min_tension_n', 'max_torque_nm'):
+            assert isinstance(saved['models'][name][key], float) and math.isfinite(saved['models'][name][key]), key
+    assert 'paper' in saved
+
+
+def test_experiment_cli_rejects_unknown_model_and_robot():
+    proc = subprocess.run(['cdpr-experiment', '--models', 'rigid,magic', '--no-plots'], capture_output=True, text=True)
+    assert proc.returncode == 2 and 'magic' in proc.stderr and 'elasto_static' in proc.stderr
+    proc = subprocess.run(['cdpr-experiment', '--robot', 'nope', '--no-plots'], capture_output=True, text=True)
+    assert proc.returncode == 2 and 'unknown robot' in proc.stderr
+
+
+def test_robot_info_cli_json_and_bad_pose():
+    proc = subprocess.run(['cdpr-robot-info', 'spatial8', '--pose', '0.1', '0', '1', '0', '0', '0', '--json'],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads(proc.stdout)
+    assert set(report) >= {'lengths', 'wrench_matrix', 'tensions', 'feasible', 'natural_frequencies_hz', 'static_deflection_m'}
+    assert set(report['tensions']) == {'closed_form', 'qp'} and all(report['feasible'].values())
+    assert report['natural_frequencies_hz'] == sorted(report['natural_frequencies_hz'])
+    assert set(report['static_deflection_m']) == {'rigid', 'elasto_static'}
+    assert np.allclose(report['static_deflection_m']['elasto_static'], 0.0, atol=1e-9)
+    proc = subprocess.run(['cdpr-robot-info', 'creator', '--pose', '3', '0', '1'], capture_output=True, text=True)
+    assert proc.returncode == 2 and 'outside the static workspace' in proc.stderr and 'Traceback' not in proc.stderr
+    proc = subprocess.run(['cdpr-robot-info', 'creator', '--pose', '0', '0'], capture_output=True, text=True)
+    assert proc.returncode == 2 and 'needs 3 numbers' in proc.stderr
