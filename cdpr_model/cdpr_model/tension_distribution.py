@@ -84,16 +84,20 @@ def _check_inputs(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.nd
         raise ValueError(
             f'inconsistent sizes: W {w.shape}, w_ex {w_ex.shape}, tau_min {tmin.shape}, tau_max {tmax.shape}'
         )
-    for name, arr in (('W', w), ('w_ex', w_ex), ('tau_min', tmin), ('tau_max', tmax)):
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f'{name} must be finite')
+    # One finiteness test on a sum keeps the per-solve overhead low; name the culprit only on failure.
+    if not np.isfinite(w.sum() + w_ex.sum() + tmin.sum() + tmax.sum()):
+        for name, arr in (('W', w), ('w_ex', w_ex), ('tau_min', tmin), ('tau_max', tmax)):
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f'{name} must be finite')
 
 
 def _direct(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray) -> TensionResult:
-    cond = np.linalg.cond(w)
-    if not np.isfinite(cond) or cond > _SINGULAR_COND:
+    # |det W| over the product of its column norms is the volume spanned by the unit columns: a cheap
+    # singularity measure (cond() costs an SVD per solve).
+    volume = abs(np.linalg.det(w)) / np.prod(np.linalg.norm(w, axis=0))
+    if not volume > 1.0 / _SINGULAR_COND:
         nan = np.full(w.shape[1], np.nan)
-        return TensionResult(nan, False, float('inf'), 'direct', f'singular wrench matrix (cond {cond:.3g})')
+        return TensionResult(nan, False, float('inf'), 'direct', f'singular wrench matrix (normalised det {volume:.3g})')
     tau = np.linalg.solve(w, -w_ex)
     res = float(np.linalg.norm(w @ tau + w_ex))
     msg = _bound_message(tau, tmin, tmax)
@@ -105,7 +109,7 @@ def _closed_form(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.nda
     tau = 0.5 * (tmin + tmax)
     free = np.ones(n, dtype=bool)
     while True:
-        wf = w[:, free]
+        wf = w if free.all() else w[:, free]
         rhs = w_ex + w @ tau                       # remaining wrench with free cables at tau_m
         gram = wf @ wf.T
         try:
@@ -151,7 +155,7 @@ def _qp(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray, sol
 
 
 def _default_qp_solver() -> str:
-    for name in ('quadprog', 'daqp', 'proxqp', 'clarabel', 'osqp'):
+    for name in ('daqp', 'quadprog', 'proxqp', 'clarabel', 'osqp'):
         if name in qpsolvers.available_solvers:
             return name
     raise RuntimeError('no QP backend installed for qpsolvers (install quadprog)')
@@ -173,7 +177,7 @@ def distribute_tensions(
         tension_min: lower bounds, (n,), N.
         tension_max: upper bounds, (n,), N.
         method: 'auto' (direct if n = m, else closed form), 'direct', 'closed_form' or 'qp'.
-        solver: qpsolvers backend for 'qp' (default: quadprog, measured fastest here).
+        solver: qpsolvers backend for 'qp' (default: daqp, measured fastest here, see benchmarks/).
 
     Returns:
         The tensions with their feasibility, residual and method.

@@ -1,0 +1,73 @@
+"""Closed-loop speed: one 6 s CREATOR run at 1 kHz (6,000 ticks, 10 RK4 sub-steps each), the plant
+step per tick, and a step-by-step numpy baseline measured in the same run."""
+
+from __future__ import annotations
+
+import dataclasses
+import statistics
+import time
+
+import numpy as np
+
+from cdpr_model.closed_loop import simulate_closed_loop
+from cdpr_model.plant import plant_advance, plant_derivative_numpy
+from cdpr_model.robot import load_robot
+from cdpr_model.scenario import build_scenario, default_trajectory
+
+
+def _numpy_tick(robot, model, y, zeta, dt):
+    h = dt / model.substeps
+    for _ in range(model.substeps):
+        k1 = plant_derivative_numpy(robot, model, y, zeta)
+        k2 = plant_derivative_numpy(robot, model, y + 0.5 * h * k1, zeta)
+        k3 = plant_derivative_numpy(robot, model, y + 0.5 * h * k2, zeta)
+        k4 = plant_derivative_numpy(robot, model, y + h * k3, zeta)
+        y = y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
+
+
+def main() -> None:
+    robot = load_robot('creator')
+    robot = dataclasses.replace(robot, trajectory=dataclasses.replace(robot.trajectory, settle=0.0))
+    sc = build_scenario(robot, trajectory=default_trajectory(robot))
+    inputs = sc.loop_inputs(sc.rigid.q_rg)
+    ticks = inputs.time.size
+    simulate_closed_loop(sc.plant, sc.gains, inputs, sc.y0, sc.zeta0, 1)        # compile / load cache
+    runs = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        simulate_closed_loop(sc.plant, sc.gains, inputs, sc.y0, sc.zeta0, 1)
+        runs.append(time.perf_counter() - t0)
+    run_s = statistics.median(runs)
+    sim_s = inputs.time[-1] - inputs.time[0]
+
+    zeta = sc.zeta0
+    y = sc.y0
+    plant_advance(sc.plant, y, zeta, 1e-3)
+    step_runs = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        for _ in range(1000):
+            y = plant_advance(sc.plant, y, zeta, 1e-3)
+        step_runs.append((time.perf_counter() - t0) / 1000 * 1e6)
+    step_us = statistics.median(step_runs)
+
+    base_runs = []
+    y = sc.y0
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(50):
+            y = _numpy_tick(sc.robot, sc.plant, y, zeta, 1e-3)
+        base_runs.append((time.perf_counter() - t0) / 50 * 1e6)
+    base_us = statistics.median(base_runs)
+
+    print('closed loop, CREATOR, 1 kHz control, 10 RK4 sub-steps per tick (medians)')
+    print(f'  one {sim_s:.1f} s run ({ticks} ticks): {run_s * 1e3:.1f} ms  -> {sim_s / run_s:.0f}x real time')
+    print(f'  plant step per 1 ms tick (compiled, called from Python): {step_us:.1f} us')
+    print(f'  plant step per 1 ms tick (numpy step-by-step baseline):  {base_us:.0f} us')
+    print(f'  ratio baseline / compiled step: {base_us / step_us:.0f}x; baseline run would take '
+          f'{base_us * ticks / 1e6:.1f} s ({base_us * ticks / 1e6 / run_s:.0f}x the compiled loop)')
+
+
+if __name__ == '__main__':
+    main()

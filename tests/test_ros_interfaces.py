@@ -1,0 +1,81 @@
+"""Every cdpr_msgs message and service crosses a real process boundary over real topics."""
+
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
+
+from cdpr_msgs import msg, srv  # noqa: E402
+
+from conftest import HELPERS  # noqa: E402
+
+
+def _samples():
+    stamp = {'sec': 12, 'nanosec': 345}
+    out = {
+        'EndEffectorSample': msg.EndEffectorSample(tick=7, pose=[0.1, 0.2, 0.3], twist=[0.0, 0.0, 0.5], acceleration=[0.0, 0.0, 1.0]),
+        'Trajectory': msg.Trajectory(name='line', dof=3, sample_period=0.001, poses=[0.0] * 3 + [0.1] * 3,
+                                     twists=[0.0] * 6, accelerations=[0.0] * 6),
+        'FeedforwardReference': msg.FeedforwardReference(tick=3, reference_model='elasto_static', q_ref=[1.0, 2.0, 3.0],
+                                                         q_rg=[1.1, 2.1, 3.1], qd_rg=[0.0] * 3, qdd_rg=[0.5] * 3,
+                                                         zeta_rg=[-0.1] * 3, zeta_f=[0.01] * 3, tensions=[2.0, 3.0, 4.0], feasible=True),
+        'TorqueCommand': msg.TorqueCommand(tick=9, torque=[-0.2, -0.3, -0.1], saturated=[False, True, False], saturation_count=4),
+        'ActuatorState': msg.ActuatorState(tick=9, position=[40.0, 41.0, 42.0], velocity=[0.1, 0.2, 0.3], applied_torque=[-0.2] * 3),
+        'PlantState': msg.PlantState(tick=9, pose=[0.3, 0.0, 0.6], twist=[0.0] * 3, tensions=[3.0, 2.5, 4.3],
+                                     elongations=[0.004, 0.003, 0.005], unstrained_lengths=[2.3, 2.4, 2.1], slack=[False] * 3),
+        'Status': msg.Status(node='/cdpr/feedforward', level=msg.Status.ERROR, code='trajectory_rejected',
+                             message='sample 12: cable 1 below tension_min', tick=12),
+    }
+    for m in out.values():
+        if hasattr(m, 'header'):
+            m.header.stamp.sec, m.header.stamp.nanosec = stamp['sec'], stamp['nanosec']
+            m.header.frame_id = 'cdpr_base'
+    return out
+
+
+def _fields(m):
+    return {name: (list(v) if hasattr(v, '__len__') and not isinstance(v, str) else v)
+            for name, v in ((n, getattr(m, n)) for n in m.get_fields_and_field_types() if n != 'header')}
+
+
+def test_every_message_and_service_round_trips_through_another_process(processes, python):
+    echo = processes.start(python, str(HELPERS / 'echo_node.py'))
+    rclpy.init()
+    node = rclpy.create_node('cdpr_test_client')
+    try:
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        samples = _samples()
+        received = {}
+        pubs = {}
+        for name, m in samples.items():
+            cls = type(m)
+            pubs[name] = node.create_publisher(cls, f'in/{name}', qos)
+            node.create_subscription(cls, f'out/{name}', lambda x, name=name: received.setdefault(name, x), qos)
+        deadline = time.monotonic() + 30.0
+        while len(received) < len(samples) and time.monotonic() < deadline:
+            assert echo.poll() is None, echo.stdout.read()
+            for name, m in samples.items():
+                if name not in received:
+                    pubs[name].publish(m)
+            rclpy.spin_once(node, timeout_sec=0.1)
+        assert set(received) == set(samples)
+        for name, m in samples.items():
+            assert _fields(received[name]) == _fields(m), name
+            if hasattr(m, 'header'):
+                assert received[name].header.frame_id == 'cdpr_base' and received[name].header.stamp.nanosec == 345
+
+        load = node.create_client(srv.LoadTrajectory, 'load_trajectory')
+        setm = node.create_client(srv.SetReferenceModel, 'set_reference_model')
+        assert load.wait_for_service(timeout_sec=20.0) and setm.wait_for_service(timeout_sec=20.0)
+        fut = load.call_async(srv.LoadTrajectory.Request(trajectory=samples['Trajectory']))
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
+        assert fut.result().accepted and fut.result().message == 'line:6'
+        assert fut.result().min_tension == pytest.approx(0.3)
+        fut = setm.call_async(srv.SetReferenceModel.Request(model='elasto_dynamic'))
+        rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
+        assert fut.result().success and fut.result().message == 'elasto_dynamic'
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
