@@ -20,8 +20,8 @@ setup(
     description='CDPR PID torque loop (Eq. 6-8 of the paper) at the feedback rate with delay.',
     license='Apache-2.0',
     entry_points={
-        # Node executables arrive with the node-set issue.
         'console_scripts': [
+            'pid_controller = cdpr_controller.pid_controller_node:main',
         ],
     },
 )

@@ -20,8 +20,9 @@ setup(
     description='CDPR feed-forward nodes: desired trajectory publisher and the model-based feed-forward (tension distribution, elastic pre-compensation).',
     license='Apache-2.0',
     entry_points={
-        # Node executables arrive with the node-set issue.
         'console_scripts': [
+            'trajectory_publisher = cdpr_feedforward.trajectory_publisher:main',
+            'feedforward = cdpr_feedforward.feedforward_node:main',
         ],
     },
 )

@@ -20,8 +20,8 @@ setup(
     description='Elastic CDPR plant simulator: actuators, elastic cables and end-effector; owns /clock.',
     license='Apache-2.0',
     entry_points={
-        # Node executables arrive with the node-set issue.
         'console_scripts': [
+            'elastic_plant = cdpr_sim.elastic_plant_node:main',
         ],
     },
 )

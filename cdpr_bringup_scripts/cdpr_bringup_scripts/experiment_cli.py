@@ -16,9 +16,9 @@ from cdpr_model.plant import FRICTION_MODELS
 from cdpr_model.reference_models import REFERENCE_MODELS
 from cdpr_model.robot import RobotFileError, load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
+from cdpr_model.trajectory_file import load_trajectory_file
 
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
-from cdpr_bringup_scripts.trajectory_file import load_trajectory_file
 
 EXIT_USAGE = 2
 

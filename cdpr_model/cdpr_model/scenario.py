@@ -17,7 +17,7 @@ from cdpr_model.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, re
 from cdpr_model.robot import Robot
 from cdpr_model.trajectory import SampledTrajectory, point_to_point
 
-__all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory']
+__all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory', 'rest_at']
 
 
 @dataclass(frozen=True)
@@ -67,27 +67,32 @@ class Scenario:
         """Times of the feedback ticks, s."""
         return self.trajectory.time[:: self.ratio]
 
-    def loop_inputs(self, q_ref: np.ndarray) -> LoopInputs:
-        """Per-tick loop inputs for a reference q_ref sampled at Delta t_b.
+    def reference_samples(self, q_ref: np.ndarray) -> LoopInputs:
+        """Everything the feedback loop reads, at every Delta t_b sample (what the feed-forward node publishes).
 
         Args:
             q_ref: (N, n) reference, rad.
 
         Returns:
-            The inputs, held per feedback tick (Sec. 3.1.3).
+            Per-sample inputs; q'_ref is the second-order finite difference of q_ref.
         """
-        dt_b = self.trajectory.dt
-        qd_ref = np.gradient(q_ref, dt_b, axis=0, edge_order=2)
-        s = slice(None, None, self.ratio)
         r = self.rigid
-        return LoopInputs(
-            self.tick_time.copy(),
-            np.ascontiguousarray(q_ref[s]),
-            np.ascontiguousarray(qd_ref[s]),
-            np.ascontiguousarray(r.qdd_rg[s]),
-            np.ascontiguousarray(r.zeta_rg[s]),
-            np.ascontiguousarray(r.zeta_f[s]),
-        )
+        qd_ref = np.gradient(q_ref, self.trajectory.dt, axis=0, edge_order=2)
+        return LoopInputs(self.trajectory.time.copy(), q_ref, qd_ref, r.qdd_rg, r.zeta_rg, r.zeta_f)
+
+    def loop_inputs(self, q_ref: np.ndarray) -> LoopInputs:
+        """Per-tick loop inputs: the samples of :meth:`reference_samples` held per feedback tick (Sec. 3.1.3).
+
+        Args:
+            q_ref: (N, n) reference, rad.
+
+        Returns:
+            The inputs at the Delta t_a ticks.
+        """
+        full = self.reference_samples(q_ref)
+        s = slice(None, None, self.ratio)
+        return LoopInputs(*(np.ascontiguousarray(getattr(full, f)[s]) for f in
+                            ('time', 'q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')))
 
     def rest_of(self, plant: PlantModel) -> tuple[np.ndarray, np.ndarray]:
         """Rest state and holding torque of a (possibly perturbed) plant at the start pose.
@@ -96,13 +101,28 @@ class Scenario:
             plant: the plant model.
 
         Returns:
-            (y0, zeta0).
+            (y0, zeta0), see :func:`rest_at`.
         """
-        x0 = self.trajectory.pose[0]
-        y0 = rest_state(self.robot, plant, self.rigid.q_rg[0], x0)
-        geom = cable_geometry(self.robot, y0[2 * plant.n:2 * plant.n + plant.dof])
-        tau = cable_tensions(geom.lengths, plant.chi * y0[:plant.n], plant.es, CABLE_LAWS[plant.law])
-        return y0, -plant.chi * tau
+        return rest_at(self.robot, plant, self.trajectory.pose[0])
+
+
+def rest_at(robot: Robot, plant: PlantModel, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's start (Sec. 6.1): winches locked at the rigid angles of ``pose``, the platform
+    hanging at its elastic equilibrium below it.
+
+    Args:
+        robot: the robot.
+        plant: the plant model.
+        pose: the desired start pose.
+
+    Returns:
+        (y0, zeta0): the rest state and the motor torque that holds it, N m.
+    """
+    q0 = cable_geometry(robot, pose).lengths / plant.chi
+    y0 = rest_state(robot, plant, q0, pose)
+    geom = cable_geometry(robot, y0[2 * plant.n:2 * plant.n + plant.dof])
+    tau = cable_tensions(geom.lengths, plant.chi * y0[:plant.n], plant.es, CABLE_LAWS[plant.law])
+    return y0, -plant.chi * tau
 
 
 def default_trajectory(robot: Robot) -> SampledTrajectory:

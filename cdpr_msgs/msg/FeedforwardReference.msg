@@ -8,6 +8,7 @@ std_msgs/Header header   # stamp: the time this reference is for
 uint64 tick              # feed-forward tick index alpha this reference is for
 string reference_model   # "rigid", "elasto_static", "elasto_dynamic", ... (Sec. 3.2)
 float64[] q_ref          # rad, pre-compensated joint reference, Eq. (10)-(14)
+float64[] qd_ref         # rad/s, time derivative of q_ref (for e' in Eq. 8)
 float64[] q_rg           # rad, rigid joint angles from the desired pose, Eq. (2)
 float64[] qd_rg          # rad/s, time derivative of q_rg
 float64[] qdd_rg         # rad/s^2, second time derivative of q_rg (used in h(t), Eq. 8)

@@ -1,0 +1,112 @@
+"""Start node executables the way ``ros2 run`` finds them, and stop them without orphans."""
+
+from __future__ import annotations
+
+import collections
+import os
+import signal
+import subprocess
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+
+def executable(package: str, name: str) -> Path:
+    """Path of a node executable: ``<prefix of package>/lib/<package>/<name>``, as ``ros2 run`` resolves it.
+
+    Raises:
+        FileNotFoundError: the package or the executable is not installed.
+    """
+    try:
+        prefix = get_package_prefix(package)
+    except PackageNotFoundError as exc:
+        raise FileNotFoundError(f'package {package!r} not found in the ament index (is env.sh sourced?)') from exc
+    path = Path(prefix) / 'lib' / package / name
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f'no executable {name!r} in {path.parent}')
+    return path
+
+
+def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: str | None = None) -> list[str]:
+    """``--ros-args`` for a namespace, a node name and parameters (lists and bools in YAML form)."""
+    args = ['--ros-args']
+    if namespace:
+        args += ['-r', f'__ns:={namespace}']
+    if name:
+        args += ['-r', f'__node:={name}']
+    for key, value in (params or {}).items():
+        if isinstance(value, bool):
+            text = 'true' if value else 'false'
+        elif isinstance(value, (list, tuple)):
+            text = '[' + ', '.join(repr(float(v)) for v in value) + ']'
+        else:
+            text = str(value)
+        args += ['-p', f'{key}:={text}']
+    return args
+
+
+@dataclass
+class NodeProcess:
+    """One running node with the tail of its output."""
+
+    label: str
+    proc: subprocess.Popen[str]
+    tail: collections.deque[str] = field(default_factory=lambda: collections.deque(maxlen=40))
+
+    def last_lines(self) -> str:
+        return ''.join(self.tail)
+
+
+class NodeGroup:
+    """Processes started together and stopped together: SIGINT, then a timeout, then SIGKILL."""
+
+    def __init__(self) -> None:
+        self.nodes: list[NodeProcess] = []
+
+    def start(self, package: str, name: str, args: Sequence[str], label: str | None = None) -> NodeProcess:
+        """Start ``package``/``name`` with ``args`` in its own process group."""
+        proc = subprocess.Popen([str(executable(package, name)), *args], stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        node = NodeProcess(label or f'{package}/{name}', proc)
+        threading.Thread(target=self._drain, args=(node,), daemon=True).start()
+        self.nodes.append(node)
+        return node
+
+    @staticmethod
+    def _drain(node: NodeProcess) -> None:
+        assert node.proc.stdout is not None
+        for line in node.proc.stdout:
+            node.tail.append(line)
+
+    def dead(self) -> NodeProcess | None:
+        """The first node that has exited, if any."""
+        return next((n for n in self.nodes if n.proc.poll() is not None), None)
+
+    def stop(self, timeout: float = 5.0) -> None:
+        """Stop every process: SIGINT, wait up to ``timeout``, then SIGKILL the group."""
+        for n in self.nodes:
+            if n.proc.poll() is None:
+                try:
+                    os.killpg(n.proc.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        deadline = time.monotonic() + timeout
+        for n in self.nodes:
+            try:
+                n.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                try:
+                    os.killpg(n.proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                n.proc.wait(timeout=5.0)
+
+    def __enter__(self) -> 'NodeGroup':
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()

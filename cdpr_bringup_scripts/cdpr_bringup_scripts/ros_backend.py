@@ -1,0 +1,136 @@
+"""``cdpr-experiment --backend ros``: each model through the four node processes, metrics from the
+messages they exchanged (the same functions as the offline backend compute them)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+
+from cdpr_model.closed_loop import ClosedLoopLog
+from cdpr_model.experiment import ModelRun, evaluate_run
+from cdpr_model.reference_models import Reference
+from cdpr_model.scenario import Scenario
+from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
+from cdpr_ros.qos import CONTROL, STATUS
+
+from cdpr_bringup_scripts.processes import NodeGroup, ros_args
+
+NODES = (('cdpr_sim', 'elastic_plant'), ('cdpr_controller', 'pid_controller'),
+         ('cdpr_feedforward', 'feedforward'), ('cdpr_feedforward', 'trajectory_publisher'))
+
+
+class RunFailed(RuntimeError):
+    """A node died or the run timed out; the message names the node and quotes its last lines."""
+
+
+@dataclass
+class Collected:
+    """What the monitor received during one run."""
+
+    states: dict[int, ActuatorState]
+    truth: dict[int, PlantState]
+    commands: dict[int, TorqueCommand]
+    status: list[Status]
+
+
+class Monitor(Node):
+    """Subscribes to a namespace's state, ground truth, commands and status."""
+
+    def __init__(self, namespace: str) -> None:
+        super().__init__('cdpr_experiment_monitor', namespace=namespace or None)
+        self.data = Collected({}, {}, {}, [])
+        self.create_subscription(ActuatorState, 'actuator_state', lambda m: self.data.states.__setitem__(m.tick, m), CONTROL)
+        self.create_subscription(PlantState, 'plant_state', lambda m: self.data.truth.__setitem__(m.tick, m), CONTROL)
+        self.create_subscription(TorqueCommand, 'torque_command', lambda m: self.data.commands.__setitem__(m.tick, m), CONTROL)
+        self.create_subscription(Status, 'status', self.data.status.append, STATUS)
+
+    def has(self, code: str) -> Status | None:
+        return next((s for s in self.data.status if s.code == code), None)
+
+
+def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) -> dict[str, object]:
+    """Parameters of one node for a scenario (the same settings the offline backend used)."""
+    s = sc.settings
+    robot = sc.robot.source or sc.robot.name
+    common = {'robot': robot, 'use_sim_time': True}
+    if name == 'elastic_plant':
+        duration = sc.trajectory.time[-1] - sc.trajectory.time[0]
+        return {**common, 'use_sim_time': False, 'mode': mode, 'friction': s.friction, 'law': s.law,
+                'substeps': s.substeps, 'initial_pose': sc.trajectory.pose[0].tolist(), 'end_time': float(duration)}
+    if name == 'feedforward':
+        return {**common, 'reference_model': model, 'law': s.law, 'substeps': s.substeps,
+                'tension_method': s.tension_method, 'model_friction': s.model_friction}
+    return common
+
+
+def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str = 'lockstep',
+                  trajectory_file: str = '', timeout: float = 300.0) -> tuple[ModelRun, Collected]:
+    """Run one reference model through the node processes and evaluate it.
+
+    Args:
+        sc: the scenario (the plant friction of its settings is the simulated one).
+        model: reference model name.
+        namespace: ROS namespace of the robot.
+        mode: plant mode, 'lockstep' or 'free_run'.
+        trajectory_file: via-point file for the trajectory publisher ('' = robot file motion).
+        timeout: wall-clock limit, s.
+
+    Returns:
+        (run, collected messages).
+
+    Raises:
+        RunFailed: a node died, a node rejected its input, or the run timed out.
+    """
+    own_context = not rclpy.ok()
+    if own_context:
+        rclpy.init()
+    monitor = Monitor(namespace)
+    try:
+        with NodeGroup() as group:
+            for package, name in NODES:
+                params = node_params(sc, model, mode, package, name)
+                if name == 'trajectory_publisher' and trajectory_file:
+                    params['trajectory_file'] = trajectory_file
+                group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
+            deadline = time.monotonic() + timeout
+            while monitor.has('run_complete') is None:
+                rclpy.spin_once(monitor, timeout_sec=0.05)
+                dead = group.dead()
+                if dead is not None:
+                    raise RunFailed(f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}')
+                bad = next((s for s in monitor.data.status if s.level >= Status.ERROR), None)
+                if bad is not None:
+                    raise RunFailed(f'{bad.node} reported {bad.code}: {bad.message}')
+                if time.monotonic() > deadline:
+                    raise RunFailed(f'run did not complete within {timeout} s')
+            total = int(monitor.has('run_complete').tick) + 1
+            end = time.monotonic() + 10.0
+            while len(monitor.data.truth) < total and time.monotonic() < end:
+                rclpy.spin_once(monitor, timeout_sec=0.05)
+    finally:
+        data = monitor.data
+        monitor.destroy_node()
+        if own_context:
+            rclpy.try_shutdown()
+    return _evaluate(sc, model, data), data
+
+
+def _evaluate(sc: Scenario, model: str, data: Collected) -> ModelRun:
+    ticks = sorted(data.truth)
+    n = sc.plant.n
+    if ticks != list(range(len(ticks))):
+        raise RunFailed(f'plant states missing: received {len(ticks)} ticks, last {ticks[-1] if ticks else None}')
+    states = np.array([np.concatenate([data.states[k].position, data.states[k].velocity,
+                                       data.truth[k].pose, data.truth[k].twist]) for k in ticks])
+    torques = np.array([data.commands[k].torque if k in data.commands else np.full(n, np.nan) for k in ticks])
+    applied = np.array([data.states[k + 1].applied_torque if k + 1 in data.states else np.full(n, np.nan) for k in ticks])
+    sat = int(max((c.saturation_count for c in data.commands.values()), default=0))
+    time_axis = sc.tick_time[: len(ticks)]
+    log = ClosedLoopLog(time_axis, states, torques, applied, sat)
+    plant = sc.true_plant()
+    metrics, series = evaluate_run(sc, plant, log)
+    return ModelRun(model, Reference(model, np.zeros((0, n))), log, metrics, series)

@@ -1,0 +1,132 @@
+"""``ros2 run cdpr_feedforward feedforward``: the feed-forward unit of Sec. 3.1.3 as a node.
+
+Takes a whole desired trajectory (topic ``desired_trajectory``, latched, or service
+``load_trajectory``), checks it (finite, sizes, tensions feasible along all of it), computes the
+tension distribution, zeta_rg, zeta_f, q_rg and its derivatives, and the pre-compensated q_ref of the
+selected reference model (all by cdpr_model), then streams one ``FeedforwardReference`` per Delta t_b
+sample on ``feedforward_reference``, ``lookahead`` samples ahead of the newest ``actuator_state``.
+A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from rclpy.node import Node
+
+from cdpr_model.feedforward import InfeasibleTrajectoryError
+from cdpr_model.reference_models import REFERENCE_MODELS, reference_trajectory
+from cdpr_model.scenario import build_scenario
+from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, Trajectory
+from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
+from cdpr_ros.convert import stamp, trajectory_from_msg
+from cdpr_ros.node_main import run_node
+from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
+from cdpr_ros.qos import CONTROL, LATCHED
+from cdpr_ros.settings import MODEL_PARAMS, sim_settings
+from cdpr_ros.status import StatusReporter
+
+PARAMS = [
+    ROBOT,
+    Param('reference_model', 'elasto_dynamic', 'reference model giving q_ref (Sec. 3.2)', choices=REFERENCE_MODELS),
+    Param('lookahead', 200, 'references published ahead of the newest actuator state', 'samples', low=1, high=100000),
+    *MODEL_PARAMS,
+]
+
+
+class FeedforwardNode(Node):
+    """Validates desired motions and streams the feed-forward references."""
+
+    def __init__(self) -> None:
+        super().__init__('feedforward')
+        self.p = declare(self, PARAMS)
+        self.robot = load_robot_param(self.p['robot'])
+        self.settings = sim_settings(self.p)
+        self.model = self.p['reference_model']
+        self.status = StatusReporter(self)
+        self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
+        self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
+        self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
+        self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
+        self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
+        self.samples = None
+        self.sent = 0
+        self.newest_tick = 0
+        self.ratio = int(round(self.robot.control.dt_feedback / self.robot.control.dt_feedforward))
+        self.status.report(Status.OK, 'ready', f'robot {self.robot.name}, model {self.model}')
+
+    def _accept(self, msg: Trajectory) -> tuple[bool, str, float]:
+        try:
+            traj = trajectory_from_msg(msg)
+            if traj.pose.shape[1] != self.robot.dof:
+                raise ValueError(f'trajectory has dof {traj.pose.shape[1]}, robot {self.robot.name!r} has {self.robot.dof}')
+            sc = build_scenario(self.robot, self.settings, traj)
+            ref = reference_trajectory(sc, self.model)
+        except (InfeasibleTrajectoryError, ValueError) as exc:
+            self.status.report(Status.ERROR, 'trajectory_rejected', str(exc))
+            return False, str(exc), float('nan')
+        inputs = sc.reference_samples(ref.q_ref)
+        r = sc.rigid
+        self.samples = (inputs, r.q_rg, r.qd_rg, r.tensions)
+        self.sent = 0
+        info = ', '.join(f'{k} {v}' for k, v in ref.info.items() if isinstance(v, (int, float)))
+        text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (f', {info}' if info else '')
+        self.status.report(Status.OK, 'trajectory_accepted', text)
+        self._stream()
+        return True, text, r.min_tension
+
+    def _on_trajectory(self, msg: Trajectory) -> None:
+        self._accept(msg)
+
+    def _on_load(self, request: LoadTrajectory.Request, response: LoadTrajectory.Response) -> LoadTrajectory.Response:
+        response.accepted, response.message, response.min_tension = self._accept(request.trajectory)
+        return response
+
+    def _on_set_model(self, request: SetReferenceModel.Request, response: SetReferenceModel.Response) -> SetReferenceModel.Response:
+        if request.model not in REFERENCE_MODELS:
+            response.success = False
+            response.message = f'unknown reference model {request.model!r}; known: {", ".join(REFERENCE_MODELS)}'
+            self.status.report(Status.WARN, 'model_rejected', response.message)
+            return response
+        self.model = request.model
+        response.success = True
+        response.message = f'reference model {self.model} for the next trajectory'
+        return response
+
+    def _on_state(self, msg: ActuatorState) -> None:
+        self.newest_tick = max(self.newest_tick, int(msg.tick))
+        self._stream()
+
+    def _stream(self) -> None:
+        # References are volatile: stream only once the controller is matched, or the first ones are lost.
+        if self.samples is None or self.pub.get_subscription_count() == 0:
+            return
+        inputs, q_rg, qd_rg, tensions = self.samples
+        total = inputs.time.size
+        until = min(total, self.newest_tick * self.ratio + self.p['lookahead'])
+        dt = self.robot.control.dt_feedforward
+        while self.sent < until:
+            k = self.sent
+            m = FeedforwardReference()
+            m.header.stamp = stamp(k * dt)
+            m.tick = k
+            m.reference_model = self.model
+            m.q_ref = inputs.q_ref[k].tolist()
+            m.qd_ref = inputs.qd_ref[k].tolist()
+            m.q_rg = q_rg[k].tolist()
+            m.qd_rg = qd_rg[k].tolist()
+            m.qdd_rg = inputs.qdd_rg[k].tolist()
+            m.zeta_rg = inputs.zeta_rg[k].tolist()
+            m.zeta_f = inputs.zeta_f[k].tolist()
+            m.tensions = tensions[k].tolist()
+            m.feasible = bool(np.all(np.isfinite(tensions[k])))
+            self.pub.publish(m)
+            self.sent += 1
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point."""
+    return run_node(FeedforwardNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

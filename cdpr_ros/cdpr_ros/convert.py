@@ -1,0 +1,75 @@
+"""Conversions between cdpr_msgs messages and the numpy arrays of cdpr_model."""
+
+from __future__ import annotations
+
+import numpy as np
+from builtin_interfaces.msg import Time
+
+from cdpr_msgs.msg import Trajectory
+from cdpr_model.trajectory import SampledTrajectory
+
+
+def stamp(seconds: float) -> Time:
+    """A builtin_interfaces/Time for a non-negative time in seconds."""
+    ns = int(round(seconds * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def seconds(t: Time) -> float:
+    """Seconds of a builtin_interfaces/Time."""
+    return t.sec + t.nanosec * 1e-9
+
+
+def array(values: object) -> np.ndarray:
+    """A float64 numpy copy of a message array field."""
+    return np.array(values, dtype=float)
+
+
+def trajectory_to_msg(traj: SampledTrajectory, name: str, frame_id: str) -> Trajectory:
+    """A Trajectory message of a sampled trajectory (message time 0 is traj.time[0])."""
+    msg = Trajectory()
+    msg.motion_start = float(-traj.time[0])
+    msg.motion_end = float(traj.motion_end - traj.time[0])
+    msg.header.frame_id = frame_id
+    msg.name = name
+    msg.dof = int(traj.pose.shape[1])
+    msg.sample_period = float(traj.dt)
+    msg.poses = traj.pose.ravel().tolist()
+    msg.twists = traj.twist.ravel().tolist()
+    msg.accelerations = traj.acceleration.ravel().tolist()
+    return msg
+
+
+def trajectory_from_msg(msg: Trajectory) -> SampledTrajectory:
+    """A sampled trajectory from a Trajectory message, on the axis where the motion starts at 0.
+
+    Times are rebuilt as (k - k_start) * dt, exactly as :func:`cdpr_model.trajectory.sample_segments`
+    makes them, so a trajectory that went through a message gives bit-identical feed-forward.
+
+    Args:
+        msg: the message.
+
+    Raises:
+        ValueError: inconsistent sizes or a non-positive period (names the field).
+    """
+    m = int(msg.dof)
+    if m not in (3, 6):
+        raise ValueError(f'dof must be 3 or 6, got {m}')
+    if not msg.sample_period > 0.0:
+        raise ValueError(f'sample_period must be > 0, got {msg.sample_period}')
+    arrays = {}
+    for field in ('poses', 'twists', 'accelerations'):
+        a = np.asarray(getattr(msg, field), dtype=float)
+        if a.size == 0 or a.size % m:
+            raise ValueError(f'{field} has {a.size} values, not a positive multiple of dof = {m}')
+        arrays[field] = a.reshape(-1, m)
+    n = arrays['poses'].shape[0]
+    if any(a.shape[0] != n for a in arrays.values()):
+        raise ValueError('poses, twists and accelerations must have the same number of samples')
+    if not (np.isfinite(msg.motion_start) and np.isfinite(msg.motion_end) and 0.0 <= msg.motion_start <= msg.motion_end):
+        raise ValueError(f'motion_start {msg.motion_start} and motion_end {msg.motion_end} must satisfy 0 <= start <= end')
+    dt = float(msg.sample_period)
+    k_start = int(round(msg.motion_start / dt))
+    time = np.arange(-k_start, n - k_start) * dt
+    return SampledTrajectory(time, arrays['poses'], arrays['twists'], arrays['accelerations'], dt,
+                             float(msg.motion_end - msg.motion_start))

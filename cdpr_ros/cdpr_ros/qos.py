@@ -1,0 +1,25 @@
+"""QoS profiles of the stack, chosen once so every node agrees (a mismatch silently drops data)."""
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+# Per-tick control data (states, references, commands): reliable so lockstep never loses a tick,
+# deep enough to absorb a burst of references streamed ahead of the plant.
+CONTROL = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.VOLATILE)
+
+# A whole desired trajectory: latched (transient local), so a feed-forward started later still gets it.
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# Status reports: reliable and latched for the last 50, so a late monitor still sees why a node stopped.
+STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# Visualisation markers: best effort, only the latest matters to RViz and Foxglove.
+MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                     durability=DurabilityPolicy.VOLATILE)
+
+# /clock: the ROS convention for simulators (best effort would let a node miss ticks in lockstep,
+# so reliable here; rclpy's time source subscribes to /clock with a compatible profile).
+CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)

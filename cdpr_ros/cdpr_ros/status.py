@@ -1,0 +1,24 @@
+"""Status reporting: every event goes to the ``status`` topic and to the node's log."""
+
+from __future__ import annotations
+
+from rclpy.node import Node
+
+from cdpr_msgs.msg import Status
+from cdpr_ros.qos import STATUS
+
+
+class StatusReporter:
+    """Publishes :class:`cdpr_msgs.msg.Status` and logs the same text."""
+
+    def __init__(self, node: Node) -> None:
+        self._node = node
+        self._pub = node.create_publisher(Status, 'status', STATUS)
+
+    def report(self, level: int, code: str, message: str, tick: int = 0) -> None:
+        """Publish and log one event."""
+        msg = Status(node=self._node.get_fully_qualified_name(), level=level, code=code, message=message, tick=int(tick))
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+        log = self._node.get_logger()
+        {Status.OK: log.info, Status.WARN: log.warning, Status.ERROR: log.error, Status.FATAL: log.fatal}[level](f'{code}: {message}')

@@ -1,0 +1,204 @@
+"""``ros2 run cdpr_sim elastic_plant``: the elastic CDPR plant; owns simulated time.
+
+Integrates actuators + elastic cables + end-effector (:func:`cdpr_model.plant.plant_advance`) under
+the motor torques of ``torque_command``, with the delay j_beta and zero-order hold of Sec. 3.1.2: over
+[k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
+one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a),
+``actuator_state`` (encoders), ``plant_state`` (ground truth), ``markers`` and ``status``.
+
+Modes:
+* ``lockstep``: advance only when the command needed for the next interval has arrived, so the run
+  is deterministic and equal to the offline loop whatever the machine load.
+* ``free_run``: advance on a wall-clock timer at dt_a; a late command is not waited for (the newest
+  older one is held) and every late tick is counted and reported.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Point
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from rclpy.clock import Clock as SteadyClock, ClockType
+
+from cdpr_model.controller import applied_command_tick
+from cdpr_model.kinematics import cable_geometry
+from cdpr_model.plant import FRICTION_MODELS, make_plant_model, plant_advance, plant_outputs
+from cdpr_model.scenario import rest_at
+from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
+from cdpr_ros.convert import stamp
+from cdpr_ros.node_main import run_node
+from cdpr_ros.params import ROBOT, Param, ParameterError, declare, load_robot_param
+from cdpr_ros.qos import CLOCK, CONTROL, MARKERS
+from cdpr_ros.status import StatusReporter
+
+PARAMS = [
+    ROBOT,
+    Param('mode', 'lockstep', 'time stepping', choices=('lockstep', 'free_run')),
+    Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=FRICTION_MODELS),
+    Param('law', 'eq13', 'cable law', choices=('eq13', 'linear')),
+    Param('substeps', 10, 'RK4 sub-steps per tick', low=1, high=1000),
+    Param('initial_pose', [0.0], "start pose, m (and rad); [0.0]: the robot file's trajectory start"),
+    Param('end_time', 0.0, 'stop stepping at this sim time (0: never)', 's', low=0.0, high=1e9),
+    Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
+    Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
+]
+
+
+class ElasticPlantNode(Node):
+    """Simulator node."""
+
+    def __init__(self) -> None:
+        super().__init__('elastic_plant')
+        self.p = declare(self, PARAMS)
+        self.robot = load_robot_param(self.p['robot'])
+        r = self.robot
+        self.model = make_plant_model(r, self.p['friction'], self.p['law'], int(self.p['substeps']))
+        pose = np.array(self.p['initial_pose'], dtype=float)
+        if pose.size == 1:
+            pose = r.trajectory.start
+        if pose.shape != (r.dof,) or not np.all(np.isfinite(pose)):
+            raise ParameterError(f"parameter 'initial_pose' must be {r.dof} finite numbers, got {pose.tolist()}")
+        try:
+            self.y, self.zeta0 = rest_at(r, self.model, pose)
+        except ValueError as exc:
+            raise ParameterError(f"parameter 'initial_pose': no elastic rest state: {exc}") from exc
+        self.dt = r.control.dt_feedback
+        self.delay = r.control.delay_ticks
+        self.k = 0
+        self.started = False
+        self.done = False
+        self.commands: dict[int, np.ndarray] = {}
+        self.applied = self.zeta0.copy()
+        self.late = 0
+        self.marker_every = max(1, int(round(self.p['marker_period'] / self.dt)))
+        self.status = StatusReporter(self)
+        self.clock_pub = self.create_publisher(Clock, '/clock', CLOCK)
+        self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
+        self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
+        self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
+        self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
+        self.status.report(Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}')
+        if self.p['mode'] == 'lockstep':
+            # Until the first command arrives, repeat tick 0 so that late subscribers see it.
+            self.announce = self.create_timer(0.1, self._publish, clock=self._wall_clock())
+        else:
+            self.create_timer(self.dt, self._free_run_tick, clock=self._wall_clock())
+        self._publish()
+
+    @staticmethod
+    def _wall_clock() -> SteadyClock:
+        # Timers of the simulator itself must not run on the sim time it publishes.
+        return SteadyClock(clock_type=ClockType.STEADY_TIME)
+
+    def _on_command(self, msg: TorqueCommand) -> None:
+        torque = np.array(msg.torque, dtype=float)
+        if torque.shape != (self.model.n,) or not np.all(np.isfinite(torque)):
+            self.status.report(Status.ERROR, 'command_rejected', f'tick {msg.tick}: torque must be {self.model.n} finite numbers', msg.tick)
+            return
+        self.commands[int(msg.tick)] = torque
+        if self.p['mode'] == 'lockstep':
+            if not self.started:
+                self.started = True
+                self.announce.cancel()
+            self._pump()
+
+    def _pump(self) -> None:
+        while not self.done:
+            src = applied_command_tick(self.k, self.delay)
+            if src >= 0 and src not in self.commands:
+                return
+            self._advance(self.zeta0 if src < 0 else self.commands.pop(src))
+
+    def _free_run_tick(self) -> None:
+        if self.done:
+            return
+        src = applied_command_tick(self.k, self.delay)
+        if src >= 0:
+            if src in self.commands:
+                self.applied = self.commands.pop(src)
+            else:
+                older = [t for t in self.commands if t < src]
+                if older:
+                    self.applied = self.commands[max(older)]
+                self.late += 1
+            for t in [t for t in self.commands if t < src]:
+                del self.commands[t]
+            self._advance(self.applied)
+        else:
+            self._advance(self.zeta0)
+
+    def _advance(self, zeta: np.ndarray) -> None:
+        self.applied = zeta
+        self.y = plant_advance(self.model, self.y, zeta, self.dt)
+        self.k += 1
+        self._publish()
+        end = self.p['end_time']
+        if end > 0.0 and self.k * self.dt >= end - 1e-12:
+            self.done = True
+            self.status.report(Status.OK, 'run_complete', f'{self.k} ticks, {self.late} late commands', self.k)
+
+    def _publish(self) -> None:
+        t = stamp(self.k * self.dt)
+        self.clock_pub.publish(Clock(clock=t))
+        out = plant_outputs(self.model, self.y)
+        s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist())
+        s.header.stamp = t
+        self.state_pub.publish(s)
+        g = PlantState(tick=self.k, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
+                       elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), slack=out.slack.tolist())
+        g.header.stamp = t
+        g.header.frame_id = self.p['frame_id']
+        self.truth_pub.publish(g)
+        if np.any(out.slack):
+            self.status.report(Status.WARN, 'cable_slack', f'cables {np.flatnonzero(out.slack).tolist()} slack', self.k)
+        if self.k % self.marker_every == 0:
+            self.marker_pub.publish(self._markers(out, t))
+
+    def _markers(self, out, t) -> MarkerArray:
+        frame = self.p['frame_id']
+        arr = MarkerArray()
+        cables = Marker(ns='cables', id=0, type=Marker.LINE_LIST, action=Marker.ADD)
+        cables.header.frame_id = frame
+        cables.header.stamp = t
+        cables.scale.x = 0.005
+        cables.pose.orientation.w = 1.0
+        geom = cable_geometry(self.robot, out.pose)
+        p = out.pose[:3]
+        tmax = float(np.max(self.robot.tension_max))
+        for i, b in enumerate(self.robot.exit_points):
+            a = p + geom.anchors_base[i]
+            cables.points += [Point(x=float(b[0]), y=float(b[1]), z=float(b[2])), Point(x=float(a[0]), y=float(a[1]), z=float(a[2]))]
+            level = min(1.0, float(out.tensions[i]) / tmax)
+            color = ColorRGBA(r=level, g=1.0 - level, b=0.0, a=1.0) if not out.slack[i] else ColorRGBA(r=0.5, g=0.5, b=0.5, a=1.0)
+            cables.colors += [color, color]
+        arr.markers.append(cables)
+        exits = Marker(ns='exit_points', id=1, type=Marker.SPHERE_LIST, action=Marker.ADD)
+        exits.header.frame_id = frame
+        exits.header.stamp = t
+        exits.scale.x = exits.scale.y = exits.scale.z = 0.04
+        exits.pose.orientation.w = 1.0
+        exits.color = ColorRGBA(r=0.2, g=0.2, b=1.0, a=1.0)
+        exits.points = [Point(x=float(b[0]), y=float(b[1]), z=float(b[2])) for b in self.robot.exit_points]
+        arr.markers.append(exits)
+        body = Marker(ns='platform', id=2, type=Marker.SPHERE if self.robot.dof == 3 else Marker.CUBE, action=Marker.ADD)
+        body.header.frame_id = frame
+        body.header.stamp = t
+        body.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+        body.pose.orientation.w = 1.0
+        body.scale.x = body.scale.y = body.scale.z = 0.06
+        body.color = ColorRGBA(r=0.9, g=0.6, b=0.1, a=1.0)
+        arr.markers.append(body)
+        return arr
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point."""
+    return run_node(ElasticPlantNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
