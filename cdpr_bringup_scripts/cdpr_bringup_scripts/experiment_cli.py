@@ -59,6 +59,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--uncertainty', type=float, default=0.0, help='Monte Carlo half-width on plant ES, mass, friction, %%')
     p.add_argument('--samples', type=int, default=20, help='Monte Carlo samples (with --uncertainty)')
     p.add_argument('--seed', type=int, default=0, help='Monte Carlo seed')
+    p.add_argument('--namespace', default='/cdpr', help='ROS namespace of the robot (--backend ros)')
+    p.add_argument('--mode', choices=('lockstep', 'free_run'), default='lockstep', help='plant time stepping (--backend ros)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     return p
 
@@ -70,8 +72,8 @@ def run(args: argparse.Namespace) -> int:
     if unknown or not models:
         print(f'error: unknown reference model(s) {unknown}; known: {", ".join(REFERENCE_MODELS)}', file=sys.stderr)
         return EXIT_USAGE
-    if args.backend == 'ros':
-        print('error: --backend ros needs the node set, which is not built yet; use --backend offline', file=sys.stderr)
+    if args.backend == 'ros' and args.uncertainty > 0:
+        print('error: --uncertainty runs offline only (use --backend offline)', file=sys.stderr)
         return EXIT_USAGE
     if args.substeps < 1 or args.samples < 1 or args.uncertainty < 0:
         print('error: --substeps and --samples must be >= 1, --uncertainty >= 0', file=sys.stderr)
@@ -89,7 +91,17 @@ def run(args: argparse.Namespace) -> int:
     runs = []
     for m in models:
         bar.step(m)
-        runs.append(run_model(sc, m))
+        if args.backend == 'ros':
+            from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
+            try:
+                runs.append(run_model_ros(sc, m, namespace=args.namespace, mode=args.mode,
+                                          trajectory_file=str(args.trajectory or ''))[0])
+            except RunFailed as exc:
+                bar.close()
+                print(f'error: model {m}: {exc}', file=sys.stderr)
+                return 1
+        else:
+            runs.append(run_model(sc, m))
     mc = None
     if args.uncertainty > 0:
         mc = {'percent': args.uncertainty, 'samples': args.samples, 'seed': args.seed,
@@ -97,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
                                     progress=lambda k: bar.step(f'monte carlo {k + 1}'))}
     bar.close()
     results = results_dict(robot.name, first_natural_frequency(sc), runs,
-                           {**dataclasses.asdict(settings), 'backend': args.backend, 'robot_source': robot.source}, mc)
+                           {**dataclasses.asdict(settings), 'backend': args.backend, 'mode': args.mode if args.backend == 'ros' else 'offline',
+                            'robot_source': robot.source}, mc)
     write_results(args.out, results)
     if not args.no_plots:
         write_figures(args.out, runs, sc.trajectory.motion_end)
@@ -116,12 +129,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def demo(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``cdpr-demo`` (``make demo``): CREATOR with both plant friction variants."""
+    """Entry point of ``cdpr-demo`` (``make demo``): CREATOR through the ROS nodes (lockstep), every
+    reference model, then the same study offline with the near-dry plant friction."""
     args = list(argv if argv is not None else sys.argv[1:])
-    code = 0
-    for friction in FRICTION_MODELS:
-        print(f'=== CREATOR, plant friction {friction} ===')
-        code |= main(['--robot', 'creator', '--friction', friction, '--out', f'out/demo/{friction}', *args])
+    print('=== CREATOR through the ROS 2 nodes (lockstep), plant friction literal ===', flush=True)
+    code = main(['--robot', 'creator', '--backend', 'ros', '--out', 'out/demo/ros_literal', *args])
+    print('=== CREATOR offline, plant friction near_dry ===', flush=True)
+    code |= main(['--robot', 'creator', '--friction', 'near_dry', '--out', 'out/demo/offline_near_dry', *args])
     return code
 
 

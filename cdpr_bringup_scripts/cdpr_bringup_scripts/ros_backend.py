@@ -9,12 +9,13 @@ from dataclasses import dataclass
 import numpy as np
 import rclpy
 from rclpy.node import Node
+from std_srvs.srv import Trigger
 
 from cdpr_model.closed_loop import ClosedLoopLog
 from cdpr_model.experiment import ModelRun, evaluate_run
 from cdpr_model.reference_models import Reference
 from cdpr_model.scenario import Scenario
-from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
+from cdpr_msgs.msg import PlantState, Status, TorqueCommand
 from cdpr_ros.qos import CONTROL, STATUS
 
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
@@ -31,7 +32,6 @@ class RunFailed(RuntimeError):
 class Collected:
     """What the monitor received during one run."""
 
-    states: dict[int, ActuatorState]
     truth: dict[int, PlantState]
     commands: dict[int, TorqueCommand]
     status: list[Status]
@@ -42,8 +42,7 @@ class Monitor(Node):
 
     def __init__(self, namespace: str) -> None:
         super().__init__('cdpr_experiment_monitor', namespace=namespace or None)
-        self.data = Collected({}, {}, {}, [])
-        self.create_subscription(ActuatorState, 'actuator_state', lambda m: self.data.states.__setitem__(m.tick, m), CONTROL)
+        self.data = Collected({}, {}, [])
         self.create_subscription(PlantState, 'plant_state', lambda m: self.data.truth.__setitem__(m.tick, m), CONTROL)
         self.create_subscription(TorqueCommand, 'torque_command', lambda m: self.data.commands.__setitem__(m.tick, m), CONTROL)
         self.create_subscription(Status, 'status', self.data.status.append, STATUS)
@@ -59,7 +58,7 @@ def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) ->
     common = {'robot': robot, 'use_sim_time': True}
     if name == 'elastic_plant':
         duration = sc.trajectory.time[-1] - sc.trajectory.time[0]
-        return {**common, 'use_sim_time': False, 'mode': mode, 'friction': s.friction, 'law': s.law,
+        return {**common, 'use_sim_time': False, 'autostart': False, 'mode': mode, 'friction': s.friction, 'law': s.law,
                 'substeps': s.substeps, 'initial_pose': sc.trajectory.pose[0].tolist(), 'end_time': float(duration)}
     if name == 'feedforward':
         return {**common, 'reference_model': model, 'law': s.law, 'substeps': s.substeps,
@@ -97,6 +96,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                     params['trajectory_file'] = trajectory_file
                 group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
             deadline = time.monotonic() + timeout
+            _start_when_matched(monitor, namespace, group, deadline)
             while monitor.has('run_complete') is None:
                 rclpy.spin_once(monitor, timeout_sec=0.05)
                 dead = group.dead()
@@ -109,7 +109,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                     raise RunFailed(f'run did not complete within {timeout} s')
             total = int(monitor.has('run_complete').tick) + 1
             end = time.monotonic() + 10.0
-            while len(monitor.data.truth) < total and time.monotonic() < end:
+            while (len(monitor.data.truth) < total or len(monitor.data.commands) < total) and time.monotonic() < end:
                 rclpy.spin_once(monitor, timeout_sec=0.05)
     finally:
         data = monitor.data
@@ -119,15 +119,35 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
     return _evaluate(sc, model, data), data
 
 
+def _start_when_matched(monitor: Monitor, namespace: str, group: NodeGroup, deadline: float) -> None:
+    """Call the plant's 'start' once this monitor sees its publishers, so that no tick is missed."""
+    ns = namespace.rstrip('/')
+    client = monitor.create_client(Trigger, f'{ns}/start')
+    while not (monitor.count_publishers(f'{ns}/plant_state') and monitor.count_publishers(f'{ns}/torque_command')
+               and client.service_is_ready()):
+        rclpy.spin_once(monitor, timeout_sec=0.05)
+        dead = group.dead()
+        if dead is not None:
+            raise RunFailed(f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}')
+        if time.monotonic() > deadline:
+            raise RunFailed('the plant never offered its start service')
+    time.sleep(0.2)    # discovery of a publisher precedes matching by a little
+    future = client.call_async(Trigger.Request())
+    rclpy.spin_until_future_complete(monitor, future, timeout_sec=10.0)
+    if future.result() is None or not future.result().success:
+        raise RunFailed('the plant refused to start')
+
+
 def _evaluate(sc: Scenario, model: str, data: Collected) -> ModelRun:
     ticks = sorted(data.truth)
     n = sc.plant.n
     if ticks != list(range(len(ticks))):
         raise RunFailed(f'plant states missing: received {len(ticks)} ticks, last {ticks[-1] if ticks else None}')
-    states = np.array([np.concatenate([data.states[k].position, data.states[k].velocity,
+    states = np.array([np.concatenate([data.truth[k].joint_position, data.truth[k].joint_velocity,
                                        data.truth[k].pose, data.truth[k].twist]) for k in ticks])
     torques = np.array([data.commands[k].torque if k in data.commands else np.full(n, np.nan) for k in ticks])
-    applied = np.array([data.states[k + 1].applied_torque if k + 1 in data.states else np.full(n, np.nan) for k in ticks])
+    delay = sc.robot.control.delay_ticks
+    applied = np.array([torques[k - delay] if k >= delay else np.full(n, np.nan) for k in ticks])
     sat = int(max((c.saturation_count for c in data.commands.values()), default=0))
     time_axis = sc.tick_time[: len(ticks)]
     log = ClosedLoopLog(time_axis, states, torques, applied, sat)

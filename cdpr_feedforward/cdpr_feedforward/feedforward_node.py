@@ -4,7 +4,7 @@ Takes a whole desired trajectory (topic ``desired_trajectory``, latched, or serv
 ``load_trajectory``), checks it (finite, sizes, tensions feasible along all of it), computes the
 tension distribution, zeta_rg, zeta_f, q_rg and its derivatives, and the pre-compensated q_ref of the
 selected reference model (all by cdpr_model), then streams one ``FeedforwardReference`` per Delta t_b
-sample on ``feedforward_reference``, ``lookahead`` samples ahead of the newest ``actuator_state``.
+sample on ``feedforward_reference``, ``lookahead`` samples ahead of the simulator's ``/clock``.
 A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
 """
 
@@ -16,19 +16,21 @@ from rclpy.node import Node
 from cdpr_model.feedforward import InfeasibleTrajectoryError
 from cdpr_model.reference_models import REFERENCE_MODELS, reference_trajectory
 from cdpr_model.scenario import build_scenario
-from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, Trajectory
+from rosgraph_msgs.msg import Clock
+
+from cdpr_msgs.msg import FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
-from cdpr_ros.convert import stamp, trajectory_from_msg
+from cdpr_ros.convert import seconds, stamp, trajectory_from_msg
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
-from cdpr_ros.qos import CONTROL, LATCHED
+from cdpr_ros.qos import CLOCK, CONTROL, LATCHED
 from cdpr_ros.settings import MODEL_PARAMS, sim_settings
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
     ROBOT,
     Param('reference_model', 'elasto_dynamic', 'reference model giving q_ref (Sec. 3.2)', choices=REFERENCE_MODELS),
-    Param('lookahead', 200, 'references published ahead of the newest actuator state', 'samples', low=1, high=100000),
+    Param('lookahead', 200, 'references published ahead of the simulator clock', 'samples', low=1, high=100000),
     *MODEL_PARAMS,
 ]
 
@@ -45,7 +47,7 @@ class FeedforwardNode(Node):
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
-        self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
+        self.create_subscription(Clock, '/clock', self._on_clock, CLOCK)
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.samples = None
@@ -92,8 +94,8 @@ class FeedforwardNode(Node):
         response.message = f'reference model {self.model} for the next trajectory'
         return response
 
-    def _on_state(self, msg: ActuatorState) -> None:
-        self.newest_tick = max(self.newest_tick, int(msg.tick))
+    def _on_clock(self, msg: Clock) -> None:
+        self.newest_tick = max(self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback)))
         self._stream()
 
     def _stream(self) -> None:

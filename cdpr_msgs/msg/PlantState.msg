@@ -2,6 +2,8 @@
 
 std_msgs/Header header   # stamp: sim time; frame_id: base frame name
 uint64 tick              # feedback tick index beta
+float64[] joint_position # rad, winch angles q (as ActuatorState.position), for a complete ground truth
+float64[] joint_velocity # rad/s, winch velocities
 float64[] pose           # m and rad, end-effector pose in the base frame (as EndEffectorSample.pose)
 float64[] twist          # m/s and rad/s, end-effector twist
 float64[] tensions       # N, cable tensions from Eq. (13) (0 for a slack cable)

@@ -2,9 +2,9 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-# Per-tick control data (states, references, commands): reliable so lockstep never loses a tick,
-# deep enough to absorb a burst of references streamed ahead of the plant.
-CONTROL = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+# Per-tick control data (states, references, commands): reliable and keep-all, so no tick is ever
+# overwritten; a slow reader (a recorder, a monitor) slows the writer down instead of losing data.
+CONTROL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 
 # A whole desired trajectory: latched (transient local), so a feed-forward started later still gets it.

@@ -3,7 +3,7 @@
 Integrates actuators + elastic cables + end-effector (:func:`cdpr_model.plant.plant_advance`) under
 the motor torques of ``torque_command``, with the delay j_beta and zero-order hold of Sec. 3.1.2: over
 [k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
-one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a),
+one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every ``clock_every`` ticks),
 ``actuator_state`` (encoders), ``plant_state`` (ground truth), ``markers`` and ``status``.
 
 Modes:
@@ -11,14 +11,19 @@ Modes:
   is deterministic and equal to the offline loop whatever the machine load.
 * ``free_run``: advance on a wall-clock timer at dt_a; a late command is not waited for (the newest
   older one is held) and every late tick is counted and reported.
+
+In both modes tick 0 is re-published every 0.1 s until the first command arrives; time starts then.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 from geometry_msgs.msg import Point
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -43,8 +48,12 @@ PARAMS = [
     Param('substeps', 10, 'RK4 sub-steps per tick', low=1, high=1000),
     Param('initial_pose', [0.0], "start pose, m (and rad); [0.0]: the robot file's trajectory start"),
     Param('end_time', 0.0, 'stop stepping at this sim time (0: never)', 's', low=0.0, high=1e9),
+    Param('clock_every', 10, 'publish /clock every this many ticks (nodes act on message ticks, not on the clock)',
+          'ticks', low=1, high=100000),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
     Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
+    Param('autostart', True, "start on the first command; false: wait for the 'start' service too "
+          '(so a recorder can subscribe first)'),
 ]
 
 
@@ -74,6 +83,7 @@ class ElasticPlantNode(Node):
         self.commands: dict[int, np.ndarray] = {}
         self.applied = self.zeta0.copy()
         self.late = 0
+        self.wall_start = time.monotonic()
         self.marker_every = max(1, int(round(self.p['marker_period'] / self.dt)))
         self.status = StatusReporter(self)
         self.clock_pub = self.create_publisher(Clock, '/clock', CLOCK)
@@ -81,12 +91,12 @@ class ElasticPlantNode(Node):
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
         self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
+        self.enabled = bool(self.p['autostart'])
+        self.create_service(Trigger, 'start', self._on_start)
         self.status.report(Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}')
-        if self.p['mode'] == 'lockstep':
-            # Until the first command arrives, repeat tick 0 so that late subscribers see it.
-            self.announce = self.create_timer(0.1, self._publish, clock=self._wall_clock())
-        else:
-            self.create_timer(self.dt, self._free_run_tick, clock=self._wall_clock())
+        # In both modes, tick 0 is repeated until the first command arrives (the controller is up and
+        # has its references); only then does time start to run.
+        self.announce = self.create_timer(0.1, self._publish, clock=self._wall_clock())
         self._publish()
 
     @staticmethod
@@ -100,10 +110,25 @@ class ElasticPlantNode(Node):
             self.status.report(Status.ERROR, 'command_rejected', f'tick {msg.tick}: torque must be {self.model.n} finite numbers', msg.tick)
             return
         self.commands[int(msg.tick)] = torque
+        self._maybe_start()
+
+    def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.enabled = True
+        response.success = True
+        response.message = 'running' if self.started else 'starting on the first command'
+        self._maybe_start()
+        return response
+
+    def _maybe_start(self) -> None:
+        if not self.enabled or not self.commands:
+            return
+        if not self.started:
+            self.started = True
+            self.wall_start = time.monotonic()
+            self.announce.cancel()
+            if self.p['mode'] == 'free_run':
+                self.create_timer(self.dt, self._free_run_tick, clock=self._wall_clock())
         if self.p['mode'] == 'lockstep':
-            if not self.started:
-                self.started = True
-                self.announce.cancel()
             self._pump()
 
     def _pump(self) -> None:
@@ -139,16 +164,19 @@ class ElasticPlantNode(Node):
         end = self.p['end_time']
         if end > 0.0 and self.k * self.dt >= end - 1e-12:
             self.done = True
-            self.status.report(Status.OK, 'run_complete', f'{self.k} ticks, {self.late} late commands', self.k)
+            wall = time.monotonic() - self.wall_start
+            self.status.report(Status.OK, 'run_complete', f'{self.k} ticks in {wall:.3f} s wall '
+                               f'(real-time factor {self.k * self.dt / wall:.2f}), {self.late} late commands', self.k)
 
     def _publish(self) -> None:
         t = stamp(self.k * self.dt)
-        self.clock_pub.publish(Clock(clock=t))
+        if self.k % self.p['clock_every'] == 0 or self.done:
+            self.clock_pub.publish(Clock(clock=t))
         out = plant_outputs(self.model, self.y)
         s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist())
         s.header.stamp = t
         self.state_pub.publish(s)
-        g = PlantState(tick=self.k, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
+        g = PlantState(tick=self.k, joint_position=s.position, joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
                        elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), slack=out.slack.tolist())
         g.header.stamp = t
         g.header.frame_id = self.p['frame_id']

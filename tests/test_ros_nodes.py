@@ -1,0 +1,139 @@
+"""The node set over real topics: discovery like ros2 run, lockstep equality with the offline loop,
+free-run, two namespaced robots at once, a killed node."""
+
+import os
+import re
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.node import Node
+
+from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
+from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
+from cdpr_model.experiment import run_model
+from cdpr_model.robot import load_robot
+from cdpr_model.scenario import SimSettings, build_scenario
+from cdpr_model.trajectory_file import load_trajectory_file
+from cdpr_msgs.msg import Status
+from cdpr_ros.qos import STATUS
+
+NODE_EXECUTABLES = [('cdpr_feedforward', 'trajectory_publisher'), ('cdpr_feedforward', 'feedforward'),
+                    ('cdpr_controller', 'pid_controller'), ('cdpr_sim', 'elastic_plant')]
+
+
+@pytest.fixture(scope='module')
+def short_motion(tmp_path_factory):
+    path = tmp_path_factory.mktemp('motion') / 'short.yaml'
+    path.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.5\n'
+                    'segments:\n  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.5}\n')
+    return path
+
+
+@pytest.fixture
+def ros_context():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+class StatusWatch(Node):
+    def __init__(self, namespaces):
+        super().__init__('cdpr_test_status_watch')
+        self.seen = []
+        for ns in namespaces:
+            self.create_subscription(Status, f'{ns}/status', self.seen.append, STATUS)
+
+    def wait_for(self, predicate, timeout, group=None):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            rclpy.spin_once(self, timeout_sec=0.05)
+            if predicate(self.seen):
+                return True
+            if group is not None and group.dead() is not None:
+                dead = group.dead()
+                raise AssertionError(f'{dead.label} died: {dead.last_lines()}')
+        return False
+
+
+def test_every_node_executable_is_found_like_ros2_run_and_starts(ros_context):
+    watch = StatusWatch(['/discovery'])
+    with NodeGroup() as group:
+        for package, name in NODE_EXECUTABLES:
+            path = executable(package, name)
+            assert path.parent.name == package and path.parent.parent.name == 'lib'
+            group.start(package, name, ros_args('/discovery', {'use_sim_time': True}))
+        ready = lambda seen: {s.node for s in seen if s.code == 'ready'} >= {f'/discovery/{n}' for _, n in NODE_EXECUTABLES}
+        assert watch.wait_for(ready, 60.0, group)
+    assert all(n.proc.poll() is not None for n in group.nodes)
+    watch.destroy_node()
+
+
+@pytest.mark.parametrize('robot, model', [('creator', 'elasto_dynamic'), ('suspended4', 'elasto_static')])
+def test_lockstep_run_equals_the_offline_loop(robot, model, short_motion):
+    r = load_robot(robot)
+    if robot == 'creator':
+        sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
+        motion = str(short_motion)
+    else:
+        sc = build_scenario(r, SimSettings())
+        motion = ''
+    run, data = run_model_ros(sc, model, namespace=f'/eq_{robot}', trajectory_file=motion, timeout=240)
+    offline = run_model(sc, model)
+    assert run.log.states.shape == offline.log.states.shape
+    assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6    # m
+    for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'min_tension_n'):
+        assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key       # 1e-6 m
+
+
+def test_free_run_completes_and_counts_late_ticks(short_motion):
+    r = load_robot('creator')
+    sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
+    t0 = time.monotonic()
+    run, data = run_model_ros(sc, 'rigid', namespace='/freerun', mode='free_run', trajectory_file=str(short_motion), timeout=120)
+    done = next(s for s in data.status if s.code == 'run_complete')
+    late = int(re.search(r'(\d+) late commands', done.message).group(1))
+    assert 0 <= late < done.tick
+    assert done.tick == round(2.0 / r.control.dt_feedback)
+    assert np.isfinite(run.metrics['error_at_tf_mm']) and run.metrics['error_at_tf_mm'] < 20.0
+    assert time.monotonic() - t0 >= 2.0           # free-run follows the wall clock
+
+
+def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):
+    watch = StatusWatch(['/left', '/right'])
+    with NodeGroup() as group:
+        for ns, robot, motion in (('/left', 'creator', str(short_motion)), ('/right', 'suspended4', '')):
+            for package, name in NODE_EXECUTABLES:
+                params = {'robot': robot, 'use_sim_time': name != 'elastic_plant'}
+                if name == 'elastic_plant':
+                    params['end_time'] = 2.0
+                    if motion:
+                        params['initial_pose'] = [0.299, -0.047, 0.623]
+                if name == 'trajectory_publisher' and motion:
+                    params['trajectory_file'] = motion
+                group.start(package, name, ros_args(ns, params))
+        both = lambda seen: {s.node for s in seen if s.code == 'run_complete'} == {'/left/elastic_plant', '/right/elastic_plant'}
+        assert watch.wait_for(both, 180.0, group)
+        robots = {s.node: s.message for s in watch.seen if s.code == 'ready' and s.node.endswith('elastic_plant')}
+        assert 'creator' in robots['/left/elastic_plant'] and 'suspended4' in robots['/right/elastic_plant']
+        assert not [s for s in watch.seen if s.level >= Status.ERROR]
+    watch.destroy_node()
+
+
+def test_killing_a_node_stops_the_bring_up_and_names_it(short_motion):
+    r = load_robot('creator')
+    sc = build_scenario(r, SimSettings())
+
+    def kill_controller():
+        time.sleep(6.0)
+        subprocess.run(['pkill', '-KILL', '-f', 'pid_controller --ros-args -r __ns:=/killtest'], check=False)
+
+    threading.Thread(target=kill_controller, daemon=True).start()
+    with pytest.raises(RunFailed, match='/killtest/pid_controller'):
+        run_model_ros(sc, 'rigid', namespace='/killtest', timeout=120)
+    leftovers = subprocess.run(['pgrep', '-f', '__ns:=/killtest'], capture_output=True, text=True).stdout.split()
+    assert leftovers == []
