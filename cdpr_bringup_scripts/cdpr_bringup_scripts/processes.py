@@ -60,6 +60,14 @@ class NodeProcess:
     def last_lines(self) -> str:
         return ''.join(self.tail)
 
+    def cpu_seconds(self) -> float:
+        """User + system CPU time the process has used so far, s (Linux /proc)."""
+        try:
+            fields = Path(f'/proc/{self.proc.pid}/stat').read_text().rsplit(')', 1)[1].split()
+        except OSError:
+            return float('nan')
+        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
 
 class NodeGroup:
     """Processes started together and stopped together: SIGINT, then a timeout, then SIGKILL."""

@@ -35,6 +35,7 @@ class Collected:
     truth: dict[int, PlantState]
     commands: dict[int, TorqueCommand]
     status: list[Status]
+    cpu_seconds: dict[str, float] | None = None
 
 
 class Monitor(Node):
@@ -107,6 +108,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                     raise RunFailed(f'{bad.node} reported {bad.code}: {bad.message}')
                 if time.monotonic() > deadline:
                     raise RunFailed(f'run did not complete within {timeout} s')
+            monitor.data.cpu_seconds = {n.label: n.cpu_seconds() for n in group.nodes}
             total = int(monitor.has('run_complete').tick) + 1
             end = time.monotonic() + 10.0
             while (len(monitor.data.truth) < total or len(monitor.data.commands) < total) and time.monotonic() < end:

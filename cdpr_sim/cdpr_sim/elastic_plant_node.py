@@ -84,6 +84,8 @@ class ElasticPlantNode(Node):
         self.applied = self.zeta0.copy()
         self.late = 0
         self.wall_start = time.monotonic()
+        self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
+        self.latencies: list[float] = []        # state k published -> command k received, s
         self.marker_every = max(1, int(round(self.p['marker_period'] / self.dt)))
         self.status = StatusReporter(self)
         self.clock_pub = self.create_publisher(Clock, '/clock', CLOCK)
@@ -110,6 +112,9 @@ class ElasticPlantNode(Node):
             self.status.report(Status.ERROR, 'command_rejected', f'tick {msg.tick}: torque must be {self.model.n} finite numbers', msg.tick)
             return
         self.commands[int(msg.tick)] = torque
+        sent = self.sent_at.pop(int(msg.tick), None)
+        if sent is not None and self.started:
+            self.latencies.append(time.monotonic() - sent)
         self._maybe_start()
 
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -165,8 +170,10 @@ class ElasticPlantNode(Node):
         if end > 0.0 and self.k * self.dt >= end - 1e-12:
             self.done = True
             wall = time.monotonic() - self.wall_start
+            lat = np.percentile(self.latencies, [50, 99]) * 1e6 if self.latencies else [np.nan, np.nan]
             self.status.report(Status.OK, 'run_complete', f'{self.k} ticks in {wall:.3f} s wall '
-                               f'(real-time factor {self.k * self.dt / wall:.2f}), {self.late} late commands', self.k)
+                               f'(real-time factor {self.k * self.dt / wall:.2f}), {self.late} late commands, '
+                               f'state-to-command latency p50 {lat[0]:.0f} us p99 {lat[1]:.0f} us', self.k)
 
     def _publish(self) -> None:
         t = stamp(self.k * self.dt)
@@ -175,6 +182,7 @@ class ElasticPlantNode(Node):
         out = plant_outputs(self.model, self.y)
         s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist())
         s.header.stamp = t
+        self.sent_at[self.k] = time.monotonic()
         self.state_pub.publish(s)
         g = PlantState(tick=self.k, joint_position=s.position, joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
                        elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), slack=out.slack.tolist())

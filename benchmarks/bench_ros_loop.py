@@ -1,0 +1,47 @@
+"""The node set at 1 kHz: lockstep real-time factor (process start excluded), state-to-command
+latency percentiles in lockstep and free-run, CPU seconds per node. Medians over repeated runs.
+
+The plant measures its own wall time from the first command to the last tick and the latency from
+publishing state k to receiving command k; both come back in its run_complete status.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import statistics
+
+os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+from cdpr_bringup_scripts.ros_backend import run_model_ros  # noqa: E402
+from cdpr_model.robot import load_robot  # noqa: E402
+from cdpr_model.scenario import SimSettings, build_scenario  # noqa: E402
+
+PATTERN = re.compile(r'(\d+) ticks in ([\d.]+) s wall \(real-time factor ([\d.]+)\), (\d+) late commands, '
+                     r'state-to-command latency p50 (\d+) us p99 (\d+) us')
+
+
+def main() -> None:
+    sc = build_scenario(load_robot('creator'), SimSettings())
+    print('ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on 2 cores')
+    for mode, repeats in (('lockstep', 3), ('free_run', 2)):
+        rows = []
+        cpu: dict[str, list[float]] = {}
+        for k in range(repeats):
+            _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{mode}_{k}', mode=mode, timeout=300)
+            done = next(s for s in data.status if s.code == 'run_complete')
+            m = PATTERN.search(done.message)
+            rows.append([float(x) for x in m.groups()])
+            for label, sec in (data.cpu_seconds or {}).items():
+                cpu.setdefault(label.rsplit('/', 1)[1], []).append(sec)
+        med = [statistics.median(r[i] for r in rows) for i in range(6)]
+        sim_s = med[0] * sc.robot.control.dt_feedback
+        print(f'  {mode:<9}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, real-time factor '
+              f'{med[2]:.2f}, late {int(med[3])}, latency p50 {med[4]:.0f} us, p99 {med[5]:.0f} us '
+              f'(median of {repeats})')
+        print('             CPU s per node: ' + ', '.join(f'{k} {statistics.median(v):.2f}' for k, v in sorted(cpu.items())))
+
+
+if __name__ == '__main__':
+    main()
