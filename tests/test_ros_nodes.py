@@ -137,3 +137,31 @@ def test_killing_a_node_stops_the_bring_up_and_names_it(short_motion):
         run_model_ros(sc, 'rigid', namespace='/killtest', timeout=120)
     leftovers = subprocess.run(['pgrep', '-f', '__ns:=/killtest'], capture_output=True, text=True).stdout.split()
     assert leftovers == []
+
+
+def test_shipped_params_file_starts_the_nodes(ros_context):
+    from ament_index_python.packages import get_package_share_directory
+    params = os.path.join(get_package_share_directory('cdpr_bringup_scripts'), 'config', 'creator.yaml')
+    watch = StatusWatch(['/paramsfile'])
+    with NodeGroup() as group:
+        for package, name in NODE_EXECUTABLES:
+            group.start(package, name, ['--ros-args', '-r', '__ns:=/paramsfile', '--params-file', params])
+        ready = lambda seen: len({s.node for s in seen if s.code == 'ready'}) == 4
+        assert watch.wait_for(ready, 60.0, group)
+        assert watch.wait_for(lambda seen: any(s.code == 'trajectory_accepted' for s in seen), 60.0, group)
+        assert 'model elasto_dynamic' in next(s.message for s in watch.seen if s.code == 'trajectory_accepted')
+    watch.destroy_node()
+
+
+@pytest.mark.parametrize('package, name, params, expected', [
+    ('cdpr_feedforward', 'feedforward', {'reference_model': 'magic'}, "parameter 'reference_model' = 'magic' is unknown"),
+    ('cdpr_sim', 'elastic_plant', {'substeps': 0}, "parameter 'substeps'"),
+    ('cdpr_controller', 'pid_controller', {'robot': 'no_such_robot'}, "parameter 'robot': unknown robot"),
+    ('cdpr_sim', 'elastic_plant', {'initial_pose': [0.0, 0.0]}, "parameter 'initial_pose' must be 3 finite numbers"),
+])
+def test_bad_parameters_stop_the_node_with_a_clear_error(package, name, params, expected):
+    proc = subprocess.run([str(executable(package, name)), *ros_args('/badparams', params)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert expected in proc.stderr + proc.stdout
+    assert 'Traceback' not in proc.stderr
