@@ -2,9 +2,10 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-# Per-tick control data (states, references, commands): reliable and keep-all, so no tick is ever
-# overwritten; a slow reader (a recorder, a monitor) slows the writer down instead of losing data.
-CONTROL = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE,
+# Per-tick control data (states, references, commands): reliable, with 10 s of history at 1 kHz so
+# a reader has to fall 10 s behind before a tick is overwritten. (Keep-all was measured slower: its
+# writers block on acknowledgements, about 0.6 ms per publish here.)
+CONTROL = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 
 # A whole desired trajectory: latched (transient local), so a feed-forward started later still gets it.
