@@ -61,6 +61,7 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--seed', type=int, default=0, help='Monte Carlo seed')
     p.add_argument('--namespace', default='/cdpr', help='ROS namespace of the robot (--backend ros)')
     p.add_argument('--mode', choices=('lockstep', 'free_run'), default='lockstep', help='plant time stepping (--backend ros)')
+    p.add_argument('--record', type=Path, help='record each model run to the bag DIR/<model> (--backend ros)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     return p
 
@@ -71,6 +72,12 @@ def run(args: argparse.Namespace) -> int:
     unknown = [m for m in models if m not in REFERENCE_MODELS]
     if unknown or not models:
         print(f'error: unknown reference model(s) {unknown}; known: {", ".join(REFERENCE_MODELS)}', file=sys.stderr)
+        return EXIT_USAGE
+    if args.record and args.backend != 'ros':
+        print('error: --record needs --backend ros', file=sys.stderr)
+        return EXIT_USAGE
+    if args.record and args.record.exists():
+        print(f'error: --record {args.record} exists already: bags are never overwritten', file=sys.stderr)
         return EXIT_USAGE
     if args.backend == 'ros' and args.uncertainty > 0:
         print('error: --uncertainty runs offline only (use --backend offline)', file=sys.stderr)
@@ -95,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
             from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
             try:
                 runs.append(run_model_ros(sc, m, namespace=args.namespace, mode=args.mode,
-                                          trajectory_file=str(args.trajectory or ''))[0])
+                                          trajectory_file=str(args.trajectory or ''),
+                                          record=args.record / m if args.record else None)[0])
             except RunFailed as exc:
                 bar.close()
                 print(f'error: model {m}: {exc}', file=sys.stderr)

@@ -43,6 +43,8 @@ def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: st
             text = 'true' if value else 'false'
         elif isinstance(value, (list, tuple)):
             text = '[' + ', '.join(repr(float(v)) for v in value) + ']'
+        elif isinstance(value, str):
+            text = "'" + value.replace("'", "''") + "'"       # YAML single-quoted: always a string
         else:
             text = str(value)
         args += ['-p', f'{key}:={text}']
@@ -93,6 +95,16 @@ class NodeGroup:
     def dead(self) -> NodeProcess | None:
         """The first node that has exited, if any."""
         return next((n for n in self.nodes if n.proc.poll() is not None), None)
+
+    def stop_one(self, node: NodeProcess, timeout: float = 10.0) -> None:
+        """Stop one process: SIGINT, wait up to ``timeout``, then SIGKILL."""
+        if node.proc.poll() is None:
+            os.killpg(node.proc.pid, signal.SIGINT)
+        try:
+            node.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(node.proc.pid, signal.SIGKILL)
+            node.proc.wait(timeout=5.0)
 
     def stop(self, timeout: float = 5.0) -> None:
         """Stop every process: SIGINT, wait up to ``timeout``, then SIGKILL the group."""

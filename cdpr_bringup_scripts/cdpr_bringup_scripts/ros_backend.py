@@ -3,8 +3,10 @@ messages they exchanged (the same functions as the offline backend compute them)
 
 from __future__ import annotations
 
+import json
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 import rclpy
@@ -67,8 +69,15 @@ def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) ->
     return common
 
 
+def run_info(sc: Scenario, model: str, namespace: str, mode: str) -> dict[str, str]:
+    """The run settings stored in a bag's custom data (what cdpr-analyze needs to rebuild the run)."""
+    return {'robot': sc.robot.source or sc.robot.name, 'model': model, 'namespace': namespace, 'mode': mode,
+            **{k: str(v) for k, v in asdict(sc.settings).items()}}
+
+
 def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str = 'lockstep',
-                  trajectory_file: str = '', timeout: float = 300.0) -> tuple[ModelRun, Collected]:
+                  trajectory_file: str = '', timeout: float = 300.0,
+                  record: Path | None = None) -> tuple[ModelRun, Collected]:
     """Run one reference model through the node processes and evaluate it.
 
     Args:
@@ -78,6 +87,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         mode: plant mode, 'lockstep' or 'free_run'.
         trajectory_file: via-point file for the trajectory publisher ('' = robot file motion).
         timeout: wall-clock limit, s.
+        record: bag directory to record the run to (None: no bag).
 
     Returns:
         (run, collected messages).
@@ -91,13 +101,20 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
     monitor = Monitor(namespace)
     try:
         with NodeGroup() as group:
+            recorder = None
+            if record is not None:
+                recorder = group.start('cdpr_bringup_scripts', 'recorder', ros_args(namespace, {
+                    'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}),
+                    label=f'{namespace}/recorder')
             for package, name in NODES:
                 params = node_params(sc, model, mode, package, name)
                 if name == 'trajectory_publisher' and trajectory_file:
                     params['trajectory_file'] = trajectory_file
+                if name == 'feedforward' and record is not None:
+                    params['min_subscribers'] = 2
                 group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
             deadline = time.monotonic() + timeout
-            _start_when_matched(monitor, namespace, group, deadline)
+            _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
             while monitor.has('run_complete') is None:
                 rclpy.spin_once(monitor, timeout_sec=0.05)
                 dead = group.dead()
@@ -113,20 +130,27 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
             end = time.monotonic() + 10.0
             while (len(monitor.data.truth) < total or len(monitor.data.commands) < total) and time.monotonic() < end:
                 rclpy.spin_once(monitor, timeout_sec=0.05)
+            if recorder is not None:
+                time.sleep(0.5)                  # the recorder drains the same streams as the monitor
+                group.stop_one(recorder)
+                if recorder.proc.returncode not in (0, -2):
+                    raise RunFailed(f'recorder exited with {recorder.proc.returncode}:\n{recorder.last_lines()}')
     finally:
         data = monitor.data
         monitor.destroy_node()
         if own_context:
             rclpy.try_shutdown()
-    return _evaluate(sc, model, data), data
+    return evaluate_messages(sc, model, data), data
 
 
-def _start_when_matched(monitor: Monitor, namespace: str, group: NodeGroup, deadline: float) -> None:
-    """Call the plant's 'start' once this monitor sees its publishers, so that no tick is missed."""
+def _start_when_matched(monitor: Monitor, namespace: str, group: NodeGroup, deadline: float, listeners: int) -> None:
+    """Call the plant's 'start' once every listener (monitor, recorder) subscribes, so that no tick is missed."""
     ns = namespace.rstrip('/')
     client = monitor.create_client(Trigger, f'{ns}/start')
-    while not (monitor.count_publishers(f'{ns}/plant_state') and monitor.count_publishers(f'{ns}/torque_command')
-               and client.service_is_ready()):
+    while not (monitor.count_subscribers(f'{ns}/plant_state') >= listeners
+               and monitor.count_subscribers(f'{ns}/torque_command') >= listeners + 1
+               and monitor.count_subscribers(f'{ns}/feedforward_reference') >= listeners
+               and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()):
         rclpy.spin_once(monitor, timeout_sec=0.05)
         dead = group.dead()
         if dead is not None:
@@ -140,7 +164,8 @@ def _start_when_matched(monitor: Monitor, namespace: str, group: NodeGroup, dead
         raise RunFailed('the plant refused to start')
 
 
-def _evaluate(sc: Scenario, model: str, data: Collected) -> ModelRun:
+def evaluate_messages(sc: Scenario, model: str, data: Collected) -> ModelRun:
+    """Metrics of a run from its plant_state and torque_command messages (live or from a bag)."""
     ticks = sorted(data.truth)
     n = sc.plant.n
     if ticks != list(range(len(ticks))):

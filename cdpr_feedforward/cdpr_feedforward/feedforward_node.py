@@ -30,6 +30,8 @@ from cdpr_ros.status import StatusReporter
 PARAMS = [
     ROBOT,
     Param('reference_model', 'elasto_dynamic', 'reference model giving q_ref (Sec. 3.2)', choices=REFERENCE_MODELS),
+    Param('min_subscribers', 1, 'stream references once this many subscribers match (2 with a recorder)',
+          low=1, high=100),
     Param('lookahead', 200, 'references published ahead of the simulator clock', 'samples', low=1, high=100000),
     *MODEL_PARAMS,
 ]
@@ -100,7 +102,7 @@ class FeedforwardNode(Node):
 
     def _stream(self) -> None:
         # References are volatile: stream only once the controller is matched, or the first ones are lost.
-        if self.samples is None or self.pub.get_subscription_count() == 0:
+        if self.samples is None or self.pub.get_subscription_count() < self.p['min_subscribers']:
             return
         inputs, q_rg, qd_rg, tensions = self.samples
         total = inputs.time.size

@@ -1,0 +1,102 @@
+"""``ros2 run cdpr_bringup_scripts recorder``: records topics to a rosbag2-compatible MCAP bag.
+
+Subscribes (serialized, no deserialization cost) to every topic of its namespace plus ``/clock``, or to
+the ``topics`` listed, with a QoS compatible with each publisher's, and writes each message as received
+with its receive time and its publisher's source time. New topics are picked up every
+``discovery_period``. SIGINT and SIGTERM finish the bag (summary, footer, metadata.yaml); see
+:mod:`cdpr_bringup_scripts.bag_io` for what a SIGKILL loses and ``cdpr-bag-repair``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from cdpr_bringup_scripts.bag_io import DEFAULT_CHUNK_SIZE, BagWriter, qos_dicts
+from cdpr_msgs.msg import Status
+from cdpr_ros.node_main import run_node
+from cdpr_ros.params import Param, ParameterError, declare
+from cdpr_ros.status import StatusReporter
+
+PARAMS = [
+    Param('output', '', 'bag directory to create (must not exist)'),
+    Param('topics', [''], "topics to record ([''] = every topic of the namespace and /clock)"),
+    Param('chunk_size', DEFAULT_CHUNK_SIZE, 'MCAP chunk size: the most a SIGKILL can lose', 'bytes', low=1024, high=2**30),
+    Param('discovery_period', 0.5, 'how often new topics are looked for', 's', low=0.05, high=60.0),
+    Param('run_info', '{}', 'JSON object of run settings stored in the bag custom data'),
+]
+
+
+class Recorder(Node):
+    """Records topics to a bag."""
+
+    def __init__(self) -> None:
+        super().__init__('recorder')
+        self.p = declare(self, PARAMS)
+        if not self.p['output']:
+            raise ParameterError("parameter 'output' must name the bag directory to create")
+        try:
+            info = json.loads(self.p['run_info'])
+            assert isinstance(info, dict)
+        except (ValueError, AssertionError) as exc:
+            raise ParameterError(f"parameter 'run_info' must be a JSON object: {exc}") from exc
+        try:
+            self.bag = BagWriter(self.p['output'], int(self.p['chunk_size']), {k: str(v) for k, v in info.items()})
+        except (FileExistsError, OSError) as exc:
+            raise ParameterError(f"parameter 'output': {exc}") from exc
+        self.wanted = [t for t in self.p['topics'] if t]
+        self.subs: dict[str, object] = {}
+        self.received = 0
+        self.status = StatusReporter(self)
+        self._discover()
+        self.create_timer(self.p['discovery_period'], self._discover)
+        self.status.report(Status.OK, 'ready', f'recording to {self.p["output"]}')
+
+    def _in_scope(self, topic: str) -> bool:
+        if self.wanted:
+            return topic in self.wanted
+        ns = self.get_namespace().rstrip('/')
+        return topic == '/clock' or topic.startswith(ns + '/') and not topic.endswith(('/rosout', '/parameter_events'))
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or not self._in_scope(topic) or topic in ('/rosout', '/parameter_events'):
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            offered = [i.qos_profile for i in infos]
+            reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+            latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            msgtype = types[0]
+            th = infos[0].topic_type_hash
+            type_hash = f'RIHS{th.version:02d}_{bytes(th.value).hex()}' if th.version else ''
+            module, _, name = msgtype.replace('/msg/', '.msg/').partition('/')
+            cls = getattr(__import__(module, fromlist=[name]), name)
+            self.bag.add_topic(topic, msgtype, qos_dicts(offered), type_hash)
+            self.subs[topic] = self.create_subscription(cls, topic, lambda raw, info, topic=topic: self._on(topic, raw, info), qos, raw=True)
+
+    def _on(self, topic: str, raw: bytes, info: dict) -> None:
+        now = time.time_ns()
+        self.bag.write(topic, raw, now, int(info.get('source_timestamp', now)))
+        self.received += 1
+
+    def destroy_node(self) -> None:
+        self.bag.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point (rclpy turns SIGINT and SIGTERM into a shutdown; destroy_node then finishes the bag)."""
+    return run_node(Recorder, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

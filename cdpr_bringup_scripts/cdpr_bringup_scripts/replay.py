@@ -1,0 +1,111 @@
+"""``ros2 run cdpr_bringup_scripts replay BAG [--rate R] [--topics T ...] [--loop]``: republishes a bag.
+
+Each message goes out on its recorded topic, serialized as recorded, at its recorded receive time
+(scaled by 1/rate) and with the recorded QoS; a recorded ``/clock`` is replayed with the rest, so any
+node on ``use_sim_time`` can be fed from the bag.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+import yaml
+from mcap.reader import make_reader
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from cdpr_bringup_scripts.bag_io import mcap_file
+
+
+def _qos(metadata: dict[str, str]) -> QoSProfile:
+    offered = yaml.safe_load(metadata.get('offered_qos_profiles', '') or '[]') or []
+    reliable = all(q.get('reliability') == 'reliable' for q in offered) if offered else True
+    latched = bool(offered) and all(q.get('durability') == 'transient_local' for q in offered)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def _msg_class(msgtype: str) -> type:
+    package, _, name = msgtype.partition('/msg/')
+    return getattr(__import__(f'{package}.msg', fromlist=[name]), name)
+
+
+class Replay(Node):
+    """Publishes the messages of one bag with their recorded timing."""
+
+    def __init__(self, bag: Path, rate: float, topics: list[str]) -> None:
+        super().__init__('replay')
+        self.bag, self.rate, self.topics = bag, rate, set(topics)
+        self.pubs: dict[int, object] = {}
+        self.published = 0
+
+    def play_once(self) -> int:
+        """Play the bag once; returns the number of messages published."""
+        count = 0
+        with open(mcap_file(self.bag), 'rb') as f:
+            reader = make_reader(f)
+            start_wall = None
+            t0 = None
+            for schema, channel, message in reader.iter_messages(log_time_order=True):
+                if self.topics and channel.topic not in self.topics:
+                    continue
+                if channel.id not in self.pubs:
+                    self.pubs[channel.id] = self.create_publisher(_msg_class(schema.name), channel.topic, _qos(channel.metadata))
+                if t0 is None:
+                    t0, start_wall = message.log_time, time.monotonic()
+                    time.sleep(0.5)              # let subscribers match the new publishers
+                    start_wall = time.monotonic()
+                due = start_wall + (message.log_time - t0) * 1e-9 / self.rate
+                delay = due - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+                if not rclpy.ok():
+                    break
+                self.pubs[channel.id].publish(message.data)
+                count += 1
+        self.published += count
+        return count
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point."""
+    argv = remove_ros_args(args if args is not None else sys.argv)[1:]
+    parser = argparse.ArgumentParser(prog='replay', description=__doc__)
+    parser.add_argument('bag', type=Path, help='bag directory (or .mcap file)')
+    parser.add_argument('--rate', type=float, default=1.0, help='playback speed factor (> 0)')
+    parser.add_argument('--topics', nargs='*', default=[], help='only these topics')
+    parser.add_argument('--loop', action='store_true', help='play again and again until stopped')
+    opts = parser.parse_args(argv)
+    if not opts.rate > 0:
+        parser.error('--rate must be > 0')
+    try:
+        mcap_file(opts.bag)
+    except FileNotFoundError as exc:
+        print(f'replay: error: {exc}', file=sys.stderr)
+        return 2
+    rclpy.init(args=args)
+    node = Replay(opts.bag, opts.rate, opts.topics)
+    try:
+        while True:
+            n = node.play_once()
+            node.get_logger().info(f'replayed {n} messages from {opts.bag}')
+            if not opts.loop or not rclpy.ok():
+                break
+        time.sleep(0.5)   # let the last messages drain before the publishers go away
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
