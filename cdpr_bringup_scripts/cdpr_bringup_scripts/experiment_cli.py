@@ -138,10 +138,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def demo(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``cdpr-demo`` (``make demo``): CREATOR through the ROS nodes (lockstep), every
-    reference model, then the same study offline with the near-dry plant friction."""
+    reference model, each recorded to a bag, then the same study offline with the near-dry plant friction."""
     args = list(argv if argv is not None else sys.argv[1:])
+    bags = Path('out/demo/bags') / time.strftime('%Y%m%d-%H%M%S')
     print('=== CREATOR through the ROS 2 nodes (lockstep), plant friction literal ===', flush=True)
-    code = main(['--robot', 'creator', '--backend', 'ros', '--out', 'out/demo/ros_literal', *args])
+    code = main(['--robot', 'creator', '--backend', 'ros', '--out', 'out/demo/ros_literal', '--record', str(bags), *args])
+    if code == 0:
+        print(f'bags in {bags}/<model>: try  cdpr-analyze {bags}/elasto_dynamic', flush=True)
     print('=== CREATOR offline, plant friction near_dry ===', flush=True)
     code |= main(['--robot', 'creator', '--friction', 'near_dry', '--out', 'out/demo/offline_near_dry', *args])
     return code

@@ -41,6 +41,8 @@ def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: st
     for key, value in (params or {}).items():
         if isinstance(value, bool):
             text = 'true' if value else 'false'
+        elif isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value) and value:
+            text = '[' + ', '.join("'" + v.replace("'", "''") + "'" for v in value) + ']'
         elif isinstance(value, (list, tuple)):
             text = '[' + ', '.join(repr(float(v)) for v in value) + ']'
         elif isinstance(value, str):

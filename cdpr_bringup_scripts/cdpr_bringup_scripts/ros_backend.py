@@ -111,7 +111,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 if name == 'trajectory_publisher' and trajectory_file:
                     params['trajectory_file'] = trajectory_file
                 if name == 'feedforward' and record is not None:
-                    params['min_subscribers'] = 2
+                    params['wait_for'] = ['pid_controller', 'recorder']
                 group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
             deadline = time.monotonic() + timeout
             _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)

@@ -30,8 +30,7 @@ from cdpr_ros.status import StatusReporter
 PARAMS = [
     ROBOT,
     Param('reference_model', 'elasto_dynamic', 'reference model giving q_ref (Sec. 3.2)', choices=REFERENCE_MODELS),
-    Param('min_subscribers', 1, 'stream references once this many subscribers match (2 with a recorder)',
-          low=1, high=100),
+    Param('wait_for', ['pid_controller'], 'node names that must subscribe before references are streamed'),
     Param('lookahead', 200, 'references published ahead of the simulator clock', 'samples', low=1, high=100000),
     *MODEL_PARAMS,
 ]
@@ -53,6 +52,7 @@ class FeedforwardNode(Node):
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.samples = None
+        self.ready = False
         self.sent = 0
         self.newest_tick = 0
         self.ratio = int(round(self.robot.control.dt_feedback / self.robot.control.dt_feedforward))
@@ -100,9 +100,17 @@ class FeedforwardNode(Node):
         self.newest_tick = max(self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback)))
         self._stream()
 
+    def _listeners_ready(self) -> bool:
+        if self.ready:
+            return True
+        names = {i.node_name for i in self.get_subscriptions_info_by_topic(self.pub.topic_name)}
+        self.ready = set(self.p['wait_for']) <= names
+        return self.ready
+
     def _stream(self) -> None:
-        # References are volatile: stream only once the controller is matched, or the first ones are lost.
-        if self.samples is None or self.pub.get_subscription_count() < self.p['min_subscribers']:
+        # References are volatile: stream only once the controller (and a recorder, if asked) subscribes,
+        # or the first ones are lost to it.
+        if self.samples is None or not self._listeners_ready():
             return
         inputs, q_rg, qd_rg, tensions = self.samples
         total = inputs.time.size
