@@ -10,10 +10,14 @@ from __future__ import annotations
 import os
 import re
 import statistics
+import tempfile
+import time
+from pathlib import Path
 
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
+from cdpr_bringup_scripts.bag_io import mcap_file, read_messages  # noqa: E402
 from cdpr_bringup_scripts.ros_backend import run_model_ros  # noqa: E402
 from cdpr_model.robot import load_robot  # noqa: E402
 from cdpr_model.scenario import SimSettings, build_scenario  # noqa: E402
@@ -41,6 +45,29 @@ def main() -> None:
               f'{med[2]:.2f}, late {int(med[3])}, latency p50 {med[4]:.0f} us, p99 {med[5]:.0f} us '
               f'(median of {repeats})')
         print('             CPU s per node: ' + ', '.join(f'{k} {statistics.median(v):.2f}' for k, v in sorted(cpu.items())))
+
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / 'bench_bag'
+        t0 = time.monotonic()
+        _, data = run_model_ros(sc, 'rigid', namespace='/bench_rec', record=bag, timeout=300)
+        done = next(s for s in data.status if s.code == 'run_complete')
+        m = PATTERN.search(done.message)
+        ticks, wall = int(m.group(1)), float(m.group(2))
+        counts: dict[str, set[int]] = {}
+        total = 0
+        for topic, _, _, msg in read_messages(bag):
+            total += 1
+            if hasattr(msg, 'tick'):
+                counts.setdefault(topic.rsplit('/', 1)[1], set()).add(int(msg.tick))
+        size = mcap_file(bag).stat().st_size
+        sim_s = ticks * sc.robot.control.dt_feedback
+        expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
+                    'feedforward_reference': len(sc.trajectory)}
+        drops = {k: expected[k] - len(counts.get(k, ())) for k in expected}
+        print(f'  recording: real-time factor {float(m.group(3)):.2f} with the recorder; distinct ticks missing per '
+              f'topic {drops}; {total} messages, {size / 1e6:.2f} MB for {sim_s:.1f} s of run '
+              f'({size / sim_s / 1e3:.0f} kB per second of run); {total / wall:.0f} messages/s written '
+              f'(whole run {time.monotonic() - t0:.1f} s with start-up)')
 
 
 if __name__ == '__main__':
