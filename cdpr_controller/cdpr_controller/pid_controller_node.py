@@ -6,22 +6,41 @@ On each ``actuator_state`` (tick beta) it takes the feed-forward reference of th
 applies it j_beta ticks later. A state whose reference has not arrived yet waits for it (lockstep
 and free-run alike: the controller never invents a reference). The integrator starts bumpless from
 the torque the actuators report holding.
+
+Safety: a state or reference with a non-finite value or the wrong size is dropped and reported
+(``input_rejected``). A wall-clock watchdog checks every ``watchdog_period``: if no actuator state
+arrived for ``state_timeout`` s, or a state waits longer than ``reference_timeout`` s for its
+reference, the controller publishes the ``safe_behaviour`` torque (``hold``: the torque balancing the
+last known static tensions, -chi tau_rg; ``zero``: no torque) for the newest state tick and reports
+``state_stale`` or ``reference_stale``; it resumes the PID law on the next fresh state and reference.
 """
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from cdpr_model.closed_loop import initial_controller_state
 from cdpr_model.controller import PidGains, PidState, pid_torque
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ROBOT, declare, load_robot_param
+from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
 from cdpr_ros.qos import CONTROL
 from cdpr_ros.status import StatusReporter
 
-PARAMS = [ROBOT]
+PARAMS = [
+    ROBOT,
+    Param('watchdog', True, 'enable the wall-clock watchdog (off for lockstep runs, where the plant waits anyway)'),
+    Param('state_timeout', 0.1, 'actuator state older than this (wall clock) triggers the safe behaviour', 's', low=0.001, high=60.0),
+    Param('reference_timeout', 0.5, 'a state waiting this long (wall clock) for its reference triggers it too', 's',
+          low=0.001, high=60.0),
+    Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),
+    Param('safe_behaviour', 'hold', 'torque while data is stale: hold = balance the last static tensions, zero = none',
+          choices=('hold', 'zero')),
+]
 
 
 class PidControllerNode(Node):
@@ -39,19 +58,39 @@ class PidControllerNode(Node):
         self.refs: dict[int, FeedforwardReference] = {}
         self.pending: dict[int, ActuatorState] = {}
         self.last: TorqueCommand | None = None
+        self.last_state_wall: float | None = None
+        self.pending_since: float | None = None
+        self.stale = ''
+        self.hold_torque = np.zeros(self.n)
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
         self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
         self.create_subscription(FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL)
+        self.create_timer(self.p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.status.report(Status.OK, 'ready', f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
+
+    def _valid(self, kind: str, tick: int, arrays: dict[str, object]) -> bool:
+        for name, values in arrays.items():
+            a = np.asarray(values, dtype=float)
+            if a.shape != (self.n,) or not np.all(np.isfinite(a)):
+                self.status.report(Status.ERROR, 'input_rejected',
+                                   f'{kind} tick {tick}: {name} must be {self.n} finite numbers, got {a.tolist()}', tick)
+                return False
+        return True
 
     def _on_reference(self, msg: FeedforwardReference) -> None:
         tick = int(msg.tick)
+        if not self._valid('reference', tick, {f: getattr(msg, f) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')}):
+            return
         self.refs[tick] = msg
         if tick % self.ratio == 0 and tick // self.ratio in self.pending:
             self._compute(self.pending.pop(tick // self.ratio), msg)
 
     def _on_state(self, msg: ActuatorState) -> None:
+        if not self._valid('actuator state', int(msg.tick), {'position': msg.position, 'velocity': msg.velocity,
+                                                             'applied_torque': msg.applied_torque}):
+            return
+        self.last_state_wall = time.monotonic()
         if self.last is not None and msg.tick <= self.last.tick:
             # The plant repeats a state until it hears a command: answer again, never integrate twice.
             if msg.tick == self.last.tick:
@@ -60,8 +99,31 @@ class PidControllerNode(Node):
         ref = self.refs.get(int(msg.tick) * self.ratio)
         if ref is None:
             self.pending[int(msg.tick)] = msg
+            if self.pending_since is None:
+                self.pending_since = time.monotonic()
             return
         self._compute(msg, ref)
+
+    def _watchdog(self) -> None:
+        if not self.p['watchdog']:
+            return
+        now = time.monotonic()
+        if self.last_state_wall is not None and now - self.last_state_wall > self.p['state_timeout']:
+            self._safe('state_stale', f'no actuator state for {now - self.last_state_wall:.3f} s')
+        elif self.pending_since is not None and now - self.pending_since > self.p['reference_timeout']:
+            tick = max(self.pending)
+            self._safe('reference_stale', f'no reference for tick {tick} after {now - self.pending_since:.3f} s', tick)
+
+    def _safe(self, code: str, why: str, tick: int | None = None) -> None:
+        if self.stale != code:
+            self.stale = code
+            self.status.report(Status.WARN, code, f'{why}: commanding {self.p["safe_behaviour"]} torque')
+        torque = self.hold_torque if self.p['safe_behaviour'] == 'hold' else np.zeros(self.n)
+        tick = tick if tick is not None else (self.last.tick if self.last is not None else 0)
+        cmd = TorqueCommand(tick=int(tick), torque=torque.tolist(), saturated=[False] * self.n,
+                            saturation_count=self.state.saturations if self.state else 0, safe_stop=True)
+        cmd.header.stamp = self.get_clock().now().to_msg()
+        self.pub.publish(cmd)
 
     def _compute(self, state: ActuatorState, ref: FeedforwardReference) -> None:
         q = np.array(state.position)
@@ -70,6 +132,11 @@ class PidControllerNode(Node):
         zeta_f = np.array(ref.zeta_f)
         if self.state is None:
             self.state = PidState(initial_controller_state(np.array(state.applied_torque), zeta_rg, zeta_f, self.gains))
+        if self.stale:
+            self.status.report(Status.OK, 'resumed', f'fresh data at tick {state.tick}: PID law again', state.tick)
+            self.stale = ''
+        self.pending_since = time.monotonic() if self.pending else None
+        self.hold_torque = zeta_rg
         zeta, sat = pid_torque(self.gains, self.state, q, qd, np.array(ref.q_ref), np.array(ref.qd_ref),
                                np.array(ref.qdd_rg), zeta_rg, zeta_f)
         cmd = TorqueCommand(tick=state.tick, torque=zeta.tolist(), saturated=sat.tolist(),

@@ -106,6 +106,15 @@ def rigid_feedforward(
         k, why = failure
         raise InfeasibleTrajectoryError(k, float(traj.time[k]), why)
     a = robot.actuator
+    zeta_rg = -chi * batch.tensions
+    zeta_f = friction_torque(qd, a.dry_friction, a.viscous_friction, friction_velocity_scale)
+    # The feed-forward part of Eq. (6) alone must fit the actuators, or the motion cannot be followed.
+    torque = zeta_rg + zeta_f + a.inertia * qdd
+    over = np.abs(torque) > a.torque_max
+    if np.any(over):
+        k, i = (int(v[0]) for v in np.nonzero(over))
+        raise InfeasibleTrajectoryError(k, float(traj.time[k]), f'cable {i}: feed-forward torque {torque[k, i]:.4g} N m '
+                                        f'exceeds torque_max {a.torque_max:.4g} N m')
     return RigidFeedforward(
         trajectory=traj,
         lengths=lengths,
@@ -113,7 +122,7 @@ def rigid_feedforward(
         qd_rg=qd,
         qdd_rg=qdd,
         tensions=batch.tensions,
-        zeta_rg=-chi * batch.tensions,
-        zeta_f=friction_torque(qd, a.dry_friction, a.viscous_friction, friction_velocity_scale),
+        zeta_rg=zeta_rg,
+        zeta_f=zeta_f,
         method=batch.method,
     )

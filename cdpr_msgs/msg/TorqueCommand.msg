@@ -6,3 +6,5 @@ uint64 tick              # feedback tick index beta of the actuator state this c
 float64[] torque         # N m, zeta_m per winch (after saturation), positive in the pay-out direction
 bool[] saturated         # per winch: true if the PID output was clamped to the torque limit
 uint64 saturation_count  # total number of clamped winch-ticks since the controller started
+bool safe_stop           # true: a watchdog command (stale data); the actuators hold it from the next tick
+                         # on, whatever its tick, until a regular command arrives

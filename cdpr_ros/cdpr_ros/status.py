@@ -21,4 +21,13 @@ class StatusReporter:
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
         log = self._node.get_logger()
-        {Status.OK: log.info, Status.WARN: log.warning, Status.ERROR: log.error, Status.FATAL: log.fatal}[level](f'{code}: {message}')
+        text = f'{code}: {message}'
+        # rclpy ties a severity to each call site, so every level needs a call of its own.
+        if level == Status.OK:
+            log.info(text)
+        elif level == Status.WARN:
+            log.warning(text)
+        elif level == Status.ERROR:
+            log.error(text)
+        else:
+            log.fatal(text)

@@ -83,6 +83,8 @@ class ElasticPlantNode(Node):
         self.commands: dict[int, np.ndarray] = {}
         self.applied = self.zeta0.copy()
         self.late = 0
+        self.slack: tuple[int, ...] = ()
+        self.override: np.ndarray | None = None  # a watchdog's safe torque, held until regular commands resume
         self.wall_start = time.monotonic()
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
         self.latencies: list[float] = []        # state k published -> command k received, s
@@ -111,7 +113,16 @@ class ElasticPlantNode(Node):
         if torque.shape != (self.model.n,) or not np.all(np.isfinite(torque)):
             self.status.report(Status.ERROR, 'command_rejected', f'tick {msg.tick}: torque must be {self.model.n} finite numbers', msg.tick)
             return
-        self.commands[int(msg.tick)] = torque
+        if msg.safe_stop:
+            if self.override is None:
+                self.status.report(Status.WARN, 'safe_stop', f'controller watchdog: holding {torque.tolist()} N m', self.k)
+            self.override = torque
+            return
+        if self.override is not None:
+            self.override = None
+            self.status.report(Status.OK, 'resumed', f'regular commands again from tick {msg.tick}', self.k)
+        # The first command for a tick wins (the controller may answer a repeated state twice).
+        self.commands.setdefault(int(msg.tick), torque)
         sent = self.sent_at.pop(int(msg.tick), None)
         if sent is not None and self.started:
             self.latencies.append(time.monotonic() - sent)
@@ -147,7 +158,9 @@ class ElasticPlantNode(Node):
         if self.done:
             return
         src = applied_command_tick(self.k, self.delay)
-        if src >= 0:
+        if self.override is not None:
+            self._advance(self.override)
+        elif src >= 0:
             if src in self.commands:
                 self.applied = self.commands.pop(src)
             else:
@@ -189,8 +202,13 @@ class ElasticPlantNode(Node):
         g.header.stamp = t
         g.header.frame_id = self.p['frame_id']
         self.truth_pub.publish(g)
-        if np.any(out.slack):
-            self.status.report(Status.WARN, 'cable_slack', f'cables {np.flatnonzero(out.slack).tolist()} slack', self.k)
+        slack = tuple(np.flatnonzero(out.slack).tolist())
+        if slack != self.slack:                     # report changes, not every tick
+            self.slack = slack
+            if slack:
+                self.status.report(Status.WARN, 'cable_slack', f'cables {list(slack)} slack', self.k)
+            else:
+                self.status.report(Status.OK, 'cables_taut', 'every cable carries tension again', self.k)
         if self.k % self.marker_every == 0:
             self.marker_pub.publish(self._markers(out, t))
 

@@ -1,0 +1,181 @@
+"""Bad input, stale data and malformed messages against the real node processes."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.node import Node
+
+from cdpr_bringup_scripts.processes import NodeGroup, ros_args
+from cdpr_model.robot import load_robot
+from cdpr_model.scenario import default_trajectory
+from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
+from cdpr_msgs.srv import LoadTrajectory
+from cdpr_ros.convert import trajectory_to_msg
+from cdpr_ros.qos import CONTROL, STATUS
+
+
+class Probe(Node):
+    """Talks to one namespace: publishes inputs, collects outputs and status."""
+
+    def __init__(self, ns):
+        super().__init__('cdpr_test_probe')
+        self.status, self.refs, self.cmds = [], [], []
+        self.create_subscription(Status, f'{ns}/status', self.status.append, STATUS)
+        self.create_subscription(FeedforwardReference, f'{ns}/feedforward_reference', self.refs.append, CONTROL)
+        self.create_subscription(TorqueCommand, f'{ns}/torque_command', self.cmds.append, CONTROL)
+        self.state_pub = self.create_publisher(ActuatorState, f'{ns}/actuator_state', CONTROL)
+        self.ref_pub = self.create_publisher(FeedforwardReference, f'{ns}/feedforward_reference', CONTROL)
+        self.load = self.create_client(LoadTrajectory, f'{ns}/load_trajectory')
+
+    def spin_for(self, seconds, until=None):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self, timeout_sec=0.02)
+            if until is not None and until():
+                return True
+        return until is None
+
+    def call_load(self, msg):
+        fut = self.load.call_async(LoadTrajectory.Request(trajectory=msg))
+        rclpy.spin_until_future_complete(self, fut, timeout_sec=60.0)
+        return fut.result()
+
+
+@pytest.fixture
+def probe_env():
+    rclpy.init()
+    yield
+    rclpy.try_shutdown()
+
+
+def _good_trajectory():
+    return trajectory_to_msg(default_trajectory(load_robot('creator')), 'test', 'cdpr_base')
+
+
+def _mutations():
+    def nan_pose(m):
+        m.poses[3000] = math.nan
+    def inf_twist(m):
+        m.twists[10] = math.inf
+    def wrong_size(m):
+        m.accelerations = list(m.accelerations)[:-1]
+    def unreachable(m):
+        m.poses = [v + (3.0 if i % 3 == 0 else 0.0) for i, v in enumerate(m.poses)]
+    def too_fast(m):
+        m.accelerations = [v - 30.0 if i % 3 == 2 and 4000 <= i // 3 < 4100 else v for i, v in enumerate(m.accelerations)]
+    def over_torque(m):          # a 1 m/s twist spike: the winch inertia term I q''_rg alone exceeds the limit
+        m.twists[4000 * 3 + 2] += 1.0
+    def bad_dof(m):
+        m.dof = 4
+    return [('nan_pose', nan_pose, 'pose is not finite'), ('inf_twist', inf_twist, 'twist is not finite'),
+            ('wrong_size', wrong_size, 'accelerations has'), ('unreachable', unreachable, 'tension_min'),
+            ('too_fast', too_fast, 'tension_min'), ('over_torque', over_torque, 'exceeds torque_max'),
+            ('bad_dof', bad_dof, 'dof must be 3 or 6')]
+
+
+def test_feedforward_rejects_bad_trajectories_and_streams_nothing(probe_env):
+    probe = Probe('/robust_ff')
+    with NodeGroup() as group:
+        group.start('cdpr_feedforward', 'feedforward', ros_args('/robust_ff', {'use_sim_time': True, 'reference_model': 'elasto_static',
+                                                                             'wait_for': ['cdpr_test_probe']}))
+        assert probe.load.wait_for_service(timeout_sec=30.0)
+        for name, mutate, expected in _mutations():
+            msg = _good_trajectory()
+            msg.poses, msg.twists, msg.accelerations = list(msg.poses), list(msg.twists), list(msg.accelerations)
+            mutate(msg)
+            res = probe.call_load(msg)
+            assert res is not None and not res.accepted, name
+            assert expected in res.message, (name, res.message)
+            assert math.isnan(res.min_tension)
+        probe.spin_for(1.0)
+        assert probe.refs == []                                  # nothing moved
+        rejected = [s for s in probe.status if s.code == 'trajectory_rejected']
+        assert len(rejected) == len(_mutations()) and all(s.level == Status.ERROR for s in rejected)
+        res = probe.call_load(_good_trajectory())                # and a good one is still accepted
+        assert res.accepted and res.min_tension > 0
+        assert probe.spin_for(10.0, until=lambda: len(probe.refs) >= 200)
+        assert group.dead() is None
+    probe.destroy_node()
+
+
+def _ref(tick, n=3, zeta=-0.2):
+    return FeedforwardReference(tick=tick, reference_model='rigid', q_ref=[40.0] * n, qd_ref=[0.0] * n, q_rg=[40.0] * n,
+                                qd_rg=[0.0] * n, qdd_rg=[0.0] * n, zeta_rg=[zeta] * n, zeta_f=[0.0] * n,
+                                tensions=[4.0] * n, feasible=True)
+
+
+def _state(tick, n=3, q=40.0):
+    return ActuatorState(tick=tick, position=[q] * n, velocity=[0.0] * n, applied_torque=[-0.2] * n)
+
+
+def test_controller_drops_non_finite_input_and_watchdog_holds_then_resumes(probe_env):
+    probe = Probe('/robust_ctl')
+    with NodeGroup() as group:
+        group.start('cdpr_controller', 'pid_controller', ros_args('/robust_ctl', {'use_sim_time': True, 'state_timeout': 0.2}))
+        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() and probe.ref_pub.get_subscription_count())
+        probe.spin_for(0.5)
+        probe.ref_pub.publish(_ref(0))
+        bad = _state(0)
+        bad.position = [40.0, math.nan, 40.0]
+        probe.state_pub.publish(bad)
+        short = _state(0)
+        short.velocity = [0.0, 0.0]
+        probe.state_pub.publish(short)
+        assert probe.spin_for(5.0, until=lambda: len([s for s in probe.status if s.code == 'input_rejected']) == 2)
+        assert probe.cmds == []                                  # nothing commanded from bad data
+        probe.state_pub.publish(_state(0))
+        assert probe.spin_for(5.0, until=lambda: len(probe.cmds) >= 1)
+        assert not probe.cmds[0].safe_stop and np.allclose(probe.cmds[0].torque, [-0.2] * 3)
+        # the sensor goes silent: the watchdog holds the static torque and says so
+        assert probe.spin_for(5.0, until=lambda: any(s.code == 'state_stale' for s in probe.status))
+        probe.spin_for(0.3)
+        safe = [c for c in probe.cmds if c.safe_stop]
+        assert safe and all(np.allclose(c.torque, [-0.2] * 3) for c in safe)
+        # fresh data: the PID law resumes
+        probe.ref_pub.publish(_ref(1))
+        probe.state_pub.publish(_state(1))
+        assert probe.spin_for(5.0, until=lambda: any(c.tick == 1 and not c.safe_stop for c in probe.cmds))
+        assert any(s.code == 'resumed' for s in probe.status)
+        assert group.dead() is None
+    probe.destroy_node()
+
+
+def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torque(probe_env):
+    rng = np.random.default_rng(1234)
+    probe = Probe('/fuzz')
+    with NodeGroup() as group:
+        group.start('cdpr_controller', 'pid_controller', ros_args('/fuzz', {'use_sim_time': True}))
+        group.start('cdpr_feedforward', 'feedforward', ros_args('/fuzz', {'use_sim_time': True, 'reference_model': 'rigid',
+                                                                        'wait_for': ['cdpr_test_probe']}))
+        assert probe.load.wait_for_service(timeout_sec=30.0)
+        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0)
+        specials = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0]
+
+        def values(n):
+            size = int(rng.choice([0, 1, 2, 3, 3, 3, 4, 8]))
+            v = rng.normal(0, 100, size)
+            if size and rng.random() < 0.5:
+                v[rng.integers(size)] = rng.choice(specials)
+            return v.tolist()
+
+        for k in range(300):
+            tick = int(rng.integers(0, 50))
+            probe.ref_pub.publish(FeedforwardReference(tick=tick, q_ref=values(3), qd_ref=values(3), q_rg=values(3), qd_rg=values(3),
+                                                       qdd_rg=values(3), zeta_rg=values(3), zeta_f=values(3), tensions=values(3)))
+            probe.state_pub.publish(ActuatorState(tick=tick, position=values(3), velocity=values(3), applied_torque=values(3)))
+            if k % 30 == 0:
+                m = _good_trajectory()
+                n = int(rng.integers(1, 50)) * 3
+                m.poses, m.twists, m.accelerations = values(n), values(n), values(n)
+                m.sample_period = float(rng.choice([0.001, 0.0, -1.0, math.nan]))
+                res = probe.call_load(m)
+                assert res is not None and not res.accepted
+            rclpy.spin_once(probe, timeout_sec=0.0)
+        probe.spin_for(2.0)
+        assert group.dead() is None, group.dead().last_lines()
+        assert all(np.all(np.isfinite(c.torque)) and len(c.torque) == 3 for c in probe.cmds)
+        assert any(s.code == 'input_rejected' for s in probe.status)
+    probe.destroy_node()
