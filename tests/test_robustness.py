@@ -179,3 +179,29 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
         assert all(np.all(np.isfinite(c.torque)) and len(c.torque) == 3 for c in probe.cmds)
         assert any(s.code == 'input_rejected' for s in probe.status)
     probe.destroy_node()
+
+
+def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_path):
+    from cdpr_msgs.msg import PlantState
+    probe = Probe('/restart')
+    truth = []
+    probe.create_subscription(PlantState, '/restart/plant_state', truth.append, CONTROL)
+    ns = '/restart'
+    with NodeGroup() as group:
+        group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
+        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True}))
+        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'rigid'}))
+        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
+        assert probe.spin_for(60.0, until=lambda: len(probe.cmds) > 500)
+        group.stop_one(ctl)                                   # the controller goes away mid-run
+        killed_at = max(c.tick for c in probe.cmds)
+        probe.spin_for(1.0)
+        group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True}))
+        assert probe.spin_for(60.0, until=lambda: any(c.tick > killed_at + 1000 and not c.safe_stop for c in probe.cmds))
+        assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)
+    after = [c for c in probe.cmds if c.tick > killed_at]
+    assert after and all(np.all(np.isfinite(c.torque)) for c in after)
+    assert all(np.all(np.abs(c.torque) < 1.0) for c in after)          # no kick: bumpless restart near holding torque
+    poses = np.array([m.pose for m in truth])
+    assert np.all(np.isfinite(poses)) and np.ptp(poses[:, 2]) < 0.2     # the platform stayed near its path
+    probe.destroy_node()

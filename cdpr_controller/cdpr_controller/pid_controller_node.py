@@ -105,7 +105,7 @@ class PidControllerNode(Node):
         self._compute(msg, ref)
 
     def _watchdog(self) -> None:
-        if not self.p['watchdog']:
+        if not self.p['watchdog'] or self.last is None:   # armed by the first regular command
             return
         now = time.monotonic()
         if self.last_state_wall is not None and now - self.last_state_wall > self.p['state_timeout']:

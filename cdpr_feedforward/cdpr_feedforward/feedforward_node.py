@@ -53,6 +53,7 @@ class FeedforwardNode(Node):
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.samples = None
         self.ready = False
+        self.subscribers = 0
         self.sent = 0
         self.newest_tick = 0
         self.ratio = int(round(self.robot.control.dt_feedback / self.robot.control.dt_feedforward))
@@ -98,6 +99,11 @@ class FeedforwardNode(Node):
 
     def _on_clock(self, msg: Clock) -> None:
         self.newest_tick = max(self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback)))
+        count = self.pub.get_subscription_count()
+        if count > self.subscribers:
+            # A (re)started controller needs the references of the present, not those sent before it came.
+            self.sent = min(self.sent, self.newest_tick * self.ratio)
+        self.subscribers = count
         self._stream()
 
     def _listeners_ready(self) -> bool:

@@ -12,7 +12,7 @@ Modes:
 * ``free_run``: advance on a wall-clock timer at dt_a; a late command is not waited for (the newest
   older one is held) and every late tick is counted and reported.
 
-In both modes tick 0 is re-published every 0.1 s until the first command arrives; time starts then.
+In both modes tick 0 is re-published every 0.05 s until the first command arrives; time starts then.
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ class ElasticPlantNode(Node):
         self.status.report(Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}')
         # In both modes, tick 0 is repeated until the first command arrives (the controller is up and
         # has its references); only then does time start to run.
-        self.announce = self.create_timer(0.1, self._publish, clock=self._wall_clock())
+        self.announce = self.create_timer(0.05, self._publish, clock=self._wall_clock())
         self._publish()
 
     @staticmethod
