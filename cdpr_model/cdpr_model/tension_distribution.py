@@ -3,7 +3,7 @@
 Three methods:
 
 * ``direct`` (n = m): tau = -W^{-1} w_ex. A singular W or a tension out of bounds is reported.
-* ``closed_form`` (n >= m): Pott's improved closed-form method: tau = tau_m - W^+ (w_ex + W tau_m)
+* ``closed_form`` (n >= m, compiled with numba for the 1 kHz feed-forward): Pott's improved closed-form method: tau = tau_m - W^+ (w_ex + W tau_m)
   with tau_m the middle of the bounds; a cable that leaves its bounds is fixed at the violated bound
   and the rest redistributed, until all fit or fewer than m cables are left (infeasible).
 * ``qp`` (n >= m): min ||tau - tau_m||^2 s.t. W tau = -w_ex, tau_min <= tau <= tau_max, through
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import qpsolvers
 
@@ -104,38 +105,58 @@ def _direct(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray)
     return TensionResult(tau, not msg, res, 'direct', msg)
 
 
-def _closed_form(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray) -> TensionResult:
+@numba.njit(cache=True)
+def _closed_form_kernel(w, w_ex, tmin, tmax, tol):  # pragma: no cover - compiled
+    """Pott's improved closed form; returns (tau, status, residual): 0 ok, 1 singular, 2 out of bounds."""
     m, n = w.shape
     tau = 0.5 * (tmin + tmax)
-    free = np.ones(n, dtype=bool)
+    free = np.ones(n, dtype=np.bool_)
+    nfree = n
     while True:
-        wf = w if free.all() else w[:, free]
+        idx = np.flatnonzero(free)
+        wf = w[:, idx]
         rhs = w_ex + w @ tau                       # remaining wrench with free cables at tau_m
         gram = wf @ wf.T
-        try:
-            lam = np.linalg.solve(gram, rhs)
-        except np.linalg.LinAlgError:
-            return TensionResult(tau, False, float('inf'), 'closed_form', 'singular wrench matrix')
-        tau_f = tau[free] - wf.T @ lam
-        low = tmin[free] - tau_f
-        high = tau_f - tmax[free]
-        viol = np.maximum(low, high)
-        worst = int(np.argmax(viol))
-        if viol[worst] <= _BOUND_TOL:
-            tau = tau.copy()
-            tau[free] = tau_f
-            res = float(np.linalg.norm(w @ tau + w_ex))
-            ok = res <= 1e-6 * max(1.0, float(np.linalg.norm(w_ex)))
-            return TensionResult(tau, ok, res, 'closed_form', '' if ok else f'wrench residual {res:.3g} N')
-        idx = np.flatnonzero(free)[worst]
-        if free.sum() - 1 < m:
-            tau_out = tau.copy()
-            tau_out[free] = tau_f
-            msg = _bound_message(tau_out, tmin, tmax) or 'no feasible redistribution'
-            return TensionResult(tau_out, False, float(np.linalg.norm(w @ tau_out + w_ex)), 'closed_form', msg)
-        tau = tau.copy()
-        tau[idx] = tmin[idx] if low[worst] > high[worst] else tmax[idx]
-        free[idx] = False
+        scale = 1.0
+        for i in range(m):
+            scale *= gram[i, i]
+        if scale <= 0.0 or abs(np.linalg.det(gram)) <= 1e-14 * scale:
+            return tau, 1, np.inf
+        lam = np.linalg.solve(gram, rhs)
+        tau_f = tau[idx] - wf.T @ lam
+        worst = -1
+        worst_v = tol
+        low_side = False
+        for j in range(nfree):
+            lo = tmin[idx[j]] - tau_f[j]
+            hi = tau_f[j] - tmax[idx[j]]
+            if lo > worst_v or hi > worst_v:
+                worst = j
+                worst_v = max(lo, hi)
+                low_side = lo > hi
+        out = tau.copy()
+        out[idx] = tau_f
+        if worst < 0:
+            r = w @ out + w_ex
+            return out, 0, np.sqrt(np.sum(r * r))
+        if nfree - 1 < m:
+            r = w @ out + w_ex
+            return out, 2, np.sqrt(np.sum(r * r))
+        k = idx[worst]
+        tau[k] = tmin[k] if low_side else tmax[k]
+        free[k] = False
+        nfree -= 1
+
+
+def _closed_form(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray) -> TensionResult:
+    tau, status, res = _closed_form_kernel(w, w_ex, tmin, tmax, _BOUND_TOL)
+    if status == 1:
+        return TensionResult(tau, False, float('inf'), 'closed_form', 'singular wrench matrix')
+    if status == 2:
+        return TensionResult(tau, False, float(res), 'closed_form', _bound_message(tau, tmin, tmax) or 'no feasible redistribution')
+    if res > 1e-6 * max(1.0, float(np.abs(w_ex).max())):
+        return TensionResult(tau, False, float(res), 'closed_form', f'wrench residual {res:.3g} N')
+    return TensionResult(tau, True, float(res), 'closed_form', '')
 
 
 def _qp(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray, solver: str | None) -> TensionResult:
@@ -159,6 +180,19 @@ def _default_qp_solver() -> str:
         if name in qpsolvers.available_solvers:
             return name
     raise RuntimeError('no QP backend installed for qpsolvers (install quadprog)')
+
+
+def _resolve_method(method: str, m: int, n: int) -> str:
+    """Validate a method name for an (m, n) problem and resolve 'auto'."""
+    if method not in METHODS:
+        raise ValueError(f'unknown tension distribution method {method!r}; known: {", ".join(METHODS)}')
+    if n < m:
+        raise ValueError(f'{n} cables cannot balance a {m}-DOF wrench')
+    if method == 'auto':
+        return 'direct' if n == m else 'closed_form'
+    if method == 'direct' and n != m:
+        raise ValueError(f'direct method needs n = m, got n = {n}, m = {m}')
+    return method
 
 
 def distribute_tensions(
@@ -190,16 +224,8 @@ def distribute_tensions(
     tmin = np.asarray(tension_min, dtype=float)
     tmax = np.asarray(tension_max, dtype=float)
     _check_inputs(w, w_ex, tmin, tmax)
-    m, n = w.shape
-    if method not in METHODS:
-        raise ValueError(f'unknown tension distribution method {method!r}; known: {", ".join(METHODS)}')
-    if n < m:
-        raise ValueError(f'{n} cables cannot balance a {m}-DOF wrench')
-    if method == 'auto':
-        method = 'direct' if n == m else 'closed_form'
+    method = _resolve_method(method, *w.shape)
     if method == 'direct':
-        if n != m:
-            raise ValueError(f'direct method needs n = m, got n = {n}, m = {m}')
         return _direct(w, w_ex, tmin, tmax)
     if method == 'closed_form':
         return _closed_form(w, w_ex, tmin, tmax)
@@ -239,16 +265,11 @@ def distribute_tensions_batch(
     if not (np.all(np.isfinite(w)) and np.all(np.isfinite(w_ex))):
         raise ValueError('W and w_ex must be finite')
     count, m, n = w.shape
-    if method not in METHODS:
-        raise ValueError(f'unknown tension distribution method {method!r}; known: {", ".join(METHODS)}')
-    if method == 'auto':
-        method = 'direct' if n == m else 'closed_form'
+    method = _resolve_method(method, m, n)
     if method == 'qp' or count == 0:
         results = [distribute_tensions(w[k], w_ex[k], tmin, tmax, 'qp', solver) for k in range(count)]
         return _stack(results, method if not results else results[0].method, n)
     if method == 'direct':
-        if n != m:
-            raise ValueError(f'direct method needs n = m, got n = {n}, m = {m}')
         cond = np.linalg.cond(w)
         good = np.isfinite(cond) & (cond < _SINGULAR_COND)
         tau = np.full((count, n), np.nan)
