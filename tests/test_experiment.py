@@ -81,3 +81,30 @@ def test_robot_info_cli_json_and_bad_pose():
     assert proc.returncode == 2 and 'outside the static workspace' in proc.stderr and 'Traceback' not in proc.stderr
     proc = subprocess.run(['cdpr-robot-info', 'creator', '--pose', '0', '0'], capture_output=True, text=True)
     assert proc.returncode == 2 and 'needs 3 numbers' in proc.stderr
+
+
+def test_monte_carlo_reports_median_and_90_percent_range():
+    from cdpr_model.experiment import monte_carlo
+    from cdpr_model.scenario import build_scenario
+    sc = build_scenario(load_robot('creator'))
+    out = monte_carlo(sc, ['rigid', 'elasto_static'], percent=10.0, samples=3, seed=1)
+    for model in ('rigid', 'elasto_static'):
+        e = out[model]['error_at_tf_mm']
+        assert e['p05'] <= e['median'] <= e['p95'] and all(math.isfinite(v) for v in e.values())
+    # the controller's model is nominal, the plants differ: the spread is real
+    assert out['rigid']['error_at_tf_mm']['p95'] > out['rigid']['error_at_tf_mm']['p05']
+    assert out['elasto_static']['error_at_tf_mm']['median'] < out['rigid']['error_at_tf_mm']['median']
+
+
+def test_experiment_cli_writes_the_figures_and_takes_a_trajectory_file(tmp_path):
+    motion = tmp_path / 'motion.yaml'
+    motion.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.5\nsegments:\n'
+                      '  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.2}\n'
+                      '  - {goal: [0.399, -0.047, 1.023], duration: 1.0, pause: 1.0}\n')
+    out = tmp_path / 'exp'
+    proc = subprocess.run(['cdpr-experiment', '--models', 'rigid', '--trajectory', str(motion), '--out', str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    for name in ('tracking_error.png', 'torques.png', 'peak_to_peak.png'):
+        assert (out / name).stat().st_size > 10_000
+    assert 'rigid' in proc.stdout and 'paper' in proc.stdout

@@ -54,6 +54,7 @@ class Recorder(Node):
         self.status = StatusReporter(self)
         self._discover()
         self.create_timer(self.p['discovery_period'], self._discover)
+        self.create_timer(0.25, self._progress)
         self.status.report(Status.OK, 'ready', f'recording to {self.p["output"]}')
 
     def _in_scope(self, topic: str) -> bool:
@@ -82,6 +83,11 @@ class Recorder(Node):
             cls = getattr(__import__(module, fromlist=[name]), name)
             self.bag.add_topic(topic, msgtype, qos_dicts(offered), type_hash)
             self.subs[topic] = self.create_subscription(cls, topic, lambda raw, info, topic=topic: self._on(topic, raw, info), qos, raw=True)
+
+    def _progress(self) -> None:
+        # Message counts per topic, so a bring-up knows when the bag holds everything before stopping it.
+        counts = {t.name: t.count for t in self.bag.topics.values()}
+        self.status.report(Status.OK, 'recording', json.dumps(counts, sort_keys=True), quiet=True)
 
     def _on(self, topic: str, raw: bytes, info: dict) -> None:
         now = time.time_ns()

@@ -46,9 +46,30 @@ class Monitor(Node):
     def __init__(self, namespace: str) -> None:
         super().__init__('cdpr_experiment_monitor', namespace=namespace or None)
         self.data = Collected({}, {}, [])
-        self.create_subscription(PlantState, 'plant_state', lambda m: self.data.truth.__setitem__(m.tick, m), CONTROL)
-        self.create_subscription(TorqueCommand, 'torque_command', lambda m: self.data.commands.__setitem__(m.tick, m), CONTROL)
+        self.create_subscription(PlantState, 'plant_state', self._on_truth, CONTROL)
+        self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
         self.create_subscription(Status, 'status', self.data.status.append, STATUS)
+
+    def _on_truth(self, m: PlantState) -> None:
+        self.data.truth[m.tick] = m
+
+    def _on_command(self, m: TorqueCommand) -> None:
+        self.data.commands[m.tick] = m
+
+    def recorder_caught_up(self, namespace: str, ticks: int) -> bool:
+        """True once the recorder's last two progress reports agree and hold every tick.
+
+        After run_complete nothing more is published on the per-tick topics, so counts that stopped
+        growing are final; they must cover all ``ticks`` (the monitor may have seen extra repeats of
+        tick 0 from before the recorder subscribed, so its own counts are no yardstick).
+        """
+        reports = [s for s in self.data.status if s.code == 'recording']
+        if len(reports) < 2:
+            return False
+        ns = namespace.rstrip('/')
+        keys = [f'{ns}/plant_state', f'{ns}/torque_command']
+        last, before = json.loads(reports[-1].message), json.loads(reports[-2].message)
+        return all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
 
     def has(self, code: str) -> Status | None:
         return next((s for s in self.data.status if s.code == code), None)
@@ -134,7 +155,11 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
             while (len(monitor.data.truth) < total or len(monitor.data.commands) < total) and time.monotonic() < end:
                 rclpy.spin_once(monitor, timeout_sec=0.05)
             if recorder is not None:
-                time.sleep(0.5)                  # the recorder drains the same streams as the monitor
+                end = time.monotonic() + 60.0
+                while not monitor.recorder_caught_up(namespace, total):
+                    rclpy.spin_once(monitor, timeout_sec=0.05)
+                    if time.monotonic() > end:
+                        raise RunFailed(f'the recorder did not catch up within 60 s; last lines:\n{recorder.last_lines()}')
                 group.stop_one(recorder)
                 if recorder.proc.returncode not in (0, -2):
                     raise RunFailed(f'recorder exited with {recorder.proc.returncode}:\n{recorder.last_lines()}')

@@ -15,11 +15,13 @@ class StatusReporter:
         self._node = node
         self._pub = node.create_publisher(Status, 'status', STATUS)
 
-    def report(self, level: int, code: str, message: str, tick: int = 0) -> None:
-        """Publish and log one event."""
+    def report(self, level: int, code: str, message: str, tick: int = 0, quiet: bool = False) -> None:
+        """Publish and log one event (``quiet``: publish only, for periodic progress reports)."""
         msg = Status(node=self._node.get_fully_qualified_name(), level=level, code=code, message=message, tick=int(tick))
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
+        if quiet:
+            return
         log = self._node.get_logger()
         text = f'{code}: {message}'
         # rclpy ties a severity to each call site, so every level needs a call of its own.
