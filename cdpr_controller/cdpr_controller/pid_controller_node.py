@@ -13,6 +13,8 @@ arrived for ``state_timeout`` s, or a state waits longer than ``reference_timeou
 reference, the controller publishes the ``safe_behaviour`` torque (``hold``: the torque balancing the
 last known static tensions, -chi tau_rg; ``zero``: no torque) for the newest state tick and reports
 ``state_stale`` or ``reference_stale``; it resumes the PID law on the next fresh state and reference.
+A joint error above ``max_error`` (say, a controller restarted after the reference moved on) also
+switches to the safe behaviour (``tracking_error``) instead of yanking the platform back.
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ PARAMS = [
     Param('reference_timeout', 0.5, 'a state waiting this long (wall clock) for its reference triggers it too', 's',
           low=0.001, high=60.0),
     Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),
+    Param('max_error', 2.0, 'a joint error |q_ref - q| above this stops tracking (safe behaviour) until it is back under',
+          'rad', low=1e-6, high=1e6),
     Param('safe_behaviour', 'hold', 'torque while data is stale: hold = balance the last static tensions, zero = none',
           choices=('hold', 'zero')),
 ]
@@ -114,7 +118,7 @@ class PidControllerNode(Node):
             tick = max(self.pending)
             self._safe('reference_stale', f'no reference for tick {tick} after {now - self.pending_since:.3f} s', tick)
 
-    def _safe(self, code: str, why: str, tick: int | None = None) -> None:
+    def _safe(self, code: str, why: str, tick: int | None = None) -> TorqueCommand:
         if self.stale != code:
             self.stale = code
             self.status.report(Status.WARN, code, f'{why}: commanding {self.p["safe_behaviour"]} torque')
@@ -124,6 +128,7 @@ class PidControllerNode(Node):
                             saturation_count=self.state.saturations if self.state else 0, safe_stop=True)
         cmd.header.stamp = self.get_clock().now().to_msg()
         self.pub.publish(cmd)
+        return cmd
 
     def _compute(self, state: ActuatorState, ref: FeedforwardReference) -> None:
         q = np.array(state.position)
@@ -132,6 +137,13 @@ class PidControllerNode(Node):
         zeta_f = np.array(ref.zeta_f)
         if self.state is None:
             self.state = PidState(initial_controller_state(np.array(state.applied_torque), zeta_rg, zeta_f, self.gains))
+        err = float(np.max(np.abs(np.array(ref.q_ref) - q)))
+        if err > self.p['max_error']:
+            # e.g. a controller restarted after the reference moved on: tracking would yank the platform
+            self.hold_torque = zeta_rg if self.stale != 'tracking_error' else self.hold_torque
+            self.last = self._safe('tracking_error', f'joint error {err:.3f} rad > max_error {self.p["max_error"]} rad',
+                                   int(state.tick))
+            return
         if self.stale:
             self.status.report(Status.OK, 'resumed', f'fresh data at tick {state.tick}: PID law again', state.tick)
             self.stale = ''

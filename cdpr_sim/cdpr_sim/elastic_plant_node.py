@@ -10,7 +10,8 @@ Modes:
 * ``lockstep``: advance only when the command needed for the next interval has arrived, so the run
   is deterministic and equal to the offline loop whatever the machine load.
 * ``free_run``: advance on a wall-clock timer at dt_a; a late command is not waited for (the newest
-  older one is held) and every late tick is counted and reported.
+  older one is held) and every late tick is counted and reported. With no command at all for
+  ``command_timeout`` s the winch brakes engage (winches locked) until commands return.
 
 In both modes tick 0 is re-published every 0.05 s until the first command arrives; time starts then.
 """
@@ -31,7 +32,7 @@ from rclpy.clock import Clock as SteadyClock, ClockType
 
 from cdpr_model.controller import applied_command_tick
 from cdpr_model.kinematics import cable_geometry
-from cdpr_model.plant import FRICTION_MODELS, make_plant_model, plant_advance, plant_outputs
+from cdpr_model.plant import FRICTION_MODELS, make_plant_model, plant_advance, plant_outputs, prescribed_advance
 from cdpr_model.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
@@ -52,6 +53,8 @@ PARAMS = [
           'ticks', low=1, high=100000),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
     Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
+    Param('command_timeout', 0.05, 'free-run: with no fresh command for this long the winch brakes engage', 's',
+          low=0.001, high=60.0),
     Param('autostart', True, "start on the first command; false: wait for the 'start' service too "
           '(so a recorder can subscribe first)'),
 ]
@@ -85,6 +88,8 @@ class ElasticPlantNode(Node):
         self.late = 0
         self.slack: tuple[int, ...] = ()
         self.override: np.ndarray | None = None  # a watchdog's safe torque, held until regular commands resume
+        self.braked = False
+        self.last_command_wall = time.monotonic()
         self.wall_start = time.monotonic()
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
         self.latencies: list[float] = []        # state k published -> command k received, s
@@ -121,6 +126,10 @@ class ElasticPlantNode(Node):
         if self.override is not None:
             self.override = None
             self.status.report(Status.OK, 'resumed', f'regular commands again from tick {msg.tick}', self.k)
+        self.last_command_wall = time.monotonic()
+        if self.braked:
+            self.braked = False
+            self.status.report(Status.OK, 'brakes_released', f'commands again from tick {msg.tick}', self.k)
         # The first command for a tick wins (the controller may answer a repeated state twice).
         self.commands.setdefault(int(msg.tick), torque)
         sent = self.sent_at.pop(int(msg.tick), None)
@@ -158,6 +167,17 @@ class ElasticPlantNode(Node):
         if self.done:
             return
         src = applied_command_tick(self.k, self.delay)
+        if time.monotonic() - self.last_command_wall > self.p['command_timeout']:
+            # No controller: holding a dynamic torque would run the platform away, so the brakes lock the winches.
+            if not self.braked:
+                self.braked = True
+                self.status.report(Status.WARN, 'command_timeout',
+                                   f'no command for {self.p["command_timeout"]} s: winch brakes engaged', self.k)
+            self.y[self.model.n:2 * self.model.n] = 0.0
+            self.y = prescribed_advance(self.model, self.y, np.zeros(self.model.n), self.dt)
+            self.k += 1
+            self._publish()
+            return
         if self.override is not None:
             self._advance(self.override)
         elif src >= 0:
