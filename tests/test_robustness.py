@@ -212,3 +212,30 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
     assert low < poses[:, 2].min() and poses[:, 2].max() < high, (poses[:, 2].min(), poses[:, 2].max())
     assert not any(any(m.slack) for m in truth)                         # and every cable stayed taut
     probe.destroy_node()
+
+
+def test_streamed_samples_are_checked_and_a_bad_one_holds_the_last_good(probe_env):
+    from cdpr_msgs.msg import EndEffectorSample
+    probe = Probe('/stream')
+    pub = probe.create_publisher(EndEffectorSample, '/stream/desired_sample', CONTROL)
+    with NodeGroup() as group:
+        group.start('cdpr_feedforward', 'feedforward', ros_args('/stream', {'use_sim_time': True, 'reference_model': 'elasto_static'}))
+        assert probe.spin_for(30.0, until=lambda: pub.get_subscription_count() > 0)
+        probe.spin_for(0.5)
+        good = [0.299, -0.047, 0.623]
+        samples = [EndEffectorSample(tick=0, pose=good, twist=[0.0] * 3, acceleration=[0.0] * 3),
+                   EndEffectorSample(tick=1, pose=[0.299, math.nan, 0.623], twist=[0.0] * 3, acceleration=[0.0] * 3),
+                   EndEffectorSample(tick=2, pose=[3.0, 0.0, 1.0], twist=[0.0] * 3, acceleration=[0.0] * 3),
+                   EndEffectorSample(tick=3, pose=good, twist=[0.0] * 3, acceleration=[0.0, 0.0, 1.0])]
+        for s in samples:
+            pub.publish(s)
+        assert probe.spin_for(10.0, until=lambda: len(probe.refs) >= 4)
+        refs = {r.tick: r for r in probe.refs}
+        assert refs[1].q_ref == refs[0].q_ref and refs[2].q_ref == refs[0].q_ref      # held, not moved
+        assert list(refs[3].tensions) != list(refs[0].tensions)                        # accelerating: more tension
+        rejected = [s.message for s in probe.status if s.code == 'sample_rejected']
+        assert any('pose is not finite' in m for m in rejected) and any('tension_min' in m for m in rejected)
+        # elasto-static: q_ref is shorter than q_rg by the cable elongation
+        assert all(a < b for a, b in zip(refs[0].q_ref, refs[0].q_rg))
+        assert all(np.isfinite(v) for r in probe.refs for v in r.q_ref)
+    probe.destroy_node()

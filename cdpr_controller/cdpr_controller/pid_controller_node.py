@@ -36,7 +36,7 @@ from cdpr_ros.status import StatusReporter
 PARAMS = [
     ROBOT,
     Param('watchdog', True, 'enable the wall-clock watchdog (off for lockstep runs, where the plant waits anyway)'),
-    Param('state_timeout', 0.1, 'actuator state older than this (wall clock) triggers the safe behaviour', 's', low=0.001, high=60.0),
+    Param('state_timeout', 0.25, 'actuator state older than this (wall clock) triggers the safe behaviour', 's', low=0.001, high=60.0),
     Param('reference_timeout', 0.5, 'a state waiting this long (wall clock) for its reference triggers it too', 's',
           low=0.001, high=60.0),
     Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),

@@ -6,6 +6,10 @@ tension distribution, zeta_rg, zeta_f, q_rg and its derivatives, and the pre-com
 selected reference model (all by cdpr_model), then streams one ``FeedforwardReference`` per Delta t_b
 sample on ``feedforward_reference``, ``lookahead`` samples ahead of the simulator's ``/clock``.
 A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
+
+Set-points may also be streamed one by one on ``desired_sample`` (rigid and elasto-static models
+only: the elasto-dynamic ones need the whole motion). Each is checked the same way; a bad one is
+dropped with a ``sample_rejected`` status and the last good reference is published again, held.
 """
 
 from __future__ import annotations
@@ -13,12 +17,12 @@ from __future__ import annotations
 import numpy as np
 from rclpy.node import Node
 
-from cdpr_model.feedforward import InfeasibleTrajectoryError
+from cdpr_model.feedforward import InfeasibleTrajectoryError, sample_feedforward
 from cdpr_model.reference_models import REFERENCE_MODELS, reference_trajectory
 from cdpr_model.scenario import build_scenario
 from rosgraph_msgs.msg import Clock
 
-from cdpr_msgs.msg import FeedforwardReference, Status, Trajectory
+from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros.convert import seconds, stamp, trajectory_from_msg
 from cdpr_ros.node_main import run_node
@@ -49,6 +53,8 @@ class FeedforwardNode(Node):
         self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
         self.create_subscription(Clock, '/clock', self._on_clock, CLOCK)
+        self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
+        self.last_good: FeedforwardReference | None = None
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.samples = None
@@ -96,6 +102,33 @@ class FeedforwardNode(Node):
         response.success = True
         response.message = f'reference model {self.model} for the next trajectory'
         return response
+
+    def _on_sample(self, msg: EndEffectorSample) -> None:
+        """A streamed set-point: checked like a trajectory; a bad one is dropped and the last good held."""
+        if self.samples is not None:
+            return                      # a whole trajectory is being streamed: it has priority
+        prev = self.last_good
+        dt = self.robot.control.dt_feedforward
+        try:
+            r = sample_feedforward(self.robot, msg.pose, msg.twist, msg.acceleration, self.model,
+                                   None if prev is None else np.array(prev.qd_rg), dt, self.settings.model_friction_scale)
+        except (InfeasibleTrajectoryError, ValueError) as exc:
+            self.status.report(Status.WARN, 'sample_rejected', f'sample tick {msg.tick}: {exc}', int(msg.tick))
+            if prev is not None:
+                held = FeedforwardReference(**{f: getattr(prev, f) for f in prev.get_fields_and_field_types()})
+                held.tick = msg.tick
+                held.qd_ref = [0.0] * len(prev.q_ref)
+                held.qdd_rg = [0.0] * len(prev.q_ref)
+                held.header.stamp = msg.header.stamp
+                self.pub.publish(held)
+            return
+        qd_ref = np.zeros_like(r.q_ref) if prev is None else (r.q_ref - np.array(prev.q_ref)) / dt
+        m = FeedforwardReference(tick=msg.tick, reference_model=self.model, q_ref=r.q_ref.tolist(), qd_ref=qd_ref.tolist(),
+                                 q_rg=r.q_rg.tolist(), qd_rg=r.qd_rg.tolist(), qdd_rg=r.qdd_rg.tolist(),
+                                 zeta_rg=r.zeta_rg.tolist(), zeta_f=r.zeta_f.tolist(), tensions=r.tensions.tolist(), feasible=True)
+        m.header.stamp = msg.header.stamp
+        self.pub.publish(m)
+        self.last_good = m
 
     def _on_clock(self, msg: Clock) -> None:
         self.newest_tick = max(self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback)))

@@ -13,13 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdpr_model.actuation import friction_torque
-from cdpr_model.dynamics import gravity_wrench
-from cdpr_model.kinematics import cable_geometry_batch, rotation_matrix
+from cdpr_model.dynamics import external_wrench, gravity_wrench
+from cdpr_model.elastic import elasto_static_elongation
+from cdpr_model.kinematics import cable_geometry, cable_geometry_batch, rotation_matrix
 from cdpr_model.robot import Robot
-from cdpr_model.tension_distribution import distribute_tensions_batch
+from cdpr_model.tension_distribution import distribute_tensions, distribute_tensions_batch
 from cdpr_model.trajectory import SampledTrajectory
 
-__all__ = ['InfeasibleTrajectoryError', 'RigidFeedforward', 'rigid_feedforward']
+__all__ = ['STREAMABLE_MODELS', 'InfeasibleTrajectoryError', 'RigidFeedforward', 'SampleReference', 'rigid_feedforward', 'sample_feedforward']
 
 
 class InfeasibleTrajectoryError(ValueError):
@@ -126,3 +127,78 @@ def rigid_feedforward(
         zeta_f=zeta_f,
         method=batch.method,
     )
+
+
+@dataclass(frozen=True)
+class SampleReference:
+    """Feed-forward of one streamed desired sample (rigid or elasto-static reference only)."""
+
+    q_ref: np.ndarray           # rad
+    q_rg: np.ndarray            # rad
+    qd_rg: np.ndarray           # rad/s
+    qdd_rg: np.ndarray          # rad/s^2 (finite difference with the previous sample)
+    tensions: np.ndarray        # N
+    zeta_rg: np.ndarray         # N m
+    zeta_f: np.ndarray          # N m
+
+
+STREAMABLE_MODELS = ('rigid', 'elasto_static')
+
+
+def sample_feedforward(
+    robot: Robot,
+    pose: np.ndarray,
+    twist: np.ndarray,
+    acceleration: np.ndarray,
+    model: str,
+    previous_qd: np.ndarray | None,
+    dt: float,
+    friction_velocity_scale: float = 1.0,
+) -> SampleReference:
+    """Feed-forward for one streamed sample, checked as a whole trajectory is (Eq. 2, 5, 9, 12).
+
+    Only models that need no look-ahead can be streamed: ``rigid`` (Eq. 11) and ``elasto_static``
+    (Eq. 12); the elasto-dynamic ones simulate the whole motion and need a whole trajectory.
+
+    Args:
+        robot: the robot.
+        pose, twist, acceleration: the desired sample (m, rad; m/s, rad/s; m/s^2, rad/s^2).
+        model: 'rigid' or 'elasto_static'.
+        previous_qd: q'_rg of the previous sample (None for the first: q''_rg = 0).
+        dt: sample period, s.
+        friction_velocity_scale: eps of Eq. (9).
+
+    Returns:
+        The sample's references.
+
+    Raises:
+        InfeasibleTrajectoryError: non-finite or mis-sized input, infeasible tensions, torque over the limit.
+        ValueError: a model that cannot be streamed.
+    """
+    if model not in STREAMABLE_MODELS:
+        raise ValueError(f'reference model {model!r} needs a whole trajectory; streamed samples take {STREAMABLE_MODELS}')
+    arrays = {'pose': pose, 'twist': twist, 'acceleration': acceleration}
+    for name, value in arrays.items():
+        a = np.asarray(value, dtype=float)
+        if a.shape != (robot.dof,):
+            raise InfeasibleTrajectoryError(0, 0.0, f'{name} must have {robot.dof} entries, got {a.size}')
+        if not np.all(np.isfinite(a)):
+            raise InfeasibleTrajectoryError(0, 0.0, f'{name} is not finite')
+    x, t, td = (np.asarray(v, dtype=float) for v in arrays.values())
+    g = cable_geometry(robot, x)
+    chi = robot.actuator.chi
+    res = distribute_tensions(g.wrench_matrix, external_wrench(robot, x, t, td), robot.tension_min, robot.tension_max)
+    if not res.feasible:
+        raise InfeasibleTrajectoryError(0, 0.0, res.message)
+    qd = -(g.wrench_matrix.T @ t) / chi
+    qdd = np.zeros_like(qd) if previous_qd is None else (qd - previous_qd) / dt
+    a = robot.actuator
+    zeta_rg = -chi * res.tensions
+    zeta_f = friction_torque(qd, a.dry_friction, a.viscous_friction, friction_velocity_scale)
+    torque = zeta_rg + zeta_f + a.inertia * qdd
+    if np.any(np.abs(torque) > a.torque_max):
+        i = int(np.argmax(np.abs(torque)))
+        raise InfeasibleTrajectoryError(0, 0.0, f'cable {i}: feed-forward torque {torque[i]:.4g} N m exceeds torque_max {a.torque_max:.4g} N m')
+    q_rg = g.lengths / chi
+    q_ref = q_rg if model == 'rigid' else q_rg - elasto_static_elongation(g.lengths, res.tensions, robot.axial_rigidity) / chi
+    return SampleReference(q_ref, q_rg, qd, qdd, res.tensions, zeta_rg, zeta_f)

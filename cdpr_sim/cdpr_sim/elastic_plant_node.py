@@ -53,7 +53,7 @@ PARAMS = [
           'ticks', low=1, high=100000),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
     Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
-    Param('command_timeout', 0.05, 'free-run: with no fresh command for this long the winch brakes engage', 's',
+    Param('command_timeout', 0.5, 'free-run: with no fresh command for this long the winch brakes engage', 's',
           low=0.001, high=60.0),
     Param('autostart', True, "start on the first command; false: wait for the 'start' service too "
           '(so a recorder can subscribe first)'),
@@ -173,10 +173,7 @@ class ElasticPlantNode(Node):
                 self.braked = True
                 self.status.report(Status.WARN, 'command_timeout',
                                    f'no command for {self.p["command_timeout"]} s: winch brakes engaged', self.k)
-            self.y[self.model.n:2 * self.model.n] = 0.0
-            self.y = prescribed_advance(self.model, self.y, np.zeros(self.model.n), self.dt)
-            self.k += 1
-            self._publish()
+            self._advance(None)
             return
         if self.override is not None:
             self._advance(self.override)
@@ -194,9 +191,14 @@ class ElasticPlantNode(Node):
         else:
             self._advance(self.zeta0)
 
-    def _advance(self, zeta: np.ndarray) -> None:
-        self.applied = zeta
-        self.y = plant_advance(self.model, self.y, zeta, self.dt)
+    def _advance(self, zeta: np.ndarray | None) -> None:
+        """One tick under the held torque ``zeta``, or with the winches braked (locked) for None."""
+        if zeta is None:
+            self.y[self.model.n:2 * self.model.n] = 0.0
+            self.y = prescribed_advance(self.model, self.y, np.zeros(self.model.n), self.dt)
+        else:
+            self.applied = zeta
+            self.y = plant_advance(self.model, self.y, zeta, self.dt)
         self.k += 1
         self._publish()
         end = self.p['end_time']
