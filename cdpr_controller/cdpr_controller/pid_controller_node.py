@@ -58,6 +58,9 @@ class PidControllerNode(Node):
         self.gains = PidGains(c.kp, c.kd, c.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
         self.ratio = int(round(c.dt_feedback / c.dt_feedforward))
         self.n = robot.n_cables
+        # Compile (or load) the PID kernel now, not on the first tick of a run.
+        z = np.zeros(self.n)
+        pid_torque(self.gains, PidState(z.copy()), z, z, z, z, z, z, z)
         self.state: PidState | None = None
         self.refs: dict[int, FeedforwardReference] = {}
         self.pending: dict[int, ActuatorState] = {}

@@ -79,6 +79,9 @@ class ElasticPlantNode(Node):
         except ValueError as exc:
             raise ParameterError(f"parameter 'initial_pose': no elastic rest state: {exc}") from exc
         self.dt = r.control.dt_feedback
+        # Compile (or load) the kernels now: a first call during a free-run tick would stall time.
+        plant_advance(self.model, self.y.copy(), self.zeta0, self.dt)
+        prescribed_advance(self.model, self.y.copy(), np.zeros(self.model.n), self.dt)
         self.delay = r.control.delay_ticks
         self.k = 0
         self.started = False
