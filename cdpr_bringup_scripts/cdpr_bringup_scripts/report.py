@@ -141,8 +141,8 @@ def write_figures(out_dir: Path, runs: Sequence[ModelRun], t_f: float) -> list[P
     fig, ax = plt.subplots(figsize=(8, 4))
     names = [r.model for r in runs]
     x = np.arange(len(names))
-    ax.bar(x - 0.2, [1e0 * r.metrics['p2p_first_mm'] for r in runs], 0.4, label='first p2p')
-    ax.bar(x + 0.2, [1e0 * r.metrics['p2p_fifth_mm'] for r in runs], 0.4, label='fifth p2p')
+    ax.bar(x - 0.2, [r.metrics['p2p_first_mm'] for r in runs], 0.4, label='first p2p')
+    ax.bar(x + 0.2, [r.metrics['p2p_fifth_mm'] for r in runs], 0.4, label='fifth p2p')
     ax.set_xticks(x, names, rotation=20, fontsize=8)
     ax.set_ylabel('|dp| peak-to-peak (mm)')
     ax.legend()

@@ -12,7 +12,7 @@ import numpy as np
 from cdpr_model.closed_loop import ClosedLoopLog, simulate_closed_loop
 from cdpr_model.elastic import natural_frequencies, unstrained_lengths_for
 from cdpr_model.metrics import error_at, residual_vibration
-from cdpr_model.plant import PlantModel, make_plant_model, plant_outputs
+from cdpr_model.plant import PlantModel, make_plant_model
 from cdpr_model.reference_models import IterationSettings, Reference, reference_trajectory
 from cdpr_model.robot import Robot
 from cdpr_model.scenario import Scenario, SimSettings, build_scenario
@@ -70,8 +70,7 @@ def evaluate_run(sc: Scenario, plant: PlantModel, log: ClosedLoopLog) -> tuple[d
     after = t >= 0.0
     vib = residual_vibration(t, norm, t_f)
     vib_z = residual_vibration(t, dp[:, 2], t_f)
-    outs = [plant_outputs(plant, y) for y in log.states]
-    tensions = np.array([o.tensions for o in outs])
+    tensions = log.tensions(plant)
     metrics = {
         'error_at_tf_mm': 1e3 * error_at(t, norm, t_f),
         'max_error_mm': 1e3 * float(np.max(norm[after])),
