@@ -77,3 +77,26 @@ def test_metrics_converge_when_the_step_is_halved(friction):
     fine = run_model(build_scenario(robot, SimSettings(friction=friction, substeps=20)), 'elasto_static').metrics
     for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm'):
         assert abs(coarse[key] - fine[key]) < 1e-3, key     # mm: 1 um
+
+
+def test_rejoin_ramp_starts_on_the_joints_and_ends_on_the_reference_within_the_speed():
+    from cdpr_model.rejoin import plan_rejoin, rejoin_reference
+    dt, speed = 1e-3, 0.5
+    q = np.array([1.0, -0.2, 0.3])
+    q_ref = np.array([0.8, -0.2, 0.35])
+    assert plan_rejoin(q_ref + 1e-4, q_ref, speed, dt, 1e-3) is None          # close enough: no ramp
+    ramp = plan_rejoin(q, q_ref, speed, dt, 1e-3)
+    assert ramp.ticks == 400                                                   # 0.2 rad at 0.5 rad/s
+    seen, moving = [], np.array([0.0, 0.0, 1e-3])                              # the reference moves on meanwhile
+    for k in range(ramp.ticks + 2):
+        r, rd = rejoin_reference(ramp, q_ref + k * moving, np.full(3, 1.0), dt)
+        seen.append((r, rd))
+    assert np.allclose(seen[0][0], q)                                          # starts on the measured joints
+    assert np.allclose(seen[-1][0], q_ref + (ramp.ticks + 1) * moving) and ramp.finished
+    steps = np.diff([s[0] - np.arange(len(seen))[i] * moving for i, s in enumerate(seen)], axis=0)
+    assert np.max(np.abs(steps)) <= speed * dt + 1e-12                         # never faster than the speed
+    assert np.allclose(seen[1][1], 1.0 - ramp.offset / (ramp.ticks * dt))      # velocity consistent with it
+    with pytest.raises(ValueError, match='positive'):
+        plan_rejoin(q, q_ref, 0.0, dt, 1e-3)
+    with pytest.raises(ValueError, match='finite'):
+        plan_rejoin(np.array([np.nan, 0.0, 0.0]), q_ref, speed, dt, 1e-3)

@@ -20,6 +20,7 @@ from cdpr_bringup_scripts.bag_io import DEFAULT_CHUNK_SIZE, BagWriter, qos_dicts
 from cdpr_msgs.msg import Status
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import Param, ParameterError, declare
+from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
@@ -28,6 +29,8 @@ PARAMS = [
     Param('chunk_size', DEFAULT_CHUNK_SIZE, 'MCAP chunk size: the most a SIGKILL can lose', 'bytes', low=1024, high=2**30),
     Param('discovery_period', 0.5, 'how often new topics are looked for', 's', low=0.05, high=60.0),
     Param('run_info', '{}', 'JSON object of run settings stored in the bag custom data'),
+    Param('poll_period', 0.02, 'queued messages are taken in batches this often (one wake-up per message costs '
+          'more CPU than the 1 kHz loop can spare)', 's', low=0.001, high=1.0),
 ]
 
 
@@ -52,8 +55,10 @@ class Recorder(Node):
         self.subs: dict[str, object] = {}
         self.received = 0
         self.status = StatusReporter(self)
+        self.polled = PolledSubscriptions(self)
         self._discover()
         self.create_timer(self.p['discovery_period'], self._discover)
+        self.create_timer(self.p['poll_period'], self.polled.poll)
         self.create_timer(0.25, self._progress)
         self.status.report(Status.OK, 'ready', f'recording to {self.p["output"]}')
 
@@ -82,9 +87,11 @@ class Recorder(Node):
             module, _, name = msgtype.replace('/msg/', '.msg/').partition('/')
             cls = getattr(__import__(module, fromlist=[name]), name)
             self.bag.add_topic(topic, msgtype, qos_dicts(offered), type_hash)
-            self.subs[topic] = self.create_subscription(cls, topic, lambda raw, info, topic=topic: self._on(topic, raw, info), qos, raw=True)
+            self.subs[topic] = self.polled.add(cls, topic, lambda raw, info, topic=topic: self._on(topic, raw, info), qos,
+                                               raw=True, with_info=True)
 
     def _progress(self) -> None:
+        self.polled.poll()      # counts that include everything received so far
         # Message counts per topic, so a bring-up knows when the bag holds everything before stopping it.
         counts = {t.name: t.count for t in self.bag.topics.values()}
         self.status.report(Status.OK, 'recording', json.dumps(counts, sort_keys=True), quiet=True)
@@ -95,7 +102,9 @@ class Recorder(Node):
         self.received += 1
 
     def destroy_node(self) -> None:
+        self.polled.poll()
         self.bag.close()
+        self.polled.destroy()
         super().destroy_node()
 
 

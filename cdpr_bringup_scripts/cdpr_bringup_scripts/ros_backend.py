@@ -18,6 +18,7 @@ from cdpr_model.experiment import ModelRun, evaluate_run
 from cdpr_model.reference_models import Reference
 from cdpr_model.scenario import Scenario
 from cdpr_msgs.msg import PlantState, Status, TorqueCommand
+from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS
 
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
@@ -46,9 +47,21 @@ class Monitor(Node):
     def __init__(self, namespace: str) -> None:
         super().__init__('cdpr_experiment_monitor', namespace=namespace or None)
         self.data = Collected({}, {}, [])
-        self.create_subscription(PlantState, 'plant_state', self._on_truth, CONTROL)
-        self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
+        # 2 kHz of per-tick data is read in batches: a wake-up per message cost this process about
+        # 0.5 ms of CPU per tick, taken from the nodes it watches on a 2-core machine.
+        self.polled = PolledSubscriptions(self)
+        self.polled.add(PlantState, 'plant_state', self._on_truth, CONTROL)
+        self.polled.add(TorqueCommand, 'torque_command', self._on_command, CONTROL)
         self.create_subscription(Status, 'status', self.data.status.append, STATUS)
+
+    def spin_once(self, period: float = 0.02) -> None:
+        """Handle status and services for up to ``period`` s, then take the queued per-tick messages."""
+        rclpy.spin_once(self, timeout_sec=period)
+        self.polled.poll()
+
+    def destroy_node(self) -> None:
+        self.polled.destroy()
+        super().destroy_node()
 
     def _on_truth(self, m: PlantState) -> None:
         self.data.truth[m.tick] = m
@@ -140,7 +153,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
             deadline = time.monotonic() + timeout
             _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
             while monitor.has('run_complete') is None:
-                rclpy.spin_once(monitor, timeout_sec=0.05)
+                monitor.spin_once()
                 dead = group.dead()
                 if dead is not None:
                     raise RunFailed(f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}')
@@ -153,11 +166,11 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
             total = int(monitor.has('run_complete').tick) + 1
             end = time.monotonic() + 10.0
             while (len(monitor.data.truth) < total or len(monitor.data.commands) < total) and time.monotonic() < end:
-                rclpy.spin_once(monitor, timeout_sec=0.05)
+                monitor.spin_once()
             if recorder is not None:
                 end = time.monotonic() + 60.0
                 while not monitor.recorder_caught_up(namespace, total):
-                    rclpy.spin_once(monitor, timeout_sec=0.05)
+                    monitor.spin_once()
                     if time.monotonic() > end:
                         raise RunFailed(f'the recorder did not catch up within 60 s; last lines:\n{recorder.last_lines()}')
                 group.stop_one(recorder)
@@ -179,7 +192,7 @@ def _start_when_matched(monitor: Monitor, namespace: str, group: NodeGroup, dead
                and monitor.count_subscribers(f'{ns}/torque_command') >= listeners + 1
                and monitor.count_subscribers(f'{ns}/feedforward_reference') >= listeners
                and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()):
-        rclpy.spin_once(monitor, timeout_sec=0.05)
+        monitor.spin_once()
         dead = group.dead()
         if dead is not None:
             raise RunFailed(f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}')

@@ -13,8 +13,14 @@ arrived for ``state_timeout`` s, or a state waits longer than ``reference_timeou
 reference, the controller publishes the ``safe_behaviour`` torque (``hold``: the torque balancing the
 last known static tensions, -chi tau_rg; ``zero``: no torque) for the newest state tick and reports
 ``state_stale`` or ``reference_stale``; it resumes the PID law on the next fresh state and reference.
-A joint error above ``max_error`` (say, a controller restarted after the reference moved on) also
-switches to the safe behaviour (``tracking_error``) instead of yanking the platform back.
+
+Engaging (the first state of a run, or the first fresh one after a watchdog stop) on joints more than
+``rejoin_tolerance`` away from the reference, as a controller restarted mid-motion does, the PID law
+tracks a reference that starts on the measured joints and joins the feed-forward one at
+``rejoin_speed`` (:mod:`cdpr_model.rejoin`; status ``rejoining``, then ``rejoined``), with the
+integrator restarted bumpless from the torque the actuators report. While tracking, a joint error
+above ``max_error`` (say, the platform is blocked) switches to the safe behaviour
+(``tracking_error``) until the error is back under it.
 """
 
 from __future__ import annotations
@@ -27,9 +33,11 @@ from rclpy.node import Node
 
 from cdpr_model.closed_loop import initial_controller_state
 from cdpr_model.controller import PidGains, PidState, pid_torque
+from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_reference
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
+from cdpr_ros.polling import take_waiting
 from cdpr_ros.qos import CONTROL
 from cdpr_ros.status import StatusReporter
 
@@ -42,6 +50,9 @@ PARAMS = [
     Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),
     Param('max_error', 2.0, 'a joint error |q_ref - q| above this stops tracking (safe behaviour) until it is back under',
           'rad', low=1e-6, high=1e6),
+    Param('rejoin_speed', 0.5, 'engaging away from the reference: the offset is removed at this joint speed', 'rad/s',
+          low=1e-6, high=1e4),
+    Param('rejoin_tolerance', 1e-3, 'engaging closer than this to the reference: no rejoin ramp', 'rad', low=0.0, high=1e3),
     Param('safe_behaviour', 'hold', 'torque while data is stale: hold = balance the last static tensions, zero = none',
           choices=('hold', 'zero')),
 ]
@@ -62,6 +73,8 @@ class PidControllerNode(Node):
         z = np.zeros(self.n)
         pid_torque(self.gains, PidState(z.copy()), z, z, z, z, z, z, z)
         self.state: PidState | None = None
+        self.ramp: RejoinRamp | None = None
+        self.dt = c.dt_feedback
         self.refs: dict[int, FeedforwardReference] = {}
         self.pending: dict[int, ActuatorState] = {}
         self.last: TorqueCommand | None = None
@@ -72,7 +85,7 @@ class PidControllerNode(Node):
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
         self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
-        self.create_subscription(FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL)
+        self.ref_sub = self.create_subscription(FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL)
         self.create_timer(self.p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.status.report(Status.OK, 'ready', f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
 
@@ -86,6 +99,12 @@ class PidControllerNode(Node):
         return True
 
     def _on_reference(self, msg: FeedforwardReference) -> None:
+        self._store_reference(msg)
+        # References come in bursts ahead of time: take the rest of the burst now, not one wake-up each.
+        for m, _ in take_waiting(self.ref_sub):
+            self._store_reference(m)
+
+    def _store_reference(self, msg: FeedforwardReference) -> None:
         tick = int(msg.tick)
         if not self._valid('reference', tick, {f: getattr(msg, f) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')}):
             return
@@ -104,6 +123,10 @@ class PidControllerNode(Node):
                 self.pub.publish(self.last)
             return
         ref = self.refs.get(int(msg.tick) * self.ratio)
+        if ref is None:
+            for m, _ in take_waiting(self.ref_sub):
+                self._store_reference(m)
+            ref = self.refs.get(int(msg.tick) * self.ratio)
         if ref is None:
             self.pending[int(msg.tick)] = msg
             if self.pending_since is None:
@@ -133,16 +156,32 @@ class PidControllerNode(Node):
         self.pub.publish(cmd)
         return cmd
 
+    def _engage(self, state: ActuatorState, q: np.ndarray, q_ref: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray) -> None:
+        # Bumpless: the integrator restarts so that the first output equals the torque being held.
+        count = self.state.saturations if self.state is not None else 0
+        self.state = PidState(initial_controller_state(np.array(state.applied_torque), zeta_rg, zeta_f, self.gains), count)
+        self.ramp = plan_rejoin(q, q_ref, self.p['rejoin_speed'], self.dt, self.p['rejoin_tolerance'])
+        if self.ramp is not None:
+            worst = float(np.max(np.abs(self.ramp.offset)))
+            self.status.report(Status.WARN, 'rejoining', f'engaging at tick {state.tick} {worst:.4f} rad from the reference: '
+                               f'joining it over {self.ramp.ticks * self.dt:.3f} s', state.tick)
+
     def _compute(self, state: ActuatorState, ref: FeedforwardReference) -> None:
         q = np.array(state.position)
         qd = np.array(state.velocity)
         zeta_rg = np.array(ref.zeta_rg)
         zeta_f = np.array(ref.zeta_f)
-        if self.state is None:
-            self.state = PidState(initial_controller_state(np.array(state.applied_torque), zeta_rg, zeta_f, self.gains))
-        err = float(np.max(np.abs(np.array(ref.q_ref) - q)))
+        q_ref, qd_ref = np.array(ref.q_ref), np.array(ref.qd_ref)
+        if self.state is None or self.stale in ('state_stale', 'reference_stale'):
+            self._engage(state, q, q_ref, zeta_rg, zeta_f)
+        if self.ramp is not None:
+            q_ref, qd_ref = rejoin_reference(self.ramp, q_ref, qd_ref, self.dt)
+            if self.ramp.finished:
+                self.ramp = None
+                self.status.report(Status.OK, 'rejoined', f'tracking the feed-forward reference from tick {state.tick}', state.tick)
+        err = float(np.max(np.abs(q_ref - q)))
         if err > self.p['max_error']:
-            # e.g. a controller restarted after the reference moved on: tracking would yank the platform
+            # e.g. a blocked platform: pulling harder would only load the cables more
             self.hold_torque = zeta_rg if self.stale != 'tracking_error' else self.hold_torque
             self.last = self._safe('tracking_error', f'joint error {err:.3f} rad > max_error {self.p["max_error"]} rad',
                                    int(state.tick))
@@ -152,8 +191,7 @@ class PidControllerNode(Node):
             self.stale = ''
         self.pending_since = time.monotonic() if self.pending else None
         self.hold_torque = zeta_rg
-        zeta, sat = pid_torque(self.gains, self.state, q, qd, np.array(ref.q_ref), np.array(ref.qd_ref),
-                               np.array(ref.qdd_rg), zeta_rg, zeta_f)
+        zeta, sat = pid_torque(self.gains, self.state, q, qd, q_ref, qd_ref, np.array(ref.qdd_rg), zeta_rg, zeta_f)
         cmd = TorqueCommand(tick=state.tick, torque=zeta.tolist(), saturated=sat.tolist(),
                             saturation_count=self.state.saturations)
         cmd.header.stamp = state.header.stamp

@@ -143,6 +143,8 @@ class FeedforwardNode(Node):
         if self.ready:
             return True
         names = {i.node_name for i in self.get_subscriptions_info_by_topic(self.pub.topic_name)}
+        # a node that reads in batches subscribes through its '<name>_polled' reader (cdpr_ros.polling)
+        names |= {n.removesuffix('_polled') for n in names}
         self.ready = set(self.p['wait_for']) <= names
         return self.ready
 
