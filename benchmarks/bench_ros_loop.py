@@ -1,5 +1,7 @@
 """The node set at 1 kHz: lockstep real-time factor (process start excluded), state-to-command
-latency percentiles in lockstep and free-run, CPU seconds per node. Medians over repeated runs.
+latency percentiles in lockstep and free-run, CPU seconds per node (start-up included, about 1 s
+each), for the plant and controller on their hot path (cdpr_ros.hot_path) and on the
+SingleThreadedExecutor alone. Medians over repeated runs, all in one process, one after the other.
 
 The plant measures its own wall time from the first command to the last tick and the latency from
 publishing state k to receiving command k; both come back in its run_complete status.
@@ -26,14 +28,22 @@ PATTERN = re.compile(r'(\d+) ticks in ([\d.]+) s wall \(real-time factor ([\d.]+
                      r'state-to-command latency p50 (\d+) us p99 (\d+) us')
 
 
+EXECUTORS = {
+    'hot_path': {},
+    'single_threaded': {'elastic_plant': {'hot_path': False}, 'pid_controller': {'hot_path': False}},
+}
+
+
 def main() -> None:
     sc = build_scenario(load_robot('creator'), SimSettings())
-    print('ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on 2 cores')
-    for mode, repeats in (('lockstep', 3), ('free_run', 2)):
+    print(f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} cores')
+    for executor, mode, repeats in (('hot_path', 'lockstep', 3), ('single_threaded', 'lockstep', 3),
+                                    ('hot_path', 'free_run', 2), ('single_threaded', 'free_run', 2)):
         rows = []
         cpu: dict[str, list[float]] = {}
         for k in range(repeats):
-            _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{mode}_{k}', mode=mode, timeout=300)
+            _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{executor}_{mode}_{k}', mode=mode, timeout=300,
+                                    overrides=EXECUTORS[executor])
             done = next(s for s in data.status if s.code == 'run_complete')
             m = PATTERN.search(done.message)
             rows.append([float(x) for x in m.groups()])
@@ -41,7 +51,7 @@ def main() -> None:
                 cpu.setdefault(label.rsplit('/', 1)[1], []).append(sec)
         med = [statistics.median(r[i] for r in rows) for i in range(6)]
         sim_s = med[0] * sc.robot.control.dt_feedback
-        print(f'  {mode:<9}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, real-time factor '
+        print(f'  {mode:<9} {executor:<15}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, real-time factor '
               f'{med[2]:.2f}, late {int(med[3])}, latency p50 {med[4]:.0f} us, p99 {med[5]:.0f} us '
               f'(median of {repeats})')
         print('             CPU s per node: ' + ', '.join(f'{k} {statistics.median(v):.2f}' for k, v in sorted(cpu.items())))

@@ -86,7 +86,7 @@ def test_rejoin_ramp_starts_on_the_joints_and_ends_on_the_reference_within_the_s
     q_ref = np.array([0.8, -0.2, 0.35])
     assert plan_rejoin(q_ref + 1e-4, q_ref, speed, dt, 1e-3) is None          # close enough: no ramp
     ramp = plan_rejoin(q, q_ref, speed, dt, 1e-3)
-    assert ramp.ticks == 400                                                   # 0.2 rad at 0.5 rad/s
+    assert ramp.ticks == 750                                                   # 0.2 rad at 0.5 rad/s peak
     seen, moving = [], np.array([0.0, 0.0, 1e-3])                              # the reference moves on meanwhile
     for k in range(ramp.ticks + 2):
         r, rd = rejoin_reference(ramp, q_ref + k * moving, np.full(3, 1.0), dt)
@@ -95,7 +95,10 @@ def test_rejoin_ramp_starts_on_the_joints_and_ends_on_the_reference_within_the_s
     assert np.allclose(seen[-1][0], q_ref + (ramp.ticks + 1) * moving) and ramp.finished
     steps = np.diff([s[0] - np.arange(len(seen))[i] * moving for i, s in enumerate(seen)], axis=0)
     assert np.max(np.abs(steps)) <= speed * dt + 1e-12                         # never faster than the speed
-    assert np.allclose(seen[1][1], 1.0 - ramp.offset / (ramp.ticks * dt))      # velocity consistent with it
+    own = np.array([s[1] - 1.0 for s in seen])                                 # the blend's own velocity
+    assert np.allclose(own[0], 0.0) and np.allclose(own[-1], 0.0)             # no velocity step at either end
+    blend = np.array([s[0] for s in seen]) - (q_ref + np.arange(len(seen))[:, None] * moving)
+    assert np.allclose(np.diff(blend, axis=0) / dt, (own[1:] + own[:-1]) / 2, atol=1e-3)   # consistent with q_ref'
     with pytest.raises(ValueError, match='positive'):
         plan_rejoin(q, q_ref, 0.0, dt, 1e-3)
     with pytest.raises(ValueError, match='finite'):

@@ -14,6 +14,7 @@ from cdpr_model.scenario import default_trajectory
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_msgs.srv import LoadTrajectory
 from cdpr_ros.convert import trajectory_to_msg
+from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS
 
 
@@ -24,8 +25,10 @@ class Probe(Node):
         super().__init__('cdpr_test_probe')
         self.status, self.refs, self.cmds = [], [], []
         self.create_subscription(Status, f'{ns}/status', self.status.append, STATUS)
-        self.create_subscription(FeedforwardReference, f'{ns}/feedforward_reference', self.refs.append, CONTROL)
-        self.create_subscription(TorqueCommand, f'{ns}/torque_command', self.cmds.append, CONTROL)
+        # per-tick topics in batches: one executor wake-up per message falls behind a 1 kHz loop
+        self.polled = PolledSubscriptions(self)
+        self.polled.add(FeedforwardReference, f'{ns}/feedforward_reference', self.refs.append, CONTROL)
+        self.polled.add(TorqueCommand, f'{ns}/torque_command', self.cmds.append, CONTROL)
         self.state_pub = self.create_publisher(ActuatorState, f'{ns}/actuator_state', CONTROL)
         self.ref_pub = self.create_publisher(FeedforwardReference, f'{ns}/feedforward_reference', CONTROL)
         self.load = self.create_client(LoadTrajectory, f'{ns}/load_trajectory')
@@ -34,9 +37,14 @@ class Probe(Node):
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             rclpy.spin_once(self, timeout_sec=0.02)
+            self.polled.poll()
             if until is not None and until():
                 return True
         return until is None
+
+    def destroy_node(self):
+        self.polled.destroy()
+        super().destroy_node()
 
     def call_load(self, msg):
         fut = self.load.call_async(LoadTrajectory.Request(trajectory=msg))
@@ -183,34 +191,48 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
 
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_path):
     from cdpr_msgs.msg import PlantState
+    robot = load_robot('creator')
     probe = Probe('/restart')
     truth = []
-    probe.create_subscription(PlantState, '/restart/plant_state', truth.append, CONTROL)
+    probe.polled.add(PlantState, '/restart/plant_state', truth.append, CONTROL)
     ns = '/restart'
+    motion = default_trajectory(robot)
+    end_tick = round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
     with NodeGroup() as group:
         group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
         ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True}))
-        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'rigid'}))
+        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
-        assert probe.spin_for(60.0, until=lambda: len(probe.cmds) > 500)
-        group.stop_one(ctl)                                   # the controller goes away mid-run
+        assert probe.spin_for(60.0, until=lambda: len(probe.cmds) > 2500)      # well into the motion
+        group.stop_one(ctl)                                   # the controller goes away mid-motion
         killed_at = max(c.tick for c in probe.cmds)
         probe.spin_for(1.0)
         group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True}))
-        # the new controller either tracks again or, the reference having moved on, holds safely
-        assert probe.spin_for(60.0, until=lambda: any(c.tick > killed_at + 1000 for c in probe.cmds))
+        # the new controller finds the platform braked away from the reference and joins it gently
+        assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), \
+            '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status)
+        # ... and then tracks to the goal of the motion and holds it
+        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > end_tick + 1000)
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)
+    rejoining = next(s for s in probe.status if s.code == 'rejoining')
+    assert rejoining.tick > killed_at and 'rad from the reference' in rejoining.message
     after = [c for c in probe.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
-    assert all(np.all(np.abs(c.torque) <= load_robot('creator').actuator.torque_max) for c in after)
-    robot = load_robot('creator')
+    assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
+    log = '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status)
+    import pickle; pickle.dump(([(m.tick, list(m.pose), list(m.tensions), list(m.joint_position)) for m in truth], [(c.tick, list(c.torque), c.safe_stop) for c in probe.cmds], [(r.tick, list(r.q_ref)) for r in probe.refs], log), open(f'/tmp/mb/restart{time.time():.0f}.pkl', 'wb'))
+    final_second = [c for c in after if c.tick > after[-1].tick - 1000]
+    assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), log   # the PID law, not a hold
     poses = np.array([m.pose for m in truth])
     assert np.all(np.isfinite(poses))
     assert any(s.code == 'command_timeout' for s in probe.status)     # the brakes caught the outage
     # nothing ran away: the platform stays between the motion's ends (the outage once sent it to 3.4 m)
     low, high = robot.trajectory.start[2] - 0.05, robot.trajectory.goal[2] + 0.05
-    assert low < poses[:, 2].min() and poses[:, 2].max() < high, (poses[:, 2].min(), poses[:, 2].max())
-    assert not any(any(m.slack) for m in truth)                         # and every cable stayed taut
+    zmin, zmax = int(np.argmin(poses[:, 2])), int(np.argmax(poses[:, 2]))
+    assert low < poses[zmin, 2] and poses[zmax, 2] < high, (truth[zmin].tick, poses[zmin], truth[zmax].tick, poses[zmax], killed_at, log)
+    assert not any(any(m.slack) for m in truth), log          # every cable stayed taut, braking included
+    final = np.array(truth[-1].pose)
+    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, final - robot.trajectory.goal   # elasto-static: at the goal
     probe.destroy_node()
 
 
@@ -229,13 +251,104 @@ def test_streamed_samples_are_checked_and_a_bad_one_holds_the_last_good(probe_en
                    EndEffectorSample(tick=3, pose=good, twist=[0.0] * 3, acceleration=[0.0, 0.0, 1.0])]
         for s in samples:
             pub.publish(s)
-        assert probe.spin_for(10.0, until=lambda: len(probe.refs) >= 4)
+        assert probe.spin_for(10.0, until=lambda: len(probe.refs) >= 4
+                              and len([s for s in probe.status if s.code == 'sample_rejected']) >= 2)
         refs = {r.tick: r for r in probe.refs}
         assert refs[1].q_ref == refs[0].q_ref and refs[2].q_ref == refs[0].q_ref      # held, not moved
         assert list(refs[3].tensions) != list(refs[0].tensions)                        # accelerating: more tension
         rejected = [s.message for s in probe.status if s.code == 'sample_rejected']
-        assert any('pose is not finite' in m for m in rejected) and any('tension_min' in m for m in rejected)
+        assert any('pose is not finite' in m for m in rejected) and any('tension_min' in m for m in rejected), rejected
         # elasto-static: q_ref is shorter than q_rg by the cable elongation
         assert all(a < b for a, b in zip(refs[0].q_ref, refs[0].q_rg))
         assert all(np.isfinite(v) for r in probe.refs for v in r.q_ref)
+    probe.destroy_node()
+
+
+FLOAT_SPECIALS = (('nan', math.nan), ('inf', math.inf), ('-inf', -math.inf))
+
+
+def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(probe_env):
+    """Each float field of each message a node takes, poisoned in turn with NaN, +Inf and -Inf."""
+    from cdpr_msgs.msg import EndEffectorSample
+    ns = '/every_field'
+    probe = Probe(ns)
+    sample_pub = probe.create_publisher(EndEffectorSample, f'{ns}/desired_sample', CONTROL)
+    cmd_pub = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
+    states = []
+    probe.polled.add(ActuatorState, f'{ns}/actuator_state', states.append, CONTROL)
+
+    def codes(code):
+        return [s for s in probe.status if s.code == code]
+
+    with NodeGroup() as group:
+        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'rigid',
+                                                                   'wait_for': ['cdpr_test_probe']}))
+        group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'watchdog': False}))
+        group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'autostart': False}))
+        assert probe.load.wait_for_service(timeout_sec=30.0)
+        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() and sample_pub.get_subscription_count()
+                              and cmd_pub.get_subscription_count() and states)
+        probe.spin_for(0.5)
+
+        # Trajectory (service): every scalar and array float field
+        for field in ('sample_period', 'motion_start', 'motion_end', 'poses', 'twists', 'accelerations'):
+            for label, value in FLOAT_SPECIALS:
+                msg = _good_trajectory()
+                if field in ('poses', 'twists', 'accelerations'):
+                    values = list(getattr(msg, field))
+                    values[3 * 2500 + 1] = value
+                    setattr(msg, field, values)
+                else:
+                    setattr(msg, field, value)
+                res = probe.call_load(msg)
+                assert res is not None and not res.accepted, (field, label)
+                name = {'poses': 'pose', 'twists': 'twist', 'accelerations': 'acceleration'}.get(field, field)
+                assert name in res.message, (field, label, res.message)
+
+        # EndEffectorSample (stream): every array; nothing is published for a bad first sample
+        for field in ('pose', 'twist', 'acceleration'):
+            for label, value in FLOAT_SPECIALS:
+                s = EndEffectorSample(tick=1, pose=[0.299, -0.047, 0.623], twist=[0.0] * 3, acceleration=[0.0] * 3)
+                values = list(getattr(s, field))
+                values[1] = value
+                setattr(s, field, values)
+                sample_pub.publish(s)
+        assert probe.spin_for(10.0, until=lambda: len(codes('sample_rejected')) >= 9)
+        for field in ('pose', 'twist', 'acceleration'):
+            assert sum(f'{field} is not finite' in s.message for s in codes('sample_rejected')) == 3, field
+
+        # FeedforwardReference and ActuatorState (controller): every array
+        bad_inputs = 0
+        for field in ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions'):
+            for label, value in FLOAT_SPECIALS:
+                r = _ref(7)
+                setattr(r, field, [0.0, value, 0.0])
+                probe.ref_pub.publish(r)
+                bad_inputs += 1
+        for field in ('position', 'velocity', 'applied_torque'):
+            for label, value in FLOAT_SPECIALS:
+                st = _state(7)
+                setattr(st, field, [40.0, value, 40.0])
+                probe.state_pub.publish(st)
+                bad_inputs += 1
+        assert probe.spin_for(10.0, until=lambda: len(codes('input_rejected')) >= bad_inputs)
+        rejected = [s.message for s in codes('input_rejected')]
+        for field in ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions', 'position', 'velocity',
+                      'applied_torque'):
+            assert sum(f': {field} must be 3 finite numbers' in m for m in rejected) == 3, field
+
+        # TorqueCommand (plant): the torque array; the plant does not start on a rejected command
+        for label, value in FLOAT_SPECIALS:
+            cmd_pub.publish(TorqueCommand(tick=0, torque=[-0.2, value, -0.2], saturated=[False] * 3))
+        assert probe.spin_for(10.0, until=lambda: len(codes('command_rejected')) >= 3)
+        assert all('torque must be 3 finite numbers' in s.message for s in codes('command_rejected'))
+
+        probe.spin_for(0.5)
+        # nothing was streamed or commanded from bad data: all the probe hears is its own poisoned messages
+        assert len(probe.refs) == 24 and all(r.tick == 7 for r in probe.refs)
+        assert len(probe.cmds) == 3 and not any(all(map(math.isfinite, c.torque)) for c in probe.cmds)
+        plant_states = [m for m in states if all(map(math.isfinite, [*m.position, *m.velocity, *m.applied_torque]))]
+        assert plant_states and {m.tick for m in plant_states} == {0}     # and the plant never left tick 0
+        assert not codes('trajectory_accepted')
+        assert group.dead() is None
     probe.destroy_node()

@@ -114,7 +114,8 @@ def run_info(sc: Scenario, model: str, namespace: str, mode: str) -> dict[str, s
 
 def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str = 'lockstep',
                   trajectory_file: str = '', timeout: float = 300.0,
-                  record: Path | None = None) -> tuple[ModelRun, Collected]:
+                  record: Path | None = None,
+                  overrides: dict[str, dict[str, object]] | None = None) -> tuple[ModelRun, Collected]:
     """Run one reference model through the node processes and evaluate it.
 
     Args:
@@ -125,6 +126,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         trajectory_file: via-point file for the trajectory publisher ('' = robot file motion).
         timeout: wall-clock limit, s.
         record: bag directory to record the run to (None: no bag).
+        overrides: extra parameters per node name, e.g. ``{'pid_controller': {'hot_path': False}}``.
 
     Returns:
         (run, collected messages).
@@ -144,7 +146,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                     'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}),
                     label=f'{namespace}/recorder')
             for package, name in NODES:
-                params = node_params(sc, model, mode, package, name)
+                params = {**node_params(sc, model, mode, package, name), **(overrides or {}).get(name, {})}
                 if name == 'trajectory_publisher' and trajectory_file:
                     params['trajectory_file'] = trajectory_file
                 if name == 'feedforward' and record is not None:

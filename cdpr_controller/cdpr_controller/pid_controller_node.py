@@ -25,6 +25,7 @@ above ``max_error`` (say, the platform is blocked) switches to the safe behaviou
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -36,13 +37,15 @@ from cdpr_model.controller import PidGains, PidState, pid_torque
 from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_reference
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
+from cdpr_ros.hot_path import HotPath
+from cdpr_ros.params import HOT_PATH, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.polling import take_waiting
 from cdpr_ros.qos import CONTROL
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
     ROBOT,
+    HOT_PATH,
     Param('watchdog', True, 'enable the wall-clock watchdog (off for lockstep runs, where the plant waits anyway)'),
     Param('state_timeout', 0.25, 'actuator state older than this (wall clock) triggers the safe behaviour', 's', low=0.001, high=60.0),
     Param('reference_timeout', 0.5, 'a state waiting this long (wall clock) for its reference triggers it too', 's',
@@ -50,12 +53,17 @@ PARAMS = [
     Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),
     Param('max_error', 2.0, 'a joint error |q_ref - q| above this stops tracking (safe behaviour) until it is back under',
           'rad', low=1e-6, high=1e6),
-    Param('rejoin_speed', 0.5, 'engaging away from the reference: the offset is removed at this joint speed', 'rad/s',
+    Param('rejoin_speed', 2.0, 'engaging away from the reference: the offset is removed at this joint speed', 'rad/s',
           low=1e-6, high=1e4),
     Param('rejoin_tolerance', 1e-3, 'engaging closer than this to the reference: no rejoin ramp', 'rad', low=0.0, high=1e3),
     Param('safe_behaviour', 'hold', 'torque while data is stale: hold = balance the last static tensions, zero = none',
           choices=('hold', 'zero')),
 ]
+
+
+# Every array of a reference is checked, the ones the PID law does not read too: a NaN anywhere
+# means the sender is broken, and its other numbers cannot be trusted either.
+REFERENCE_ARRAYS = ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions')
 
 
 class PidControllerNode(Node):
@@ -84,17 +92,19 @@ class PidControllerNode(Node):
         self.hold_torque = np.zeros(self.n)
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
-        self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
+        self.state_sub = self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
         self.ref_sub = self.create_subscription(FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL)
+        self.hot_path = HotPath(self, [(self.state_sub, self._on_state), (self.ref_sub, self._store_reference)]) \
+            if self.p['hot_path'] else None
         self.create_timer(self.p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.status.report(Status.OK, 'ready', f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
 
     def _valid(self, kind: str, tick: int, arrays: dict[str, object]) -> bool:
+        # Plain-Python checks: for 3-8 values they cost a tenth of the numpy ones, on every message.
         for name, values in arrays.items():
-            a = np.asarray(values, dtype=float)
-            if a.shape != (self.n,) or not np.all(np.isfinite(a)):
+            if len(values) != self.n or not all(map(math.isfinite, values)):
                 self.status.report(Status.ERROR, 'input_rejected',
-                                   f'{kind} tick {tick}: {name} must be {self.n} finite numbers, got {a.tolist()}', tick)
+                                   f'{kind} tick {tick}: {name} must be {self.n} finite numbers, got {list(values)}', tick)
                 return False
         return True
 
@@ -106,7 +116,7 @@ class PidControllerNode(Node):
 
     def _store_reference(self, msg: FeedforwardReference) -> None:
         tick = int(msg.tick)
-        if not self._valid('reference', tick, {f: getattr(msg, f) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')}):
+        if not self._valid('reference', tick, {f: getattr(msg, f) for f in REFERENCE_ARRAYS}):
             return
         self.refs[tick] = msg
         if tick % self.ratio == 0 and tick // self.ratio in self.pending:
@@ -137,6 +147,11 @@ class PidControllerNode(Node):
     def _watchdog(self) -> None:
         if not self.p['watchdog'] or self.last is None:   # armed by the first regular command
             return
+        # Data queued while this process was not scheduled is not stale: handle it before judging.
+        for m, _ in take_waiting(self.ref_sub):
+            self._store_reference(m)
+        for m, _ in take_waiting(self.state_sub):
+            self._on_state(m)
         now = time.monotonic()
         if self.last_state_wall is not None and now - self.last_state_wall > self.p['state_timeout']:
             self._safe('state_stale', f'no actuator state for {now - self.last_state_wall:.3f} s')

@@ -4,7 +4,8 @@ Takes a whole desired trajectory (topic ``desired_trajectory``, latched, or serv
 ``load_trajectory``), checks it (finite, sizes, tensions feasible along all of it), computes the
 tension distribution, zeta_rg, zeta_f, q_rg and its derivatives, and the pre-compensated q_ref of the
 selected reference model (all by cdpr_model), then streams one ``FeedforwardReference`` per Delta t_b
-sample on ``feedforward_reference``, ``lookahead`` samples ahead of the simulator's ``/clock``.
+sample on ``feedforward_reference``, ``lookahead`` samples ahead of the simulator's ``/clock``; past
+its end the last sample is held (streamed on with advancing ticks) until the next trajectory.
 A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
 
 Set-points may also be streamed one by one on ``desired_sample`` (rigid and elasto-static models
@@ -155,13 +156,17 @@ class FeedforwardNode(Node):
             return
         inputs, q_rg, qd_rg, tensions = self.samples
         total = inputs.time.size
-        until = min(total, self.newest_tick * self.ratio + self.p['lookahead'])
+        until = self.newest_tick * self.ratio + self.p['lookahead']
         dt = self.robot.control.dt_feedforward
         while self.sent < until:
-            k = self.sent
+            if self.sent == total:
+                self.status.report(Status.OK, 'trajectory_finished', f'holding its last sample from tick {total}', total)
+            # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal
+            # under the PID law instead of the controller's watchdog calling the references stale.
+            k = min(self.sent, total - 1)
             m = FeedforwardReference()
-            m.header.stamp = stamp(k * dt)
-            m.tick = k
+            m.header.stamp = stamp(self.sent * dt)
+            m.tick = self.sent
             m.reference_model = self.model
             m.q_ref = inputs.q_ref[k].tolist()
             m.qd_ref = inputs.qd_ref[k].tolist()

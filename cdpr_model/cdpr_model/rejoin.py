@@ -4,9 +4,12 @@ Not in the paper, whose loop starts at rest on its reference. A controller that 
 middle of a motion (a restarted process, data back after a watchdog stop with the brakes on) finds
 the joint error e = q_ref - q large: Eq. (6) would answer with a saturated torque step and yank the
 platform. Instead the reference the PID law sees starts on the measured joints and joins the
-feed-forward reference linearly, no joint faster than a set speed on top of the reference's own:
+feed-forward reference along a quintic blend (no velocity or acceleration step at either end: a
+velocity step rings the elastic cables, measured to slacken CREATOR's), no joint faster than a set
+speed v on top of the reference's own:
 
-    q_ref'(k) = q_ref(k) + s_k (q_0 - q_ref(0)),   s_k = 1 - k / K,   K = ceil(max|q_0 - q_ref(0)| / (v dt))
+    q_ref'(k) = q_ref(k) + (1 - p(k / K)) (q_0 - q_ref(0)),   p(u) = 10 u^3 - 15 u^4 + 6 u^5,
+    K = ceil(1.875 max|q_0 - q_ref(0)| / (v dt))      (1.875 = max p')
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ['RejoinRamp', 'plan_rejoin', 'rejoin_reference']
+
+PEAK_RATE = 1.875               # max of p'(u) on [0, 1]
 
 
 @dataclass
@@ -57,7 +62,7 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, speed: float, dt: float, toler
     worst = float(np.max(np.abs(offset)))
     if worst <= tolerance:
         return None
-    return RejoinRamp(offset, max(1, math.ceil(worst / (speed * dt))))
+    return RejoinRamp(offset, max(1, math.ceil(PEAK_RATE * worst / (speed * dt))))
 
 
 def rejoin_reference(ramp: RejoinRamp, q_ref: np.ndarray, qd_ref: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
@@ -72,8 +77,10 @@ def rejoin_reference(ramp: RejoinRamp, q_ref: np.ndarray, qd_ref: np.ndarray, dt
     Returns:
         (q_ref', qd_ref'), rad and rad/s.
     """
-    s = max(0.0, 1.0 - ramp.done / ramp.ticks)
+    u = min(1.0, ramp.done / ramp.ticks)
     ramp.done += 1
-    if s == 0.0:
+    if u == 1.0:
         return q_ref, qd_ref
-    return q_ref + s * ramp.offset, qd_ref - ramp.offset / (ramp.ticks * dt)
+    blend = u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u)
+    rate = 30.0 * u * u * (1.0 - u) ** 2 / (ramp.ticks * dt)
+    return q_ref + (1.0 - blend) * ramp.offset, qd_ref - rate * ramp.offset

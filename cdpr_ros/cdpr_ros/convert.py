@@ -55,8 +55,8 @@ def trajectory_from_msg(msg: Trajectory) -> SampledTrajectory:
     m = int(msg.dof)
     if m not in (3, 6):
         raise ValueError(f'dof must be 3 or 6, got {m}')
-    if not msg.sample_period > 0.0:
-        raise ValueError(f'sample_period must be > 0, got {msg.sample_period}')
+    if not (np.isfinite(msg.sample_period) and msg.sample_period > 0.0):
+        raise ValueError(f'sample_period must be finite and > 0, got {msg.sample_period}')
     arrays = {}
     for field in ('poses', 'twists', 'accelerations'):
         a = np.asarray(getattr(msg, field), dtype=float)
@@ -67,7 +67,7 @@ def trajectory_from_msg(msg: Trajectory) -> SampledTrajectory:
     if any(a.shape[0] != n for a in arrays.values()):
         raise ValueError('poses, twists and accelerations must have the same number of samples')
     if not (np.isfinite(msg.motion_start) and np.isfinite(msg.motion_end) and 0.0 <= msg.motion_start <= msg.motion_end):
-        raise ValueError(f'motion_start {msg.motion_start} and motion_end {msg.motion_end} must satisfy 0 <= start <= end')
+        raise ValueError(f'motion_start {msg.motion_start} and motion_end {msg.motion_end} must be finite with 0 <= start <= end')
     dt = float(msg.sample_period)
     k_start = int(round(msg.motion_start / dt))
     time = np.arange(-k_start, n - k_start) * dt

@@ -30,7 +30,11 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
         node = factory()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        hot_path = getattr(node, 'hot_path', None)
+        if hot_path is not None:
+            hot_path.spin(executor)
+        else:
+            executor.spin()
     except ParameterError as exc:
         print(f'[FATAL] {exc}', file=sys.stderr, flush=True)
         return EXIT_BAD_PARAMETER

@@ -84,6 +84,8 @@ def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:
 
 
 ROBOT = Param('robot', 'creator', 'shipped robot name or path to a robot YAML file')
+HOT_PATH = Param('hot_path', True, 'serve the per-tick topics with a lean wait loop, the rest with the executor '
+                 '(false: the SingleThreadedExecutor alone; cdpr_ros.hot_path)')
 
 
 def load_robot_param(value: str) -> Robot:

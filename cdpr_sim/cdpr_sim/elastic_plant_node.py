@@ -11,7 +11,8 @@ Modes:
   is deterministic and equal to the offline loop whatever the machine load.
 * ``free_run``: advance on a wall-clock timer at dt_a; a late command is not waited for (the newest
   older one is held) and every late tick is counted and reported. With no command at all for
-  ``command_timeout`` s the winch brakes engage (winches locked) until commands return.
+  ``command_timeout`` s the winch brakes engage (drums brought to rest at ``brake_deceleration``, then
+  held) until commands return.
 
 In both modes tick 0 is re-published every 0.05 s until the first command arrives; time starts then.
 """
@@ -37,12 +38,14 @@ from cdpr_model.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ROBOT, Param, ParameterError, declare, load_robot_param
+from cdpr_ros.hot_path import HotPath
+from cdpr_ros.params import HOT_PATH, ROBOT, Param, ParameterError, declare, load_robot_param
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
     ROBOT,
+    HOT_PATH,
     Param('mode', 'lockstep', 'time stepping', choices=('lockstep', 'free_run')),
     Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=FRICTION_MODELS),
     Param('law', 'eq13', 'cable law', choices=('eq13', 'linear')),
@@ -55,6 +58,8 @@ PARAMS = [
     Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
     Param('command_timeout', 0.5, 'free-run: with no fresh command for this long the winch brakes engage', 's',
           low=0.001, high=60.0),
+    Param('brake_deceleration', 20.0, 'free-run: engaged brakes stop each drum at this angular deceleration, then hold it '
+          '(locking a moving drum at once jolts the platform and slackens cables)', 'rad/s^2', low=0.01, high=1e7),
     Param('autostart', True, "start on the first command; false: wait for the 'start' service too "
           '(so a recorder can subscribe first)'),
 ]
@@ -102,7 +107,8 @@ class ElasticPlantNode(Node):
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
-        self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
+        commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
+        self.hot_path = HotPath(self, [(commands, self._on_command)], self.dt, self._free_run_tick) if self.p['hot_path'] else None
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
         self.status.report(Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}')
@@ -155,7 +161,10 @@ class ElasticPlantNode(Node):
             self.wall_start = time.monotonic()
             self.announce.cancel()
             if self.p['mode'] == 'free_run':
-                self.create_timer(self.dt, self._free_run_tick, clock=self._wall_clock())
+                if self.hot_path is not None:
+                    self.hot_path.start_periodic()
+                else:
+                    self.create_timer(self.dt, self._free_run_tick, clock=self._wall_clock())
         if self.p['mode'] == 'lockstep':
             self._pump()
 
@@ -195,10 +204,12 @@ class ElasticPlantNode(Node):
             self._advance(self.zeta0)
 
     def _advance(self, zeta: np.ndarray | None) -> None:
-        """One tick under the held torque ``zeta``, or with the winches braked (locked) for None."""
+        """One tick under the held torque ``zeta``, or with the winch brakes engaged for None."""
         if zeta is None:
-            self.y[self.model.n:2 * self.model.n] = 0.0
-            self.y = prescribed_advance(self.model, self.y, np.zeros(self.model.n), self.dt)
+            # Brakes: bounded deceleration down to standstill within the tick, then held there.
+            qd = self.y[self.model.n:2 * self.model.n]
+            qdd = -np.sign(qd) * np.minimum(np.abs(qd) / self.dt, self.p['brake_deceleration'])
+            self.y = prescribed_advance(self.model, self.y, qdd, self.dt)
         else:
             self.applied = zeta
             self.y = plant_advance(self.model, self.y, zeta, self.dt)

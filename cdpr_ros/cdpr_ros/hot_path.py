@@ -1,0 +1,99 @@
+"""A lean wait loop for a node's per-tick subscriptions, with the executor for everything else.
+
+rclpy's SingleThreadedExecutor rebuilds its whole wait set in Python at every wake-up (every
+subscription, service, timer, QoS event handler of the node: about 20 entities for one of ours),
+which cost about 100-250 us per message here, more than the physics of a tick. The hot path waits
+on the few per-tick subscriptions alone, takes everything queued on them, and hands the rest of the
+node (timers, services, parameters, slower topics) to the executor every ``HOUSEKEEPING_PERIOD``.
+The callbacks are the node's own, so behaviour is that of the executor, only with fewer wake-ups.
+``rclpy.experimental.EventsExecutor`` would be the standard answer but hung here (see the README).
+
+It uses rclpy's wait set binding (``rclpy.impl.implementation_singleton``), as rclpy's executors do.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import ExitStack
+from typing import Callable, Sequence
+
+from rclpy.executors import Executor, ExternalShutdownException, TimeoutException
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.subscription import Subscription
+
+from cdpr_ros.polling import take_waiting
+
+# Services, parameters and slow timers are served this often (s): fast for a person or a launch
+# script, rare for a 1 kHz loop.
+HOUSEKEEPING_PERIOD = 0.005
+
+
+class HotPath:
+    """Serve ``subscriptions`` with a dedicated wait set; optionally run ``periodic`` on a wall-clock grid.
+
+    Args:
+        node: the node the subscriptions belong to.
+        subscriptions: (subscription, callback(msg)) pairs served on every wake-up.
+        period: if given, ``periodic()`` runs at t0 + k period (monotonic clock) from :meth:`start_periodic` on.
+        periodic: the callback of ``period``.
+    """
+
+    def __init__(self, node: Node, subscriptions: Sequence[tuple[Subscription, Callable[[object], None]]],
+                 period: float | None = None, periodic: Callable[[], None] | None = None) -> None:
+        self.node = node
+        self.subscriptions = list(subscriptions)
+        self.period = period
+        self.periodic = periodic
+        self._next_tick: float | None = None
+
+    def start_periodic(self) -> None:
+        """Start the wall-clock grid now (the first call of ``periodic`` is one period from now)."""
+        if self.period is None or self.periodic is None:
+            raise ValueError('no periodic callback configured')
+        self._next_tick = time.monotonic() + self.period
+
+    def _housekeeping(self, executor: Executor) -> None:
+        # Everything ready now, one callback at a time, as the executor would do it.
+        while True:
+            try:
+                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+            except TimeoutException:
+                return
+            handler()
+            if handler.exception() is not None:
+                raise handler.exception()
+
+    def spin(self, executor: Executor) -> None:
+        """Run until the context shuts down (then raise ExternalShutdownException, as executor.spin does).
+
+        Args:
+            executor: the executor the node was added to; it serves everything but the hot path.
+        """
+        context = self.node.context
+        wait_set = _rclpy.WaitSet(len(self.subscriptions), 0, 0, 0, 0, 0, context.handle)
+        next_housekeeping = 0.0
+        while context.ok():
+            now = time.monotonic()
+            if now >= next_housekeeping:
+                self._housekeeping(executor)
+                next_housekeeping = now + HOUSEKEEPING_PERIOD
+            if self._next_tick is not None and now >= self._next_tick:
+                self._next_tick += self.period
+                if self._next_tick < now:               # fell more than a period behind: skip, do not burst
+                    self._next_tick = now + self.period
+                self.periodic()
+                continue
+            deadline = next_housekeeping if self._next_tick is None else min(next_housekeeping, self._next_tick)
+            with ExitStack() as stack:
+                for sub, _ in self.subscriptions:
+                    stack.enter_context(sub.handle)
+                stack.enter_context(context.handle)
+                wait_set.clear_entities()
+                for sub, _ in self.subscriptions:
+                    wait_set.add_subscription(sub.handle)
+                wait_set.wait(max(0, int((deadline - time.monotonic()) * 1e9)))
+            for sub, callback in self.subscriptions:
+                for msg, _ in take_waiting(sub):
+                    callback(msg)
+        raise ExternalShutdownException()
