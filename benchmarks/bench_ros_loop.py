@@ -28,21 +28,26 @@ PATTERN = re.compile(r'(\d+) ticks in ([\d.]+) s wall \(real-time factor ([\d.]+
                      r'state-to-command latency p50 (\d+) us p99 (\d+) us')
 
 
+def _both(**params: object) -> dict[str, dict[str, object]]:
+    return {'elastic_plant': dict(params), 'pid_controller': dict(params)}
+
+
+# The shipped defaults first, then without real-time scheduling, then without the hot path either.
 EXECUTORS = {
-    'hot_path': {},
-    'single_threaded': {'elastic_plant': {'hot_path': False}, 'pid_controller': {'hot_path': False}},
+    'hot_path+fifo': {},
+    'hot_path': _both(realtime_priority=0),
+    'single_threaded': _both(realtime_priority=0, hot_path=False),
 }
 
 
 def main() -> None:
     sc = build_scenario(load_robot('creator'), SimSettings())
     print(f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} cores')
-    for executor, mode, repeats in (('hot_path', 'lockstep', 3), ('single_threaded', 'lockstep', 3),
-                                    ('hot_path', 'free_run', 2), ('single_threaded', 'free_run', 2)):
+    for mode, repeats, executor in [(m, r, e) for m, r in (('lockstep', 3), ('free_run', 2)) for e in EXECUTORS]:
         rows = []
         cpu: dict[str, list[float]] = {}
         for k in range(repeats):
-            _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{executor}_{mode}_{k}', mode=mode, timeout=300,
+            _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{executor.replace("+", "_")}_{mode}_{k}', mode=mode, timeout=300,
                                     overrides=EXECUTORS[executor])
             done = next(s for s in data.status if s.code == 'run_complete')
             m = PATTERN.search(done.message)
@@ -73,7 +78,7 @@ def main() -> None:
         sim_s = ticks * sc.robot.control.dt_feedback
         expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
                     'feedforward_reference': len(sc.trajectory)}
-        drops = {k: expected[k] - len(counts.get(k, ())) for k in expected}
+        drops = {k: len(set(range(expected[k])) - counts.get(k, set())) for k in expected}
         print(f'  recording: real-time factor {float(m.group(3)):.2f} with the recorder; distinct ticks missing per '
               f'topic {drops}; {total} messages, {size / 1e6:.2f} MB for {sim_s:.1f} s of run '
               f'({size / sim_s / 1e3:.0f} kB per second of run); {total / wall:.0f} messages/s written '

@@ -40,12 +40,14 @@ from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath
 from cdpr_ros.params import HOT_PATH, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.polling import take_waiting
+from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.qos import CONTROL
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
     ROBOT,
     HOT_PATH,
+    REALTIME_PRIORITY,
     Param('watchdog', True, 'enable the wall-clock watchdog (off for lockstep runs, where the plant waits anyway)'),
     Param('state_timeout', 0.25, 'actuator state older than this (wall clock) triggers the safe behaviour', 's', low=0.001, high=60.0),
     Param('reference_timeout', 0.5, 'a state waiting this long (wall clock) for its reference triggers it too', 's',
@@ -97,6 +99,9 @@ class PidControllerNode(Node):
         self.hot_path = HotPath(self, [(self.state_sub, self._on_state), (self.ref_sub, self._store_reference)]) \
             if self.p['hot_path'] else None
         self.create_timer(self.p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        refused = make_realtime(int(self.p['realtime_priority']))
+        if refused:
+            self.status.report(Status.WARN, 'realtime_unavailable', refused)
         self.status.report(Status.OK, 'ready', f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
 
     def _valid(self, kind: str, tick: int, arrays: dict[str, object]) -> bool:

@@ -40,12 +40,14 @@ from cdpr_ros.convert import stamp
 from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath
 from cdpr_ros.params import HOT_PATH, ROBOT, Param, ParameterError, declare, load_robot_param
+from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
     ROBOT,
     HOT_PATH,
+    REALTIME_PRIORITY,
     Param('mode', 'lockstep', 'time stepping', choices=('lockstep', 'free_run')),
     Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=FRICTION_MODELS),
     Param('law', 'eq13', 'cable law', choices=('eq13', 'linear')),
@@ -111,6 +113,9 @@ class ElasticPlantNode(Node):
         self.hot_path = HotPath(self, [(commands, self._on_command)], self.dt, self._free_run_tick) if self.p['hot_path'] else None
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
+        refused = make_realtime(int(self.p['realtime_priority']))
+        if refused:
+            self.status.report(Status.WARN, 'realtime_unavailable', refused)
         self.status.report(Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}')
         # In both modes, tick 0 is repeated until the first command arrives (the controller is up and
         # has its references); only then does time start to run.
