@@ -317,21 +317,22 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         for field in ('pose', 'twist', 'acceleration'):
             assert sum(f'{field} is not finite' in s.message for s in codes('sample_rejected')) == 3, field
 
-        # FeedforwardReference and ActuatorState (controller): every array
+        # FeedforwardReference and ActuatorState (controller): every array, one field at a time so that
+        # the status history (depth 50) never overflows before the probe reads it
         bad_inputs = 0
-        for field in ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions'):
+        for field in ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions',
+                      'position', 'velocity', 'applied_torque'):
             for label, value in FLOAT_SPECIALS:
-                r = _ref(7)
-                setattr(r, field, [0.0, value, 0.0])
-                probe.ref_pub.publish(r)
+                if field in ('position', 'velocity', 'applied_torque'):
+                    st = _state(7)
+                    setattr(st, field, [40.0, value, 40.0])
+                    probe.state_pub.publish(st)
+                else:
+                    r = _ref(7)
+                    setattr(r, field, [0.0, value, 0.0])
+                    probe.ref_pub.publish(r)
                 bad_inputs += 1
-        for field in ('position', 'velocity', 'applied_torque'):
-            for label, value in FLOAT_SPECIALS:
-                st = _state(7)
-                setattr(st, field, [40.0, value, 40.0])
-                probe.state_pub.publish(st)
-                bad_inputs += 1
-        assert probe.spin_for(10.0, until=lambda: len(codes('input_rejected')) >= bad_inputs)
+            assert probe.spin_for(10.0, until=lambda: len(codes('input_rejected')) >= bad_inputs), field
         rejected = [s.message for s in codes('input_rejected')]
         for field in ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions', 'position', 'velocity',
                       'applied_torque'):

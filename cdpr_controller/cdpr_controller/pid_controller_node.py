@@ -37,7 +37,7 @@ from cdpr_model.controller import PidGains, PidState, pid_torque
 from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_reference
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.node_main import run_node
-from cdpr_ros.hot_path import HotPath
+from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.params import HOT_PATH, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.polling import take_waiting
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
@@ -85,6 +85,8 @@ class PidControllerNode(Node):
         self.state: PidState | None = None
         self.ramp: RejoinRamp | None = None
         self.dt = c.dt_feedback
+        self.delay = c.delay_ticks
+        self.newest_state = -1
         self.refs: dict[int, FeedforwardReference] = {}
         self.pending: dict[int, ActuatorState] = {}
         self.last: TorqueCommand | None = None
@@ -96,7 +98,7 @@ class PidControllerNode(Node):
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
         self.state_sub = self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
         self.ref_sub = self.create_subscription(FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL)
-        self.hot_path = HotPath(self, [(self.state_sub, self._on_state), (self.ref_sub, self._store_reference)]) \
+        self.hot_path = HotPath(self, [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))]) \
             if self.p['hot_path'] else None
         self.create_timer(self.p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         refused = make_realtime(int(self.p['realtime_priority']))
@@ -127,11 +129,40 @@ class PidControllerNode(Node):
         if tick % self.ratio == 0 and tick // self.ratio in self.pending:
             self._compute(self.pending.pop(tick // self.ratio), msg)
 
+    def _on_states(self, batch: list[ActuatorState]) -> None:
+        """States queued while this process was busy or not scheduled: only the newest still matter.
+
+        The plant applies the command of state k over [k + j_beta, k + j_beta + 1]; a command for an
+        older state arrives after its interval and would close the loop on stale measurements (measured:
+        a restarted controller answering 0.5 s of backlog shook CREATOR's cables slack). In lockstep at
+        most j_beta + 1 states are ever outstanding, so lockstep runs never skip one.
+        """
+        valid = [m for m in batch if self._valid_state(m)]         # every bad one is reported
+        keep = self.delay + 1
+        if len(valid) > keep:
+            old = valid[:-keep]
+            self.status.report(Status.WARN, 'states_skipped', f'{len(old)} queued actuator states (ticks {old[0].tick}..'
+                               f'{old[-1].tick}) skipped: commands from them would come too late', int(valid[-1].tick))
+        for msg in valid[-keep:]:
+            self._handle_state(msg)
+
+    def _valid_state(self, msg: ActuatorState) -> bool:
+        return self._valid('actuator state', int(msg.tick), {'position': msg.position, 'velocity': msg.velocity,
+                                                             'applied_torque': msg.applied_torque})
+
     def _on_state(self, msg: ActuatorState) -> None:
-        if not self._valid('actuator state', int(msg.tick), {'position': msg.position, 'velocity': msg.velocity,
-                                                             'applied_torque': msg.applied_torque}):
-            return
+        if self._valid_state(msg):
+            self._handle_state(msg)
+
+    def _handle_state(self, msg: ActuatorState) -> None:
         self.last_state_wall = time.monotonic()
+        if msg.tick > self.newest_state:
+            self.newest_state = int(msg.tick)
+            # states still waiting for a reference but already too old to act on (see _on_states)
+            for t in [t for t in self.pending if t < self.newest_state - self.delay]:
+                del self.pending[t]
+            if not self.pending:
+                self.pending_since = None
         if self.last is not None and msg.tick <= self.last.tick:
             # The plant repeats a state until it hears a command: answer again, never integrate twice.
             if msg.tick == self.last.tick:
@@ -155,8 +186,9 @@ class PidControllerNode(Node):
         # Data queued while this process was not scheduled is not stale: handle it before judging.
         for m, _ in take_waiting(self.ref_sub):
             self._store_reference(m)
-        for m, _ in take_waiting(self.state_sub):
-            self._on_state(m)
+        states = [m for m, _ in take_waiting(self.state_sub)]
+        if states:
+            self._on_states(states)
         now = time.monotonic()
         if self.last_state_wall is not None and now - self.last_state_wall > self.p['state_timeout']:
             self._safe('state_stale', f'no actuator state for {now - self.last_state_wall:.3f} s')

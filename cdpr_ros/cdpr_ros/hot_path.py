@@ -29,17 +29,26 @@ from cdpr_ros.polling import take_waiting
 HOUSEKEEPING_PERIOD = 0.005
 
 
+def each(callback: Callable[[object], None]) -> Callable[[list], None]:
+    """A batch callback that hands the messages to ``callback`` one by one."""
+    def run(batch: list) -> None:
+        for msg in batch:
+            callback(msg)
+    return run
+
+
 class HotPath:
     """Serve ``subscriptions`` with a dedicated wait set; optionally run ``periodic`` on a wall-clock grid.
 
     Args:
         node: the node the subscriptions belong to.
-        subscriptions: (subscription, callback(msg)) pairs served on every wake-up.
+        subscriptions: (subscription, callback(messages)) pairs served on every wake-up; the callback
+            gets everything that was queued, oldest first (:func:`each` adapts a per-message one).
         period: if given, ``periodic()`` runs at t0 + k period (monotonic clock) from :meth:`start_periodic` on.
         periodic: the callback of ``period``.
     """
 
-    def __init__(self, node: Node, subscriptions: Sequence[tuple[Subscription, Callable[[object], None]]],
+    def __init__(self, node: Node, subscriptions: Sequence[tuple[Subscription, Callable[[list], None]]],
                  period: float | None = None, periodic: Callable[[], None] | None = None) -> None:
         self.node = node
         self.subscriptions = list(subscriptions)
@@ -94,6 +103,7 @@ class HotPath:
                     wait_set.add_subscription(sub.handle)
                 wait_set.wait(max(0, int((deadline - time.monotonic()) * 1e9)))
             for sub, callback in self.subscriptions:
-                for msg, _ in take_waiting(sub):
-                    callback(msg)
+                batch = [msg for msg, _ in take_waiting(sub)]
+                if batch:
+                    callback(batch)
         raise ExternalShutdownException()

@@ -38,7 +38,7 @@ from cdpr_model.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.node_main import run_node
-from cdpr_ros.hot_path import HotPath
+from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.params import HOT_PATH, ROBOT, Param, ParameterError, declare, load_robot_param
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS
@@ -110,7 +110,7 @@ class ElasticPlantNode(Node):
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
         commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
-        self.hot_path = HotPath(self, [(commands, self._on_command)], self.dt, self._free_run_tick) if self.p['hot_path'] else None
+        self.hot_path = HotPath(self, [(commands, each(self._on_command))], self.dt, self._free_run_tick) if self.p['hot_path'] else None
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
         refused = make_realtime(int(self.p['realtime_priority']))

@@ -1,0 +1,42 @@
+"""Real-time scheduling of the per-tick nodes, in a child process so the test runner keeps its own."""
+
+import subprocess
+import sys
+
+PROBE = """
+import os, threading
+threading.Thread(target=lambda: __import__('time').sleep(1), daemon=True).start()   # a second thread
+from cdpr_ros.realtime import make_realtime
+reason = make_realtime({priority})
+policies = {{os.sched_getscheduler(int(t)) for t in os.listdir('/proc/self/task')}}
+print(repr(reason)); print(sorted(policies))
+"""
+
+
+def _run(priority):
+    out = subprocess.run([sys.executable, '-c', PROBE.format(priority=priority)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    reason, policies = out.stdout.strip().splitlines()
+    return eval(reason), eval(policies)
+
+
+def test_every_thread_gets_fifo_or_none_does_and_the_reason_is_given():
+    import os
+    reason, policies = _run(50)
+    if reason == '':
+        assert policies == [os.SCHED_FIFO]                    # all threads, not just the main one
+    else:
+        assert 'refused' in reason and policies == [os.SCHED_OTHER]
+
+
+def test_an_impossible_priority_is_refused_and_leaves_normal_scheduling():
+    import os
+    reason, policies = _run(100)                              # SCHED_FIFO priorities end at 99
+    assert 'SCHED_FIFO priority 100 refused' in reason
+    assert policies == [os.SCHED_OTHER]
+
+
+def test_priority_zero_changes_nothing():
+    import os
+    reason, policies = _run(0)
+    assert reason == '' and policies == [os.SCHED_OTHER]
