@@ -21,6 +21,10 @@ tracks a reference that starts on the measured joints and joins the feed-forward
 integrator restarted bumpless from the torque the actuators report. While tracking, a joint error
 above ``max_error`` (say, the platform is blocked) switches to the safe behaviour
 (``tracking_error``) until the error is back under it.
+
+Timing: states and references are served on the hot path (:mod:`cdpr_ros.hot_path`) under SCHED_FIFO
+(:mod:`cdpr_ros.realtime`); of a batch of states queued while the process was held up only the newest
+j_beta + 1 are answered (``states_skipped``), since a command for an older one would come too late.
 """
 
 from __future__ import annotations
