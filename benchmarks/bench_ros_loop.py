@@ -20,7 +20,7 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from cdpr_bringup_scripts.bag_io import mcap_file, read_messages  # noqa: E402
-from cdpr_bringup_scripts.ros_backend import run_model_ros  # noqa: E402
+from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros  # noqa: E402
 from cdpr_model.robot import load_robot  # noqa: E402
 from cdpr_model.scenario import SimSettings, build_scenario  # noqa: E402
 
@@ -46,19 +46,27 @@ def main() -> None:
     for mode, repeats, executor in [(m, r, e) for m, r in (('lockstep', 3), ('free_run', 2)) for e in EXECUTORS]:
         rows = []
         cpu: dict[str, list[float]] = {}
+        failed = 0
         for k in range(repeats):
-            _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{executor.replace("+", "_")}_{mode}_{k}', mode=mode, timeout=300,
-                                    overrides=EXECUTORS[executor])
+            try:
+                _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{executor.replace("+", "_")}_{mode}_{k}', mode=mode,
+                                        timeout=120, overrides=EXECUTORS[executor])
+            except RunFailed as exc:         # a stalled run is a result too: count it, show why, go on
+                failed += 1
+                print(f'  {mode:<9} {executor:<15}: run {k} FAILED: {str(exc)[:2000]}')
+                continue
             done = next(s for s in data.status if s.code == 'run_complete')
             m = PATTERN.search(done.message)
             rows.append([float(x) for x in m.groups()])
             for label, sec in (data.cpu_seconds or {}).items():
                 cpu.setdefault(label.rsplit('/', 1)[1], []).append(sec)
+        if not rows:
+            continue
         med = [statistics.median(r[i] for r in rows) for i in range(6)]
         sim_s = med[0] * sc.robot.control.dt_feedback
         print(f'  {mode:<9} {executor:<15}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, real-time factor '
               f'{med[2]:.2f}, late {int(med[3])}, latency p50 {med[4]:.0f} us, p99 {med[5]:.0f} us '
-              f'(median of {repeats})')
+              f'(median of {len(rows)}' + (f', {failed} failed)' if failed else ')'))
         print('             CPU s per node: ' + ', '.join(f'{k} {statistics.median(v):.2f}' for k, v in sorted(cpu.items())))
 
     with tempfile.TemporaryDirectory() as tmp:

@@ -163,7 +163,10 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 if bad is not None:
                     raise RunFailed(f'{bad.node} reported {bad.code}: {bad.message}')
                 if time.monotonic() > deadline:
-                    raise RunFailed(f'run did not complete within {timeout} s')
+                    tails = '\n'.join(f'--- {n.label}:\n{n.last_lines()}' for n in group.nodes)
+                    raise RunFailed(f'run did not complete within {timeout} s; newest plant tick seen '
+                                    f'{max(monitor.data.truth, default=None)}, newest command '
+                                    f'{max(monitor.data.commands, default=None)}; last lines:\n{tails}')
             monitor.data.cpu_seconds = {n.label: n.cpu_seconds() for n in group.nodes}
             total = int(monitor.has('run_complete').tick) + 1
             end = time.monotonic() + 10.0
