@@ -1,6 +1,8 @@
 """Bad input, stale data and malformed messages against the real node processes."""
 
 import math
+import os
+import signal
 import time
 
 import numpy as np
@@ -204,7 +206,8 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
         assert probe.spin_for(60.0, until=lambda: len(probe.cmds) > 2500)      # well into the motion
-        group.stop_one(ctl)                                   # the controller goes away mid-motion
+        os.killpg(ctl.proc.pid, signal.SIGKILL)               # the controller crashes mid-motion
+        ctl.proc.wait(timeout=10.0)
         killed_at = max(c.tick for c in probe.cmds)
         probe.spin_for(1.0)
         group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True}))
@@ -220,7 +223,6 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
     log = '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status)
-    import pickle; pickle.dump(([(m.tick, list(m.pose), list(m.tensions), list(m.joint_position)) for m in truth], [(c.tick, list(c.torque), c.safe_stop) for c in probe.cmds], [(r.tick, list(r.q_ref)) for r in probe.refs], log), open(f'/tmp/mb/restart{time.time():.0f}.pkl', 'wb'))
     final_second = [c for c in after if c.tick > after[-1].tick - 1000]
     assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), log   # the PID law, not a hold
     poses = np.array([m.pose for m in truth])
