@@ -172,3 +172,30 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(package, name, params, 
     assert proc.returncode == 2
     assert expected in proc.stderr + proc.stdout
     assert 'Traceback' not in proc.stderr
+
+
+def test_nodes_stop_when_the_bring_up_is_killed():
+    """A bring-up killed by SIGKILL (no cleanup runs) must not leave its nodes behind."""
+    script = ("from cdpr_bringup_scripts.processes import NodeGroup, ros_args\n"
+              "import time\n"
+              "g = NodeGroup()\n"
+              "n = g.start('cdpr_feedforward', 'trajectory_publisher', ros_args('/orphan', {}))\n"
+              "print(n.proc.pid, flush=True)\n"
+              "time.sleep(60)\n")
+    parent = subprocess.Popen([os.sys.executable, '-c', script], stdout=subprocess.PIPE, text=True)
+    child = int(parent.stdout.readline())
+    time.sleep(3.0)
+    assert os.path.exists(f'/proc/{child}')                      # the node runs
+    parent.kill()
+    parent.wait(timeout=10)
+    end = time.monotonic() + 15.0
+    while time.monotonic() < end and os.path.exists(f'/proc/{child}') and 'Z' not in _state(child):
+        time.sleep(0.1)
+    assert not os.path.exists(f'/proc/{child}') or 'Z' in _state(child), 'the node outlived its bring-up'
+
+
+def _state(pid):
+    try:
+        return open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()[0]
+    except OSError:
+        return 'gone'

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import ctypes
 import os
 import signal
 import subprocess
@@ -53,6 +54,22 @@ def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: st
     return args
 
 
+PR_SET_PDEATHSIG = 1             # <linux/prctl.h>
+
+
+def _interrupt_when_parent_dies() -> None:
+    """In the child before exec: SIGINT it if the bring-up dies, even by SIGKILL (Linux prctl).
+
+    Without it a bring-up killed by a timeout or the OOM killer leaves its nodes running, still
+    talking on the graph (measured: four orphans of a killed experiment kept a lockstep loop alive).
+    """
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGINT)
+    except (OSError, AttributeError):
+        pass                         # not Linux: the NodeGroup's own stop is all there is
+
+
 @dataclass
 class NodeProcess:
     """One running node with the tail of its output."""
@@ -82,7 +99,8 @@ class NodeGroup:
     def start(self, package: str, name: str, args: Sequence[str], label: str | None = None) -> NodeProcess:
         """Start ``package``/``name`` with ``args`` in its own process group."""
         proc = subprocess.Popen([str(executable(package, name)), *args], stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                                stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                                preexec_fn=_interrupt_when_parent_dies)
         node = NodeProcess(label or f'{package}/{name}', proc)
         threading.Thread(target=self._drain, args=(node,), daemon=True).start()
         self.nodes.append(node)
