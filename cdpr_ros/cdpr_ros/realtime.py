@@ -1,9 +1,9 @@
 """Real-time scheduling for the per-tick nodes (plant, controller).
 
 On a loaded machine the kernel's fair scheduler lets other processes run while a 1 kHz node waits to be
-scheduled; measured here (2 cores, 5 busy processes): with SCHED_FIFO on the plant and controller the
-free-run loop went from hundreds of late ticks and p99 7 ms to 10 late ticks and p99 0.67 ms, and the
-lockstep loop from 1.5x to 2.35x real time. ros2_control's controller manager does the same (SCHED_FIFO,
+scheduled; measured here (benchmarks/bench_ros_loop.py, 2 cores, 5 node processes): with SCHED_FIFO on
+the plant and controller the free-run loop went from 2594 to 100 late ticks of 8000 and the lockstep
+loop from 0.98x to 1.96x real time. ros2_control's controller manager does the same (SCHED_FIFO,
 priority 50). Our loops block in a wait set between ticks, so they do not starve the machine, and the
 kernel's RT throttling keeps 5 % of each second for everything else anyway.
 """
