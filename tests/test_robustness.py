@@ -289,7 +289,8 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'autostart': False}))
         assert probe.load.wait_for_service(timeout_sec=30.0)
         assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() and sample_pub.get_subscription_count()
-                              and cmd_pub.get_subscription_count() and states)
+                              and cmd_pub.get_subscription_count() and probe.ref_pub.get_subscription_count() >= 2
+                              and states)     # the controller and the probe itself read the references
         probe.spin_for(0.5)
 
         # Trajectory (service): every scalar and array float field
