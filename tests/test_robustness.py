@@ -214,8 +214,10 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         # the new controller finds the platform braked away from the reference and joins it gently
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), \
             '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status)
-        # ... and then tracks to the goal of the motion and holds it
-        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > end_tick + 1000)
+        # ... and then tracks to the goal of the motion and holds it (for 1.5 s after both the motion's
+        # end and the rejoin)
+        joined = next(s.tick for s in probe.status if s.code == 'rejoined')
+        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > max(end_tick, joined) + 1500)
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)
     rejoining = next(s for s in probe.status if s.code == 'rejoining')
     assert rejoining.tick > killed_at and 'rad from the reference' in rejoining.message
