@@ -59,7 +59,7 @@ PARAMS = [
     Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),
     Param('max_error', 2.0, 'a joint error |q_ref - q| above this stops tracking (safe behaviour) until it is back under',
           'rad', low=1e-6, high=1e6),
-    Param('rejoin_speed', 2.0, 'engaging away from the reference: the offset is removed at this joint speed', 'rad/s',
+    Param('rejoin_speed', 2.0, 'engaging away from the reference: peak joint speed at which the offset is removed', 'rad/s',
           low=1e-6, high=1e4),
     Param('rejoin_tolerance', 1e-3, 'engaging closer than this to the reference: no rejoin ramp', 'rad', low=0.0, high=1e3),
     Param('safe_behaviour', 'hold', 'torque while data is stale: hold = balance the last static tensions, zero = none',
@@ -122,6 +122,9 @@ class PidControllerNode(Node):
     def _on_reference(self, msg: FeedforwardReference) -> None:
         self._store_reference(msg)
         # References come in bursts ahead of time: take the rest of the burst now, not one wake-up each.
+        self._take_references()
+
+    def _take_references(self) -> None:
         for m, _ in take_waiting(self.ref_sub):
             self._store_reference(m)
 
@@ -174,8 +177,7 @@ class PidControllerNode(Node):
             return
         ref = self.refs.get(int(msg.tick) * self.ratio)
         if ref is None:
-            for m, _ in take_waiting(self.ref_sub):
-                self._store_reference(m)
+            self._take_references()
             ref = self.refs.get(int(msg.tick) * self.ratio)
         if ref is None:
             self.pending[int(msg.tick)] = msg
@@ -188,8 +190,7 @@ class PidControllerNode(Node):
         if not self.p['watchdog'] or self.last is None:   # armed by the first regular command
             return
         # Data queued while this process was not scheduled is not stale: handle it before judging.
-        for m, _ in take_waiting(self.ref_sub):
-            self._store_reference(m)
+        self._take_references()
         states = [m for m, _ in take_waiting(self.state_sub)]
         if states:
             self._on_states(states)
