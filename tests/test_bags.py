@@ -116,7 +116,7 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(tmp_pa
     bag = tmp_path / 'killed'
     with NodeGroup() as group:
         group.start('cdpr_sim', 'elastic_plant', ros_args('/killbag', {'end_time': 0.0, 'mode': 'free_run'}))
-        group.start('cdpr_controller', 'pid_controller', ros_args('/killbag', {'use_sim_time': True}))
+        group.start('cdpr_controller', 'pid_controller', ros_args('/killbag', {'use_sim_time': True, 'mode': 'free_run'}))
         group.start('cdpr_feedforward', 'feedforward', ros_args('/killbag', {'use_sim_time': True, 'reference_model': 'rigid'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args('/killbag', {'use_sim_time': True}))
         rec = group.start('cdpr_bringup_scripts', 'recorder', ros_args('/killbag', {'output': str(bag), 'chunk_size': 65536,

@@ -200,7 +200,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
     end_tick = round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
     with NodeGroup() as group:
         group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
-        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True}))
+        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
         assert probe.spin_for(60.0, until=lambda: len(probe.cmds) > 2500)      # well into the motion
@@ -210,7 +210,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         group.stop_one(ctl)
         killed_at = max(c.tick for c in probe.cmds)
         probe.spin_for(1.0)
-        group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True}))
+        group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), \
             '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status)

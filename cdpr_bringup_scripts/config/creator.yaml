@@ -25,6 +25,7 @@
   ros__parameters:
     robot: creator
     use_sim_time: true
+    mode: lockstep          # lockstep | free_run: as the plant's (QoS of actuator_state)
 /**/trajectory_publisher:
   ros__parameters:
     robot: creator

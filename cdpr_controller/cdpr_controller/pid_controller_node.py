@@ -42,14 +42,15 @@ from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_reference
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath, each
-from cdpr_ros.params import HOT_PATH, ROBOT, Param, declare, load_robot_param
+from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.polling import take_waiting
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
-from cdpr_ros.qos import CONTROL
+from cdpr_ros.qos import CONTROL, per_tick_input
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
     ROBOT,
+    MODE,
     HOT_PATH,
     REALTIME_PRIORITY,
     Param('watchdog', True, 'enable the wall-clock watchdog (off for lockstep runs, where the plant waits anyway)'),
@@ -100,7 +101,7 @@ class PidControllerNode(Node):
         self.hold_torque = np.zeros(self.n)
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
-        self.state_sub = self.create_subscription(ActuatorState, 'actuator_state', self._on_state, CONTROL)
+        self.state_sub = self.create_subscription(ActuatorState, 'actuator_state', self._on_state, per_tick_input(self.p['mode']))
         self.ref_sub = self.create_subscription(FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL)
         self.hot_path = HotPath(self, [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))]) \
             if self.p['hot_path'] else None

@@ -8,6 +8,29 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 CONTROL = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 
+# Per-tick inputs of a free-running loop (the controller's actuator states, the plant's commands):
+# best effort. A reliable reader that misses one sample holds every later one until the writer
+# repairs the gap, which Fast DDS does on its next heartbeat: measured here, 0.25 s without states
+# in about one free-run start in fifteen. A repaired sample is too old to act on anyway, and a lost
+# one is a late tick, which free-run counts. Writers stay reliable, so recorders still get every tick.
+STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
+                    durability=DurabilityPolicy.VOLATILE)
+
+
+def per_tick_input(mode: str) -> QoSProfile:
+    """QoS of a loop's per-tick input: lockstep needs every tick in order, free-run only the newest.
+
+    Args:
+        mode: 'lockstep' or 'free_run'.
+
+    Returns:
+        CONTROL for lockstep, STREAM for free-run.
+    """
+    if mode not in ('lockstep', 'free_run'):
+        raise ValueError(f"mode must be 'lockstep' or 'free_run', got {mode!r}")
+    return CONTROL if mode == 'lockstep' else STREAM
+
+
 # A whole desired trajectory: latched (transient local), so a feed-forward started later still gets it.
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -24,6 +24,7 @@ import time
 import numpy as np
 from geometry_msgs.msg import Point
 from rclpy.node import Node
+from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 from std_msgs.msg import ColorRGBA
@@ -39,16 +40,16 @@ from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath, each
-from cdpr_ros.params import HOT_PATH, ROBOT, Param, ParameterError, declare, load_robot_param
+from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, ParameterError, declare, load_robot_param
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
-from cdpr_ros.qos import CLOCK, CONTROL, MARKERS
+from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, per_tick_input
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
     ROBOT,
     HOT_PATH,
     REALTIME_PRIORITY,
-    Param('mode', 'lockstep', 'time stepping', choices=('lockstep', 'free_run')),
+    MODE,
     Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=FRICTION_MODELS),
     Param('law', 'eq13', 'cable law', choices=('eq13', 'linear')),
     Param('substeps', 10, 'RK4 sub-steps per tick', low=1, high=1000),
@@ -109,7 +110,7 @@ class ElasticPlantNode(Node):
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
-        commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, CONTROL)
+        commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.p['mode']))
         self.hot_path = HotPath(self, [(commands, each(self._on_command))], self.dt, self._free_run_tick) if self.p['hot_path'] else None
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
@@ -165,6 +166,8 @@ class ElasticPlantNode(Node):
             self.started = True
             self.wall_start = time.monotonic()
             self.announce.cancel()
+            if self.p['mode'] == 'lockstep':
+                self._check_lockstep_readers()
             if self.p['mode'] == 'free_run':
                 if self.hot_path is not None:
                     self.hot_path.start_periodic()
@@ -172,6 +175,16 @@ class ElasticPlantNode(Node):
                     self.create_timer(self.dt, self._free_run_tick, clock=self._wall_clock())
         if self.p['mode'] == 'lockstep':
             self._pump()
+
+    def _check_lockstep_readers(self) -> None:
+        # A best-effort reader (a controller left in free_run mode) may lose a state, and lockstep
+        # would then wait for its command for ever: say so before that happens.
+        lossy = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in self.get_subscriptions_info_by_topic(self.state_pub.topic_name)
+                        if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
+        if lossy:
+            self.status.report(Status.WARN, 'lockstep_best_effort_reader',
+                               f'{", ".join(lossy)} read actuator_state best effort: a lost state would stall lockstep '
+                               "(start a controller with mode:=lockstep)", self.k)
 
     def _pump(self) -> None:
         while not self.done:
