@@ -1,6 +1,8 @@
 """Bad input, stale data and malformed messages against the real node processes."""
 
 import math
+import os
+import signal
 import time
 
 import numpy as np
@@ -189,7 +191,8 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
     probe.destroy_node()
 
 
-def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_path):
+@pytest.mark.parametrize('how', ['stop', 'crash'])
+def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how):
     from cdpr_msgs.msg import PlantState
     robot = load_robot('creator')
     probe = Probe('/restart')
@@ -204,10 +207,14 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
         assert probe.spin_for(60.0, until=lambda: len(probe.cmds) > 2500)      # well into the motion
-        # The controller is stopped mid-motion (SIGINT, SIGKILL after 10 s). A crash (SIGKILL at once)
-        # is not covered here: its DDS participant lingers until its lease runs out, and in a clean-clone
-        # run the new controller then got its states in bursts of about 250 (README, known defects).
-        group.stop_one(ctl)
+        # Stopped mid-motion (SIGINT), or crashed (SIGKILL: its DDS participant lingers until its lease
+        # runs out; with reliable state input the new controller then got its states in bursts of about
+        # 250, every quarter second, and failed this test 3 times in 4).
+        if how == 'stop':
+            group.stop_one(ctl)
+        else:
+            os.killpg(ctl.proc.pid, signal.SIGKILL)
+            ctl.proc.wait(timeout=10.0)
         killed_at = max(c.tick for c in probe.cmds)
         probe.spin_for(1.0)
         group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))

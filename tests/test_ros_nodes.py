@@ -99,10 +99,13 @@ def test_free_run_completes_and_counts_late_ticks(short_motion):
     late = int(re.search(r'(\d+) late commands', done.message).group(1))
     assert 0 <= late < done.tick
     assert done.tick == round(2.0 / r.control.dt_feedback)
-    # Free-run tracking is not asserted: it equalled the offline loop's within 2e-4 mm in manual runs here,
-    # but a clean-clone test run gave 300 mm (a known defect, README "Free-run timing"); the metrics
-    # must still be computable.
-    assert np.isfinite(run.metrics['error_at_tf_mm'])
+    # Free-run tracks like the offline loop: within 0.03 mm in 30 of 30 runs here (late ticks hold the
+    # previous torque). With reliable state input one start in about fifteen lost 0.25 s of states to a
+    # DDS gap repair, and a clean-clone run once ended 300 mm off: this bound catches that.
+    offline = run_model(sc, 'rigid')
+    assert abs(run.metrics['error_at_tf_mm'] - offline.metrics['error_at_tf_mm']) < 1.0
+    stalls = [s for s in data.status if s.code in ('state_stale', 'reference_stale') and s.header.stamp.sec < 2]
+    assert not stalls, [s.message for s in stalls]
     assert time.monotonic() - t0 >= 2.0           # free-run follows the wall clock
 
 
@@ -195,3 +198,25 @@ def _state(pid):
         return open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()[0]
     except OSError:
         return 'gone'
+
+
+def test_lockstep_plant_names_a_best_effort_state_reader(ros_context):
+    """A controller left in free_run mode reads states best effort; lockstep would stall on a lost one."""
+    from cdpr_msgs.msg import ActuatorState, TorqueCommand
+    from cdpr_ros.qos import CONTROL, STREAM
+    watch = StatusWatch(['/lossy'])
+    seen = []
+    watch.create_subscription(ActuatorState, '/lossy/actuator_state', seen.append, STREAM)
+    cmd = watch.create_publisher(TorqueCommand, '/lossy/torque_command', CONTROL)
+    with NodeGroup() as group:
+        group.start('cdpr_sim', 'elastic_plant', ros_args('/lossy', {'mode': 'lockstep'}))
+        # the node names travel separately from the endpoints: wait until the plant's is known here
+        known = lambda s: seen and any(i.node_name == 'elastic_plant' for i in watch.get_publishers_info_by_topic('/lossy/actuator_state'))
+        assert watch.wait_for(known, 60.0, group)
+        watch.wait_for(lambda s: False, 1.0)
+        cmd.publish(TorqueCommand(tick=0, torque=list(seen[-1].applied_torque)))      # starts the run
+        warned = lambda s: any(m.code == 'lockstep_best_effort_reader' for m in s)
+        assert watch.wait_for(warned, 30.0, group)
+        message = next(m.message for m in watch.seen if m.code == 'lockstep_best_effort_reader')
+        assert '/cdpr_test_status_watch read actuator_state best effort' in message and 'mode:=lockstep' in message
+    watch.destroy_node()

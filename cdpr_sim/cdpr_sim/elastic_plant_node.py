@@ -179,8 +179,10 @@ class ElasticPlantNode(Node):
     def _check_lockstep_readers(self) -> None:
         # A best-effort reader (a controller left in free_run mode) may lose a state, and lockstep
         # would then wait for its command for ever: say so before that happens.
-        lossy = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in self.get_subscriptions_info_by_topic(self.state_pub.topic_name)
-                        if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
+        readers = self.get_subscriptions_info_by_topic(self.state_pub.topic_name)
+        lossy = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' if not i.node_name.startswith('_NODE_NAME_UNKNOWN')
+                        else 'a reader whose node is not yet known to the graph'
+                        for i in readers if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
         if lossy:
             self.status.report(Status.WARN, 'lockstep_best_effort_reader',
                                f'{", ".join(lossy)} read actuator_state best effort: a lost state would stall lockstep '
