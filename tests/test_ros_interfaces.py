@@ -79,3 +79,14 @@ def test_every_message_and_service_round_trips_through_another_process(processes
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def test_per_tick_inputs_are_reliable_in_lockstep_and_best_effort_in_free_run():
+    from cdpr_ros.qos import CONTROL, per_tick_input
+    assert per_tick_input('lockstep') == CONTROL
+    free = per_tick_input('free_run')
+    assert free.reliability == ReliabilityPolicy.BEST_EFFORT and free.depth >= 1
+    # a best-effort reader matches the reliable writers, so recorders still get every tick
+    assert CONTROL.reliability == ReliabilityPolicy.RELIABLE
+    with pytest.raises(ValueError, match="'free_run'"):
+        per_tick_input('freerun')

@@ -22,7 +22,10 @@ integrator restarted bumpless from the torque the actuators report. While tracki
 above ``max_error`` (say, the platform is blocked) switches to the safe behaviour
 (``tracking_error``) until the error is back under it.
 
-Timing: states and references are served on the hot path (:mod:`cdpr_ros.hot_path`) under SCHED_FIFO
+Timing: ``mode`` sets how actuator states are read: reliably and in order in lockstep (every tick is
+answered, as the offline loop does), best effort in free-run (only the newest state matters, and a
+reliable reader would wait for a lost one's repair; :func:`cdpr_ros.qos.per_tick_input`). States and
+references are served on the hot path (:mod:`cdpr_ros.hot_path`) under SCHED_FIFO
 (:mod:`cdpr_ros.realtime`); of a batch of states queued while the process was held up only the newest
 j_beta + 1 are answered (``states_skipped``), since a command for an older one would come too late.
 """

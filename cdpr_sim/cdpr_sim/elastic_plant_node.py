@@ -15,6 +15,7 @@ Modes:
   held) until commands return.
 
 In both modes tick 0 is re-published every 0.05 s until the first command arrives; time starts then.
+Commands are read reliably in lockstep and best effort in free-run (:func:`cdpr_ros.qos.per_tick_input`).
 """
 
 from __future__ import annotations
@@ -179,10 +180,13 @@ class ElasticPlantNode(Node):
     def _check_lockstep_readers(self) -> None:
         # A best-effort reader (a controller left in free_run mode) may lose a state, and lockstep
         # would then wait for its command for ever: say so before that happens.
+        def name(info) -> str:
+            if info.node_name.startswith('_NODE_NAME_UNKNOWN'):      # its graph info has not arrived yet
+                return 'a reader whose node is not yet known to the graph'
+            return f'{info.node_namespace.rstrip("/")}/{info.node_name}'
+
         readers = self.get_subscriptions_info_by_topic(self.state_pub.topic_name)
-        lossy = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' if not i.node_name.startswith('_NODE_NAME_UNKNOWN')
-                        else 'a reader whose node is not yet known to the graph'
-                        for i in readers if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
+        lossy = sorted({name(i) for i in readers if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
         if lossy:
             self.status.report(Status.WARN, 'lockstep_best_effort_reader',
                                f'{", ".join(lossy)} read actuator_state best effort: a lost state would stall lockstep '
