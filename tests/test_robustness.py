@@ -203,13 +203,18 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env):
         ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
-        assert probe.spin_for(60.0, until=lambda: len(probe.cmds) > 2500)      # well into the motion
+        # 0.5 s into the 3 s motion by the plant's own clock (this process runs beside two SCHED_FIFO
+        # ones and may see the ticks late; a count of commands seen once stopped it after the motion)
+        assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500)
         # Stopped mid-motion (SIGINT, SIGKILL after 10 s). A crash (SIGKILL at once) is not covered: in
         # this suite it failed 3 runs in 5 (a cable went slack during the rejoin, then the references
         # stalled for 0.5 s), though it passed 8 of 8 run alone (README, known defects).
         group.stop_one(ctl)
         killed_at = max(c.tick for c in probe.cmds)
-        probe.spin_for(1.0)
+        assert probe.spin_for(10.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status))
+        braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
+        motion_end = round((robot.trajectory.settle + robot.trajectory.duration) / robot.control.dt_feedback)
+        assert braked - 500 < motion_end, f'controller stopped at tick {braked - 500}, after the motion'  # command_timeout 0.5 s
         group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), \
