@@ -1,6 +1,8 @@
 """Bad input, stale data and malformed messages against the real node processes."""
 
 import math
+import os
+import signal
 import time
 
 import numpy as np
@@ -189,7 +191,8 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
     probe.destroy_node()
 
 
-def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env):
+@pytest.mark.parametrize('how', ['stop', 'crash'])
+def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how):
     from cdpr_msgs.msg import PlantState
     robot = load_robot('creator')
     probe = Probe('/restart')
@@ -206,10 +209,13 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env):
         # 0.5 s into the 3 s motion by the plant's own clock (this process runs beside two SCHED_FIFO
         # ones and may see the ticks late; a count of commands seen once stopped it after the motion)
         assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500)
-        # Stopped mid-motion (SIGINT, SIGKILL after 10 s). A crash (SIGKILL at once) is not covered: in
-        # this suite it failed 3 runs in 5 (a cable went slack during the rejoin, then the references
-        # stalled for 0.5 s), though it passed 8 of 8 run alone (README, known defects).
-        group.stop_one(ctl)
+        # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs
+        # out, and the writers it read from slow down meanwhile; cdpr_ros.dds_profile shortens the lease).
+        if how == 'stop':
+            group.stop_one(ctl)
+        else:
+            os.killpg(ctl.proc.pid, signal.SIGKILL)
+            ctl.proc.wait(timeout=10.0)
         killed_at = max(c.tick for c in probe.cmds)
         assert probe.spin_for(10.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status))
         braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
@@ -224,8 +230,9 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env):
         joined = next(s.tick for s in probe.status if s.code == 'rejoined')
         assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > max(end_tick, joined) + 1500)
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)
-    rejoining = next(s for s in probe.status if s.code == 'rejoining')
-    assert rejoining.tick > killed_at and 'rad from the reference' in rejoining.message
+    # (the first controller may have rejoined too, after a watchdog stop of its own)
+    rejoins = [s for s in probe.status if s.code == 'rejoining' and s.tick > killed_at]
+    assert rejoins and 'rad from the reference' in rejoins[0].message
     after = [c for c in probe.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)

@@ -90,3 +90,14 @@ def test_per_tick_inputs_are_reliable_in_lockstep_and_best_effort_in_free_run():
     assert CONTROL.reliability == ReliabilityPolicy.RELIABLE
     with pytest.raises(ValueError, match="'free_run'"):
         per_tick_input('freerun')
+
+
+def test_the_shipped_dds_profile_is_used_unless_the_user_chose_one(tmp_path):
+    from cdpr_ros.dds_profile import PROFILE_VARIABLES, shipped_profile, use_shipped_profile
+    env: dict[str, str] = {}
+    path = use_shipped_profile(env)
+    assert path == str(shipped_profile()) and all(env[v] == path for v in PROFILE_VARIABLES)
+    assert '<leaseDuration>' in shipped_profile().read_text()
+    own = tmp_path / 'mine.xml'
+    env = {'FASTRTPS_DEFAULT_PROFILES_FILE': str(own)}
+    assert use_shipped_profile(env) == str(own) and 'FASTDDS_DEFAULT_PROFILES_FILE' not in env
