@@ -22,7 +22,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 import numpy as np  # noqa: E402
 import rclpy  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from cdpr_msgs.msg import ActuatorState, TorqueCommand  # noqa: E402
@@ -89,7 +89,7 @@ def main() -> None:
             print(f'echo: {refused}', file=sys.stderr)
         try:
             _spin(Echo())
-        except (KeyboardInterrupt, Exception):   # stopped by the pinger's SIGINT at the end
+        except (KeyboardInterrupt, ExternalShutdownException):   # the pinger's SIGINT at the end
             pass
         rclpy.try_shutdown()
         return
