@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import subprocess
@@ -16,6 +17,19 @@ import pytest
 os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
+# The in-process probes run with the nodes' own Fast DDS profile (user data over UDP, 2 s lease), so
+# that what the tests see is what the node set does; the children inherit the variable.
+from cdpr_bringup_scripts.processes import interrupt_when_parent_dies  # noqa: E402
+from cdpr_ros.dds_profile import use_shipped_profile  # noqa: E402
+
+use_shipped_profile()
+
+# A test that hangs (a deadlock inside the middleware was seen once) must fail the session in
+# minutes, not stall CI for its whole budget: faulthandler's watchdog is a C thread, so it fires even
+# when the main thread is stuck in C holding the GIL; it prints every thread's stack and exits 1.
+# Nodes started by NodeGroup get SIGINT when this process dies (PR_SET_PDEATHSIG).
+TEST_TIME_LIMIT = 600.0   # s, per test (the slowest, the restart scenario with its retry, takes < 300)
+
 HELPERS = Path(__file__).parent / 'helpers'
 
 
@@ -26,7 +40,8 @@ class Processes:
         self.children: list[subprocess.Popen[str]] = []
 
     def start(self, *args: str) -> subprocess.Popen[str]:
-        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                                preexec_fn=interrupt_when_parent_dies)
         self.children.append(proc)
         return proc
 
@@ -54,3 +69,12 @@ def processes() -> Iterator[Processes]:
 @pytest.fixture(scope='session')
 def python() -> str:
     return sys.executable
+
+
+@pytest.fixture(autouse=True)
+def hang_guard() -> Iterator[None]:
+    faulthandler.dump_traceback_later(TEST_TIME_LIMIT, exit=True)
+    try:
+        yield
+    finally:
+        faulthandler.cancel_dump_traceback_later()

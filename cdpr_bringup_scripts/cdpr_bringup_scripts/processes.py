@@ -57,7 +57,7 @@ def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: st
 PR_SET_PDEATHSIG = 1             # <linux/prctl.h>
 
 
-def _interrupt_when_parent_dies() -> None:
+def interrupt_when_parent_dies() -> None:
     """In the child before exec: SIGINT it if the bring-up dies, even by SIGKILL (Linux prctl).
 
     Without it a bring-up killed by a timeout or the OOM killer leaves its nodes running, still
@@ -100,7 +100,7 @@ class NodeGroup:
         """Start ``package``/``name`` with ``args`` in its own process group."""
         proc = subprocess.Popen([str(executable(package, name)), *args], stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True, start_new_session=True,
-                                preexec_fn=_interrupt_when_parent_dies)
+                                preexec_fn=interrupt_when_parent_dies)
         node = NodeProcess(label or f'{package}/{name}', proc)
         threading.Thread(target=self._drain, args=(node,), daemon=True).start()
         self.nodes.append(node)

@@ -1,11 +1,19 @@
-"""The Fast DDS profile the nodes run with unless the user chose one: a short participant lease.
+"""The Fast DDS profile the nodes run with unless the user chose one: UDP user data, a short lease.
 
-A node that dies without a clean DDS shutdown (SIGKILL, a crash) stays matched until its participant
-lease runs out, 20 s by Fast DDS's default, and meanwhile every writer it read from pays for it on
-each publish: a 1 kHz publisher here went from 12 us to 110-480 us per publish after its reader was
-killed, enough to make the plant and the feed-forward miss free-run ticks while a restarted
-controller rejoins. The shipped profile (``config/fastdds_profile.xml``) announces a 2 s lease, so the
-others drop a dead node within about 2 s (measured: back to 12 us). Other middlewares ignore it.
+Both settings are about a node that dies without a clean DDS shutdown (SIGKILL, a crash):
+
+- **No shared memory for user data.** Fast DDS 2.14's shared-memory ports are guarded by
+  inter-process locks and segments that a killed process leaves behind; the others can then block
+  on them or never hear from the restarted node (Fast DDS issues report both; here, a restarted
+  controller sometimes never rejoined and once the test process hung). rmw_fastrtps adds the
+  shared-memory transport itself under ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so the profile
+  does not remove the transport: it gives every participant a UDPv4 default unicast locator, and a
+  participant that announces no shared-memory locator is never written to through shared memory.
+  Measured: the same 1 kHz round-trip floor and lockstep speed as with shared memory.
+- **A 2 s participant lease** (Fast DDS default 20 s): until it runs out, every writer a dead reader
+  read from pays on each publish (a 1 kHz publisher here: 12 us -> 110-480 us per publish).
+
+Other middlewares ignore the file.
 """
 
 from __future__ import annotations
