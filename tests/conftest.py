@@ -17,7 +17,7 @@ import pytest
 os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
-# The in-process probes run with the nodes' own Fast DDS profile (user data over UDP, 2 s lease), so
+# The in-process probes run with the nodes' own Fast DDS profile (user data over UDP, not shared memory), so
 # that what the tests see is what the node set does; the children inherit the variable.
 from cdpr_bringup_scripts.processes import interrupt_when_parent_dies  # noqa: E402
 from cdpr_ros.dds_profile import use_shipped_profile  # noqa: E402

@@ -232,7 +232,7 @@ def _restart_scenario(how, ns):
         # ones and may see the ticks late; a count of commands seen once stopped it after the motion)
         assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500)
         # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs
-        # out, and the writers it read from slow down meanwhile; cdpr_ros.dds_profile shortens the lease).
+        # out; over shared memory the writers it read from slowed down meanwhile, hence cdpr_ros.dds_profile).
         if how == 'stop':
             group.stop_one(ctl)
         else:

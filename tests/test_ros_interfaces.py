@@ -100,7 +100,7 @@ def test_the_shipped_dds_profile_is_used_unless_the_user_chose_one(tmp_path):
     env: dict[str, str] = {}
     path = use_shipped_profile(env)
     assert path == str(shipped_profile()) and all(env[v] == path for v in PROFILE_VARIABLES)
-    assert '<leaseDuration>' in shipped_profile().read_text()
+    assert '<udpv4' in shipped_profile().read_text()
     own = tmp_path / 'mine.xml'
     env = {'FASTRTPS_DEFAULT_PROFILES_FILE': str(own)}
     assert use_shipped_profile(env) == str(own) and 'FASTDDS_DEFAULT_PROFILES_FILE' not in env

@@ -1,19 +1,18 @@
-"""The Fast DDS profile the nodes run with unless the user chose one: UDP user data, a short lease.
+"""The Fast DDS profile the nodes run with unless the user chose one: user data over UDP only.
 
-Both settings are about a node that dies without a clean DDS shutdown (SIGKILL, a crash):
+Fast DDS 2.14's shared-memory transport does not survive a node that dies without a clean DDS
+shutdown (SIGKILL, a crash): its port stays behind, every writer that kept writing to it slowed from
+10 us to 115 us per publish at 1 kHz until the dead node's lease ran out (20 s), and a restarted
+controller sometimes matched but never received. rmw_fastrtps adds the shared-memory transport
+itself under ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so the profile does not remove it: it gives
+every participant a UDPv4 default unicast locator, and a participant that announces no shared-memory
+locator is never written to through shared memory. Measured: the same 1 kHz round-trip floor and
+lockstep speed as with shared memory, and publishes stay at 10 us after a reader is killed.
 
-- **No shared memory for user data.** Fast DDS 2.14's shared-memory ports are guarded by
-  inter-process locks and segments that a killed process leaves behind; the others can then block
-  on them or never hear from the restarted node (Fast DDS issues report both; here, a restarted
-  controller sometimes never rejoined and once the test process hung). rmw_fastrtps adds the
-  shared-memory transport itself under ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so the profile
-  does not remove the transport: it gives every participant a UDPv4 default unicast locator, and a
-  participant that announces no shared-memory locator is never written to through shared memory.
-  Measured: the same 1 kHz round-trip floor and lockstep speed as with shared memory.
-- **A 2 s participant lease** (Fast DDS default 20 s): until it runs out, every writer a dead reader
-  read from pays on each publish (a 1 kHz publisher here: 12 us -> 110-480 us per publish).
-
-Other middlewares ignore the file.
+An earlier version also shortened the participant lease to 2 s; that made Fast DDS's lease check
+run ten times as often, and it deadlocks against the removal of a peer's writers (Fast DDS issue
+6502, seen here in the test process), so the lease is Fast DDS's default again. Other middlewares
+ignore the file.
 """
 
 from __future__ import annotations
