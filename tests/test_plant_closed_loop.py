@@ -79,27 +79,96 @@ def test_metrics_converge_when_the_step_is_halved(friction):
         assert abs(coarse[key] - fine[key]) < 1e-3, key     # mm: 1 um
 
 
-def test_rejoin_ramp_starts_on_the_joints_and_ends_on_the_reference_within_the_speed():
-    from cdpr_model.rejoin import plan_rejoin, rejoin_reference
+def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_within_the_speed():
+    from cdpr_model.rejoin import plan_rejoin, rejoin_inputs
     dt, speed = 1e-3, 0.5
     q = np.array([1.0, -0.2, 0.3])
     q_ref = np.array([0.8, -0.2, 0.35])
-    assert plan_rejoin(q_ref + 1e-4, q_ref, speed, dt, 1e-3) is None          # close enough: no ramp
-    ramp = plan_rejoin(q, q_ref, speed, dt, 1e-3)
+    held = np.array([-0.5, -0.6, -0.4])                                        # N m, the brakes' torque
+    zeta_rg, zeta_f = np.array([-0.7, -0.8, -0.6]), np.array([0.05, -0.05, 0.0])
+    assert plan_rejoin(q_ref + 1e-4, q_ref, held, speed, dt, 1e-3) is None    # close enough: no ramp
+    ramp = plan_rejoin(q, q_ref, held, speed, dt, 1e-3)
     assert ramp.ticks == 750                                                   # 0.2 rad at 0.5 rad/s peak
-    seen, moving = [], np.array([0.0, 0.0, 1e-3])                              # the reference moves on meanwhile
-    for k in range(ramp.ticks + 2):
-        r, rd = rejoin_reference(ramp, q_ref + k * moving, np.full(3, 1.0), dt)
-        seen.append((r, rd))
-    assert np.allclose(seen[0][0], q)                                          # starts on the measured joints
-    assert np.allclose(seen[-1][0], q_ref + (ramp.ticks + 1) * moving) and ramp.finished
-    steps = np.diff([s[0] - np.arange(len(seen))[i] * moving for i, s in enumerate(seen)], axis=0)
-    assert np.max(np.abs(steps)) <= speed * dt + 1e-12                         # never faster than the speed
-    own = np.array([s[1] - 1.0 for s in seen])                                 # the blend's own velocity
-    assert np.allclose(own[0], 0.0) and np.allclose(own[-1], 0.0)             # no velocity step at either end
-    blend = np.array([s[0] for s in seen]) - (q_ref + np.arange(len(seen))[:, None] * moving)
-    assert np.allclose(np.diff(blend, axis=0) / dt, (own[1:] + own[:-1]) / 2, atol=1e-3)   # consistent with q_ref'
+
+    def run(accel):
+        ramp = plan_rejoin(q, q_ref, held, speed, dt, 1e-3)
+        out = []
+        for k in range(ramp.ticks + 2):
+            t = k * dt          # the reference moves on meanwhile: q_ref + a t^2 / 2
+            out.append(rejoin_inputs(ramp, q_ref + accel * t * t / 2, accel * t, accel, zeta_rg, zeta_f, dt))
+        return ramp, out
+
+    still = np.zeros(3)
+    ramp, seen = run(still)
+    first, last = seen[0], seen[-1]
+    # starts on the winches as they are: on q, at rest, under the held torque, no friction term
+    assert np.allclose(first.q_ref, q) and np.allclose(first.qd_ref, 0.0) and np.allclose(first.qdd_rg, 0.0)
+    assert np.allclose(first.zeta_rg, held) and np.allclose(first.zeta_f, 0.0)
+    # ends on the feed-forward inputs, with no step in speed or acceleration
+    assert ramp.finished and np.allclose(last.q_ref, q_ref) and np.allclose(last.zeta_rg, zeta_rg)
+    assert np.allclose(last.zeta_f, zeta_f) and np.max(np.abs(seen[-3].qd_ref)) < 1e-3 * speed
+    assert np.max(np.abs(np.diff([s.q_ref for s in seen], axis=0))) <= speed * dt + 1e-12   # never faster than v
+    # speeds and accelerations are the derivatives of the blended angles, also on a moving reference
+    ramp, seen = run(np.array([0.0, 0.4, -0.2]))
+    qs, qds, qdds = (np.array([getattr(s, f) for s in seen]) for f in ('q_ref', 'qd_ref', 'qdd_rg'))
+    assert np.allclose(np.diff(qs, axis=0) / dt, (qds[1:] + qds[:-1]) / 2, atol=1e-4)
+    assert np.allclose(np.diff(qds, axis=0) / dt, (qdds[1:] + qdds[:-1]) / 2, atol=1e-3)
     with pytest.raises(ValueError, match='positive'):
-        plan_rejoin(q, q_ref, 0.0, dt, 1e-3)
+        plan_rejoin(q, q_ref, held, 0.0, dt, 1e-3)
     with pytest.raises(ValueError, match='finite'):
-        plan_rejoin(np.array([np.nan, 0.0, 0.0]), q_ref, speed, dt, 1e-3)
+        plan_rejoin(np.array([np.nan, 0.0, 0.0]), q_ref, held, speed, dt, 1e-3)
+    with pytest.raises(ValueError, match='finite'):
+        plan_rejoin(q, q_ref, np.array([np.inf, 0.0, 0.0]), speed, dt, 1e-3)
+
+
+def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_holds_it():
+    from cdpr_model.plant import brake_advance, plant_advance, plant_outputs
+    robot = load_robot('creator')
+    sc = build_scenario(robot, SimSettings())
+    plant, dt = sc.true_plant(), robot.control.dt_feedback
+    y = sc.y0.copy()
+    for _ in range(300):                                    # set the drums turning
+        y = plant_advance(plant, y, sc.zeta0 + np.array([0.3, -0.2, 0.1]), dt)
+    n = plant.n
+    speed0 = np.abs(y[n:2 * n])
+    assert np.all(speed0 > 0.05)
+    ticks = 0
+    while np.max(np.abs(y[n:2 * n])) > 1e-9:
+        prev = np.abs(y[n:2 * n])
+        step = brake_advance(plant, y, 20.0, dt)
+        y = step.y
+        assert np.all(prev - np.abs(y[n:2 * n]) <= 20.0 * dt + 1e-12)        # never harder than the brakes
+        ticks += 1
+    assert ticks == int(np.ceil(np.max(speed0) / (20.0 * dt) - 1e-9))      # and no slower
+    held = brake_advance(plant, y, 20.0, dt)
+    assert np.array_equal(held.y[:n], y[:n])                                # then held
+    # at rest the brakes carry the cables: zeta_b = -chi tau
+    assert np.allclose(held.torque, -plant.chi * plant_outputs(plant, y).tensions)
+    # and that torque, applied by the motors instead, holds the drums too (Eq. 7 at rest)
+    free = plant_advance(plant, y, held.torque, dt)
+    assert np.max(np.abs(free[n:2 * n])) < 1e-3 * np.max(speed0)
+    with pytest.raises(ValueError, match='positive'):
+        brake_advance(plant, y, 0.0, dt)
+
+
+@pytest.mark.parametrize('lost', [2450, 2600, 2800, 3000])
+def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_cable_taut(lost):
+    # The restart scenario of tests/test_robustness.py without middleware: the plant holds the last
+    # command for command_timeout, brakes, and a new controller engages 1 or 1.5 s after the loss.
+    # The earlier rejoin (q_ref blended alone, bumpless through the integrator) slackened a cable in 5 of
+    # these 8 (cdpr_model.rejoin).
+    from cdpr_model.outage import OutageSettings, simulate_outage
+    from cdpr_model.reference_models import reference_trajectory
+    robot = load_robot('creator')
+    sc = build_scenario(robot, SimSettings())
+    inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
+    plant = sc.true_plant()
+    for outage in (1.0, 1.5):
+        back = lost + int(round(outage / robot.control.dt_feedback))
+        log = simulate_outage(sc, plant, inputs, sc.y0, sc.zeta0, OutageSettings(lost, back))
+        assert log.braked[lost + 510:back].all() and not log.braked[:lost + 490].any() and not log.braked[back + robot.control.delay_ticks:].any()
+        assert log.ramp_ticks > 1000                              # far from the reference: a real rejoin
+        assert log.slack_ticks.size == 0, (outage, log.slack_ticks[:5])
+        assert log.tensions[lost:].min() > 1.0                    # N, with margin
+        final = log.states[-1][2 * plant.n:2 * plant.n + 3]
+        assert np.max(np.abs(final - robot.trajectory.goal)) < 1e-3   # m: and it gets to the goal

@@ -243,10 +243,10 @@ def _restart_scenario(how, ns):
         braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
         motion_end = round((robot.trajectory.settle + robot.trajectory.duration) / robot.control.dt_feedback)
         assert braked - 500 < motion_end, f'controller stopped at tick {braked - 500}, after the motion'  # command_timeout 0.5 s
-        group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
+        restarted = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), \
-            '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status)
+            '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status) + '\n' + restarted.last_lines()
         # ... and then tracks to the goal of the motion and holds it (for 1.5 s after both the motion's
         # end and the rejoin)
         joined = next(s.tick for s in probe.status if s.code == 'rejoined')
@@ -258,7 +258,7 @@ def _restart_scenario(how, ns):
     after = [c for c in probe.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
-    log = '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status)
+    log = '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status) + '\n' + restarted.last_lines()
     final_second = [c for c in after if c.tick > after[-1].tick - 1000]
     assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), log   # the PID law, not a hold
     poses = np.array([m.pose for m in truth])

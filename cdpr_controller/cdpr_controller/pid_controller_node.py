@@ -15,10 +15,11 @@ last known static tensions, -chi tau_rg; ``zero``: no torque) for the newest sta
 ``state_stale`` or ``reference_stale``; it resumes the PID law on the next fresh state and reference.
 
 Engaging (the first state of a run, or the first fresh one after a watchdog stop) on joints more than
-``rejoin_tolerance`` away from the reference, as a controller restarted mid-motion does, the PID law
-tracks a reference that starts on the measured joints and joins the feed-forward one at
-``rejoin_speed`` (:mod:`cdpr_model.rejoin`; status ``rejoining``, then ``rejoined``), with the
-integrator restarted bumpless from the torque the actuators report. While tracking, a joint error
+``rejoin_tolerance`` away from the reference, as a controller restarted mid-motion does, every input
+of the PID law (reference angles, speeds and accelerations, torque set-point, friction term) starts on
+the winches as they are, at rest under the torque the actuators report (the brakes' when braked), and
+blends into the feed-forward one at ``rejoin_speed`` (:mod:`cdpr_model.rejoin`; status
+``rejoining``, then ``rejoined``): the first command equals the applied torque. While tracking, a joint error
 above ``max_error`` (say, the platform is blocked) switches to the safe behaviour
 (``tracking_error``) until the error is back under it.
 
@@ -41,7 +42,7 @@ from rclpy.node import Node
 
 from cdpr_model.closed_loop import initial_controller_state
 from cdpr_model.controller import PidGains, PidState, pid_torque
-from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_reference
+from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_inputs
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath, each
@@ -218,25 +219,30 @@ class PidControllerNode(Node):
         return cmd
 
     def _engage(self, state: ActuatorState, q: np.ndarray, q_ref: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray) -> None:
-        # Bumpless: the integrator restarts so that the first output equals the torque being held.
+        # Bumpless: the first output equals the torque being applied (the brakes' on braked winches).
         count = self.state.saturations if self.state is not None else 0
-        self.state = PidState(initial_controller_state(np.array(state.applied_torque), zeta_rg, zeta_f, self.gains), count)
-        self.ramp = plan_rejoin(q, q_ref, self.p['rejoin_speed'], self.dt, self.p['rejoin_tolerance'])
-        if self.ramp is not None:
-            worst = float(np.max(np.abs(self.ramp.offset)))
-            self.status.report(Status.WARN, 'rejoining', f'engaging at tick {state.tick} {worst:.4f} rad from the reference: '
-                               f'joining it over {self.ramp.ticks * self.dt:.3f} s', state.tick)
+        applied = np.array(state.applied_torque)
+        self.ramp = plan_rejoin(q, q_ref, applied, self.p['rejoin_speed'], self.dt, self.p['rejoin_tolerance'])
+        if self.ramp is None:
+            self.state = PidState(initial_controller_state(applied, zeta_rg, zeta_f, self.gains), count)
+            return
+        # the blended zeta_rg starts at the applied torque and zeta_f at zero, so the integrator starts empty
+        self.state = PidState(np.zeros(self.n), count)
+        worst = float(np.max(np.abs(self.ramp.offset)))
+        self.status.report(Status.WARN, 'rejoining', f'engaging at tick {state.tick} {worst:.4f} rad from the reference: '
+                           f'joining it over {self.ramp.ticks * self.dt:.3f} s', state.tick)
 
     def _compute(self, state: ActuatorState, ref: FeedforwardReference) -> None:
         q = np.array(state.position)
         qd = np.array(state.velocity)
         zeta_rg = np.array(ref.zeta_rg)
         zeta_f = np.array(ref.zeta_f)
-        q_ref, qd_ref = np.array(ref.q_ref), np.array(ref.qd_ref)
+        q_ref, qd_ref, qdd_rg = np.array(ref.q_ref), np.array(ref.qd_ref), np.array(ref.qdd_rg)
         if self.state is None or self.stale in ('state_stale', 'reference_stale'):
             self._engage(state, q, q_ref, zeta_rg, zeta_f)
         if self.ramp is not None:
-            q_ref, qd_ref = rejoin_reference(self.ramp, q_ref, qd_ref, self.dt)
+            b = rejoin_inputs(self.ramp, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, self.dt)
+            q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f
             if self.ramp.finished:
                 self.ramp = None
                 self.status.report(Status.OK, 'rejoined', f'tracking the feed-forward reference from tick {state.tick}', state.tick)
@@ -252,7 +258,7 @@ class PidControllerNode(Node):
             self.stale = ''
         self.pending_since = time.monotonic() if self.pending else None
         self.hold_torque = zeta_rg
-        zeta, sat = pid_torque(self.gains, self.state, q, qd, q_ref, qd_ref, np.array(ref.qdd_rg), zeta_rg, zeta_f)
+        zeta, sat = pid_torque(self.gains, self.state, q, qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
         cmd = TorqueCommand(tick=state.tick, torque=zeta.tolist(), saturated=sat.tolist(),
                             saturation_count=self.state.saturations)
         cmd.header.stamp = state.header.stamp

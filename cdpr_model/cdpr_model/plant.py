@@ -28,6 +28,8 @@ from cdpr_model.robot import Robot
 
 __all__ = [
     'FRICTION_MODELS',
+    'BrakeStep',
+    'brake_advance',
     'PlantModel',
     'PlantOutputs',
     'make_plant_model',
@@ -293,6 +295,46 @@ def plant_advance(model: PlantModel, y: np.ndarray, zeta: np.ndarray, dt: float)
         model.es, model.chi, model.inertia_act, model.dry, model.viscous, model.eps, model.mass,
         model.inertia_inv, model.inertia, model.gravity, model.law,
     )
+
+
+@dataclass(frozen=True)
+class BrakeStep:
+    """One tick with the winch brakes engaged."""
+
+    y: np.ndarray               # state at the end of the tick
+    torque: np.ndarray          # N m, the torque the brakes exerted at the start of the tick (pay-out positive)
+
+
+def brake_advance(model: PlantModel, y: np.ndarray, deceleration: float, dt: float) -> BrakeStep:
+    """Advance one tick with the winch brakes engaged: each drum decelerated at most at ``deceleration``.
+
+    Not in the paper (its plant never loses its controller). Brakes stop a drum at a bounded
+    deceleration, reaching standstill within the tick when it is slow enough, and then hold it: the
+    winch angles are prescribed (:func:`prescribed_advance`), and the torque the brakes exert is
+    what the actuator equation (Eq. 7, Eq. 9) needs for that motion,
+    zeta_b = I q'' - chi tau + zeta_d tanh(q' / eps) + zeta_v q'. It is reported as the applied
+    torque, so that a controller engaging on braked winches starts from the torque holding them.
+
+    Args:
+        model: plant parameters.
+        y: state at the start of the tick.
+        deceleration: largest drum deceleration of the brakes, rad/s^2 (> 0).
+        dt: period, s.
+
+    Returns:
+        The new state and the brake torque.
+
+    Raises:
+        ValueError: a non-positive deceleration or period.
+    """
+    if not (deceleration > 0.0 and dt > 0.0):
+        raise ValueError(f'brake deceleration and dt must be positive, got {deceleration} and {dt}')
+    n = model.n
+    qd = y[n:2 * n]
+    qdd = -np.sign(qd) * np.minimum(np.abs(qd) / dt, deceleration)
+    tau = plant_outputs(model, y).tensions
+    torque = model.inertia_act * qdd - model.chi * tau + model.dry * np.tanh(qd / model.eps) + model.viscous * qd
+    return BrakeStep(prescribed_advance(model, y, qdd, dt), torque)
 
 
 @dataclass(frozen=True)

@@ -3,13 +3,24 @@
 Not in the paper, whose loop starts at rest on its reference. A controller that (re)starts in the
 middle of a motion (a restarted process, data back after a watchdog stop with the brakes on) finds
 the joint error e = q_ref - q large: Eq. (6) would answer with a saturated torque step and yank the
-platform. Instead the reference the PID law sees starts on the measured joints and joins the
-feed-forward reference along a quintic blend (no velocity or acceleration step at either end: a
-velocity step rings the elastic cables, measured to slacken CREATOR's), no joint faster than a set
-speed v on top of the reference's own:
+platform. Instead every input of the PID law, Eq. (6)-(8), starts on what the winches are doing, held
+at rest on the measured angles q_0 under the torque zeta_0 they are applying, and is blended into the
+feed-forward one by a quintic p (no step in position, velocity or acceleration at either end):
 
-    q_ref'(k) = q_ref(k) + (1 - p(k / K)) (q_0 - q_ref(0)),   p(u) = 10 u^3 - 15 u^4 + 6 u^5,
-    K = ceil(1.875 max|q_0 - q_ref(0)| / (v dt))      (1.875 = max p')
+    q_ref'   = q_0 + p d,                    d = q_ref - q_0
+    q'_ref'  = p q'_ref + p' d
+    q''_rg'  = p q''_rg + 2 p' q'_ref + p'' d
+    zeta_rg' = zeta_0 + p (zeta_rg - zeta_0),   zeta_f' = p zeta_f
+    p(u) = 10 u^3 - 15 u^4 + 6 u^5,  u = k / K,  K = ceil(1.875 max|q_0 - q_ref(0)| / (v dt))
+
+(1.875 = max dp/du.) With the reference at rest no joint moves faster than v; a moving reference adds
+its own speed. The first output is then the applied torque with an empty integrator. An earlier
+version blended q_ref alone and made the start bumpless through the integrator instead, which then
+carried the difference between the held torque and the reference's set-point through the whole
+ramp: offline (:func:`cdpr_model.outage.simulate_outage`, CREATOR, controller lost at 4 ticks of the
+motion and back 1 or 1.5 s later), a cable went slack in 5 of those 8 cases, in 4 with the brakes'
+torque reported instead of the last command, and in none with every input blended
+(``tests/test_plant_closed_loop.py``).
 """
 
 from __future__ import annotations
@@ -19,31 +30,46 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ['RejoinRamp', 'plan_rejoin', 'rejoin_reference']
+__all__ = ['BlendedInputs', 'RejoinRamp', 'plan_rejoin', 'rejoin_inputs']
 
 PEAK_RATE = 1.875               # max of p'(u) on [0, 1]
 
 
 @dataclass
 class RejoinRamp:
-    """The offset being phased out (mutable: :func:`rejoin_reference` advances it)."""
+    """The hold being blended out (mutable: :func:`rejoin_inputs` advances it)."""
 
-    offset: np.ndarray          # q - q_ref at engagement, rad
+    q_hold: np.ndarray          # q_0, winch angles at engagement, rad
+    zeta_hold: np.ndarray       # zeta_0, torque the winches apply at engagement, N m
+    offset: np.ndarray          # q_0 - q_ref(0), rad
     ticks: int                  # K, ramp length, ticks
     done: int = 0               # ticks elapsed
 
     @property
     def finished(self) -> bool:
-        """True once the reference seen by the PID law is the feed-forward one again."""
+        """True once the inputs seen by the PID law are the feed-forward ones again."""
         return self.done > self.ticks
 
 
-def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, speed: float, dt: float, tolerance: float) -> RejoinRamp | None:
-    """A ramp from the measured joints to the reference, or None if they already agree.
+@dataclass(frozen=True)
+class BlendedInputs:
+    """The inputs of the PID law at one tick of the ramp."""
+
+    q_ref: np.ndarray           # rad
+    qd_ref: np.ndarray          # rad/s
+    qdd_rg: np.ndarray          # rad/s^2
+    zeta_rg: np.ndarray         # N m
+    zeta_f: np.ndarray          # N m
+
+
+def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float, dt: float,
+                tolerance: float) -> RejoinRamp | None:
+    """A ramp from the held winches to the reference, or None if they already agree.
 
     Args:
         q: measured winch angles at engagement, rad.
         q_ref: reference angles of the same tick, rad.
+        zeta: torque the winches apply at engagement (the actuator state's ``applied_torque``), N m.
         speed: v, the largest joint speed the offset is removed with, rad/s (> 0).
         dt: Delta t_a, s.
         tolerance: an offset at most this large (every joint) is not ramped, rad.
@@ -56,31 +82,46 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, speed: float, dt: float, toler
     """
     if not (speed > 0.0 and dt > 0.0):
         raise ValueError(f'rejoin speed and dt must be positive, got {speed} and {dt}')
-    offset = np.asarray(q, dtype=float) - np.asarray(q_ref, dtype=float)
-    if not np.all(np.isfinite(offset)):
-        raise ValueError('rejoin: joints and reference must be finite')
+    q = np.asarray(q, dtype=float)
+    zeta = np.asarray(zeta, dtype=float)
+    offset = q - np.asarray(q_ref, dtype=float)
+    if not (np.all(np.isfinite(offset)) and np.all(np.isfinite(zeta))):
+        raise ValueError('rejoin: joints, reference and torque must be finite')
     worst = float(np.max(np.abs(offset)))
     if worst <= tolerance:
         return None
-    return RejoinRamp(offset, max(1, math.ceil(PEAK_RATE * worst / (speed * dt))))
+    return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * worst / (speed * dt))))
 
 
-def rejoin_reference(ramp: RejoinRamp, q_ref: np.ndarray, qd_ref: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """The reference the PID law tracks at the ramp's next tick; advances the ramp.
+def rejoin_inputs(ramp: RejoinRamp, q_ref: np.ndarray, qd_ref: np.ndarray, qdd_rg: np.ndarray,
+                  zeta_rg: np.ndarray, zeta_f: np.ndarray, dt: float) -> BlendedInputs:
+    """The PID law's inputs at the ramp's next tick (module docstring); advances the ramp.
 
     Args:
         ramp: the ramp (``done`` is incremented).
         q_ref: feed-forward reference angles of this tick, rad.
-        qd_ref: feed-forward reference velocities of this tick, rad/s.
+        qd_ref: feed-forward reference velocities, rad/s.
+        qdd_rg: rigid reference accelerations, rad/s^2.
+        zeta_rg: tension torque set-point, N m.
+        zeta_f: friction compensation, N m.
         dt: Delta t_a, s.
 
     Returns:
-        (q_ref', qd_ref'), rad and rad/s.
+        The blended inputs (the feed-forward ones once the ramp is over).
     """
     u = min(1.0, ramp.done / ramp.ticks)
     ramp.done += 1
     if u == 1.0:
-        return q_ref, qd_ref
-    blend = u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u)
-    rate = 30.0 * u * u * (1.0 - u) ** 2 / (ramp.ticks * dt)
-    return q_ref + (1.0 - blend) * ramp.offset, qd_ref - rate * ramp.offset
+        return BlendedInputs(q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
+    span = ramp.ticks * dt
+    p = u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u)
+    pd = 30.0 * u * u * (1.0 - u) ** 2 / span
+    pdd = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / span ** 2
+    d = q_ref - ramp.q_hold
+    return BlendedInputs(
+        q_ref=ramp.q_hold + p * d,
+        qd_ref=p * qd_ref + pd * d,
+        qdd_rg=p * qdd_rg + 2.0 * pd * qd_ref + pdd * d,
+        zeta_rg=ramp.zeta_hold + p * (zeta_rg - ramp.zeta_hold),
+        zeta_f=p * zeta_f,
+    )

@@ -12,7 +12,8 @@ Modes:
 * ``free_run``: advance on a wall-clock timer at dt_a; a late command is not waited for (the newest
   older one is held) and every late tick is counted and reported. With no command at all for
   ``command_timeout`` s the winch brakes engage (drums brought to rest at ``brake_deceleration``, then
-  held) until commands return.
+  held; :func:`cdpr_model.plant.brake_advance`) until commands return; meanwhile ``applied_torque``
+  reports the brakes' torque.
 
 In both modes tick 0 is re-published every 0.05 s until the first command arrives; time starts then.
 Commands are read reliably in lockstep and best effort in free-run (:func:`cdpr_ros.qos.per_tick_input`).
@@ -35,7 +36,7 @@ from rclpy.clock import Clock as SteadyClock, ClockType
 
 from cdpr_model.controller import applied_command_tick
 from cdpr_model.kinematics import cable_geometry
-from cdpr_model.plant import FRICTION_MODELS, make_plant_model, plant_advance, plant_outputs, prescribed_advance
+from cdpr_model.plant import FRICTION_MODELS, brake_advance, make_plant_model, plant_advance, plant_outputs
 from cdpr_model.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
@@ -89,8 +90,8 @@ class ElasticPlantNode(Node):
             raise ParameterError(f"parameter 'initial_pose': no elastic rest state: {exc}") from exc
         self.dt = r.control.dt_feedback
         # Compile (or load) the kernels now: a first call during a free-run tick would stall time.
+        brake_advance(self.model, self.y.copy(), self.p['brake_deceleration'], self.dt)
         plant_advance(self.model, self.y.copy(), self.zeta0, self.dt)
-        prescribed_advance(self.model, self.y.copy(), np.zeros(self.model.n), self.dt)
         self.delay = r.control.delay_ticks
         self.k = 0
         self.started = False
@@ -230,10 +231,9 @@ class ElasticPlantNode(Node):
     def _advance(self, zeta: np.ndarray | None) -> None:
         """One tick under the held torque ``zeta``, or with the winch brakes engaged for None."""
         if zeta is None:
-            # Brakes: bounded deceleration down to standstill within the tick, then held there.
-            qd = self.y[self.model.n:2 * self.model.n]
-            qdd = -np.sign(qd) * np.minimum(np.abs(qd) / self.dt, self.p['brake_deceleration'])
-            self.y = prescribed_advance(self.model, self.y, qdd, self.dt)
+            # the brakes' torque is reported as applied: a controller engaging on braked winches starts from it
+            step = brake_advance(self.model, self.y, self.p['brake_deceleration'], self.dt)
+            self.y, self.applied = step.y, step.torque
         else:
             self.applied = zeta
             self.y = plant_advance(self.model, self.y, zeta, self.dt)
