@@ -17,14 +17,9 @@ import pytest
 os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
-# The in-process probes run with the nodes' own Fast DDS profile (user data over UDP, not shared memory), so
-# that what the tests see is what the node set does; the children inherit the variable.
 from cdpr_bringup_scripts.processes import interrupt_when_parent_dies  # noqa: E402
-from cdpr_ros.dds_profile import use_shipped_profile  # noqa: E402
 
-use_shipped_profile()
-
-# A test that hangs (a deadlock inside the middleware was seen once) must fail the session in
+# A test that hangs (a Fast DDS deadlock, issue 6502, hung the test process three times) must fail the session in
 # minutes, not stall CI for its whole budget: faulthandler's watchdog is a C thread, so it fires even
 # when the main thread is stuck in C holding the GIL; it prints every thread's stack and exits 1.
 # Nodes started by NodeGroup get SIGINT when this process dies (PR_SET_PDEATHSIG).

@@ -231,8 +231,7 @@ def _restart_scenario(how, ns):
         # 0.5 s into the 3 s motion by the plant's own clock (this process runs beside two SCHED_FIFO
         # ones and may see the ticks late; a count of commands seen once stopped it after the motion)
         assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500)
-        # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs
-        # out; over shared memory the writers it read from slowed down meanwhile, hence cdpr_ros.dds_profile).
+        # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs out).
         if how == 'stop':
             group.stop_one(ctl)
         else:
@@ -243,6 +242,12 @@ def _restart_scenario(how, ns):
         braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
         motion_end = round((robot.trajectory.settle + robot.trajectory.duration) / robot.control.dt_feedback)
         assert braked - 500 < motion_end, f'controller stopped at tick {braked - 500}, after the motion'  # command_timeout 0.5 s
+        # Restart once the old controller has left the graph: at once after a stop, after Fast DDS's
+        # participant lease (20 s) after a crash. Within the lease every writer that served the dead
+        # reader over shared memory is ~10x slower per publish, and a controller restarted then made
+        # the loop oscillate and slacken cables (README, known defects).
+        gone = probe.spin_for(40.0, until=lambda: probe.count_subscribers(f'{ns}/actuator_state') == 0)
+        assert gone, 'the stopped controller never left the graph'
         restarted = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), \

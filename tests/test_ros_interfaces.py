@@ -1,8 +1,5 @@
 """Every cdpr_msgs message and service crosses a real process boundary over real topics."""
 
-import json
-import os
-import subprocess
 import time
 
 import pytest
@@ -93,50 +90,3 @@ def test_per_tick_inputs_are_reliable_in_lockstep_and_best_effort_in_free_run():
     assert CONTROL.reliability == ReliabilityPolicy.RELIABLE
     with pytest.raises(ValueError, match="'free_run'"):
         per_tick_input('freerun')
-
-
-def test_the_shipped_dds_profile_is_used_unless_the_user_chose_one(tmp_path):
-    from cdpr_ros.dds_profile import PROFILE_VARIABLES, shipped_profile, use_shipped_profile
-    env: dict[str, str] = {}
-    path = use_shipped_profile(env)
-    assert path == str(shipped_profile()) and all(env[v] == path for v in PROFILE_VARIABLES)
-    assert '<udpv4' in shipped_profile().read_text()
-    own = tmp_path / 'mine.xml'
-    env = {'FASTRTPS_DEFAULT_PROFILES_FILE': str(own)}
-    assert use_shipped_profile(env) == str(own) and 'FASTDDS_DEFAULT_PROFILES_FILE' not in env
-
-
-_OPEN_PORTS = '''
-import json, os, time
-def ports():
-    return {n: os.stat('/dev/shm/' + n).st_mtime_ns for n in os.listdir('/dev/shm') if n.startswith('fastrtps_port')}
-before = ports()
-import rclpy
-from std_msgs.msg import String
-rclpy.init()
-node = rclpy.create_node('shm_probe')
-node.create_publisher(String, 'shm_probe', 10)
-node.create_subscription(String, 'shm_probe', lambda m: None, 10)
-time.sleep(1.0)
-print(json.dumps(sorted(n for n, t in ports().items() if before.get(n) != t)))
-'''
-
-
-@pytest.mark.skipif(not os.path.isdir('/dev/shm'), reason='Fast DDS shared memory lives in /dev/shm on Linux')
-def test_the_shipped_dds_profile_keeps_user_data_off_shared_memory(tmp_path, python):
-    # A participant opens its shared-memory ports at creation; with the profile it must open none,
-    # even under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, where rmw_fastrtps adds the transport.
-    from cdpr_ros.dds_profile import shipped_profile
-    bare = tmp_path / 'bare.xml'       # a profile that changes nothing: Fast DDS defaults
-    bare.write_text('<?xml version="1.0"?><dds xmlns="http://www.eprosima.com"><profiles>'
-                    '<participant profile_name="p" is_default_profile="true"><rtps/></participant>'
-                    '</profiles></dds>')
-    opened = {}
-    for label, profile in (('shipped', shipped_profile()), ('bare', bare)):
-        env = dict(os.environ, FASTRTPS_DEFAULT_PROFILES_FILE=str(profile), FASTDDS_DEFAULT_PROFILES_FILE=str(profile),
-                   ROS_DOMAIN_ID=str(120 + int(os.environ['ROS_DOMAIN_ID'])), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-        out = subprocess.run([python, '-c', _OPEN_PORTS], env=env, capture_output=True, text=True, timeout=60)
-        assert out.returncode == 0, out.stderr
-        opened[label] = json.loads(out.stdout.strip().splitlines()[-1])
-    assert opened['bare'], 'the check cannot see shared-memory ports: it proves nothing'
-    assert opened['shipped'] == [], opened['shipped']

@@ -21,7 +21,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.utilities import remove_ros_args
 
 from cdpr_bringup_scripts.bag_io import mcap_file
-from cdpr_ros.dds_profile import use_shipped_profile
 
 
 def _qos(metadata: dict[str, str]) -> QoSProfile:
@@ -91,7 +90,6 @@ def main(args: list[str] | None = None) -> int:
     except FileNotFoundError as exc:
         print(f'replay: error: {exc}', file=sys.stderr)
         return 2
-    use_shipped_profile()
     rclpy.init(args=args)
     node = Replay(opts.bag, opts.rate, opts.topics)
     try:

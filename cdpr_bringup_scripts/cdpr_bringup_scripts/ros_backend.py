@@ -18,7 +18,6 @@ from cdpr_model.experiment import ModelRun, evaluate_run
 from cdpr_model.reference_models import Reference
 from cdpr_model.scenario import Scenario
 from cdpr_msgs.msg import PlantState, Status, TorqueCommand
-from cdpr_ros.dds_profile import use_shipped_profile
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS
 
@@ -135,7 +134,6 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
     Raises:
         RunFailed: a node died, a node rejected its input, or the run timed out.
     """
-    use_shipped_profile()        # for the monitor and, inherited, for the nodes it starts
     own_context = not rclpy.ok()
     if own_context:
         rclpy.init()

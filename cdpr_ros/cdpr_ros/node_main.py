@@ -9,7 +9,6 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from cdpr_ros.dds_profile import use_shipped_profile
 from cdpr_ros.params import ParameterError
 
 EXIT_BAD_PARAMETER = 2
@@ -25,7 +24,6 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     Returns:
         The process exit code: 0, or 2 for a bad parameter or robot file (message on stderr).
     """
-    use_shipped_profile()            # before the first participant: a crashed peer expires in 2 s
     rclpy.init(args=args)
     node = None
     try:
