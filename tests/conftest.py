@@ -23,7 +23,7 @@ from cdpr_bringup_scripts.processes import interrupt_when_parent_dies  # noqa: E
 # minutes, not stall CI for its whole budget: faulthandler's watchdog is a C thread, so it fires even
 # when the main thread is stuck in C holding the GIL; it prints every thread's stack and exits 1.
 # Nodes started by NodeGroup get SIGINT when this process dies (PR_SET_PDEATHSIG).
-TEST_TIME_LIMIT = 600.0   # s, per test (the slowest, the restart scenario with its retry, takes < 300)
+TEST_TIME_LIMIT = 600.0   # s, per test (the slowest here, the crash-restart scenario, takes under 90)
 
 HELPERS = Path(__file__).parent / 'helpers'
 

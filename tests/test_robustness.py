@@ -4,7 +4,6 @@ import math
 import os
 import signal
 import time
-import warnings
 
 import numpy as np
 import pytest
@@ -203,16 +202,7 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
 
 @pytest.mark.parametrize('how', ['stop', 'crash'])
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how):
-    # Known flaky here (README, known defects): about one run in five failed in clean-clone runs (a
-    # rejoin that never finished; stale data and a slack cable). One retry, in a fresh namespace; the
-    # first failure is kept as a warning so it stays visible.
-    try:
-        _restart_scenario(how, f'/restart_{how}')
-    except AssertionError as first:
-        warnings.warn(f'restart test ({how}) failed once, retried: {str(first)[:3000]}')
-        for probe in list(Probe.live):
-            probe.destroy_node()
-        _restart_scenario(how, f'/restart_{how}_retry')
+    _restart_scenario(how, f'/restart_{how}')
 
 
 def _restart_scenario(how, ns):
