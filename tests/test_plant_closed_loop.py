@@ -113,6 +113,17 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
     qs, qds, qdds = (np.array([getattr(s, f) for s in seen]) for f in ('q_ref', 'qd_ref', 'qdd_rg'))
     assert np.allclose(np.diff(qs, axis=0) / dt, (qds[1:] + qds[:-1]) / 2, atol=1e-4)
     assert np.allclose(np.diff(qds, axis=0) / dt, (qdds[1:] + qdds[:-1]) / 2, atol=1e-3)
+    # engaging on winches at rest is bumpless, with a ramp and without one: the first command is the held torque
+    from cdpr_model.controller import PidGains, PidState, pid_torque
+    from cdpr_model.rejoin import engage
+    gains = PidGains(1125.8, 58.12, 7269.6, 1e-3, 10.0, dt)
+    for at in (q, q_ref + 1e-4):
+        ramp, integral = engage(at, q_ref, held, zeta_rg, zeta_f, gains, speed, 1e-3)
+        assert (ramp is None) == (at is not q)
+        r = rejoin_inputs(ramp, q_ref, still, still, zeta_rg, zeta_f, dt) if ramp else None
+        args = (r.q_ref, r.qd_ref, r.qdd_rg, r.zeta_rg, r.zeta_f) if r else (q_ref, still, still, zeta_rg, zeta_f)
+        first, _ = pid_torque(gains, PidState(integral), at, still, *args)
+        assert np.allclose(first, held, atol=1e-3 if r is None else 1e-12), first - held   # a 1e-4 rad error without
     with pytest.raises(ValueError, match='positive'):
         plan_rejoin(q, q_ref, held, 0.0, dt, 1e-3)
     with pytest.raises(ValueError, match='finite'):

@@ -25,14 +25,15 @@ class Probe(Node):
 
     live: list['Probe'] = []     # destroyed by probe_env even when a test fails half-way
 
-    def __init__(self, ns):
+    def __init__(self, ns, refs=True):
         super().__init__('cdpr_test_probe')
         Probe.live.append(self)
         self.status, self.refs, self.cmds = [], [], []
         self.create_subscription(Status, f'{ns}/status', self.status.append, STATUS)
         # per-tick topics in batches: one executor wake-up per message falls behind a 1 kHz loop
         self.polled = PolledSubscriptions(self)
-        self.polled.add(FeedforwardReference, f'{ns}/feedforward_reference', self.refs.append, CONTROL)
+        if refs:                 # 1 kHz of it: a test that does not look at it spares the 2 cores the load
+            self.polled.add(FeedforwardReference, f'{ns}/feedforward_reference', self.refs.append, CONTROL)
         self.polled.add(TorqueCommand, f'{ns}/torque_command', self.cmds.append, CONTROL)
         self.state_pub = self.create_publisher(ActuatorState, f'{ns}/actuator_state', CONTROL)
         self.ref_pub = self.create_publisher(FeedforwardReference, f'{ns}/feedforward_reference', CONTROL)
@@ -202,13 +203,10 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
 
 @pytest.mark.parametrize('how', ['stop', 'crash'])
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how):
-    _restart_scenario(how, f'/restart_{how}')
-
-
-def _restart_scenario(how, ns):
     from cdpr_msgs.msg import PlantState
     robot = load_robot('creator')
-    probe = Probe(ns)
+    ns = f'/restart_{how}'
+    probe = Probe(ns, refs=False)
     truth = []
     probe.polled.add(PlantState, f'{ns}/plant_state', truth.append, CONTROL)
     motion = default_trajectory(robot)
@@ -240,8 +238,9 @@ def _restart_scenario(how, ns):
         assert gone, 'the stopped controller never left the graph'
         restarted = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
-        assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), \
-            '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status) + '\n' + restarted.last_lines()
+        def log():
+            return '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status) + '\n' + restarted.last_lines()
+        assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), log()
         # ... and then tracks to the goal of the motion and holds it (for 1.5 s after both the motion's
         # end and the rejoin)
         joined = next(s.tick for s in probe.status if s.code == 'rejoined')
@@ -253,17 +252,16 @@ def _restart_scenario(how, ns):
     after = [c for c in probe.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
-    log = '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status) + '\n' + restarted.last_lines()
     final_second = [c for c in after if c.tick > after[-1].tick - 1000]
-    assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), log   # the PID law, not a hold
+    assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), log()   # the PID law, not a hold
     poses = np.array([m.pose for m in truth])
     assert np.all(np.isfinite(poses))
     assert any(s.code == 'command_timeout' for s in probe.status)     # the brakes caught the outage
     # nothing ran away: the platform stays between the motion's ends (the outage once sent it to 3.4 m)
     low, high = robot.trajectory.start[2] - 0.05, robot.trajectory.goal[2] + 0.05
     zmin, zmax = int(np.argmin(poses[:, 2])), int(np.argmax(poses[:, 2]))
-    assert low < poses[zmin, 2] and poses[zmax, 2] < high, (truth[zmin].tick, poses[zmin], truth[zmax].tick, poses[zmax], killed_at, log)
-    assert not any(any(m.slack) for m in truth), log          # every cable stayed taut, braking included
+    assert low < poses[zmin, 2] and poses[zmax, 2] < high, (truth[zmin].tick, poses[zmin], truth[zmax].tick, poses[zmax], killed_at, log())
+    assert not any(any(m.slack) for m in truth), log()          # every cable stayed taut, braking included
     final = np.array(truth[-1].pose)
     assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, final - robot.trajectory.goal   # elasto-static: at the goal
     probe.destroy_node()

@@ -19,7 +19,7 @@ Engaging (the first state of a run, or the first fresh one after a watchdog stop
 of the PID law (reference angles, speeds and accelerations, torque set-point, friction term) starts on
 the winches as they are, at rest under the torque the actuators report (the brakes' when braked), and
 blends into the feed-forward one at ``rejoin_speed`` (:mod:`cdpr_model.rejoin`; status
-``rejoining``, then ``rejoined``): the first command equals the applied torque. While tracking, a joint error
+``rejoining``, then ``rejoined``): on winches at rest the first command equals the applied torque. While tracking, a joint error
 above ``max_error`` (say, the platform is blocked) switches to the safe behaviour
 (``tracking_error``) until the error is back under it.
 
@@ -40,9 +40,8 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from cdpr_model.closed_loop import initial_controller_state
 from cdpr_model.controller import PidGains, PidState, pid_torque
-from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_inputs
+from cdpr_model.rejoin import RejoinRamp, engage, rejoin_inputs
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath, each
@@ -219,18 +218,14 @@ class PidControllerNode(Node):
         return cmd
 
     def _engage(self, state: ActuatorState, q: np.ndarray, q_ref: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray) -> None:
-        # Bumpless: the first output equals the torque being applied (the brakes' on braked winches).
         count = self.state.saturations if self.state is not None else 0
-        applied = np.array(state.applied_torque)
-        self.ramp = plan_rejoin(q, q_ref, applied, self.p['rejoin_speed'], self.dt, self.p['rejoin_tolerance'])
-        if self.ramp is None:
-            self.state = PidState(initial_controller_state(applied, zeta_rg, zeta_f, self.gains), count)
-            return
-        # the blended zeta_rg starts at the applied torque and zeta_f at zero, so the integrator starts empty
-        self.state = PidState(np.zeros(self.n), count)
-        worst = float(np.max(np.abs(self.ramp.offset)))
-        self.status.report(Status.WARN, 'rejoining', f'engaging at tick {state.tick} {worst:.4f} rad from the reference: '
-                           f'joining it over {self.ramp.ticks * self.dt:.3f} s', state.tick)
+        self.ramp, integral = engage(q, q_ref, np.array(state.applied_torque), zeta_rg, zeta_f, self.gains,
+                                     self.p['rejoin_speed'], self.p['rejoin_tolerance'])
+        self.state = PidState(integral, count)
+        if self.ramp is not None:
+            worst = float(np.max(np.abs(self.ramp.offset)))
+            self.status.report(Status.WARN, 'rejoining', f'engaging at tick {state.tick} {worst:.4f} rad from the reference: '
+                               f'joining it over {self.ramp.ticks * self.dt:.3f} s', state.tick)
 
     def _compute(self, state: ActuatorState, ref: FeedforwardReference) -> None:
         q = np.array(state.position)

@@ -17,7 +17,7 @@ import numpy as np
 from cdpr_model.closed_loop import LoopInputs, initial_controller_state
 from cdpr_model.controller import PidState, applied_command_tick, pid_torque
 from cdpr_model.plant import PlantModel, brake_advance, plant_advance, plant_outputs
-from cdpr_model.rejoin import RejoinRamp, plan_rejoin, rejoin_inputs
+from cdpr_model.rejoin import RejoinRamp, engage, rejoin_inputs
 from cdpr_model.scenario import Scenario
 
 __all__ = ['OutageSettings', 'OutageLog', 'simulate_outage']
@@ -98,12 +98,11 @@ def simulate_outage(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0: np.
             q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = (inputs.q_ref[i], inputs.qd_ref[i], inputs.qdd_rg[i],
                                                       inputs.zeta_rg[i], inputs.zeta_f[i])
             if k == s.back_tick:         # the new controller: what cdpr_controller does on engagement
-                ramp = plan_rejoin(q, q_ref, applied, s.rejoin_speed, dt, s.rejoin_tolerance)
+                ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, s.rejoin_speed, s.rejoin_tolerance)
+                state = PidState(integral)
                 ramp_ticks = ramp.ticks if ramp is not None else 0
                 if not s.ticks:
                     total = max(total, k + ramp_ticks + settle)
-                integral = np.zeros(plant.n) if ramp is not None else initial_controller_state(applied, zeta_rg, zeta_f, gains)
-                state = PidState(integral)
             if ramp is not None:
                 b = rejoin_inputs(ramp, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, dt)
                 q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f

@@ -30,7 +30,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ['BlendedInputs', 'RejoinRamp', 'plan_rejoin', 'rejoin_inputs']
+from cdpr_model.closed_loop import initial_controller_state
+from cdpr_model.controller import PidGains
+
+__all__ = ['BlendedInputs', 'RejoinRamp', 'engage', 'plan_rejoin', 'rejoin_inputs']
 
 PEAK_RATE = 1.875               # max of p'(u) on [0, 1]
 
@@ -91,6 +94,33 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float
     if worst <= tolerance:
         return None
     return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * worst / (speed * dt))))
+
+
+def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray,
+           gains: PidGains, speed: float, tolerance: float) -> tuple[RejoinRamp | None, np.ndarray]:
+    """What a controller starts from when it (re)engages: a rejoin ramp if needed, and its integrator.
+
+    With a ramp the blended set-point starts at the applied torque and the friction term at zero, so
+    the integrator starts empty; without one it is loaded so that the first output is the applied
+    torque (:func:`cdpr_model.closed_loop.initial_controller_state`). Either way the start is bumpless.
+
+    Args:
+        q: measured winch angles, rad.
+        q_ref: reference angles of the same tick, rad.
+        applied: torque the winches apply (the actuator state's ``applied_torque``), N m.
+        zeta_rg: tension torque set-point of the tick, N m.
+        zeta_f: friction compensation of the tick, N m.
+        gains: PID gains (``dt`` is Delta t_a).
+        speed: rejoin speed v, rad/s.
+        tolerance: rejoin tolerance, rad.
+
+    Returns:
+        (ramp or None, initial int e dt in rad s).
+    """
+    ramp = plan_rejoin(q, q_ref, applied, speed, gains.dt, tolerance)
+    if ramp is not None:
+        return ramp, np.zeros(len(ramp.offset))
+    return None, initial_controller_state(np.asarray(applied, dtype=float), zeta_rg, zeta_f, gains)
 
 
 def rejoin_inputs(ramp: RejoinRamp, q_ref: np.ndarray, qd_ref: np.ndarray, qdd_rg: np.ndarray,
