@@ -95,17 +95,19 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
         out = []
         for k in range(ramp.ticks + 2):
             t = k * dt          # the reference moves on meanwhile: q_ref + a t^2 / 2
-            out.append(rejoin_inputs(ramp, q_ref + accel * t * t / 2, accel * t, accel, zeta_rg, zeta_f, dt))
+            out.append(rejoin_inputs(ramp, k, q_ref + accel * t * t / 2, accel * t, accel, zeta_rg, zeta_f, dt))
         return ramp, out
 
     still = np.zeros(3)
     ramp, seen = run(still)
+    seen_still = seen
     first, last = seen[0], seen[-1]
     # starts on the winches as they are: on q, at rest, under the held torque, no friction term
     assert np.allclose(first.q_ref, q) and np.allclose(first.qd_ref, 0.0) and np.allclose(first.qdd_rg, 0.0)
     assert np.allclose(first.zeta_rg, held) and np.allclose(first.zeta_f, 0.0)
     # ends on the feed-forward inputs, with no step in speed or acceleration
-    assert ramp.finished and np.allclose(last.q_ref, q_ref) and np.allclose(last.zeta_rg, zeta_rg)
+    assert ramp.finished(ramp.ticks) and not ramp.finished(ramp.ticks - 1)
+    assert np.allclose(last.q_ref, q_ref) and np.allclose(last.zeta_rg, zeta_rg)
     assert np.allclose(last.zeta_f, zeta_f) and np.max(np.abs(seen[-3].qd_ref)) < 1e-3 * speed
     assert np.max(np.abs(np.diff([s.q_ref for s in seen], axis=0))) <= speed * dt + 1e-12   # never faster than v
     # speeds and accelerations are the derivatives of the blended angles, also on a moving reference
@@ -120,10 +122,18 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
     for at in (q, q_ref + 1e-4):
         ramp, integral = engage(at, q_ref, held, zeta_rg, zeta_f, gains, speed, 1e-3)
         assert (ramp is None) == (at is not q)
-        r = rejoin_inputs(ramp, q_ref, still, still, zeta_rg, zeta_f, dt) if ramp else None
+        r = rejoin_inputs(ramp, 0, q_ref, still, still, zeta_rg, zeta_f, dt) if ramp else None
         args = (r.q_ref, r.qd_ref, r.qdd_rg, r.zeta_rg, r.zeta_f) if r else (q_ref, still, still, zeta_rg, zeta_f)
         first, _ = pid_torque(gains, PidState(integral), at, still, *args)
         assert np.allclose(first, held, atol=1e-3 if r is None else 1e-12), first - held   # a 1e-4 rad error without
+    # the ramp runs on the states' ticks: skipped ticks (a controller not scheduled for a while) do not stretch it
+    late = plan_rejoin(q, q_ref, held, speed, dt, 1e-3, tick=4000)
+    for k in (0, 1, 300, 749, 751):
+        b = rejoin_inputs(late, 4000 + k, q_ref, still, still, zeta_rg, zeta_f, dt)
+        assert np.allclose(b.q_ref, seen_still[k].q_ref) and np.allclose(b.qd_ref, seen_still[k].qd_ref)
+    assert late.finished(4750) and not late.finished(4749)
+    with pytest.raises(ValueError, match='starts at tick 4000'):
+        rejoin_inputs(late, 3999, q_ref, still, still, zeta_rg, zeta_f, dt)
     with pytest.raises(ValueError, match='positive'):
         plan_rejoin(q, q_ref, held, 0.0, dt, 1e-3)
     with pytest.raises(ValueError, match='finite'):

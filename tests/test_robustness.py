@@ -236,18 +236,23 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
         # the loop oscillate and slacken cables (README, known defects).
         gone = probe.spin_for(40.0, until=lambda: probe.count_subscribers(f'{ns}/actuator_state') == 0)
         assert gone, 'the stopped controller never left the graph'
+        seen_before = len(probe.status)
         restarted = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
         def log():
             return '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status) + '\n' + restarted.last_lines()
-        assert probe.spin_for(60.0, until=lambda: any(s.code == 'rejoined' for s in probe.status)), log()
+        # (only the new controller's rejoin counts: the first one may have rejoined after a watchdog stop
+        # of its own, and counting that judged the final pose in the middle of the new ramp - the likely
+        # cause of one CI failure, 0.17 m short of the goal)
+        def new_rejoin():
+            return next((s.tick for s in probe.status[seen_before:] if s.code == 'rejoined'), None)
+        assert probe.spin_for(60.0, until=lambda: new_rejoin() is not None), log()
         # ... and then tracks to the goal of the motion and holds it (for 1.5 s after both the motion's
         # end and the rejoin)
-        joined = next(s.tick for s in probe.status if s.code == 'rejoined')
+        joined = new_rejoin()
         assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > max(end_tick, joined) + 1500)
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)
-    # (the first controller may have rejoined too, after a watchdog stop of its own)
-    rejoins = [s for s in probe.status if s.code == 'rejoining' and s.tick > killed_at]
+    rejoins = [s for s in probe.status[seen_before:] if s.code == 'rejoining']
     assert rejoins and 'rad from the reference' in rejoins[0].message
     after = [c for c in probe.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
@@ -263,7 +268,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
     assert low < poses[zmin, 2] and poses[zmax, 2] < high, (truth[zmin].tick, poses[zmin], truth[zmax].tick, poses[zmax], killed_at, log())
     assert not any(any(m.slack) for m in truth), log()          # every cable stayed taut, braking included
     final = np.array(truth[-1].pose)
-    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, final - robot.trajectory.goal   # elasto-static: at the goal
+    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, (final - robot.trajectory.goal, truth[-1].tick, log())   # elasto-static: at the goal
     probe.destroy_node()
 
 

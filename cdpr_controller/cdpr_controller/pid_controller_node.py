@@ -220,7 +220,7 @@ class PidControllerNode(Node):
     def _engage(self, state: ActuatorState, q: np.ndarray, q_ref: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray) -> None:
         count = self.state.saturations if self.state is not None else 0
         self.ramp, integral = engage(q, q_ref, np.array(state.applied_torque), zeta_rg, zeta_f, self.gains,
-                                     self.p['rejoin_speed'], self.p['rejoin_tolerance'])
+                                     self.p['rejoin_speed'], self.p['rejoin_tolerance'], int(state.tick))
         self.state = PidState(integral, count)
         if self.ramp is not None:
             worst = float(np.max(np.abs(self.ramp.offset)))
@@ -236,9 +236,9 @@ class PidControllerNode(Node):
         if self.state is None or self.stale in ('state_stale', 'reference_stale'):
             self._engage(state, q, q_ref, zeta_rg, zeta_f)
         if self.ramp is not None:
-            b = rejoin_inputs(self.ramp, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, self.dt)
+            b = rejoin_inputs(self.ramp, int(state.tick), q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, self.dt)
             q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f
-            if self.ramp.finished:
+            if self.ramp.finished(int(state.tick)):
                 self.ramp = None
                 self.status.report(Status.OK, 'rejoined', f'tracking the feed-forward reference from tick {state.tick}', state.tick)
         err = float(np.max(np.abs(q_ref - q)))

@@ -98,15 +98,15 @@ def simulate_outage(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0: np.
             q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = (inputs.q_ref[i], inputs.qd_ref[i], inputs.qdd_rg[i],
                                                       inputs.zeta_rg[i], inputs.zeta_f[i])
             if k == s.back_tick:         # the new controller: what cdpr_controller does on engagement
-                ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, s.rejoin_speed, s.rejoin_tolerance)
+                ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, s.rejoin_speed, s.rejoin_tolerance, k)
                 state = PidState(integral)
                 ramp_ticks = ramp.ticks if ramp is not None else 0
                 if not s.ticks:
                     total = max(total, k + ramp_ticks + settle)
             if ramp is not None:
-                b = rejoin_inputs(ramp, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, dt)
+                b = rejoin_inputs(ramp, k, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, dt)
                 q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f
-                if ramp.finished:
+                if ramp.finished(k):
                     ramp = None
             commands[k], _ = pid_torque(gains, state, q, qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
         src = applied_command_tick(k, delay)

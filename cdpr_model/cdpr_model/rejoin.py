@@ -11,7 +11,11 @@ feed-forward one by a quintic p (no step in position, velocity or acceleration a
     q'_ref'  = p q'_ref + p' d
     q''_rg'  = p q''_rg + 2 p' q'_ref + p'' d
     zeta_rg' = zeta_0 + p (zeta_rg - zeta_0),   zeta_f' = p zeta_f
-    p(u) = 10 u^3 - 15 u^4 + 6 u^5,  u = k / K,  K = ceil(1.875 max|q_0 - q_ref(0)| / (v dt))
+    p(u) = 10 u^3 - 15 u^4 + 6 u^5,  u = (k - k_0) / K,  K = ceil(1.875 max|q_0 - q_ref(0)| / (v dt))
+
+(k_0: the tick engaged at.) The ramp runs on the ticks of the states, not on the number of commands
+computed, so it follows the plant's time: a controller that skips queued states (it was not scheduled
+for a while, as a freshly restarted one often is) neither stretches it nor falls behind the reference.
 
 (1.875 = max dp/du.) With the reference at rest no joint moves faster than v; a moving reference adds
 its own speed. The first output is then the applied torque with an empty integrator. An earlier
@@ -40,18 +44,17 @@ PEAK_RATE = 1.875               # max of p'(u) on [0, 1]
 
 @dataclass
 class RejoinRamp:
-    """The hold being blended out (mutable: :func:`rejoin_inputs` advances it)."""
+    """The hold being blended out."""
 
     q_hold: np.ndarray          # q_0, winch angles at engagement, rad
     zeta_hold: np.ndarray       # zeta_0, torque the winches apply at engagement, N m
     offset: np.ndarray          # q_0 - q_ref(0), rad
     ticks: int                  # K, ramp length, ticks
-    done: int = 0               # ticks elapsed
+    start: int                  # k_0, tick of the state engaged at
 
-    @property
-    def finished(self) -> bool:
-        """True once the inputs seen by the PID law are the feed-forward ones again."""
-        return self.done > self.ticks
+    def finished(self, tick: int) -> bool:
+        """True from the first tick whose PID inputs are the feed-forward ones again."""
+        return tick - self.start >= self.ticks
 
 
 @dataclass(frozen=True)
@@ -66,7 +69,7 @@ class BlendedInputs:
 
 
 def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float, dt: float,
-                tolerance: float) -> RejoinRamp | None:
+                tolerance: float, tick: int = 0) -> RejoinRamp | None:
     """A ramp from the held winches to the reference, or None if they already agree.
 
     Args:
@@ -76,6 +79,7 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float
         speed: v, the largest joint speed the offset is removed with, rad/s (> 0).
         dt: Delta t_a, s.
         tolerance: an offset at most this large (every joint) is not ramped, rad.
+        tick: k_0, the tick of the state engaged at.
 
     Returns:
         The ramp, or None.
@@ -93,11 +97,11 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float
     worst = float(np.max(np.abs(offset)))
     if worst <= tolerance:
         return None
-    return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * worst / (speed * dt))))
+    return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * worst / (speed * dt))), int(tick))
 
 
 def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray,
-           gains: PidGains, speed: float, tolerance: float) -> tuple[RejoinRamp | None, np.ndarray]:
+           gains: PidGains, speed: float, tolerance: float, tick: int = 0) -> tuple[RejoinRamp | None, np.ndarray]:
     """What a controller starts from when it (re)engages: a rejoin ramp if needed, and its integrator.
 
     With a ramp the blended set-point starts at the applied torque and the friction term at zero, so
@@ -113,22 +117,24 @@ def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.nd
         gains: PID gains (``dt`` is Delta t_a).
         speed: rejoin speed v, rad/s.
         tolerance: rejoin tolerance, rad.
+        tick: the tick of the state engaged at.
 
     Returns:
         (ramp or None, initial int e dt in rad s).
     """
-    ramp = plan_rejoin(q, q_ref, applied, speed, gains.dt, tolerance)
+    ramp = plan_rejoin(q, q_ref, applied, speed, gains.dt, tolerance, tick)
     if ramp is not None:
         return ramp, np.zeros(len(ramp.offset))
     return None, initial_controller_state(np.asarray(applied, dtype=float), zeta_rg, zeta_f, gains)
 
 
-def rejoin_inputs(ramp: RejoinRamp, q_ref: np.ndarray, qd_ref: np.ndarray, qdd_rg: np.ndarray,
+def rejoin_inputs(ramp: RejoinRamp, tick: int, q_ref: np.ndarray, qd_ref: np.ndarray, qdd_rg: np.ndarray,
                   zeta_rg: np.ndarray, zeta_f: np.ndarray, dt: float) -> BlendedInputs:
-    """The PID law's inputs at the ramp's next tick (module docstring); advances the ramp.
+    """The PID law's inputs at one tick of the ramp (module docstring).
 
     Args:
-        ramp: the ramp (``done`` is incremented).
+        ramp: the ramp.
+        tick: k, the tick of the state the inputs are for (not before the ramp's start).
         q_ref: feed-forward reference angles of this tick, rad.
         qd_ref: feed-forward reference velocities, rad/s.
         qdd_rg: rigid reference accelerations, rad/s^2.
@@ -138,9 +144,13 @@ def rejoin_inputs(ramp: RejoinRamp, q_ref: np.ndarray, qd_ref: np.ndarray, qdd_r
 
     Returns:
         The blended inputs (the feed-forward ones once the ramp is over).
+
+    Raises:
+        ValueError: a tick before the ramp's start.
     """
-    u = min(1.0, ramp.done / ramp.ticks)
-    ramp.done += 1
+    if tick < ramp.start:
+        raise ValueError(f'rejoin ramp starts at tick {ramp.start}, asked for tick {tick}')
+    u = min(1.0, (tick - ramp.start) / ramp.ticks)
     if u == 1.0:
         return BlendedInputs(q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
     span = ramp.ticks * dt
