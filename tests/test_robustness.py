@@ -212,7 +212,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
     motion = default_trajectory(robot)
     end_tick = round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
     with NodeGroup() as group:
-        group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
+        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
         ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
@@ -240,7 +240,11 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
         restarted = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
         def log():
-            return '\n'.join(f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status) + '\n' + restarted.last_lines()
+            seen = (f'probe: {len(probe.status)} status, newest plant tick {truth[-1].tick}, newest command tick '
+                    f'{probe.cmds[-1].tick if probe.cmds else None}, {sum(c.tick > killed_at for c in probe.cmds)} commands '
+                    f'after tick {killed_at}')
+            return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
+                             + [seen, '--- plant:', plant.last_lines(), '--- restarted controller:', restarted.last_lines()])
         # (only the new controller's rejoin counts: the first one may have rejoined after a watchdog stop
         # of its own, and counting that judged the final pose in the middle of the new ramp - the likely
         # cause of one CI failure, 0.17 m short of the goal)
