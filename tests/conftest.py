@@ -66,6 +66,24 @@ def python() -> str:
     return sys.executable
 
 
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption('--known-defects', action='store_true',
+                     help='also run the tests of known defects (README), which fail now and then on this stack')
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line('markers', 'known_defect: exercises a known defect (README); run with --known-defects')
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if config.getoption('--known-defects'):
+        return
+    skip = pytest.mark.skip(reason='known defect (README, "Known defects"): run with --known-defects')
+    for item in items:
+        if 'known_defect' in item.keywords:
+            item.add_marker(skip)
+
+
 @pytest.fixture(autouse=True)
 def hang_guard() -> Iterator[None]:
     faulthandler.dump_traceback_later(TEST_TIME_LIMIT, exit=True)
