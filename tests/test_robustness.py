@@ -257,8 +257,8 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env):
 
 
 # After a crash Fast DDS gives the restarted process the dead one's participant id and shared-memory
-# ports; in about 1 run in 5 here the test's reader then got the new controller's commands and status
-# late or never (README, known defects), so this variant runs only with --known-defects.
+# ports; in 4 of 23 runs here the test's reader then got the new controller's commands and status late
+# or never (README, known defects), so this variant runs only with --known-defects.
 @pytest.mark.parametrize('how', ['stop', pytest.param('crash', marks=pytest.mark.known_defect)])
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how):
     from cdpr_msgs.msg import PlantState
