@@ -142,6 +142,35 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
         plan_rejoin(q, q_ref, np.array([np.inf, 0.0, 0.0]), speed, dt, 1e-3)
 
 
+def test_rejoin_on_turning_drums_starts_on_their_motion_and_brings_it_to_rest_at_the_deceleration():
+    from cdpr_model.controller import PidGains, PidState, pid_torque
+    from cdpr_model.rejoin import engage, rejoin_inputs
+    dt, speed, decel = 1e-3, 2.0, 5.0
+    gains = PidGains(1125.8, 58.12, 7269.6, 1e-3, 10.0, dt)
+    q, qd = np.array([1.0, -0.2, 0.3]), np.array([-4.0, 0.0, 2.5])          # drums still turning
+    q_ref = np.array([1.2, -0.5, 0.6])
+    applied = np.array([-0.5, -0.6, -0.4])
+    zeta_rg, zeta_f, still = np.array([-0.7, -0.8, -0.6]), np.array([0.05, -0.05, 0.0]), np.zeros(3)
+    ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, speed, 1e-3, 100, qd, decel)
+    # as long as the larger offset, at the start (0.3 rad) or where the hold comes to rest (joint 0: 1.8 rad)
+    assert ramp.ticks == int(np.ceil(1.875 * 1.8 / (speed * dt)))
+    seen = [rejoin_inputs(ramp, 100 + k, q_ref, still, still, zeta_rg, zeta_f, dt) for k in range(ramp.ticks + 1)]
+    first = seen[0]
+    assert np.allclose(first.q_ref, q) and np.allclose(first.qd_ref, qd)          # on the drums as they turn
+    assert np.allclose(first.qdd_rg, [decel, 0.0, -decel])                         # being brought to rest at a
+    out, _ = pid_torque(gains, PidState(integral), q, qd, first.q_ref, first.qd_ref, first.qdd_rg, first.zeta_rg, first.zeta_f)
+    assert np.allclose(out, applied, atol=1e-12)                                   # bumpless on moving drums too
+    h, hd, hdd = ramp.hold(1.0)                                                    # 0.8 s: joint 0 (4 rad/s) at rest
+    assert np.allclose(h, [1.0 - 1.6, -0.2, 0.3 + 0.625]) and np.allclose(hd, 0.0) and np.allclose(hdd, 0.0)
+    qs, qds, qdds = (np.array([getattr(b, f) for b in seen]) for f in ('q_ref', 'qd_ref', 'qdd_rg'))
+    assert np.allclose(np.diff(qs, axis=0) / dt, (qds[1:] + qds[:-1]) / 2, atol=1e-3)
+    assert np.allclose(seen[-1].q_ref, q_ref) and np.allclose(seen[-1].qd_ref, 0.0)
+    with pytest.raises(ValueError, match='positive'):
+        engage(q, q_ref, applied, zeta_rg, zeta_f, gains, speed, 1e-3, 0, qd, 0.0)
+    with pytest.raises(ValueError, match='finite'):
+        engage(q, q_ref, applied, zeta_rg, zeta_f, gains, speed, 1e-3, 0, np.array([np.nan, 0.0, 0.0]), decel)
+
+
 def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_holds_it():
     from cdpr_model.plant import brake_advance, plant_advance, plant_outputs
     robot = load_robot('creator')
@@ -193,3 +222,25 @@ def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_ca
         assert log.tensions[lost:].min() > 1.0                    # N, with margin
         final = log.states[-1][2 * plant.n:2 * plant.n + 3]
         assert np.max(np.abs(final - robot.trajectory.goal)) < 1e-3   # m: and it gets to the goal
+
+
+@pytest.mark.parametrize('lost', [2450, 2600, 2800, 3000, 3300])
+def test_a_controller_back_while_the_drums_still_turn_rejoins_with_every_cable_taut(lost):
+    # Back 0.2-0.4 s after the loss (the plant still holds the last command) or 0.6-0.8 s (its brakes
+    # are still stopping the drums): the rejoin starts on the drums' motion. Starting it at rest
+    # slackened a cable in 11 of these 25 cases (cdpr_model.rejoin).
+    from cdpr_model.outage import OutageSettings, simulate_outage
+    from cdpr_model.reference_models import reference_trajectory
+    robot = load_robot('creator')
+    sc = build_scenario(robot, SimSettings())
+    inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
+    plant = sc.true_plant()
+    n = plant.n
+    for outage in (0.2, 0.4, 0.6, 0.7, 0.8):
+        back = lost + int(round(outage / robot.control.dt_feedback))
+        log = simulate_outage(sc, plant, inputs, sc.y0, sc.zeta0, OutageSettings(lost, back))
+        assert np.max(np.abs(log.states[back][n:2 * n])) > 0.5       # rad/s: the drums do still turn
+        assert log.slack_ticks.size == 0, (outage, log.slack_ticks[:5])
+        assert log.tensions[lost:].min() > 0.5, outage               # N
+        final = log.states[-1][2 * n:2 * n + 3]
+        assert np.max(np.abs(final - robot.trajectory.goal)) < 1e-3  # m

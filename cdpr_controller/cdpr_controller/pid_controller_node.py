@@ -17,9 +17,10 @@ last known static tensions, -chi tau_rg; ``zero``: no torque) for the newest sta
 Engaging (the first state of a run, or the first fresh one after a watchdog stop) on joints more than
 ``rejoin_tolerance`` away from the reference, as a controller restarted mid-motion does, every input
 of the PID law (reference angles, speeds and accelerations, torque set-point, friction term) starts on
-the winches as they are, at rest under the torque the actuators report (the brakes' when braked), and
-blends into the feed-forward one at ``rejoin_speed`` (:mod:`cdpr_model.rejoin`; status
-``rejoining``, then ``rejoined``): on winches at rest the first command equals the applied torque. While tracking, a joint error
+the winches as they are, under the torque the actuators report (the brakes' when braked), drums still
+turning brought to rest at ``rejoin_deceleration``, and blends into the feed-forward one at
+``rejoin_speed`` (:mod:`cdpr_model.rejoin`; status ``rejoining``, then ``rejoined``): the first
+command equals the applied torque. While tracking, a joint error
 above ``max_error`` (say, the platform is blocked) switches to the safe behaviour
 (``tracking_error``) until the error is back under it.
 
@@ -66,6 +67,8 @@ PARAMS = [
     Param('rejoin_speed', 2.0, 'engaging away from the reference: peak joint speed at which the offset is removed', 'rad/s',
           low=1e-6, high=1e4),
     Param('rejoin_tolerance', 1e-3, 'engaging closer than this to the reference: no rejoin ramp', 'rad', low=0.0, high=1e3),
+    Param('rejoin_deceleration', 5.0, 'engaging on moving winches: the rate their motion is brought to rest at while '
+          'the reference is blended in', 'rad/s^2', low=1e-3, high=1e6),
     Param('safe_behaviour', 'hold', 'torque while data is stale: hold = balance the last static tensions, zero = none',
           choices=('hold', 'zero')),
 ]
@@ -217,10 +220,12 @@ class PidControllerNode(Node):
         self.pub.publish(cmd)
         return cmd
 
-    def _engage(self, state: ActuatorState, q: np.ndarray, q_ref: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray) -> None:
+    def _engage(self, state: ActuatorState, q: np.ndarray, qd: np.ndarray, q_ref: np.ndarray, zeta_rg: np.ndarray,
+                zeta_f: np.ndarray) -> None:
         count = self.state.saturations if self.state is not None else 0
         self.ramp, integral = engage(q, q_ref, np.array(state.applied_torque), zeta_rg, zeta_f, self.gains,
-                                     self.p['rejoin_speed'], self.p['rejoin_tolerance'], int(state.tick))
+                                     self.p['rejoin_speed'], self.p['rejoin_tolerance'], int(state.tick),
+                                     qd, self.p['rejoin_deceleration'])
         self.state = PidState(integral, count)
         if self.ramp is not None:
             worst = float(np.max(np.abs(self.ramp.offset)))
@@ -234,7 +239,7 @@ class PidControllerNode(Node):
         zeta_f = np.array(ref.zeta_f)
         q_ref, qd_ref, qdd_rg = np.array(ref.q_ref), np.array(ref.qd_ref), np.array(ref.qdd_rg)
         if self.state is None or self.stale in ('state_stale', 'reference_stale'):
-            self._engage(state, q, q_ref, zeta_rg, zeta_f)
+            self._engage(state, q, qd, q_ref, zeta_rg, zeta_f)
         if self.ramp is not None:
             b = rejoin_inputs(self.ramp, int(state.tick), q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, self.dt)
             q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f

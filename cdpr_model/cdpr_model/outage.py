@@ -33,6 +33,7 @@ class OutageSettings:
     brake_deceleration: float = 20.0  # rad/s^2, plant
     rejoin_speed: float = 2.0         # rad/s, controller
     rejoin_tolerance: float = 1e-3    # rad, controller
+    rejoin_deceleration: float = 5.0  # rad/s^2, controller: the hold brings moving winches to rest at this rate
     ticks: int = 0              # ticks to simulate (0: to the end of the inputs and 2 s past the rejoin)
 
 
@@ -98,7 +99,8 @@ def simulate_outage(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0: np.
             q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = (inputs.q_ref[i], inputs.qd_ref[i], inputs.qdd_rg[i],
                                                       inputs.zeta_rg[i], inputs.zeta_f[i])
             if k == s.back_tick:         # the new controller: what cdpr_controller does on engagement
-                ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, s.rejoin_speed, s.rejoin_tolerance, k)
+                ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, s.rejoin_speed, s.rejoin_tolerance, k,
+                                        qd, s.rejoin_deceleration)
                 state = PidState(integral)
                 ramp_ticks = ramp.ticks if ramp is not None else 0
                 if not s.ticks:

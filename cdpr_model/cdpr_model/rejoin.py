@@ -3,15 +3,26 @@
 Not in the paper, whose loop starts at rest on its reference. A controller that (re)starts in the
 middle of a motion (a restarted process, data back after a watchdog stop with the brakes on) finds
 the joint error e = q_ref - q large: Eq. (6) would answer with a saturated torque step and yank the
-platform. Instead every input of the PID law, Eq. (6)-(8), starts on what the winches are doing, held
-at rest on the measured angles q_0 under the torque zeta_0 they are applying, and is blended into the
-feed-forward one by a quintic p (no step in position, velocity or acceleration at either end):
+platform. Instead every input of the PID law, Eq. (6)-(8), starts on what the winches are doing and is
+blended into the feed-forward one by a quintic p (no step in position, velocity or acceleration at
+either end). What the winches are doing is the hold h: from the measured angles q_0 and speeds v_0
+(drums still turning, say, while brakes stop them) each joint brought to rest at the deceleration a,
+under the torque zeta_0 they are applying (I: actuator inertia, Eq. (7)):
 
-    q_ref'   = q_0 + p d,                    d = q_ref - q_0
-    q'_ref'  = p q'_ref + p' d
-    q''_rg'  = p q''_rg + 2 p' q'_ref + p'' d
-    zeta_rg' = zeta_0 + p (zeta_rg - zeta_0),   zeta_f' = p zeta_f
-    p(u) = 10 u^3 - 15 u^4 + 6 u^5,  u = (k - k_0) / K,  K = ceil(1.875 max|q_0 - q_ref(0)| / (v dt))
+    h = q_0 + v_0 t - sgn(v_0) a t^2 / 2  for t < |v_0| / a,  then at rest
+    q_ref'   = h + p d,                                  d = q_ref - h
+    q'_ref'  = h' + p (q'_ref - h') + p' d
+    q''_rg'  = h'' + p (q''_rg - h'') + 2 p' (q'_ref - h') + p'' d
+    zeta_rg' = z_0 + p (zeta_rg - z_0),   zeta_f' = p zeta_f,   z_0 = zeta_0 - I h''(0)
+    p(u) = 10 u^3 - 15 u^4 + 6 u^5,  u = (k - k_0) / K,  K = ceil(1.875 D / (v dt))
+
+with D the largest distance between the reference at engagement and the hold, at its start or at
+rest. A hold at rest where the winches were moving made the first PID outputs fight their speed with
+the whole derivative gain: offline, a controller back 0.6-0.8 s after a loss (the brakes still
+stopping drums turning at 2-8 rad/s) slackened a CREATOR cable in 8 of 12 cases; with the hold and
+a = 5 rad/s^2 (the controller's default) in none, and in 1 of 132 cases lost at 11 ticks of the motion
+and back 0.2-3 s later (26 with the hold at rest; a = 10 and 20 rad/s^2, closer to the brakes' own
+rate, left 1 and 3 of the 12).
 
 (k_0: the tick engaged at.) The ramp runs on the ticks of the states, not on the number of commands
 computed, so it follows the plant's time: a controller that skips queued states (it was not scheduled
@@ -51,6 +62,20 @@ class RejoinRamp:
     offset: np.ndarray          # q_0 - q_ref(0), rad
     ticks: int                  # K, ramp length, ticks
     start: int                  # k_0, tick of the state engaged at
+    qd_hold: np.ndarray | None = None   # v_0, winch speeds at engagement, rad/s (None: at rest)
+    deceleration: float = math.inf      # a, rate the hold brings them to rest at, rad/s^2
+
+    def hold(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """h, h', h'' at time t after engagement (module docstring): rad, rad/s, rad/s^2."""
+        if self.qd_hold is None:
+            zero = np.zeros_like(self.q_hold)
+            return self.q_hold, zero, zero
+        v0, a = self.qd_hold, self.deceleration
+        s = np.sign(v0)
+        moving = t < np.abs(v0) / a
+        tt = np.where(moving, t, np.abs(v0) / a)       # a joint at rest stays where it stopped
+        return (self.q_hold + v0 * tt - s * a * tt * tt / 2.0, np.where(moving, v0 - s * a * t, 0.0),
+                np.where(moving, -s * a, 0.0))
 
     def finished(self, tick: int) -> bool:
         """True from the first tick whose PID inputs are the feed-forward ones again."""
@@ -69,7 +94,8 @@ class BlendedInputs:
 
 
 def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float, dt: float,
-                tolerance: float, tick: int = 0) -> RejoinRamp | None:
+                tolerance: float, tick: int = 0, qd: np.ndarray | None = None,
+                deceleration: float = math.inf) -> RejoinRamp | None:
     """A ramp from the held winches to the reference, or None if they already agree.
 
     Args:
@@ -80,28 +106,37 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float
         dt: Delta t_a, s.
         tolerance: an offset at most this large (every joint) is not ramped, rad.
         tick: k_0, the tick of the state engaged at.
+        qd: v_0, measured winch speeds at engagement, rad/s (None: at rest).
+        deceleration: a, the rate the hold brings moving winches to rest at, rad/s^2 (> 0; inf: at once).
 
     Returns:
-        The ramp, or None.
+        The ramp, or None (the angles already agree, whatever the speeds).
 
     Raises:
-        ValueError: non-positive speed or dt, or non-finite input.
+        ValueError: non-positive speed, dt or deceleration, or non-finite input.
     """
-    if not (speed > 0.0 and dt > 0.0):
-        raise ValueError(f'rejoin speed and dt must be positive, got {speed} and {dt}')
+    if not (speed > 0.0 and dt > 0.0 and deceleration > 0.0):
+        raise ValueError(f'rejoin speed, deceleration and dt must be positive, got {speed}, {deceleration} and {dt}')
     q = np.asarray(q, dtype=float)
     zeta = np.asarray(zeta, dtype=float)
-    offset = q - np.asarray(q_ref, dtype=float)
-    if not (np.all(np.isfinite(offset)) and np.all(np.isfinite(zeta))):
-        raise ValueError('rejoin: joints, reference and torque must be finite')
+    q_ref = np.asarray(q_ref, dtype=float)
+    offset = q - q_ref
+    v0 = np.zeros_like(q) if qd is None else np.asarray(qd, dtype=float)
+    if not (np.all(np.isfinite(offset)) and np.all(np.isfinite(zeta)) and np.all(np.isfinite(v0))):
+        raise ValueError('rejoin: joints, speeds, reference and torque must be finite')
     worst = float(np.max(np.abs(offset)))
     if worst <= tolerance:
         return None
-    return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * worst / (speed * dt))), int(tick))
+    at_rest = q + v0 * np.abs(v0) / (2.0 * deceleration)           # where the hold stops
+    distance = max(worst, float(np.max(np.abs(at_rest - q_ref))))
+    moving = qd is not None and math.isfinite(deceleration) and bool(np.any(v0 != 0.0))
+    return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * distance / (speed * dt))), int(tick),
+                      v0.copy() if moving else None, deceleration)
 
 
 def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray,
-           gains: PidGains, speed: float, tolerance: float, tick: int = 0) -> tuple[RejoinRamp | None, np.ndarray]:
+           gains: PidGains, speed: float, tolerance: float, tick: int = 0, qd: np.ndarray | None = None,
+           deceleration: float = math.inf) -> tuple[RejoinRamp | None, np.ndarray]:
     """What a controller starts from when it (re)engages: a rejoin ramp if needed, and its integrator.
 
     With a ramp the blended set-point starts at the applied torque and the friction term at zero, so
@@ -118,12 +153,17 @@ def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.nd
         speed: rejoin speed v, rad/s.
         tolerance: rejoin tolerance, rad.
         tick: the tick of the state engaged at.
+        qd: measured winch speeds, rad/s (None: at rest).
+        deceleration: rejoin deceleration a, rad/s^2.
 
     Returns:
         (ramp or None, initial int e dt in rad s).
     """
-    ramp = plan_rejoin(q, q_ref, applied, speed, gains.dt, tolerance, tick)
+    ramp = plan_rejoin(q, q_ref, applied, speed, gains.dt, tolerance, tick, qd, deceleration)
     if ramp is not None:
+        # The law adds I q''_rg' itself, and the applied torque already moves the drums with h''(0):
+        # hold zeta_0 - I h''(0), so that the first output is still the applied torque.
+        ramp.zeta_hold = ramp.zeta_hold - gains.inertia * ramp.hold(0.0)[2]
         return ramp, np.zeros(len(ramp.offset))
     return None, initial_controller_state(np.asarray(applied, dtype=float), zeta_rg, zeta_f, gains)
 
@@ -157,11 +197,12 @@ def rejoin_inputs(ramp: RejoinRamp, tick: int, q_ref: np.ndarray, qd_ref: np.nda
     p = u ** 3 * (10.0 - 15.0 * u + 6.0 * u * u)
     pd = 30.0 * u * u * (1.0 - u) ** 2 / span
     pdd = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / span ** 2
-    d = q_ref - ramp.q_hold
+    h, hd, hdd = ramp.hold((tick - ramp.start) * dt)
+    d = q_ref - h
     return BlendedInputs(
-        q_ref=ramp.q_hold + p * d,
-        qd_ref=p * qd_ref + pd * d,
-        qdd_rg=p * qdd_rg + 2.0 * pd * qd_ref + pdd * d,
+        q_ref=h + p * d,
+        qd_ref=hd + p * (qd_ref - hd) + pd * d,
+        qdd_rg=hdd + p * (qdd_rg - hdd) + 2.0 * pd * (qd_ref - hd) + pdd * d,
         zeta_rg=ramp.zeta_hold + p * (zeta_rg - ramp.zeta_hold),
         zeta_f=p * zeta_f,
     )
