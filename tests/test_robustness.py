@@ -201,9 +201,12 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
     probe.destroy_node()
 
 
+STALL = 0.7     # s, a stalled controller's pause: the brakes engage after 0.5 s and are still stopping the drums
+
+
 def _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how):
-    """Start the free-run node set, stop (SIGINT) or crash (SIGKILL) the controller 0.5 s into the
-    motion and wait for the plant's brakes. Returns (plant, controller, newest command tick seen)."""
+    """Start the free-run node set, stop, crash or stall the controller 0.5 s into the motion and wait
+    for the plant's brakes. Returns (plant, controller, newest command tick seen)."""
     plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
     ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
     group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
@@ -211,13 +214,19 @@ def _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how):
     # 0.5 s into the 3 s motion by the plant's own clock (this process runs beside two SCHED_FIFO
     # ones and may see the ticks late; a count of commands seen once stopped it after the motion)
     assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500)
-    # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs out).
+    # Stopped (SIGINT), crashed (SIGKILL: its DDS participant stays matched until its lease runs out) or
+    # stalled (SIGSTOP, long enough for the brakes to engage, then SIGCONT: the process never knew).
     if how == 'stop':
         group.stop_one(ctl)
-    else:
+    elif how == 'crash':
         os.killpg(ctl.proc.pid, signal.SIGKILL)
         ctl.proc.wait(timeout=10.0)
+    else:
+        os.killpg(ctl.proc.pid, signal.SIGSTOP)
+        probe.spin_for(STALL)           # and collects what the controller sent before it
     killed_at = max(c.tick for c in probe.cmds)
+    if how == 'stall':
+        os.killpg(ctl.proc.pid, signal.SIGCONT)
     assert probe.spin_for(10.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status))
     braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
     motion_end = round((robot.trajectory.settle + robot.trajectory.duration) / robot.control.dt_feedback)
@@ -253,6 +262,44 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env):
     held = [m for m in truth if m.tick > braked + 2000]
     assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), held[0].joint_velocity
     assert not any(s.code == 'brakes_released' for s in probe.status)          # nobody commands any more
+    probe.destroy_node()
+
+
+def test_controller_stalled_mid_motion_engages_afresh_when_it_runs_again(probe_env):
+    # SIGSTOP for 0.7 s: the plant brakes after 0.5 s; on SIGCONT the controller finds a 0.7 s gap in
+    # the states' ticks and drums still being braked. Carrying on as if nothing happened (integrator and
+    # reference of before) slackened all three cables again and again (measured, before state_gap).
+    # Sometimes the plant stalls with it: over shared memory the stopped process's full port held up
+    # the plant's publishing (seen once: 5 ticks in the 0.5 s), the drums hardly move and no rejoin ramp
+    # is needed.
+    from cdpr_msgs.msg import PlantState
+    robot = load_robot('creator')
+    ns = '/stall'
+    probe = Probe(ns, refs=False)
+    truth = []
+    probe.polled.add(PlantState, f'{ns}/plant_state', truth.append, CONTROL)
+    motion = default_trajectory(robot)
+    end_tick = round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
+    with NodeGroup() as group:
+        plant, ctl, killed_at = _lose_the_controller_mid_motion(probe, group, ns, robot, truth, 'stall')
+        def log():
+            return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
+                             + ['--- plant:', plant.last_lines(), '--- controller:', ctl.last_lines()])
+        def settled():
+            # 1.5 s past the motion's end, and past the end of any rejoin
+            ramping = any(s.code == 'rejoining' for s in probe.status) and not any(s.code == 'rejoined' for s in probe.status)
+            return bool(truth) and truth[-1].tick > end_tick + 1500 and not ramping
+        assert probe.spin_for(90.0, until=settled), log()
+        assert group.dead() is None, group.dead().last_lines()
+    # It noticed, by the gap in the states' ticks or (when its watchdog looked first) by the age of the
+    # states or of the references, and engaged afresh from the drums as they were.
+    assert any(s.code in ('state_gap', 'state_stale', 'reference_stale') for s in probe.status), log()
+    assert any(s.code == 'brakes_released' for s in probe.status), log()
+    after = [c for c in probe.cmds if c.tick > killed_at]
+    assert after and all(np.all(np.isfinite(c.torque)) and np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
+    _assert_nothing_ran_away(robot, truth, log)
+    final = np.array(truth[-1].pose)
+    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, (final - robot.trajectory.goal, log())
     probe.destroy_node()
 
 

@@ -22,7 +22,9 @@ turning brought to rest at ``rejoin_deceleration``, and blends into the feed-for
 ``rejoin_speed`` (:mod:`cdpr_model.rejoin`; status ``rejoining``, then ``rejoined``): the first
 command equals the applied torque. While tracking, a joint error
 above ``max_error`` (say, the platform is blocked) switches to the safe behaviour
-(``tracking_error``) until the error is back under it.
+(``tracking_error``) until the error is back under it. A state more than ``state_timeout`` of ticks
+past the last command (this process was stopped or starved, the plant may have braked meanwhile)
+engages afresh the same way (``state_gap``).
 
 Timing: ``mode`` sets how actuator states are read: reliably and in order in lockstep (every tick is
 answered, as the offline loop does), best effort in free-run (only the newest state matters, and a
@@ -97,6 +99,9 @@ class PidControllerNode(Node):
         self.ramp: RejoinRamp | None = None
         self.dt = c.dt_feedback
         self.delay = c.delay_ticks
+        # States this far past the last command mean this process was held up (stopped, starved) for
+        # longer than a stale state would be tolerated: the plant may have braked meanwhile.
+        self.gap_ticks = math.ceil(self.p['state_timeout'] / self.dt)
         self.newest_state = -1
         self.refs: dict[int, FeedforwardReference] = {}
         self.pending: dict[int, ActuatorState] = {}
@@ -238,7 +243,13 @@ class PidControllerNode(Node):
         zeta_rg = np.array(ref.zeta_rg)
         zeta_f = np.array(ref.zeta_f)
         q_ref, qd_ref, qdd_rg = np.array(ref.q_ref), np.array(ref.qd_ref), np.array(ref.qdd_rg)
-        if self.state is None or self.stale in ('state_stale', 'reference_stale'):
+        gap = self.state is not None and self.last is not None and state.tick - self.last.tick > self.gap_ticks
+        if gap and not self.stale:
+            # Measured: carrying on after a 0.7 s SIGSTOP, with the integrator and reference of before
+            # against drums the brakes were stopping, slackened all three CREATOR cables again and again.
+            self.status.report(Status.WARN, 'state_gap', f'{state.tick - self.last.tick} ticks since the last command '
+                               f'(tick {self.last.tick}): this process was held up; engaging afresh', state.tick)
+        if self.state is None or (gap and not self.stale) or self.stale in ('state_stale', 'reference_stale'):
             self._engage(state, q, qd, q_ref, zeta_rg, zeta_f)
         if self.ramp is not None:
             b = rejoin_inputs(self.ramp, int(state.tick), q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, self.dt)

@@ -99,6 +99,7 @@ class ElasticPlantNode(Node):
         self.commands: dict[int, np.ndarray] = {}
         self.applied = self.zeta0.copy()
         self.late = 0
+        self.too_old = 0                        # commands dropped for arriving more than command_timeout late
         self.slack: tuple[int, ...] = ()
         self.override: np.ndarray | None = None  # a watchdog's safe torque, held until regular commands resume
         self.braked = False
@@ -134,6 +135,14 @@ class ElasticPlantNode(Node):
         torque = np.array(msg.torque, dtype=float)
         if torque.shape != (self.model.n,) or not np.all(np.isfinite(torque)):
             self.status.report(Status.ERROR, 'command_rejected', f'tick {msg.tick}: torque must be {self.model.n} finite numbers', msg.tick)
+            return
+        if self.p['mode'] == 'free_run' and self.started and \
+                (applied_command_tick(self.k, self.delay) - msg.tick) * self.dt > self.p['command_timeout']:
+            # From a controller that was held up: far too late to apply, and no sign that it is back in time.
+            self.too_old += 1
+            if self.too_old == 1 or self.too_old % 1000 == 0:
+                self.status.report(Status.WARN, 'command_too_old', f'command for tick {msg.tick} at tick {self.k}, more '
+                                   f'than command_timeout late: dropped ({self.too_old} so far)', self.k)
             return
         if msg.safe_stop:
             if self.override is None:
