@@ -15,12 +15,15 @@ from pathlib import Path
 import rclpy
 import yaml
 from mcap.reader import make_reader
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 
 from cdpr_bringup_scripts.bag_io import mcap_file
+
+ACK_TIMEOUT = 10.0    # s, how long the replay waits at its end for subscribers to acknowledge everything
 
 
 def _qos(metadata: dict[str, str]) -> QoSProfile:
@@ -98,7 +101,13 @@ def main(args: list[str] | None = None) -> int:
             node.get_logger().info(f'replayed {n} messages from {opts.bag}')
             if not opts.loop or not rclpy.ok():
                 break
-        time.sleep(0.5)   # let the last messages drain before the publishers go away
+        # A reliable subscriber that is behind loses what is still in flight when the publisher goes
+        # away (with a fixed 0.5 s wait a fresh-clone test run once got 1,606 of 2,005 messages, the last 399 lost): wait for
+        # every acknowledgement, up to ACK_TIMEOUT, and say so if some never came.
+        unacked = [p.topic_name for p in node.pubs.values() if not p.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))]
+        if unacked:
+            node.get_logger().warning(f'not every subscriber acknowledged every message within {ACK_TIMEOUT} s: '
+                                      f'{", ".join(unacked)}')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
