@@ -136,9 +136,10 @@ class ElasticPlantNode(Node):
         if torque.shape != (self.model.n,) or not np.all(np.isfinite(torque)):
             self.status.report(Status.ERROR, 'command_rejected', f'tick {msg.tick}: torque must be {self.model.n} finite numbers', msg.tick)
             return
-        if self.p['mode'] == 'free_run' and self.started and \
+        if self.p['mode'] == 'free_run' and self.started and not msg.safe_stop and \
                 (applied_command_tick(self.k, self.delay) - msg.tick) * self.dt > self.p['command_timeout']:
             # From a controller that was held up: far too late to apply, and no sign that it is back in time.
+            # (A watchdog's safe torque carries the tick of its last command and is for no tick in particular.)
             self.too_old += 1
             if self.too_old == 1 or self.too_old % 1000 == 0:
                 self.status.report(Status.WARN, 'command_too_old', f'command for tick {msg.tick} at tick {self.k}, more '
