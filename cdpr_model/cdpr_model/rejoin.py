@@ -28,8 +28,9 @@ rate, left 1 and 3 of the 12).
 computed, so it follows the plant's time: a controller that skips queued states (it was not scheduled
 for a while, as a freshly restarted one often is) neither stretches it nor falls behind the reference.
 
-(1.875 = max dp/du.) With the reference at rest no joint moves faster than v; a moving reference adds
-its own speed. The first output is then the applied torque with an empty integrator. An earlier
+(1.875 = max dp/du.) With the reference and the winches at rest no joint moves faster than v; a
+moving reference, or winches still turning, add their own speed. The first output is the applied
+torque with an empty integrator. An earlier
 version blended q_ref alone and made the start bumpless through the integrator instead, which then
 carried the difference between the held torque and the reference's set-point through the whole
 ramp: offline (:func:`cdpr_model.outage.simulate_outage`, CREATOR, controller lost at 4 ticks of the
