@@ -201,6 +201,31 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
     probe.destroy_node()
 
 
+def _watch(ns):
+    """A probe on ``ns`` that also collects the plant's ground truth (every tick)."""
+    from cdpr_msgs.msg import PlantState
+    probe = Probe(ns, refs=False)
+    truth = []
+    probe.polled.add(PlantState, f'{ns}/plant_state', truth.append, CONTROL)
+    return probe, truth
+
+
+def _motion_ticks(robot):
+    motion = default_trajectory(robot)
+    return round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
+
+
+def _failure_log(probe, truth, since, plant, controller):
+    """What to print when a scenario fails: every status, what the test process received, both nodes' last lines."""
+    def log():
+        seen = (f'probe: {len(probe.status)} status, newest plant tick {truth[-1].tick if truth else None}, newest '
+                f'command tick {probe.cmds[-1].tick if probe.cmds else None}, '
+                f'{sum(c.tick > since for c in probe.cmds)} commands after tick {since}')
+        return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
+                         + [seen, '--- plant:', plant.last_lines(), '--- controller:', controller.last_lines()])
+    return log
+
+
 STALL = 0.7     # s, a stalled controller's pause: the brakes engage after 0.5 s and are still stopping the drums
 
 
@@ -245,12 +270,9 @@ def _assert_nothing_ran_away(robot, truth, context):
 
 
 def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env):
-    from cdpr_msgs.msg import PlantState
     robot = load_robot('creator')
     ns = '/crash_hold'
-    probe = Probe(ns, refs=False)
-    truth = []
-    probe.polled.add(PlantState, f'{ns}/plant_state', truth.append, CONTROL)
+    probe, truth = _watch(ns)
     with NodeGroup() as group:
         plant, ctl, killed_at = _lose_the_controller_mid_motion(probe, group, ns, robot, truth, 'crash')
         braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
@@ -272,19 +294,13 @@ def test_controller_stalled_mid_motion_engages_afresh_when_it_runs_again(probe_e
     # Sometimes the plant stalls with it: over shared memory the stopped process's full port held up
     # the plant's publishing (seen once: 5 ticks in the 0.5 s), the drums hardly move and no rejoin ramp
     # is needed.
-    from cdpr_msgs.msg import PlantState
     robot = load_robot('creator')
     ns = '/stall'
-    probe = Probe(ns, refs=False)
-    truth = []
-    probe.polled.add(PlantState, f'{ns}/plant_state', truth.append, CONTROL)
-    motion = default_trajectory(robot)
-    end_tick = round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
+    probe, truth = _watch(ns)
+    end_tick = _motion_ticks(robot)
     with NodeGroup() as group:
         plant, ctl, killed_at = _lose_the_controller_mid_motion(probe, group, ns, robot, truth, 'stall')
-        def log():
-            return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
-                             + ['--- plant:', plant.last_lines(), '--- controller:', ctl.last_lines()])
+        log = _failure_log(probe, truth, killed_at, plant, ctl)
         def settled():
             # 1.5 s past the motion's end, and past the end of any rejoin
             ramping = any(s.code == 'rejoining' for s in probe.status) and not any(s.code == 'rejoined' for s in probe.status)
@@ -308,14 +324,10 @@ def test_controller_stalled_mid_motion_engages_afresh_when_it_runs_again(probe_e
 # or never (README, known defects), so this variant runs only with --known-defects.
 @pytest.mark.parametrize('how', ['stop', pytest.param('crash', marks=pytest.mark.known_defect)])
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how):
-    from cdpr_msgs.msg import PlantState
     robot = load_robot('creator')
     ns = f'/restart_{how}'
-    probe = Probe(ns, refs=False)
-    truth = []
-    probe.polled.add(PlantState, f'{ns}/plant_state', truth.append, CONTROL)
-    motion = default_trajectory(robot)
-    end_tick = round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
+    probe, truth = _watch(ns)
+    end_tick = _motion_ticks(robot)
     with NodeGroup() as group:
         plant, ctl, killed_at = _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how)
         # Restart once the old controller has left the graph: at once after a stop, after Fast DDS's
@@ -327,12 +339,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
         seen_before = len(probe.status)
         restarted = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
         # the new controller finds the platform braked away from the reference and joins it gently
-        def log():
-            seen = (f'probe: {len(probe.status)} status, newest plant tick {truth[-1].tick}, newest command tick '
-                    f'{probe.cmds[-1].tick if probe.cmds else None}, {sum(c.tick > killed_at for c in probe.cmds)} commands '
-                    f'after tick {killed_at}')
-            return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
-                             + [seen, '--- plant:', plant.last_lines(), '--- restarted controller:', restarted.last_lines()])
+        log = _failure_log(probe, truth, killed_at, plant, restarted)
         # (only the new controller's rejoin counts: the first one may have rejoined after a watchdog stop
         # of its own, and counting that judged the final pose in the middle of the new ramp - the likely
         # cause of one CI failure, 0.17 m short of the goal)
