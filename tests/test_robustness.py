@@ -279,8 +279,8 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env):
         # 3 s under the brakes: the drums are stopped within a second at brake_deceleration, then held
         assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > braked + 3000)
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)     # the others go on
-        context = plant.last_lines
-    _assert_nothing_ran_away(robot, truth, context)
+        log = _failure_log(probe, truth, killed_at, plant, ctl)
+    _assert_nothing_ran_away(robot, truth, log)
     held = [m for m in truth if m.tick > braked + 2000]
     assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), held[0].joint_velocity
     assert not any(s.code == 'brakes_released' for s in probe.status)          # nobody commands any more

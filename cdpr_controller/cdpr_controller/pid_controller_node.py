@@ -243,13 +243,15 @@ class PidControllerNode(Node):
         zeta_rg = np.array(ref.zeta_rg)
         zeta_f = np.array(ref.zeta_f)
         q_ref, qd_ref, qdd_rg = np.array(ref.q_ref), np.array(ref.qd_ref), np.array(ref.qdd_rg)
-        gap = self.state is not None and self.last is not None and state.tick - self.last.tick > self.gap_ticks
-        if gap and not self.stale:
+        # (after a watchdog stop the stale path below engages afresh anyway)
+        gap = (not self.stale and self.state is not None and self.last is not None
+               and state.tick - self.last.tick > self.gap_ticks)
+        if gap:
             # Measured: carrying on after a 0.7 s SIGSTOP, with the integrator and reference of before
             # against drums the brakes were stopping, slackened all three CREATOR cables again and again.
             self.status.report(Status.WARN, 'state_gap', f'{state.tick - self.last.tick} ticks since the last command '
                                f'(tick {self.last.tick}): this process was held up; engaging afresh', state.tick)
-        if self.state is None or (gap and not self.stale) or self.stale in ('state_stale', 'reference_stale'):
+        if self.state is None or gap or self.stale in ('state_stale', 'reference_stale'):
             self._engage(state, q, qd, q_ref, zeta_rg, zeta_f)
         if self.ramp is not None:
             b = rejoin_inputs(self.ramp, int(state.tick), q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, self.dt)

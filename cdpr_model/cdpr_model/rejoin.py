@@ -63,20 +63,18 @@ class RejoinRamp:
     offset: np.ndarray          # q_0 - q_ref(0), rad
     ticks: int                  # K, ramp length, ticks
     start: int                  # k_0, tick of the state engaged at
-    qd_hold: np.ndarray | None = None   # v_0, winch speeds at engagement, rad/s (None: at rest)
-    deceleration: float = math.inf      # a, rate the hold brings them to rest at, rad/s^2
+    qd_hold: np.ndarray         # v_0, winch speeds at engagement, rad/s
+    deceleration: float         # a, rate the hold brings them to rest at, rad/s^2 (inf: at once)
 
     def hold(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """h, h', h'' at time t after engagement (module docstring): rad, rad/s, rad/s^2."""
-        if self.qd_hold is None:
-            zero = np.zeros_like(self.q_hold)
-            return self.q_hold, zero, zero
-        v0, a = self.qd_hold, self.deceleration
-        s = np.sign(v0)
-        moving = t < np.abs(v0) / a
-        tt = np.where(moving, t, np.abs(v0) / a)       # a joint at rest stays where it stopped
-        return (self.q_hold + v0 * tt - s * a * tt * tt / 2.0, np.where(moving, v0 - s * a * t, 0.0),
-                np.where(moving, -s * a, 0.0))
+        v0 = self.qd_hold
+        stop = np.abs(v0) / self.deceleration          # when each joint is at rest: 0 if it is, or if a is inf
+        moving = t < stop
+        acc = -np.sign(v0) * np.where(moving, self.deceleration, 0.0)   # (no inf * 0 for a joint at rest)
+        speed = np.where(moving, v0 + acc * t, 0.0)
+        # mean speed times the time moved: q_0 + v_0 t + h'' t^2 / 2 while moving, then where it stopped
+        return self.q_hold + (v0 + speed) / 2.0 * np.minimum(t, stop), speed, acc
 
     def finished(self, tick: int) -> bool:
         """True from the first tick whose PID inputs are the feed-forward ones again."""
@@ -130,9 +128,8 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float
         return None
     at_rest = q + v0 * np.abs(v0) / (2.0 * deceleration)           # where the hold stops
     distance = max(worst, float(np.max(np.abs(at_rest - q_ref))))
-    moving = qd is not None and math.isfinite(deceleration) and bool(np.any(v0 != 0.0))
     return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * distance / (speed * dt))), int(tick),
-                      v0.copy() if moving else None, deceleration)
+                      v0.copy(), deceleration)
 
 
 def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray,
