@@ -101,8 +101,7 @@ def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) ->
         return {**common, 'reference_model': model, 'law': s.law, 'substeps': s.substeps,
                 'tension_method': s.tension_method, 'model_friction': s.model_friction}
     if name == 'pid_controller':
-        # In lockstep the plant waits for every command, so a wall-clock watchdog could only break determinism.
-        return {**common, 'mode': mode, 'watchdog': mode == 'free_run'}
+        return {**common, 'mode': mode}
     return common
 
 

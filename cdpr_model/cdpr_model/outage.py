@@ -1,128 +1,197 @@
-"""Offline: the feedback loop loses its controller mid-motion, the brakes catch it, a new one rejoins.
+"""Offline: the node set's loop with injected faults, through the supervisors the nodes use, in simulated time.
 
-Not in the paper. This is the free-run fault the node set handles (``cdpr_sim`` brakes on
-``command_timeout``, ``cdpr_controller`` rejoins on engagement) replayed with the same library
-functions and no middleware, so that its physics can be checked tick by tick: the plant holds the
-last command while it waits, then brakes (:func:`cdpr_model.plant.brake_advance`); the restarted
-controller engages on the braked winches and blends into the reference
-(:mod:`cdpr_model.rejoin`).
+Not in the paper. The plant and the controller are the :mod:`cdpr_model.supervision` objects of
+``cdpr_sim`` and ``cdpr_controller`` with the same physics and PID kernels; only the middleware is
+replaced by a perfect one that can be told to lose a message, to hold the controller process up, to
+kill it and start a new one, or to press the operator's e-stop. Time is simulated: ``now`` advances
+by dt_a per plant tick in free-run, and by dt_a per tick or per wait in lockstep.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from cdpr_model.closed_loop import LoopInputs, initial_controller_state
-from cdpr_model.controller import PidState, applied_command_tick, pid_torque
-from cdpr_model.plant import PlantModel, brake_advance, plant_advance, plant_outputs
-from cdpr_model.rejoin import RejoinRamp, engage, rejoin_inputs
+from cdpr_model.closed_loop import LoopInputs
+from cdpr_model.plant import PlantModel, actuate, plant_outputs
 from cdpr_model.scenario import Scenario
+from cdpr_model.supervision import (REFERENCE_ARRAYS, ControllerSettings, ControllerSupervisor, Event, PlantSettings,
+                                    PlantSupervisor, Report)
 
-__all__ = ['OutageSettings', 'OutageLog', 'simulate_outage']
+__all__ = ['Faults', 'SupervisedLog', 'simulate_supervised']
 
-
-@dataclass(frozen=True)
-class OutageSettings:
-    """When the controller is lost and back, and how plant and controller react (node parameters)."""
-
-    lost_tick: int              # first tick without a command computed
-    back_tick: int              # tick of the first state the new controller answers
-    command_timeout: float = 0.5      # s, plant: no command for this long engages the brakes
-    brake_deceleration: float = 20.0  # rad/s^2, plant
-    rejoin_speed: float = 2.0         # rad/s, controller
-    rejoin_tolerance: float = 1e-3    # rad, controller
-    rejoin_deceleration: float = 5.0  # rad/s^2, controller: the hold brings moving winches to rest at this rate
-    ticks: int = 0              # ticks to simulate (0: to the end of the inputs and 2 s past the rejoin)
+SETTLE = 2.0                    # s simulated past a restart or a rejoin when no tick count is given
 
 
 @dataclass(frozen=True)
-class OutageLog:
-    """What happened, one row per tick."""
+class Faults:
+    """What goes wrong, when (simulated wall time, s; ticks for single messages)."""
 
+    lost_commands: frozenset[int] = frozenset()   # ticks whose command is lost the first time it is sent
+    lost_states: frozenset[int] = frozenset()     # ticks whose state is lost the first time it is published
+    stall: tuple[float, float] | None = None      # (from, for): the controller process is not scheduled
+    lost_at: float | None = None                  # the controller process dies
+    back_at: float | None = None                  # a new controller process starts
+    estop: tuple[float, float] | None = None      # (pressed, reset) e-stop of the plant
+
+
+@dataclass(frozen=True)
+class SupervisedLog:
+    """What happened, one row per plant tick."""
+
+    time: np.ndarray            # (K,), simulated wall time tick k was stepped at, s
     states: np.ndarray          # (K, size), plant state at tick k
-    tensions: np.ndarray        # (K, n), N
-    braked: np.ndarray          # (K,), bool: brakes engaged over [k, k+1]
-    ramp_ticks: int             # K of the rejoin ramp (0: none needed)
+    applied: np.ndarray         # (K, n), torque held over [k, k + 1] (the brakes' when braked), N m
+    braked: np.ndarray          # (K,), bool: brakes engaged over [k, k + 1]
+    tensions: np.ndarray        # (K, n), N, at tick k
+    commands: dict[int, np.ndarray]   # first regular command computed per answered tick, N m
+    reports: list[tuple[str, Report]] = field(default_factory=list)   # ('plant' | 'controller', report)
 
     @property
     def slack_ticks(self) -> np.ndarray:
         """Ticks at which some cable carried no tension."""
         return np.flatnonzero(np.any(self.tensions <= 0.0, axis=1))
 
+    def events(self, event: Event) -> list[Report]:
+        """The reports of one kind, in order."""
+        return [r for _, r in self.reports if r.event is event]
 
-def simulate_outage(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0: np.ndarray, zeta0: np.ndarray,
-                    settings: OutageSettings) -> OutageLog:
-    """Run the loop of :func:`cdpr_model.closed_loop.simulate_closed_loop` through a controller outage.
+
+def _reference_arrays(inputs: LoopInputs, i: int) -> dict[str, list[float]]:
+    n = inputs.q_ref.shape[1]
+    values = {'q_ref': inputs.q_ref[i], 'qd_ref': inputs.qd_ref[i], 'qdd_rg': inputs.qdd_rg[i],
+              'zeta_rg': inputs.zeta_rg[i], 'zeta_f': inputs.zeta_f[i]}
+    # the arrays the PID law does not read are checked too: zeros stand in for them here
+    return {f: values[f].tolist() if f in values else [0.0] * n for f in REFERENCE_ARRAYS}
+
+
+def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0: np.ndarray, zeta0: np.ndarray,
+                        plant_settings: PlantSettings, controller_settings: ControllerSettings, faults: Faults = Faults(),
+                        brake_deceleration: float = 20.0, ticks: int = 0, time_limit: float = 0.0) -> SupervisedLog:
+    """Run the supervised loop over the inputs (held at their last sample past the end).
 
     Args:
         sc: the scenario (gains, delay).
-        plant: the plant.
-        inputs: per-tick references (held at their last sample past the end).
+        plant: the simulated plant.
+        inputs: per-tick references.
         y0: plant state at tick 0.
         zeta0: torque held before the first delayed command, N m.
-        settings: the outage.
+        plant_settings: the plant supervisor's parameters (mode, command timeout, waits).
+        controller_settings: the controller supervisor's parameters (its mode should be the plant's).
+        faults: what goes wrong.
+        brake_deceleration: the plant's brakes, rad/s^2.
+        ticks: plant ticks to simulate (0: the inputs, extended to SETTLE s past a restart or a rejoin).
+        time_limit: stop at this simulated wall time even if ticks remain (0: 10 x the ticks' time + 60 s).
 
     Returns:
-        The log.
-
-    Raises:
-        ValueError: ``back_tick`` not after ``lost_tick``.
+        The log (shorter than ``ticks`` if the time limit stopped a lockstep plant that waited).
     """
-    s = settings
-    if not 0 < s.lost_tick < s.back_tick:
-        raise ValueError(f'outage: need 0 < lost_tick < back_tick, got {s.lost_tick} and {s.back_tick}')
-    gains, dt = sc.gains, sc.gains.dt
+    dt = sc.gains.dt
     delay = sc.robot.control.delay_ticks
-    timeout = int(round(s.command_timeout / dt))
+    n = plant.n
     last = len(inputs.time) - 1
-    settle = int(round(2.0 / dt))
-    total = s.ticks or max(last + 1, s.back_tick + settle)     # extended by the ramp once it is planned
+    settle = int(round(SETTLE / dt))
+    total = ticks or last + 1
+    limit = time_limit or 10.0 * total * dt + 60.0
+
+    def new_controller() -> ControllerSupervisor:
+        return ControllerSupervisor(controller_settings, sc.gains, n, delay)
+
+    ps = PlantSupervisor(plant_settings, zeta0, 0.0)
+    ctl: ControllerSupervisor | None = new_controller()
+    reports: list[tuple[str, Report]] = []
+    queue: list[tuple[int, dict[str, list[float]], bool]] = []      # states published, not yet taken
+    refs_sent = 0                                                   # references are streamed to the controller
+    lost_c, lost_s = set(faults.lost_commands), set(faults.lost_states)
     y = np.asarray(y0, dtype=float).copy()
-    applied = np.asarray(zeta0, dtype=float).copy()
-    state = PidState(initial_controller_state(applied, inputs.zeta_rg[0], inputs.zeta_f[0], gains))
-    ramp: RejoinRamp | None = None
-    ramp_ticks = 0
+    applied_before = np.asarray(zeta0, dtype=float).copy()        # over the interval that ended at tick k
+    braked_before = False
+    log_time, states, applied, braked, tensions = [], [], [], [], []
     commands: dict[int, np.ndarray] = {}
-    last_command = 0
-    states: list[np.ndarray] = []
-    tensions: list[np.ndarray] = []
-    braked: list[bool] = []
-    k = 0
-    while k < total:
-        i = min(k, last)
+    now = 0.0
+    published = -1
+
+    def publish(k: int) -> None:
+        out = plant_outputs(plant, y)
+        reports.extend(('plant', r) for r in ps.observe(k, out.slack))
+        if ctl is None:                                  # nobody reads it (a new process gets no old state)
+            return
+        if k in lost_s:
+            lost_s.discard(k)
+            return
+        queue.append((k, {'position': out.q.tolist(), 'velocity': out.qd.tolist(),
+                          'applied_torque': applied_before.tolist()}, braked_before))
+
+    def running(t: float) -> bool:
+        if ctl is None:
+            return False
+        return faults.stall is None or not faults.stall[0] <= t < faults.stall[0] + faults.stall[1]
+
+    def deliver(outcome, t: float) -> None:
+        reports.extend(('controller', r) for r in outcome.reports)
+        for cmd in outcome.commands:
+            if not cmd.safe_stop:
+                commands.setdefault(cmd.tick, cmd.torque)
+            if not cmd.safe_stop and cmd.tick in lost_c:
+                lost_c.discard(cmd.tick)
+                continue
+            reports.extend(('plant', r) for r in ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t))
+
+    started = False
+    while ps.k < total and now <= limit:
+        if faults.lost_at is not None and ctl is not None and now >= faults.lost_at and \
+                (faults.back_at is None or now < faults.back_at):
+            ctl, queue = None, []
+        if faults.back_at is not None and ctl is None and now >= faults.back_at:
+            ctl, refs_sent = new_controller(), ps.k      # the feed-forward streams from the present to a new reader
+            if not ticks:
+                total = max(total, ps.k + settle)
+        if faults.estop is not None:
+            if now >= faults.estop[0] and now < faults.estop[1]:
+                reports.extend(('plant', r) for r in ps.estop(now))
+            elif now >= faults.estop[1]:
+                reports.extend(('plant', r) for r in ps.estop_reset(now))
+        if published < ps.k:
+            publish(ps.k)
+            published = ps.k
+        if running(now):
+            assert ctl is not None
+            while refs_sent <= ps.k + 1:                 # references run ahead of the states
+                deliver(ctl.on_reference(refs_sent, _reference_arrays(inputs, min(refs_sent, last)), now), now)
+                refs_sent += 1
+            batch, queue = queue, []
+            if batch:
+                out = ctl.on_states([(k, a, b, None) for k, a, b in batch], now)
+                deliver(out, now)
+                for r in out.reports:
+                    if r.event is Event.REJOINING and not ticks and ctl.ramp is not None:
+                        total = max(total, r.tick + ctl.ramp.ticks + settle)
+            deliver(ctl.check(now), now)
+        if not started:
+            if not ps.has_command:
+                now += dt
+                continue
+            ps.start(now)
+            started = True
+        step = ps.tick(now)
+        if step is None:                                 # lockstep, waiting for a command
+            now += dt
+            check = ps.check_wait(now)
+            reports.extend(('plant', r) for r in check.reports)
+            if check.republish:
+                publish(ps.k)
+            continue
+        reports.extend(('plant', r) for r in step.reports)
+        log_time.append(now)
         states.append(y)
         tensions.append(plant_outputs(plant, y).tensions)
-        if k < s.lost_tick or k >= s.back_tick:
-            q, qd = y[:plant.n], y[plant.n:2 * plant.n]
-            q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = (inputs.q_ref[i], inputs.qd_ref[i], inputs.qdd_rg[i],
-                                                      inputs.zeta_rg[i], inputs.zeta_f[i])
-            if k == s.back_tick:         # the new controller: what cdpr_controller does on engagement
-                ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, s.rejoin_speed, s.rejoin_tolerance, k,
-                                        qd, s.rejoin_deceleration)
-                state = PidState(integral)
-                ramp_ticks = ramp.ticks if ramp is not None else 0
-                if not s.ticks:
-                    total = max(total, k + ramp_ticks + settle)
-            if ramp is not None:
-                b = rejoin_inputs(ramp, k, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, dt)
-                q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f
-                if ramp.finished(k):
-                    ramp = None
-            commands[k], _ = pid_torque(gains, state, q, qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
-        src = applied_command_tick(k, delay)
-        brake = False
-        if src in commands:              # what cdpr_sim does in free-run
-            applied = commands.pop(src)
-            last_command = k
-        elif src >= 0 and k - last_command > timeout:
-            brake = True
-        braked.append(brake)
-        if brake:
-            step = brake_advance(plant, y, s.brake_deceleration, dt)
-            y, applied = step.y, step.torque
-        else:
-            y = plant_advance(plant, y, applied, dt)
-        k += 1
-    return OutageLog(np.array(states), np.array(tensions), np.array(braked), ramp_ticks)
+        y, held = actuate(plant, y, step.torque, brake_deceleration, dt)
+        applied.append(held)
+        braked.append(step.torque is None)
+        applied_before, braked_before = held, step.torque is None
+        now += dt
+    empty = np.zeros((0, n))
+    return SupervisedLog(np.array(log_time), np.array(states) if states else np.zeros((0, plant.state_size)),
+                         np.array(applied) if applied else empty, np.array(braked, dtype=bool),
+                         np.array(tensions) if tensions else empty, commands, reports)

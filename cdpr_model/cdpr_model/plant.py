@@ -29,6 +29,7 @@ from cdpr_model.robot import Robot
 __all__ = [
     'FRICTION_MODELS',
     'BrakeStep',
+    'actuate',
     'brake_advance',
     'PlantModel',
     'PlantOutputs',
@@ -335,6 +336,26 @@ def brake_advance(model: PlantModel, y: np.ndarray, deceleration: float, dt: flo
     tau = plant_outputs(model, y).tensions
     torque = model.inertia_act * qdd - model.chi * tau + model.dry * np.tanh(qd / model.eps) + model.viscous * qd
     return BrakeStep(prescribed_advance(model, y, qdd, dt), torque)
+
+
+def actuate(model: PlantModel, y: np.ndarray, torque: np.ndarray | None, brake_deceleration: float,
+            dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """One tick of the plant under a held motor torque, or with the winch brakes engaged for None.
+
+    Args:
+        model: plant parameters.
+        y: state at the start of the tick.
+        torque: motor torques held over the tick, N m; None: the brakes (:func:`brake_advance`).
+        brake_deceleration: the brakes' largest drum deceleration, rad/s^2.
+        dt: period, s.
+
+    Returns:
+        (new state, torque applied over the tick: the brakes' when braked), N m.
+    """
+    if torque is None:
+        step = brake_advance(model, y, brake_deceleration, dt)
+        return step.y, step.torque
+    return plant_advance(model, y, torque, dt), torque
 
 
 @dataclass(frozen=True)

@@ -5,3 +5,5 @@ uint64 tick              # feedback tick index beta
 float64[] position       # rad, q: drum angle per winch (q = l / chi, positive when paying out)
 float64[] velocity       # rad/s, dq/dt per winch
 float64[] applied_torque # N m, zeta_m applied during the interval that ended at this tick
+bool braked              # true: the winch brakes held the drums over that interval (e-stop, or no command
+                         # for command_timeout); applied_torque is then the brakes' torque

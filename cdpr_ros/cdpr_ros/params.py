@@ -15,6 +15,7 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 
 from cdpr_model.robot import Robot, RobotFileError, load_robot
+from cdpr_model.supervision import Mode
 
 
 class ParameterError(ValueError):
@@ -86,7 +87,7 @@ def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:
 ROBOT = Param('robot', 'creator', 'shipped robot name or path to a robot YAML file')
 MODE = Param('mode', 'lockstep', 'time stepping: lockstep (the plant waits for every command; per-tick inputs reliable '
              'and in order) or free_run (wall-clock ticks; per-tick inputs best effort, newest wins; cdpr_ros.qos)',
-             choices=('lockstep', 'free_run'))
+             choices=tuple(m.value for m in Mode))
 HOT_PATH = Param('hot_path', True, 'serve the per-tick topics with a lean wait loop, the rest with the executor '
                  '(false: the SingleThreadedExecutor alone; cdpr_ros.hot_path)')
 

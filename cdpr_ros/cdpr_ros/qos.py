@@ -2,6 +2,8 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from cdpr_model.supervision import Mode
+
 # Per-tick control data (states, references, commands): reliable, with 10 s of history at 1 kHz so
 # a reader has to fall 10 s behind before a tick is overwritten. (Keep-all was measured slower: its
 # writers block on acknowledgements, about 0.6 ms per publish here.)
@@ -17,18 +19,16 @@ STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=Reli
                     durability=DurabilityPolicy.VOLATILE)
 
 
-def per_tick_input(mode: str) -> QoSProfile:
+def per_tick_input(mode: Mode) -> QoSProfile:
     """QoS of a loop's per-tick input: lockstep needs every tick in order, free-run only the newest.
 
     Args:
-        mode: 'lockstep' or 'free_run'.
+        mode: the loop's mode.
 
     Returns:
         CONTROL for lockstep, STREAM for free-run.
     """
-    if mode not in ('lockstep', 'free_run'):
-        raise ValueError(f"mode must be 'lockstep' or 'free_run', got {mode!r}")
-    return CONTROL if mode == 'lockstep' else STREAM
+    return CONTROL if Mode(mode) is Mode.LOCKSTEP else STREAM
 
 
 # A whole desired trajectory: latched (transient local), so a feed-forward started later still gets it.
@@ -43,7 +43,7 @@ STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=Relia
 MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.VOLATILE)
 
-# /clock: the ROS convention for simulators (best effort would let a node miss ticks in lockstep,
-# so reliable here; rclpy's time source subscribes to /clock with a compatible profile).
-CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                   durability=DurabilityPolicy.VOLATILE)
+# /clock: reliable and latched (transient local, newest only), so a reader that matches late still
+# learns where the plant is; rclpy's time source subscribes to /clock with a compatible profile.
+CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from typing import Iterable
+
 from rclpy.node import Node
+
+from cdpr_model.supervision import Report
 
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS
@@ -33,3 +37,8 @@ class StatusReporter:
             log.error(text)
         else:
             log.fatal(text)
+
+    def publish(self, reports: Iterable[Report]) -> None:
+        """Report what a supervisor (:mod:`cdpr_model.supervision`) said, event by event."""
+        for r in reports:
+            self.report(int(r.level), r.event.value, r.message, r.tick)

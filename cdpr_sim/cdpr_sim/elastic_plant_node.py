@@ -6,14 +6,12 @@ the motor torques of ``torque_command``, with the delay j_beta and zero-order ho
 one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every ``clock_every`` ticks),
 ``actuator_state`` (encoders), ``plant_state`` (ground truth), ``markers`` and ``status``.
 
-Modes:
-* ``lockstep``: advance only when the command needed for the next interval has arrived, so the run
-  is deterministic and equal to the offline loop whatever the machine load.
-* ``free_run``: advance on a wall-clock timer at dt_a; a late command is not waited for (the newest
-  older one is held) and every late tick is counted and reported. With no command at all for
-  ``command_timeout`` s the winch brakes engage (drums brought to rest at ``brake_deceleration``, then
-  held; :func:`cdpr_model.plant.brake_advance`) until commands return; meanwhile ``applied_torque``
-  reports the brakes' torque.
+Fault handling is :class:`cdpr_model.supervision.PlantSupervisor`'s: in ``lockstep`` a tick advances
+only once its command has arrived, and a wait longer than ``wait_period`` publishes ``/clock`` and the
+state again (``waiting_for_command`` after ``wait_report``); in ``free_run`` ticks follow the wall
+clock, late commands are counted, too-old ones dropped, and ``command_timeout`` without a command
+engages the brakes (:func:`cdpr_model.plant.brake_advance`). Services ``estop`` / ``estop_reset``
+(``std_srvs/Trigger``) engage and release the brakes in either mode.
 
 In both modes tick 0 is re-published every 0.05 s until the first command arrives; time starts then.
 Commands are read reliably in lockstep and best effort in free-run (:func:`cdpr_ros.qos.per_tick_input`).
@@ -34,10 +32,10 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from rclpy.clock import Clock as SteadyClock, ClockType
 
-from cdpr_model.controller import applied_command_tick
 from cdpr_model.kinematics import cable_geometry
-from cdpr_model.plant import FRICTION_MODELS, brake_advance, make_plant_model, plant_advance, plant_outputs
+from cdpr_model.plant import FRICTION_MODELS, actuate, brake_advance, make_plant_model, plant_advance, plant_outputs
 from cdpr_model.scenario import rest_at
+from cdpr_model.supervision import Mode, PlantSettings, PlantStep, PlantSupervisor
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.node_main import run_node
@@ -61,10 +59,15 @@ PARAMS = [
           'ticks', low=1, high=100000),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
     Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
-    Param('command_timeout', 0.5, 'free-run: with no fresh command for this long the winch brakes engage', 's',
+    Param('command_timeout', 0.5, 'free-run: with no regular command for this long the winch brakes engage; a command '
+          'more than this late is dropped', 's',
           low=0.001, high=60.0),
-    Param('brake_deceleration', 20.0, 'free-run: engaged brakes stop each drum at this angular deceleration, then hold it '
+    Param('brake_deceleration', 20.0, 'engaged brakes (free-run command timeout, e-stop) stop each drum at this angular deceleration, then hold it '
           '(locking a moving drum at once jolts the platform and slackens cables)', 'rad/s^2', low=0.01, high=1e7),
+    Param('wait_period', 0.1, 'lockstep: waiting this long for a command, /clock and the state are published again '
+          '(a reader that matched late or missed one catches up)', 's', low=0.001, high=60.0),
+    Param('wait_report', 1.0, 'lockstep: waiting this long for a command is reported (waiting_for_command), once per '
+          'wait; the plant waits on', 's', low=0.001, high=3600.0),
     Param('autostart', True, "start on the first command; false: wait for the 'start' service too "
           '(so a recorder can subscribe first)'),
 ]
@@ -92,18 +95,14 @@ class ElasticPlantNode(Node):
         # Compile (or load) the kernels now: a first call during a free-run tick would stall time.
         brake_advance(self.model, self.y.copy(), self.p['brake_deceleration'], self.dt)
         plant_advance(self.model, self.y.copy(), self.zeta0, self.dt)
-        self.delay = r.control.delay_ticks
+        self.mode = Mode(self.p['mode'])
+        self.sup = PlantSupervisor(PlantSettings(self.mode, r.n_cables, r.control.delay_ticks, self.dt, self.p['command_timeout'],
+                                                 self.p['wait_period'], self.p['wait_report']), self.zeta0, time.monotonic())
         self.k = 0
         self.started = False
         self.done = False
-        self.commands: dict[int, np.ndarray] = {}
         self.applied = self.zeta0.copy()
-        self.late = 0
-        self.too_old = 0                        # commands dropped for arriving more than command_timeout late
-        self.slack: tuple[int, ...] = ()
-        self.override: np.ndarray | None = None  # a watchdog's safe torque, held until regular commands resume
-        self.braked = False
-        self.last_command_wall = time.monotonic()
+        self.braked = False                     # the brakes held the drums over the interval that ended at tick k
         self.wall_start = time.monotonic()
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
         self.latencies: list[float] = []        # state k published -> command k received, s
@@ -113,10 +112,12 @@ class ElasticPlantNode(Node):
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
-        commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.p['mode']))
+        commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.mode))
         self.hot_path = HotPath(self, [(commands, each(self._on_command))], self.dt, self._free_run_tick) if self.p['hot_path'] else None
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
+        self.create_service(Trigger, 'estop', self._on_estop)
+        self.create_service(Trigger, 'estop_reset', self._on_estop_reset)
         refused = make_realtime(int(self.p['realtime_priority']))
         if refused:
             self.status.report(Status.WARN, 'realtime_unavailable', refused)
@@ -132,33 +133,7 @@ class ElasticPlantNode(Node):
         return SteadyClock(clock_type=ClockType.STEADY_TIME)
 
     def _on_command(self, msg: TorqueCommand) -> None:
-        torque = np.array(msg.torque, dtype=float)
-        if torque.shape != (self.model.n,) or not np.all(np.isfinite(torque)):
-            self.status.report(Status.ERROR, 'command_rejected', f'tick {msg.tick}: torque must be {self.model.n} finite numbers', msg.tick)
-            return
-        if self.p['mode'] == 'free_run' and self.started and not msg.safe_stop and \
-                (applied_command_tick(self.k, self.delay) - msg.tick) * self.dt > self.p['command_timeout']:
-            # From a controller that was held up: far too late to apply, and no sign that it is back in time.
-            # (A watchdog's safe torque carries the tick of its last command and is for no tick in particular.)
-            self.too_old += 1
-            if self.too_old == 1 or self.too_old % 1000 == 0:
-                self.status.report(Status.WARN, 'command_too_old', f'command for tick {msg.tick} at tick {self.k}, more '
-                                   f'than command_timeout late: dropped ({self.too_old} so far)', self.k)
-            return
-        if msg.safe_stop:
-            if self.override is None:
-                self.status.report(Status.WARN, 'safe_stop', f'controller watchdog: holding {torque.tolist()} N m', self.k)
-            self.override = torque
-            return
-        if self.override is not None:
-            self.override = None
-            self.status.report(Status.OK, 'resumed', f'regular commands again from tick {msg.tick}', self.k)
-        self.last_command_wall = time.monotonic()
-        if self.braked:
-            self.braked = False
-            self.status.report(Status.OK, 'brakes_released', f'commands again from tick {msg.tick}', self.k)
-        # The first command for a tick wins (the controller may answer a repeated state twice).
-        self.commands.setdefault(int(msg.tick), torque)
+        self.status.publish(self.sup.on_command(int(msg.tick), msg.torque, msg.safe_stop, time.monotonic()))
         sent = self.sent_at.pop(int(msg.tick), None)
         if sent is not None and self.started:
             self.latencies.append(time.monotonic() - sent)
@@ -171,21 +146,35 @@ class ElasticPlantNode(Node):
         self._maybe_start()
         return response
 
+    def _on_estop(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.status.publish(self.sup.estop(time.monotonic()))
+        response.success = True
+        response.message = f'brakes engaged at tick {self.k}'
+        return response
+
+    def _on_estop_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.status.publish(self.sup.estop_reset(time.monotonic()))
+        response.success = True
+        response.message = f'brakes released at tick {self.k}: commands drive the winches again'
+        return response
+
     def _maybe_start(self) -> None:
-        if not self.enabled or not self.commands:
+        if not self.enabled or not self.sup.has_command:
             return
         if not self.started:
             self.started = True
             self.wall_start = time.monotonic()
+            self.sup.start(self.wall_start)
             self.announce.cancel()
-            if self.p['mode'] == 'lockstep':
+            if self.mode is Mode.LOCKSTEP:
                 self._check_lockstep_readers()
-            if self.p['mode'] == 'free_run':
+                self.create_timer(self.p['wait_period'] / 2.0, self._check_wait, clock=self._wall_clock())
+            else:
                 if self.hot_path is not None:
                     self.hot_path.start_periodic()
                 else:
                     self.create_timer(self.dt, self._free_run_tick, clock=self._wall_clock())
-        if self.p['mode'] == 'lockstep':
+        if self.mode is Mode.LOCKSTEP:
             self._pump()
 
     def _check_lockstep_readers(self) -> None:
@@ -205,49 +194,31 @@ class ElasticPlantNode(Node):
 
     def _pump(self) -> None:
         while not self.done:
-            src = applied_command_tick(self.k, self.delay)
-            if src >= 0 and src not in self.commands:
+            step = self.sup.tick(time.monotonic())
+            if step is None:
                 return
-            self._advance(self.zeta0 if src < 0 else self.commands.pop(src))
+            self._advance(step)
 
-    def _free_run_tick(self) -> None:
+    def _check_wait(self) -> None:
         if self.done:
             return
-        src = applied_command_tick(self.k, self.delay)
-        if time.monotonic() - self.last_command_wall > self.p['command_timeout']:
-            # No controller: holding a dynamic torque would run the platform away, so the brakes lock the winches.
-            if not self.braked:
-                self.braked = True
-                self.status.report(Status.WARN, 'command_timeout',
-                                   f'no command for {self.p["command_timeout"]} s: winch brakes engaged', self.k)
-            self._advance(None)
-            return
-        if self.override is not None:
-            self._advance(self.override)
-        elif src >= 0:
-            if src in self.commands:
-                self.applied = self.commands.pop(src)
-            else:
-                older = [t for t in self.commands if t < src]
-                if older:
-                    self.applied = self.commands[max(older)]
-                self.late += 1
-            for t in [t for t in self.commands if t < src]:
-                del self.commands[t]
-            self._advance(self.applied)
-        else:
-            self._advance(self.zeta0)
+        check = self.sup.check_wait(time.monotonic())
+        self.status.publish(check.reports)
+        if check.republish:
+            self._publish(clock=True)
 
-    def _advance(self, zeta: np.ndarray | None) -> None:
-        """One tick under the held torque ``zeta``, or with the winch brakes engaged for None."""
-        if zeta is None:
-            # the brakes' torque is reported as applied: a controller engaging on braked winches starts from it
-            step = brake_advance(self.model, self.y, self.p['brake_deceleration'], self.dt)
-            self.y, self.applied = step.y, step.torque
-        else:
-            self.applied = zeta
-            self.y = plant_advance(self.model, self.y, zeta, self.dt)
-        self.k += 1
+    def _free_run_tick(self) -> None:
+        if not self.done:
+            step = self.sup.tick(time.monotonic())
+            assert step is not None                  # free-run never waits
+            self._advance(step)
+
+    def _advance(self, step: PlantStep) -> None:
+        """One tick under what the supervisor decided."""
+        self.status.publish(step.reports)
+        self.y, self.applied = actuate(self.model, self.y, step.torque, self.p['brake_deceleration'], self.dt)
+        self.braked = step.torque is None
+        self.k = self.sup.k
         self._publish()
         end = self.p['end_time']
         if end > 0.0 and self.k * self.dt >= end - 1e-12:
@@ -255,15 +226,16 @@ class ElasticPlantNode(Node):
             wall = time.monotonic() - self.wall_start
             lat = np.percentile(self.latencies, [50, 99]) * 1e6 if self.latencies else [np.nan, np.nan]
             self.status.report(Status.OK, 'run_complete', f'{self.k} ticks in {wall:.3f} s wall '
-                               f'(real-time factor {self.k * self.dt / wall:.2f}), {self.late} late commands, '
+                               f'(real-time factor {self.k * self.dt / wall:.2f}), {self.sup.late} late commands, '
                                f'state-to-command latency p50 {lat[0]:.0f} us p99 {lat[1]:.0f} us', self.k)
 
-    def _publish(self) -> None:
+    def _publish(self, clock: bool = False) -> None:
         t = stamp(self.k * self.dt)
-        if self.k % self.p['clock_every'] == 0 or self.done:
+        if clock or self.k % self.p['clock_every'] == 0 or self.done:
             self.clock_pub.publish(Clock(clock=t))
         out = plant_outputs(self.model, self.y)
-        s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist())
+        s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist(),
+                          braked=self.braked)
         s.header.stamp = t
         self.sent_at[self.k] = time.monotonic()
         self.state_pub.publish(s)
@@ -272,13 +244,7 @@ class ElasticPlantNode(Node):
         g.header.stamp = t
         g.header.frame_id = self.p['frame_id']
         self.truth_pub.publish(g)
-        slack = tuple(np.flatnonzero(out.slack).tolist())
-        if slack != self.slack:                     # report changes, not every tick
-            self.slack = slack
-            if slack:
-                self.status.report(Status.WARN, 'cable_slack', f'cables {list(slack)} slack', self.k)
-            else:
-                self.status.report(Status.OK, 'cables_taut', 'every cable carries tension again', self.k)
+        self.status.publish(self.sup.observe(self.k, out.slack))
         if self.k % self.marker_every == 0:
             self.marker_pub.publish(self._markers(out, t))
 

@@ -1,0 +1,573 @@
+"""Fault handling of the node set as plain objects driven by ticks and a ``now`` (no middleware).
+
+Not in the paper, whose loop never loses a message or a process. :class:`PlantSupervisor` decides,
+tick by tick, what the actuators of the simulated robot hold (a command, a watchdog's safe torque,
+or the brakes); :class:`ControllerSupervisor` turns actuator states and feed-forward references into
+PID commands (Eq. 6-8), safe torques or rejoin ramps. The ``cdpr_sim`` and ``cdpr_controller`` nodes
+only convert messages, call these and publish; :mod:`cdpr_model.outage` drives the same objects in
+simulated time. Every call returns what to do and a list of :class:`Report`; each report's
+:class:`Event` value is the ``code`` of the ``cdpr_msgs/Status`` the node publishes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from enum import Enum, IntEnum
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from cdpr_model.controller import PidGains, PidState, applied_command_tick, pid_torque
+from cdpr_model.rejoin import RejoinRamp, engage, rejoin_inputs
+
+__all__ = [
+    'Command', 'ControllerSettings', 'ControllerSupervisor', 'Event', 'Level', 'Mode', 'PlantSettings', 'PlantStep',
+    'PlantSupervisor', 'REFERENCE_ARRAYS', 'Report', 'SafeBehaviour', 'STATE_ARRAYS', 'WaitCheck', 'check_arrays',
+]
+
+
+class Mode(str, Enum):
+    """How the plant steps time."""
+
+    LOCKSTEP = 'lockstep'       # one tick per command: deterministic whatever the load
+    FREE_RUN = 'free_run'       # one tick per dt_a of the wall clock: late commands are not waited for
+
+
+class SafeBehaviour(str, Enum):
+    """The controller's torque while it cannot track."""
+
+    HOLD = 'hold'               # the torque balancing the last static tensions, -chi tau_rg
+    ZERO = 'zero'               # no torque
+
+
+class Level(IntEnum):
+    """Severity, the values of ``cdpr_msgs/Status`` levels."""
+
+    OK = 0
+    WARN = 1
+    ERROR = 2
+
+
+class Event(str, Enum):
+    """What a supervisor reports; each value is a ``Status.code``."""
+
+    # plant
+    COMMAND_REJECTED = 'command_rejected'
+    COMMAND_TOO_OLD = 'command_too_old'
+    COMMAND_TIMEOUT = 'command_timeout'
+    BRAKES_RELEASED = 'brakes_released'
+    SAFE_STOP = 'safe_stop'
+    RESUMED = 'resumed'
+    WAITING_FOR_COMMAND = 'waiting_for_command'
+    ESTOP = 'estop'
+    ESTOP_RESET = 'estop_reset'
+    CABLE_SLACK = 'cable_slack'
+    CABLES_TAUT = 'cables_taut'
+    # controller
+    INPUT_REJECTED = 'input_rejected'
+    STATES_SKIPPED = 'states_skipped'
+    STATE_STALE = 'state_stale'
+    REFERENCE_STALE = 'reference_stale'
+    STATE_GAP = 'state_gap'
+    TRACKING_ERROR = 'tracking_error'
+    REJOINING = 'rejoining'
+    REJOINED = 'rejoined'
+
+
+@dataclass(frozen=True)
+class Report:
+    """One event, as the node publishes it on ``status``."""
+
+    event: Event
+    level: Level
+    message: str
+    tick: int = 0
+
+
+# Every array of a reference is checked, the ones the PID law does not read too: a NaN anywhere
+# means the sender is broken, and its other numbers cannot be trusted either.
+REFERENCE_ARRAYS = ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions')
+STATE_ARRAYS = ('position', 'velocity', 'applied_torque')
+
+
+def check_arrays(kind: str, tick: int, arrays: Mapping[str, Sequence[float]], n: int) -> Report | None:
+    """None if every array has ``n`` finite numbers, else the ``input_rejected`` report naming the first bad one."""
+    for name, values in arrays.items():
+        # plain Python: for 3-8 values a tenth of the cost of numpy's checks, on every message
+        if len(values) != n or not all(map(math.isfinite, values)):
+            return Report(Event.INPUT_REJECTED, Level.ERROR,
+                          f'{kind} tick {tick}: {name} must be {n} finite numbers, got {list(values)}', tick)
+    return None
+
+
+# ---------------------------------------------------------------------------------------------- plant
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """The plant supervisor's parameters (the ``elastic_plant`` node's)."""
+
+    mode: Mode
+    n: int                      # winches
+    delay: int                  # j_beta, ticks
+    dt: float                   # Delta t_a, s
+    command_timeout: float = 0.5     # s, free-run: no regular command for this long engages the brakes
+    wait_period: float = 0.1         # s, lockstep: waiting this long, /clock and the state are published again
+    wait_report: float = 1.0         # s, lockstep: waiting this long is reported (once per wait)
+
+
+@dataclass(frozen=True)
+class PlantStep:
+    """What the actuators hold over [k, k + 1]."""
+
+    tick: int                   # k
+    torque: np.ndarray | None   # motor torques, N m; None: the winch brakes hold the drums
+    reports: list[Report]
+
+
+@dataclass(frozen=True)
+class WaitCheck:
+    """The lockstep plant's verdict on a wait."""
+
+    republish: bool             # publish /clock and the state of tick k again (a message may have been missed)
+    reports: list[Report]
+
+
+class PlantSupervisor:
+    """Which torque the actuators hold each tick: commands, late and too-old commands, safe stops, brakes, e-stop.
+
+    Lockstep: tick k advances only once the command of tick k - j_beta has arrived (:meth:`tick` gives
+    None until then); no wall-clock rule brakes. Free-run: :meth:`tick` is called every dt_a of the wall
+    clock; a late command is not waited for (the newest older one is held, the tick is counted late),
+    a command more than ``command_timeout`` late is dropped, and with no regular command for
+    ``command_timeout`` the brakes engage until one comes. In both modes a watchdog's safe torque is
+    held until regular commands return, and the operator's e-stop brakes every tick until reset.
+    """
+
+    def __init__(self, settings: PlantSettings, zeta0: np.ndarray, now: float) -> None:
+        """Args:
+            settings: the parameters.
+            zeta0: torque held before the first delayed command (the start pose at rest), N m.
+            now: wall time, s.
+        """
+        self.s = settings
+        self.zeta0 = np.asarray(zeta0, dtype=float).copy()
+        self.k = 0
+        self.started = False
+        self.commands: dict[int, np.ndarray] = {}
+        self.held = self.zeta0.copy()           # free-run: the command held while newer ones are late
+        self.override: np.ndarray | None = None
+        self.braked = False                     # free-run brakes after command_timeout
+        self.estopped = False
+        self.last_command = now
+        self.last_progress = now                # last advance or republish
+        self.waiting_since = now
+        self.wait_reported = False
+        self.late = 0
+        self.too_old = 0
+        self.slack: tuple[int, ...] = ()
+
+    @property
+    def has_command(self) -> bool:
+        """A command has arrived (time may start)."""
+        return bool(self.commands)
+
+    def start(self, now: float) -> None:
+        """Time starts now: the command timeout and the wait are counted from here."""
+        self.started = True
+        self.last_command = self.last_progress = self.waiting_since = now
+
+    def on_command(self, tick: int, torque: Sequence[float], safe_stop: bool, now: float) -> list[Report]:
+        """A torque command arrived.
+
+        Args:
+            tick: the tick of the state it answers.
+            torque: N m per winch.
+            safe_stop: a controller watchdog's safe torque (held from the next tick on, whatever its tick).
+            now: wall time, s.
+
+        Returns:
+            The reports (rejected, too old, safe stop, resumed, brakes released).
+        """
+        s = self.s
+        if len(torque) != s.n or not all(map(math.isfinite, torque)):
+            return [Report(Event.COMMAND_REJECTED, Level.ERROR, f'tick {tick}: torque must be {s.n} finite numbers', tick)]
+        reports: list[Report] = []
+        value = np.array(torque, dtype=float)
+        if safe_stop:
+            if s.mode is Mode.FREE_RUN:
+                if self.override is None:
+                    reports.append(Report(Event.SAFE_STOP, Level.WARN, f'controller watchdog: holding {value.tolist()} N m', self.k))
+                self.override = value
+            else:
+                # lockstep: a safe torque for a tick is that tick's command (time waits for it like any other)
+                self.commands.setdefault(int(tick), value)
+            return reports
+        if s.mode is Mode.FREE_RUN and self.started and (applied_command_tick(self.k, s.delay) - tick) * s.dt > s.command_timeout:
+            # From a controller that was held up: far too late to apply, and no sign that it is back in time.
+            self.too_old += 1
+            if self.too_old == 1 or self.too_old % 1000 == 0:
+                reports.append(Report(Event.COMMAND_TOO_OLD, Level.WARN, f'command for tick {tick} at tick {self.k}, more '
+                                      f'than command_timeout late: dropped ({self.too_old} so far)', self.k))
+            return reports
+        if self.override is not None:
+            self.override = None
+            reports.append(Report(Event.RESUMED, Level.OK, f'regular commands again from tick {tick}', self.k))
+        self.last_command = now
+        if self.braked:
+            self.braked = False
+            if not self.estopped:
+                reports.append(Report(Event.BRAKES_RELEASED, Level.OK, f'commands again from tick {tick}', self.k))
+        # The first command for a tick wins (the controller may answer a repeated state twice).
+        self.commands.setdefault(int(tick), value)
+        return reports
+
+    def tick(self, now: float) -> PlantStep | None:
+        """Decide the interval [k, k + 1] and count it; None in lockstep while its command is missing."""
+        s = self.s
+        src = applied_command_tick(self.k, s.delay)
+        reports: list[Report] = []
+        torque: np.ndarray | None
+        if s.mode is Mode.LOCKSTEP:
+            if src < 0:
+                torque = self.zeta0
+            elif src in self.commands:
+                torque = self.commands.pop(src)
+            else:
+                return None
+            for t in [t for t in self.commands if t < src]:   # answers to repeated states, never needed
+                del self.commands[t]
+        else:
+            if now - self.last_command > s.command_timeout and not self.braked:
+                # No controller: holding a dynamic torque would run the platform away, so the brakes lock the winches.
+                self.braked = True
+                reports.append(Report(Event.COMMAND_TIMEOUT, Level.WARN,
+                                      f'no command for {s.command_timeout} s: winch brakes engaged', self.k))
+            if src >= 0:
+                if src in self.commands:
+                    self.held = self.commands.pop(src)
+                else:
+                    older = [t for t in self.commands if t < src]
+                    if older:
+                        self.held = self.commands[max(older)]
+                    self.late += 1
+                for t in [t for t in self.commands if t < src]:
+                    del self.commands[t]
+            torque = None if self.braked else self.override if self.override is not None else \
+                self.zeta0 if src < 0 else self.held
+        if self.estopped:
+            torque = None
+        step = PlantStep(self.k, torque, reports)
+        self.k += 1
+        self.last_progress = self.waiting_since = now
+        self.wait_reported = False
+        return step
+
+    def check_wait(self, now: float) -> WaitCheck:
+        """Lockstep, between ticks: publish again after ``wait_period``, report after ``wait_report``."""
+        s = self.s
+        if s.mode is not Mode.LOCKSTEP or now - self.last_progress < s.wait_period:
+            return WaitCheck(False, [])
+        self.last_progress = now
+        reports = []
+        if not self.wait_reported and now - self.waiting_since >= s.wait_report:
+            self.wait_reported = True
+            src = applied_command_tick(self.k, s.delay)
+            reports.append(Report(Event.WAITING_FOR_COMMAND, Level.WARN,
+                                  f'tick {self.k}: waiting {now - self.waiting_since:.1f} s for the command of tick {src} '
+                                  '(the controller has not answered that state, or has no reference for it); '
+                                  'publishing /clock and the state again', self.k))
+        return WaitCheck(True, reports)
+
+    def estop(self, now: float) -> list[Report]:
+        """The operator's e-stop: the brakes hold the drums from the next tick on, in either mode."""
+        if self.estopped:
+            return []
+        self.estopped = True
+        return [Report(Event.ESTOP, Level.WARN, f'e-stop at tick {self.k}: winch brakes engaged until estop_reset', self.k)]
+
+    def estop_reset(self, now: float) -> list[Report]:
+        """Release the e-stop: commands drive the winches again (the controller rejoins from the braked drums)."""
+        if not self.estopped:
+            return []
+        self.estopped = False
+        self.last_command = now                  # the controller gets a full command_timeout to answer
+        return [Report(Event.ESTOP_RESET, Level.OK, f'e-stop released at tick {self.k}', self.k)]
+
+    @property
+    def braking(self) -> bool:
+        """The brakes hold the drums over the next interval (free-run timeout or e-stop)."""
+        return self.braked or self.estopped
+
+    def observe(self, tick: int, slack: Sequence[bool]) -> list[Report]:
+        """The plant's cables at ``tick``: a report when the set of slack cables changes."""
+        now_slack = tuple(i for i, v in enumerate(slack) if v)
+        if now_slack == self.slack:
+            return []
+        self.slack = now_slack
+        if now_slack:
+            return [Report(Event.CABLE_SLACK, Level.WARN, f'cables {list(now_slack)} slack', tick)]
+        return [Report(Event.CABLES_TAUT, Level.OK, 'every cable carries tension again', tick)]
+
+
+# ----------------------------------------------------------------------------------------- controller
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    """The controller supervisor's parameters (the ``pid_controller`` node's)."""
+
+    mode: Mode
+    watchdog: bool = True               # free-run only: in lockstep time belongs to the plant
+    state_timeout: float = 0.25         # s
+    reference_timeout: float = 0.5      # s
+    max_error: float = 2.0              # rad
+    rejoin_speed: float = 2.0           # rad/s
+    rejoin_tolerance: float = 1e-3      # rad
+    rejoin_deceleration: float = 5.0    # rad/s^2
+    safe_behaviour: SafeBehaviour = SafeBehaviour.HOLD
+
+
+@dataclass(frozen=True)
+class Command:
+    """A torque command for the plant."""
+
+    tick: int                   # the state's tick it answers (a safe stop: the last answered one)
+    torque: np.ndarray          # N m
+    saturated: np.ndarray       # bool per winch
+    saturation_count: int
+    safe_stop: bool = False
+    stamp: Any = None           # the answered state's stamp (None: a safe stop, stamped when sent)
+
+
+@dataclass(frozen=True)
+class _State:
+    tick: int
+    q: np.ndarray
+    qd: np.ndarray
+    applied: np.ndarray
+    braked: bool
+    stamp: Any
+
+
+@dataclass(frozen=True)
+class _Reference:
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    qdd_rg: np.ndarray
+    zeta_rg: np.ndarray
+    zeta_f: np.ndarray
+
+
+@dataclass
+class Outcome:
+    """Commands to publish and events to report."""
+
+    commands: list[Command] = field(default_factory=list)
+    reports: list[Report] = field(default_factory=list)
+
+
+class ControllerSupervisor:
+    """The PID loop of Eq. (6)-(8) with its fault handling, one command per actuator state.
+
+    A state waits for the reference of its tick (the controller never invents one). Bad arrays are
+    rejected by name. States queued while the process was held up: only the newest j_beta + 1 are
+    answered. Engaging (the first state, the first after a stall or a stop of the watchdog, the first
+    after the brakes held the drums) away from the reference starts a rejoin ramp
+    (:mod:`cdpr_model.rejoin`); while the brakes hold the drums the command is the torque they apply,
+    so that releasing them is bumpless. Free-run only, the watchdog (:meth:`check`): no state for
+    ``state_timeout`` or a state waiting ``reference_timeout`` for its reference gives the safe torque.
+    A joint error above ``max_error`` gives it too, until the error is back under.
+    """
+
+    def __init__(self, settings: ControllerSettings, gains: PidGains, n: int, delay: int, ratio: int = 1) -> None:
+        """Args:
+            settings: the parameters.
+            gains: PID gains and limits (dt = Delta t_a).
+            n: winches.
+            delay: j_beta, ticks.
+            ratio: Delta t_a / Delta t_b (state tick k reads reference tick k ratio).
+        """
+        self.s = settings
+        self.gains = gains
+        self.n = n
+        self.delay = delay
+        self.ratio = ratio
+        # States this far past the last command mean this process was held up for longer than a
+        # stale state would be tolerated: the plant may have braked meanwhile.
+        self.gap_ticks = math.ceil(settings.state_timeout / gains.dt)
+        self.pid: PidState | None = None
+        self.ramp: RejoinRamp | None = None
+        self.refs: dict[int, _Reference] = {}
+        self.pending: dict[int, _State] = {}
+        self.pending_since: float | None = None
+        self.newest_state = -1
+        self.last: Command | None = None
+        self.recent: deque[Command] = deque(maxlen=delay + 1)   # sent again for a repeated state
+        self.last_state_time: float | None = None
+        self.stale: Event | None = None          # STATE_STALE, REFERENCE_STALE or TRACKING_ERROR while not tracking
+        self.was_braked = False
+        self.hold_torque = np.zeros(n)
+
+    # -- inputs
+
+    def on_reference(self, tick: int, arrays: Mapping[str, Sequence[float]], now: float) -> Outcome:
+        """A feed-forward reference (every array of :data:`REFERENCE_ARRAYS`)."""
+        out = Outcome()
+        bad = check_arrays('reference', tick, arrays, self.n)
+        if bad is not None:
+            out.reports.append(bad)
+            return out
+        ref = _Reference(*(np.array(arrays[f], dtype=float) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')))
+        self.refs[tick] = ref
+        if tick % self.ratio == 0 and tick // self.ratio in self.pending:
+            self._compute(self.pending.pop(tick // self.ratio), ref, now, out)
+        return out
+
+    def on_states(self, states: Sequence[tuple[int, Mapping[str, Sequence[float]], bool, Any]], now: float) -> Outcome:
+        """Actuator states, oldest first: (tick, arrays of :data:`STATE_ARRAYS`, braked, stamp) each.
+
+        The plant applies the command of state k over [k + j_beta, k + j_beta + 1]: one for an older
+        state than the newest j_beta + 1 would come after its interval and close the loop on stale
+        measurements (measured: a restarted controller answering 0.5 s of backlog shook CREATOR's
+        cables slack). In lockstep at most j_beta + 1 states are ever outstanding.
+        """
+        out = Outcome()
+        valid = []
+        for tick, arrays, braked, stamp in states:
+            bad = check_arrays('actuator state', tick, arrays, self.n)
+            if bad is not None:
+                out.reports.append(bad)
+                continue
+            valid.append(_State(tick, np.array(arrays['position'], dtype=float), np.array(arrays['velocity'], dtype=float),
+                                np.array(arrays['applied_torque'], dtype=float), bool(braked), stamp))
+        keep = self.delay + 1
+        if len(valid) > keep:
+            old = valid[:-keep]
+            out.reports.append(Report(Event.STATES_SKIPPED, Level.WARN, f'{len(old)} queued actuator states (ticks '
+                                      f'{old[0].tick}..{old[-1].tick}) skipped: commands from them would come too late',
+                                      valid[-1].tick))
+        for st in valid[-keep:]:
+            self._handle_state(st, now, out)
+        return out
+
+    def check(self, now: float) -> Outcome:
+        """The free-run watchdog (call it periodically, after taking every queued input)."""
+        out = Outcome()
+        if self.s.mode is not Mode.FREE_RUN or not self.s.watchdog or self.last is None:   # armed by the first command
+            return out
+        if self.last_state_time is not None and now - self.last_state_time > self.s.state_timeout:
+            self._safe(Event.STATE_STALE, f'no actuator state for {now - self.last_state_time:.3f} s', None, out)
+        elif self.pending_since is not None and now - self.pending_since > self.s.reference_timeout:
+            tick = max(self.pending)
+            self._safe(Event.REFERENCE_STALE, f'no reference for tick {tick} after {now - self.pending_since:.3f} s', tick, out)
+        return out
+
+    @property
+    def saturations(self) -> int:
+        """Winch-ticks clamped so far."""
+        return self.pid.saturations if self.pid is not None else 0
+
+    # -- internals
+
+    def _handle_state(self, st: _State, now: float, out: Outcome) -> None:
+        self.last_state_time = now
+        if st.tick > self.newest_state:
+            self.newest_state = st.tick
+            for t in [t for t in self.pending if t < self.newest_state - self.delay]:
+                del self.pending[t]             # waiting for a reference but already too old to act on
+            if not self.pending:
+                self.pending_since = None
+        if self.last is not None and st.tick <= self.last.tick:
+            # The plant repeats a state until it hears a command: answer again (the commands it may
+            # still need too), never integrate twice.
+            if st.tick == self.last.tick:
+                out.commands.extend(self.recent)
+            return
+        ref = self.refs.get(st.tick * self.ratio)
+        if ref is None:
+            self.pending[st.tick] = st
+            if self.pending_since is None:
+                self.pending_since = now
+            return
+        self._compute(st, ref, now, out)
+
+    def _send(self, cmd: Command, out: Outcome) -> None:
+        self.last = cmd
+        self.recent.append(cmd)
+        out.commands.append(cmd)
+
+    def _safe(self, event: Event, why: str, tick: int | None, out: Outcome) -> None:
+        if self.stale is not event:
+            self.stale = event
+            out.reports.append(Report(event, Level.WARN, f'{why}: commanding {self.s.safe_behaviour.value} torque',
+                                      tick if tick is not None else 0))
+        torque = self.hold_torque.copy() if self.s.safe_behaviour is SafeBehaviour.HOLD else np.zeros(self.n)
+        if tick is None:
+            tick = self.last.tick if self.last is not None else 0
+        cmd = Command(int(tick), torque, np.zeros(self.n, dtype=bool), self.saturations, safe_stop=True)
+        if event is Event.TRACKING_ERROR:
+            self._send(cmd, out)                 # it answers a state: the tick is accounted for
+        else:
+            out.commands.append(cmd)
+
+    def _engage(self, st: _State, ref: _Reference, out: Outcome) -> None:
+        count = self.saturations
+        self.ramp, integral = engage(st.q, ref.q_ref, st.applied, ref.zeta_rg, ref.zeta_f, self.gains, self.s.rejoin_speed,
+                                     self.s.rejoin_tolerance, st.tick, st.qd, self.s.rejoin_deceleration)
+        self.pid = PidState(integral, count)
+        if self.ramp is not None:
+            worst = float(np.max(np.abs(self.ramp.offset)))
+            out.reports.append(Report(Event.REJOINING, Level.WARN, f'engaging at tick {st.tick} {worst:.4f} rad from the '
+                                      f'reference: joining it over {self.ramp.ticks * self.gains.dt:.3f} s', st.tick))
+
+    def _compute(self, st: _State, ref: _Reference, now: float, out: Outcome) -> None:
+        g = self.gains
+        if st.braked:
+            # The brakes hold the drums (e-stop, or no command for command_timeout): command the torque they
+            # apply, so that their release is bumpless, and engage afresh on the first free tick.
+            self.was_braked = True
+            sat = np.abs(st.applied) > g.torque_max
+            self.hold_torque = ref.zeta_rg
+            self._send(Command(st.tick, np.clip(st.applied, -g.torque_max, g.torque_max), sat, self.saturations,
+                               stamp=st.stamp), out)
+            return
+        gap = (self.stale is None and self.pid is not None and self.last is not None
+               and st.tick - self.last.tick > self.gap_ticks)
+        if gap:
+            assert self.last is not None
+            # Measured: carrying on after a 0.7 s SIGSTOP, with the integrator and reference of before
+            # against drums the brakes were stopping, slackened all three CREATOR cables again and again.
+            out.reports.append(Report(Event.STATE_GAP, Level.WARN, f'{st.tick - self.last.tick} ticks since the last '
+                                      f'command (tick {self.last.tick}): this process was held up; engaging afresh', st.tick))
+        if self.pid is None or gap or self.was_braked or self.stale in (Event.STATE_STALE, Event.REFERENCE_STALE):
+            self.was_braked = False
+            self._engage(st, ref, out)
+        q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = ref.q_ref, ref.qd_ref, ref.qdd_rg, ref.zeta_rg, ref.zeta_f
+        if self.ramp is not None:
+            b = rejoin_inputs(self.ramp, st.tick, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, g.dt)
+            q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f
+            if self.ramp.finished(st.tick):
+                self.ramp = None
+                out.reports.append(Report(Event.REJOINED, Level.OK, f'tracking the feed-forward reference from tick '
+                                          f'{st.tick}', st.tick))
+        err = float(np.max(np.abs(q_ref - st.q)))
+        if err > self.s.max_error:
+            # e.g. a blocked platform: pulling harder would only load the cables more
+            if self.stale is not Event.TRACKING_ERROR:
+                self.hold_torque = zeta_rg
+            self._safe(Event.TRACKING_ERROR, f'joint error {err:.3f} rad > max_error {self.s.max_error} rad', st.tick, out)
+            return
+        if self.stale is not None:
+            out.reports.append(Report(Event.RESUMED, Level.OK, f'fresh data at tick {st.tick}: PID law again', st.tick))
+            self.stale = None
+        self.pending_since = now if self.pending else None
+        self.hold_torque = zeta_rg
+        assert self.pid is not None
+        zeta, sat = pid_torque(g, self.pid, st.q, st.qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
+        self._send(Command(st.tick, zeta, sat, self.pid.saturations, stamp=st.stamp), out)
+        base = st.tick * self.ratio             # the samples of this tick are never needed again
+        for k in range(base, base + self.ratio):
+            self.refs.pop(k, None)
