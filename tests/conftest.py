@@ -1,16 +1,21 @@
-"""Test session set-up: an isolated ROS graph and process helpers that never leave an orphan."""
+"""Test session set-up: an isolated ROS graph, ROS tests in killable child processes, no orphan left."""
 
 from __future__ import annotations
 
 import faulthandler
+import json
 import os
+import select
 import signal
 import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterator
 
 import pytest
+from _pytest.runner import runtestprotocol
 
 # One ROS graph per test session: its own domain id and localhost-only discovery, set before any
 # rclpy import so that every node this session starts (in-process or child) inherits them.
@@ -19,11 +24,14 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 from cdpr_bringup_scripts.processes import interrupt_when_parent_dies  # noqa: E402
 
-# A test that hangs (a Fast DDS deadlock, issue 6502, hung the test process three times) must fail the session in
-# minutes, not stall CI for its whole budget: faulthandler's watchdog is a C thread, so it fires even
-# when the main thread is stuck in C holding the GIL; it prints every thread's stack and exits 1.
-# Nodes started by NodeGroup get SIGINT when this process dies (PR_SET_PDEATHSIG).
-TEST_TIME_LIMIT = 600.0   # s, per test (the slowest here, the crash-restart scenario, takes under 90)
+# No test may hang the suite. Fast DDS 2.14 can deadlock while destroying entities (issue 6502; seen
+# here in a long-lived test process that had created and destroyed many probes), so the pytest
+# process itself creates no DDS entity: a test marked ``ros_process`` runs, set-up, call and teardown,
+# in a forked child that the session kills at its deadline. faulthandler's watchdog is a C thread: it
+# fires even when the main thread is stuck in C holding the GIL, writes every thread's stack and
+# exits. Nodes started by NodeGroup get SIGINT when the process that started them dies (PR_SET_PDEATHSIG).
+TEST_TIME_LIMIT = 300.0   # s, per test, fixtures included (the slowest here takes under 100)
+ROS_MARK = 'ros_process'
 
 HELPERS = Path(__file__).parent / 'helpers'
 
@@ -68,26 +76,110 @@ def python() -> str:
 
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption('--known-defects', action='store_true',
-                     help='also run the tests of known defects (README), which fail now and then on this stack')
+                     help='also run the tests of known defects (docs/known-issues.md), which fail now and then on this stack')
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line('markers', 'known_defect: exercises a known defect (README); run with --known-defects')
+    config.addinivalue_line('markers', 'known_defect: exercises a known defect (docs/known-issues.md); run with --known-defects')
+    config.addinivalue_line('markers', f'{ROS_MARK}: creates DDS entities in the test process: runs in a forked child '
+                                       'killed at its deadline')
+    config.pluginmanager.register(HangGuard(), 'cdpr_hang_guard')
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     if config.getoption('--known-defects'):
         return
-    skip = pytest.mark.skip(reason='known defect (README, "Known defects"): run with --known-defects')
+    skip = pytest.mark.skip(reason='known defect (docs/known-issues.md): run with --known-defects')
     for item in items:
         if 'known_defect' in item.keywords:
             item.add_marker(skip)
 
 
-@pytest.fixture(autouse=True)
-def hang_guard() -> Iterator[None]:
-    faulthandler.dump_traceback_later(TEST_TIME_LIMIT, exit=True)
+def pytest_sessionstart(session: pytest.Session) -> None:
+    # the temporary base directory is made here, so that every forked test shares it
+    factory = getattr(session.config, '_tmp_path_factory', None)
+    if factory is not None:
+        factory.getbasetemp()
+
+
+class HangGuard:
+    """A test that runs in this process: its hang guard covers its fixtures' set-up and teardown too."""
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(self, item: pytest.Item, nextitem: pytest.Item | None) -> Iterator[None]:
+        if item.get_closest_marker(ROS_MARK) is not None:
+            # forked: the child arms its own (a watchdog thread armed here would be half-copied into it)
+            yield
+            return
+        faulthandler.dump_traceback_later(TEST_TIME_LIMIT, exit=True)
+        try:
+            yield
+        finally:
+            faulthandler.cancel_dump_traceback_later()
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> bool | None:
+    if item.get_closest_marker(ROS_MARK) is None:
+        return None
+    item.ihook.pytest_runtest_logstart(nodeid=item.nodeid, location=item.location)
+    for report in run_forked(item, nextitem):
+        item.ihook.pytest_runtest_logreport(report=report)
+    item.ihook.pytest_runtest_logfinish(nodeid=item.nodeid, location=item.location)
+    return True
+
+
+def _child(item: pytest.Item, nextitem: pytest.Item | None, out_fd: int, stacks: str) -> None:
+    """In the forked child: run the whole protocol, send the serialised reports, exit without cleanup."""
+    code = 0
     try:
-        yield
+        with open(stacks, 'w') as f:
+            faulthandler.dump_traceback_later(TEST_TIME_LIMIT, exit=True, file=f)
+            reports = runtestprotocol(item, nextitem=nextitem, log=False)
+            data = [item.config.hook.pytest_report_to_serializable(config=item.config, report=r) for r in reports]
+            with os.fdopen(out_fd, 'wb') as out:
+                out.write(json.dumps(data).encode())
+    except BaseException:       # noqa: B036 - nothing may escape a forked child
+        code = 1
     finally:
-        faulthandler.cancel_dump_traceback_later()
+        os._exit(code)
+
+
+def _failed_report(item: pytest.Item, why: str) -> Any:
+    return pytest.TestReport(item.nodeid, item.location, {x: 1 for x in item.keywords}, 'failed', why, 'call', [], 0.0)
+
+
+def run_forked(item: pytest.Item, nextitem: pytest.Item | None) -> list[Any]:
+    """Run one test in a forked child; kill it (and its process group's nodes) at the deadline."""
+    fd, stacks = tempfile.mkstemp(prefix='cdpr-test-stacks-')
+    os.close(fd)
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(r)
+        _child(item, nextitem, w, stacks)
+    os.close(w)
+    chunks: list[bytes] = []
+    deadline = time.monotonic() + TEST_TIME_LIMIT + 30.0
+    timed_out = False
+    with os.fdopen(r, 'rb', buffering=0) as pipe:
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                timed_out = True
+                os.kill(pid, signal.SIGKILL)
+                break
+            ready, _, _ = select.select([pipe], [], [], min(left, 1.0))
+            if ready:
+                chunk = pipe.read(1 << 16)
+                if not chunk:
+                    break
+                chunks.append(chunk)
+    _, status = os.waitpid(pid, 0)
+    text = Path(stacks).read_text(errors='replace')
+    os.unlink(stacks)
+    if timed_out or not chunks:
+        why = 'killed at its deadline' if timed_out else f'the test process died (wait status {status})'
+        return [_failed_report(item, f'{why}; its threads at the watchdog:\n{text}')]
+    data = json.loads(b''.join(chunks))
+    return [item.config.hook.pytest_report_from_serializable(config=item.config, data=d) for d in data]

@@ -91,6 +91,7 @@ def test_metrics_from_the_bag_equal_the_live_run(recorded, tmp_path):
     assert len(table) == 1 + sum(1 for _ in read_messages(bag, {'/bagtest/plant_state'})) and 'pose[2]' in table[0]
 
 
+@pytest.mark.ros_process
 def test_replay_republishes_into_a_subscriber(recorded):
     bag, _, _ = recorded
     rclpy.init()

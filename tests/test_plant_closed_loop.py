@@ -10,6 +10,7 @@ from cdpr_model.kinematics import cable_lengths
 from cdpr_model.plant import _derivative, make_plant_model, plant_advance, plant_derivative_numpy, plant_outputs, rest_state
 from cdpr_model.robot import load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
+from cdpr_model.supervision import Event
 
 
 @pytest.mark.parametrize('name', ['creator', 'suspended4', 'spatial8'])
@@ -201,26 +202,36 @@ def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_ho
         brake_advance(plant, y, 0.0, dt)
 
 
-@pytest.mark.parametrize('lost', [2450, 2600, 2800, 3000])
-def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_cable_taut(lost):
-    # The restart scenario of tests/test_robustness.py without middleware: the plant holds the last
-    # command for command_timeout, brakes, and a new controller engages 1 or 1.5 s after the loss.
-    # The earlier rejoin (q_ref blended alone, bumpless through the integrator) slackened a cable in 5 of
-    # these 8 (cdpr_model.rejoin).
-    from cdpr_model.outage import OutageSettings, simulate_outage
+def _outage(lost, back):
+    """The restart scenario of tests/test_robustness.py without middleware (cdpr_model.outage)."""
+    from cdpr_model.outage import Faults, simulate_supervised
     from cdpr_model.reference_models import reference_trajectory
+    from cdpr_model.supervision import ControllerSettings, Mode, PlantSettings
     robot = load_robot('creator')
     sc = build_scenario(robot, SimSettings())
     inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
     plant = sc.true_plant()
+    dt, delay = robot.control.dt_feedback, robot.control.delay_ticks
+    return simulate_supervised(sc, plant, inputs, sc.y0, sc.zeta0, PlantSettings(Mode.FREE_RUN, plant.n, delay, dt),
+                               ControllerSettings(Mode.FREE_RUN), Faults(lost_at=lost * dt, back_at=back * dt))
+
+
+@pytest.mark.parametrize('lost', [2450, 2600, 2800, 3000])
+def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_cable_taut(lost):
+    # The plant holds the last command for command_timeout, brakes, and a new controller engages 1 or
+    # 1.5 s after the loss. The earlier rejoin (q_ref blended alone, bumpless through the integrator)
+    # slackened a cable in 5 of these 8 (cdpr_model.rejoin).
+    robot = load_robot('creator')
+    n = robot.n_cables
     for outage in (1.0, 1.5):
         back = lost + int(round(outage / robot.control.dt_feedback))
-        log = simulate_outage(sc, plant, inputs, sc.y0, sc.zeta0, OutageSettings(lost, back))
-        assert log.braked[lost + 510:back].all() and not log.braked[:lost + 490].any() and not log.braked[back + robot.control.delay_ticks:].any()
-        assert log.ramp_ticks > 1000                              # far from the reference: a real rejoin
+        log = _outage(lost, back)
+        assert log.braked[lost + 510:back].all() and not log.braked[:lost + 490].any() and not log.braked[back + 3:].any()
+        ramp = log.events(Event.REJOINING)
+        assert len(ramp) == 1 and float(ramp[0].message.split('over ')[1].split(' s')[0]) > 1.0   # a real rejoin
         assert log.slack_ticks.size == 0, (outage, log.slack_ticks[:5])
         assert log.tensions[lost:].min() > 1.0                    # N, with margin
-        final = log.states[-1][2 * plant.n:2 * plant.n + 3]
+        final = log.states[-1][2 * n:2 * n + 3]
         assert np.max(np.abs(final - robot.trajectory.goal)) < 1e-3   # m: and it gets to the goal
 
 
@@ -229,16 +240,11 @@ def test_a_controller_back_while_the_drums_still_turn_rejoins_with_every_cable_t
     # Back 0.2-0.4 s after the loss (the plant still holds the last command) or 0.6-0.8 s (its brakes
     # are still stopping the drums): the rejoin starts on the drums' motion. Starting it at rest
     # slackened a cable in 11 of these 25 cases (cdpr_model.rejoin).
-    from cdpr_model.outage import OutageSettings, simulate_outage
-    from cdpr_model.reference_models import reference_trajectory
     robot = load_robot('creator')
-    sc = build_scenario(robot, SimSettings())
-    inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
-    plant = sc.true_plant()
-    n = plant.n
+    n = robot.n_cables
     for outage in (0.2, 0.4, 0.6, 0.7, 0.8):
         back = lost + int(round(outage / robot.control.dt_feedback))
-        log = simulate_outage(sc, plant, inputs, sc.y0, sc.zeta0, OutageSettings(lost, back))
+        log = _outage(lost, back)
         assert np.max(np.abs(log.states[back][n:2 * n])) > 0.5       # rad/s: the drums do still turn
         assert log.slack_ticks.size == 0, (outage, log.slack_ticks[:5])
         assert log.tensions[lost:].min() > 0.5, outage               # N

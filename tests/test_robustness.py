@@ -20,6 +20,8 @@ from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS
 
 
+pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
+
 class Probe(Node):
     """Talks to one namespace: publishes inputs, collects outputs and status."""
 
@@ -134,7 +136,9 @@ def _state(tick, n=3, q=40.0):
 def test_controller_drops_non_finite_input_and_watchdog_holds_then_resumes(probe_env):
     probe = Probe('/robust_ctl')
     with NodeGroup() as group:
-        group.start('cdpr_controller', 'pid_controller', ros_args('/robust_ctl', {'use_sim_time': True, 'state_timeout': 0.2}))
+        # the watchdog is a free-run rule (in lockstep time belongs to the plant)
+        group.start('cdpr_controller', 'pid_controller', ros_args('/robust_ctl', {'use_sim_time': True, 'state_timeout': 0.2,
+                                                                                'mode': 'free_run'}))
         assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() and probe.ref_pub.get_subscription_count())
         probe.spin_for(0.5)
         probe.ref_pub.publish(_ref(0))
@@ -226,12 +230,9 @@ def _failure_log(probe, truth, since, plant, controller):
     return log
 
 
-STALL = 0.7     # s, a stalled controller's pause: the brakes engage after 0.5 s and are still stopping the drums
-
-
 def _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how):
-    """Start the free-run node set, stop, crash or stall the controller 0.5 s into the motion and wait
-    for the plant's brakes. Returns (plant, controller, newest command tick seen)."""
+    """Start the free-run node set, stop or crash the controller 0.5 s into the motion and wait for
+    the plant's brakes. Returns (plant, controller, newest command tick seen)."""
     plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
     ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
     group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
@@ -239,19 +240,14 @@ def _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how):
     # 0.5 s into the 3 s motion by the plant's own clock (this process runs beside two SCHED_FIFO
     # ones and may see the ticks late; a count of commands seen once stopped it after the motion)
     assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500)
-    # Stopped (SIGINT), crashed (SIGKILL: its DDS participant stays matched until its lease runs out) or
-    # stalled (SIGSTOP, long enough for the brakes to engage, then SIGCONT: the process never knew).
+    # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs out).
+    # (A stalled controller is tested in simulated time: tests/test_supervision.py.)
     if how == 'stop':
         group.stop_one(ctl)
-    elif how == 'crash':
+    else:
         os.killpg(ctl.proc.pid, signal.SIGKILL)
         ctl.proc.wait(timeout=10.0)
-    else:
-        os.killpg(ctl.proc.pid, signal.SIGSTOP)
-        probe.spin_for(STALL)           # and collects what the controller sent before it
     killed_at = max(c.tick for c in probe.cmds)
-    if how == 'stall':
-        os.killpg(ctl.proc.pid, signal.SIGCONT)
     assert probe.spin_for(10.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status))
     braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
     motion_end = round((robot.trajectory.settle + robot.trajectory.duration) / robot.control.dt_feedback)
@@ -275,44 +271,62 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env):
     probe, truth = _watch(ns)
     with NodeGroup() as group:
         plant, ctl, killed_at = _lose_the_controller_mid_motion(probe, group, ns, robot, truth, 'crash')
-        braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
-        # 3 s under the brakes: the drums are stopped within a second at brake_deceleration, then held
-        assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > braked + 3000)
-        assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)     # the others go on
         log = _failure_log(probe, truth, killed_at, plant, ctl)
+
+        def braked():
+            # the last engagement counts: a controller starved before the kill may have had the brakes on and off
+            return [s.tick for s in probe.status if s.code == 'command_timeout'][-1]
+        # 3 s under the brakes: the drums are stopped within v / brake_deceleration (< 0.5 s here), then held
+        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > braked() + 3000), log()
+        assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)     # the others go on
+    last = braked()
+    assert not any(s.code == 'brakes_released' and s.tick > last for s in probe.status), log()   # nobody commands any more
     _assert_nothing_ran_away(robot, truth, log)
-    held = [m for m in truth if m.tick > braked + 2000]
-    assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), held[0].joint_velocity
-    assert not any(s.code == 'brakes_released' for s in probe.status)          # nobody commands any more
+    held = [m for m in truth if m.tick > last + 2000]
+    assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), (held[0].joint_velocity, log())
     probe.destroy_node()
 
 
-def test_controller_stalled_mid_motion_engages_afresh_when_it_runs_again(probe_env):
-    # SIGSTOP for 0.7 s: the plant brakes after 0.5 s; on SIGCONT the controller finds a 0.7 s gap in
-    # the states' ticks and drums still being braked. Carrying on as if nothing happened (integrator and
-    # reference of before) slackened all three cables again and again (measured, before state_gap).
-    # Sometimes the plant stalls with it: over shared memory the stopped process's full port held up
-    # the plant's publishing (seen once: 5 ticks in the 0.5 s), the drums hardly move and no rejoin ramp
-    # is needed.
+def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
+    # The wiring of the plant's estop services; the rule itself is tested in simulated time
+    # (tests/test_supervision.py). Free-run: a lockstep loop at full speed beside this process's 1 kHz
+    # ground-truth reader delayed the controller's status by 30 s here (shared-memory pushes lost at
+    # the reader's full port, repaired on heartbeats).
+    from std_srvs.srv import Trigger
     robot = load_robot('creator')
-    ns = '/stall'
+    ns = '/estop'
     probe, truth = _watch(ns)
     end_tick = _motion_ticks(robot)
+    estop = probe.create_client(Trigger, f'{ns}/estop')
+    reset = probe.create_client(Trigger, f'{ns}/estop_reset')
+
+    def call(client):
+        assert client.wait_for_service(timeout_sec=30.0)
+        fut = client.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(probe, fut, timeout_sec=30.0)
+        assert fut.result() is not None and fut.result().success
+
     with NodeGroup() as group:
-        plant, ctl, killed_at = _lose_the_controller_mid_motion(probe, group, ns, robot, truth, 'stall')
-        log = _failure_log(probe, truth, killed_at, plant, ctl)
-        def settled():
-            # 1.5 s past the motion's end, and past the end of any rejoin
-            ramping = any(s.code == 'rejoining' for s in probe.status) and not any(s.code == 'rejoined' for s in probe.status)
-            return bool(truth) and truth[-1].tick > end_tick + 1500 and not ramping
-        assert probe.spin_for(90.0, until=settled), log()
+        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'end_time': 0.0, 'mode': 'free_run'}))
+        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
+        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
+        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
+        log = _failure_log(probe, truth, 0, plant, ctl)
+        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > 2500), log()
+        call(estop)
+        assert probe.spin_for(60.0, until=lambda: any(s.code == 'estop' for s in probe.status)), log()
+        pressed = next(s.tick for s in probe.status if s.code == 'estop')
+        # held for 0.8 s: the drums are at rest within v / brake_deceleration (< 0.5 s here)
+        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > pressed + 800), log()
+        call(reset)
+        assert probe.spin_for(120.0, until=lambda: any(s.code == 'rejoined' and s.tick > pressed for s in probe.status)), log()
+        joined = next(s.tick for s in probe.status if s.code == 'rejoined' and s.tick > pressed)
+        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > max(end_tick, joined) + 1500), log()
         assert group.dead() is None, group.dead().last_lines()
-    # It noticed, by the gap in the states' ticks or (when its watchdog looked first) by the age of the
-    # states or of the references, and engaged afresh from the drums as they were.
-    assert any(s.code in ('state_gap', 'state_stale', 'reference_stale') for s in probe.status), log()
-    assert any(s.code == 'brakes_released' for s in probe.status), log()
-    after = [c for c in probe.cmds if c.tick > killed_at]
-    assert after and all(np.all(np.isfinite(c.torque)) and np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
+    released = next(s.tick for s in probe.status if s.code == 'estop_reset')
+    held = [m for m in truth if pressed + 500 < m.tick <= released]
+    assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), log()
+    assert any(s.code == 'rejoining' for s in probe.status)
     _assert_nothing_ran_away(robot, truth, log)
     final = np.array(truth[-1].pose)
     assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, (final - robot.trajectory.goal, log())

@@ -11,6 +11,8 @@ from cdpr_msgs import msg, srv  # noqa: E402
 
 from conftest import HELPERS  # noqa: E402
 
+pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
+
 
 def _samples():
     stamp = {'sec': 12, 'nanosec': 345}
@@ -88,5 +90,5 @@ def test_per_tick_inputs_are_reliable_in_lockstep_and_best_effort_in_free_run():
     assert free.reliability == ReliabilityPolicy.BEST_EFFORT and free.depth >= 1
     # a best-effort reader matches the reliable writers, so recorders still get every tick
     assert CONTROL.reliability == ReliabilityPolicy.RELIABLE
-    with pytest.raises(ValueError, match="'free_run'"):
+    with pytest.raises(ValueError, match='not a valid Mode'):
         per_tick_input('freerun')

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,6 +22,8 @@ from cdpr_model.scenario import SimSettings, build_scenario
 from cdpr_model.trajectory_file import load_trajectory_file
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS
+
+pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
 
 NODE_EXECUTABLES = [('cdpr_feedforward', 'trajectory_publisher'), ('cdpr_feedforward', 'feedforward'),
                     ('cdpr_controller', 'pid_controller'), ('cdpr_sim', 'elastic_plant')]
@@ -220,3 +223,18 @@ def test_lockstep_plant_names_a_best_effort_state_reader(ros_context):
         message = next(m.message for m in watch.seen if m.code == 'lockstep_best_effort_reader')
         assert '/cdpr_test_status_watch read actuator_state best effort' in message and 'mode:=lockstep' in message
     watch.destroy_node()
+
+
+@pytest.mark.parametrize('extra', [[], ['-p', 'clock_every:=100000']], ids=['shipped', 'clock_only_at_tick_0'])
+def test_the_readme_by_hand_recipe_reaches_the_end_of_the_motion(extra):
+    """The four executables with the shipped params (tools/run_by_hand.py), as ``ros2 run`` starts them.
+
+    With ``clock_every`` that large the plant publishes /clock on its own only at tick 0: the
+    feed-forward streams its 200 samples of lookahead and learns the plant's progress only from the
+    /clock the lockstep plant publishes again while it waits (before that, this stalled at tick 201).
+    """
+    script = Path(__file__).resolve().parent.parent / 'tools' / 'run_by_hand.py'
+    proc = subprocess.run([os.sys.executable, str(script), '--runs', '1', '--timeout', '150', *extra],
+                          capture_output=True, text=True, timeout=240)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert 'tick 8000' in proc.stdout and '1 of 1 runs reached the end' in proc.stdout

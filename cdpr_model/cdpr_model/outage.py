@@ -112,16 +112,21 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
     now = 0.0
     published = -1
 
+    recent: dict[int, tuple[dict[str, list[float]], bool]] = {}    # the newest states, to publish again
+
     def publish(k: int) -> None:
-        out = plant_outputs(plant, y)
-        reports.extend(('plant', r) for r in ps.observe(k, out.slack))
+        if k not in recent:
+            out = plant_outputs(plant, y)
+            reports.extend(('plant', r) for r in ps.observe(k, out.slack))
+            recent[k] = ({'position': out.q.tolist(), 'velocity': out.qd.tolist(),
+                          'applied_torque': applied_before.tolist()}, braked_before)
+            recent.pop(k - delay - 1, None)
         if ctl is None:                                  # nobody reads it (a new process gets no old state)
             return
         if k in lost_s:
             lost_s.discard(k)
             return
-        queue.append((k, {'position': out.q.tolist(), 'velocity': out.qd.tolist(),
-                          'applied_torque': applied_before.tolist()}, braked_before))
+        queue.append((k, *recent[k]))
 
     def running(t: float) -> bool:
         if ctl is None:
@@ -168,19 +173,16 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
                     if r.event is Event.REJOINING and not ticks and ctl.ramp is not None:
                         total = max(total, r.tick + ctl.ramp.ticks + settle)
             deliver(ctl.check(now), now)
-        if not started:
-            if not ps.has_command:
-                now += dt
-                continue
+        if not started and ps.has_command:
             ps.start(now)
             started = True
-        step = ps.tick(now)
-        if step is None:                                 # lockstep, waiting for a command
+        step = ps.tick(now) if started else None
+        if step is None:                                 # waiting for the first command, or lockstep for the next
             now += dt
             check = ps.check_wait(now)
             reports.extend(('plant', r) for r in check.reports)
-            if check.republish:
-                publish(ps.k)
+            for k in check.ticks:
+                publish(k)
             continue
         reports.extend(('plant', r) for r in step.reports)
         log_time.append(now)

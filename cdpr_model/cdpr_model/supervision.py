@@ -114,7 +114,8 @@ class PlantSettings:
     delay: int                  # j_beta, ticks
     dt: float                   # Delta t_a, s
     command_timeout: float = 0.5     # s, free-run: no regular command for this long engages the brakes
-    wait_period: float = 0.1         # s, lockstep: waiting this long, /clock and the state are published again
+    wait_period: float = 0.1         # s, waiting this long (lockstep, or for the first command), /clock and the state
+                                     # are published again
     wait_report: float = 1.0         # s, lockstep: waiting this long is reported (once per wait)
 
 
@@ -131,8 +132,9 @@ class PlantStep:
 class WaitCheck:
     """The lockstep plant's verdict on a wait."""
 
-    republish: bool             # publish /clock and the state of tick k again (a message may have been missed)
+    republish: bool             # publish /clock and the states of ``ticks`` again (a message may have been missed)
     reports: list[Report]
+    ticks: tuple[int, ...] = ()     # the states the missing command may answer: k - j_beta .. k
 
 
 class PlantSupervisor:
@@ -266,20 +268,23 @@ class PlantSupervisor:
         return step
 
     def check_wait(self, now: float) -> WaitCheck:
-        """Lockstep, between ticks: publish again after ``wait_period``, report after ``wait_report``."""
+        """Before time starts (either mode) and in lockstep between ticks: publish again every ``wait_period``;
+        in lockstep report a wait once after ``wait_report``."""
         s = self.s
-        if s.mode is not Mode.LOCKSTEP or now - self.last_progress < s.wait_period:
+        if self.started and s.mode is not Mode.LOCKSTEP:
             return WaitCheck(False, [])
-        self.last_progress = now
         reports = []
-        if not self.wait_reported and now - self.waiting_since >= s.wait_report:
+        if self.started and not self.wait_reported and now - self.waiting_since >= s.wait_report:
             self.wait_reported = True
             src = applied_command_tick(self.k, s.delay)
             reports.append(Report(Event.WAITING_FOR_COMMAND, Level.WARN,
                                   f'tick {self.k}: waiting {now - self.waiting_since:.1f} s for the command of tick {src} '
                                   '(the controller has not answered that state, or has no reference for it); '
-                                  'publishing /clock and the state again', self.k))
-        return WaitCheck(True, reports)
+                                  'publishing /clock and the states again', self.k))
+        if now - self.last_progress < s.wait_period:
+            return WaitCheck(False, reports)
+        self.last_progress = now
+        return WaitCheck(True, reports, tuple(range(max(0, applied_command_tick(self.k, s.delay)), self.k + 1)))
 
     def estop(self, now: float) -> list[Report]:
         """The operator's e-stop: the brakes hold the drums from the next tick on, in either mode."""
@@ -423,7 +428,11 @@ class ControllerSupervisor:
         ref = _Reference(*(np.array(arrays[f], dtype=float) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')))
         self.refs[tick] = ref
         if tick % self.ratio == 0 and tick // self.ratio in self.pending:
-            self._compute(self.pending.pop(tick // self.ratio), ref, now, out)
+            st = self.pending[tick // self.ratio]
+            if self.s.mode is Mode.FREE_RUN or self.last is None or st.tick == self.last.tick + 1:
+                del self.pending[st.tick]
+                self._compute(st, ref, now, out)
+                self._drain(now, out)
         return out
 
     def on_states(self, states: Sequence[tuple[int, Mapping[str, Sequence[float]], bool, Any]], now: float) -> Outcome:
@@ -474,12 +483,14 @@ class ControllerSupervisor:
 
     def _handle_state(self, st: _State, now: float, out: Outcome) -> None:
         self.last_state_time = now
+        lockstep = self.s.mode is Mode.LOCKSTEP
         if st.tick > self.newest_state:
             self.newest_state = st.tick
-            for t in [t for t in self.pending if t < self.newest_state - self.delay]:
-                del self.pending[t]             # waiting for a reference but already too old to act on
-            if not self.pending:
-                self.pending_since = None
+            if not lockstep:
+                for t in [t for t in self.pending if t < self.newest_state - self.delay]:
+                    del self.pending[t]         # waiting for a reference but already too old to act on
+                if not self.pending:
+                    self.pending_since = None
         if self.last is not None and st.tick <= self.last.tick:
             # The plant repeats a state until it hears a command: answer again (the commands it may
             # still need too), never integrate twice.
@@ -487,12 +498,25 @@ class ControllerSupervisor:
                 out.commands.extend(self.recent)
             return
         ref = self.refs.get(st.tick * self.ratio)
-        if ref is None:
+        # Lockstep answers every tick in order, as the offline loop does: a state past a missing one
+        # waits for it (the plant publishes the states a missing command may answer again).
+        if ref is None or lockstep and self.last is not None and st.tick > self.last.tick + 1:
             self.pending[st.tick] = st
             if self.pending_since is None:
                 self.pending_since = now
             return
         self._compute(st, ref, now, out)
+        self._drain(now, out)
+
+    def _drain(self, now: float, out: Outcome) -> None:
+        """Lockstep: answer the waiting states that are next in order and have their reference."""
+        while self.s.mode is Mode.LOCKSTEP and self.last is not None:
+            nxt = self.pending.get(self.last.tick + 1)
+            ref = None if nxt is None else self.refs.get(nxt.tick * self.ratio)
+            if nxt is None or ref is None:
+                return
+            del self.pending[nxt.tick]
+            self._compute(nxt, ref, now, out)
 
     def _send(self, cmd: Command, out: Outcome) -> None:
         self.last = cmd
@@ -525,6 +549,14 @@ class ControllerSupervisor:
 
     def _compute(self, st: _State, ref: _Reference, now: float, out: Outcome) -> None:
         g = self.gains
+        gap = (self.stale is None and self.pid is not None and self.last is not None
+               and st.tick - self.last.tick > self.gap_ticks)
+        if gap:
+            assert self.last is not None
+            # Measured: carrying on after a 0.7 s SIGSTOP, with the integrator and reference of before
+            # against drums the brakes were stopping, slackened all three CREATOR cables again and again.
+            out.reports.append(Report(Event.STATE_GAP, Level.WARN, f'{st.tick - self.last.tick} ticks since the last '
+                                      f'command (tick {self.last.tick}): this process was held up; engaging afresh', st.tick))
         if st.braked:
             # The brakes hold the drums (e-stop, or no command for command_timeout): command the torque they
             # apply, so that their release is bumpless, and engage afresh on the first free tick.
@@ -534,14 +566,6 @@ class ControllerSupervisor:
             self._send(Command(st.tick, np.clip(st.applied, -g.torque_max, g.torque_max), sat, self.saturations,
                                stamp=st.stamp), out)
             return
-        gap = (self.stale is None and self.pid is not None and self.last is not None
-               and st.tick - self.last.tick > self.gap_ticks)
-        if gap:
-            assert self.last is not None
-            # Measured: carrying on after a 0.7 s SIGSTOP, with the integrator and reference of before
-            # against drums the brakes were stopping, slackened all three CREATOR cables again and again.
-            out.reports.append(Report(Event.STATE_GAP, Level.WARN, f'{st.tick - self.last.tick} ticks since the last '
-                                      f'command (tick {self.last.tick}): this process was held up; engaging afresh', st.tick))
         if self.pid is None or gap or self.was_braked or self.stale in (Event.STATE_STALE, Event.REFERENCE_STALE):
             self.was_braked = False
             self._engage(st, ref, out)

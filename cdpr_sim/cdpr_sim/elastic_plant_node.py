@@ -13,7 +13,7 @@ clock, late commands are counted, too-old ones dropped, and ``command_timeout`` 
 engages the brakes (:func:`cdpr_model.plant.brake_advance`). Services ``estop`` / ``estop_reset``
 (``std_srvs/Trigger``) engage and release the brakes in either mode.
 
-In both modes tick 0 is re-published every 0.05 s until the first command arrives; time starts then.
+In both modes tick 0 is re-published every ``wait_period`` until the first command arrives; time starts then.
 Commands are read reliably in lockstep and best effort in free-run (:func:`cdpr_ros.qos.per_tick_input`).
 """
 
@@ -64,7 +64,7 @@ PARAMS = [
           low=0.001, high=60.0),
     Param('brake_deceleration', 20.0, 'engaged brakes (free-run command timeout, e-stop) stop each drum at this angular deceleration, then hold it '
           '(locking a moving drum at once jolts the platform and slackens cables)', 'rad/s^2', low=0.01, high=1e7),
-    Param('wait_period', 0.1, 'lockstep: waiting this long for a command, /clock and the state are published again '
+    Param('wait_period', 0.1, 'waiting this long for a command (lockstep, or the first one), /clock and the state are published again '
           '(a reader that matched late or missed one catches up)', 's', low=0.001, high=60.0),
     Param('wait_report', 1.0, 'lockstep: waiting this long for a command is reported (waiting_for_command), once per '
           'wait; the plant waits on', 's', low=0.001, high=3600.0),
@@ -103,6 +103,7 @@ class ElasticPlantNode(Node):
         self.done = False
         self.applied = self.zeta0.copy()
         self.braked = False                     # the brakes held the drums over the interval that ended at tick k
+        self.recent: dict[int, ActuatorState] = {}   # the newest j_beta + 1 states
         self.wall_start = time.monotonic()
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
         self.latencies: list[float] = []        # state k published -> command k received, s
@@ -122,9 +123,9 @@ class ElasticPlantNode(Node):
         if refused:
             self.status.report(Status.WARN, 'realtime_unavailable', refused)
         self.status.report(Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}')
-        # In both modes, tick 0 is repeated until the first command arrives (the controller is up and
-        # has its references); only then does time start to run.
-        self.announce = self.create_timer(0.05, self._publish, clock=self._wall_clock())
+        # Tick 0 is repeated until the first command arrives (the controller is up and has its
+        # references); only then does time start to run. In lockstep a wait is repeated the same way.
+        self.create_timer(min(self.p['wait_period'], self.p['wait_report']) / 2.0, self._check_wait, clock=self._wall_clock())
         self._publish()
 
     @staticmethod
@@ -165,10 +166,8 @@ class ElasticPlantNode(Node):
             self.started = True
             self.wall_start = time.monotonic()
             self.sup.start(self.wall_start)
-            self.announce.cancel()
             if self.mode is Mode.LOCKSTEP:
                 self._check_lockstep_readers()
-                self.create_timer(self.p['wait_period'] / 2.0, self._check_wait, clock=self._wall_clock())
             else:
                 if self.hot_path is not None:
                     self.hot_path.start_periodic()
@@ -204,8 +203,12 @@ class ElasticPlantNode(Node):
             return
         check = self.sup.check_wait(time.monotonic())
         self.status.publish(check.reports)
-        if check.republish:
-            self._publish(clock=True)
+        if check.republish and not self.started:
+            self._publish()                      # tick 0 whole, until time starts
+        elif check.republish:
+            self.clock_pub.publish(Clock(clock=stamp(self.k * self.dt)))
+            for tick in check.ticks:
+                self.state_pub.publish(self.recent[tick])
 
     def _free_run_tick(self) -> None:
         if not self.done:
@@ -229,9 +232,9 @@ class ElasticPlantNode(Node):
                                f'(real-time factor {self.k * self.dt / wall:.2f}), {self.sup.late} late commands, '
                                f'state-to-command latency p50 {lat[0]:.0f} us p99 {lat[1]:.0f} us', self.k)
 
-    def _publish(self, clock: bool = False) -> None:
+    def _publish(self) -> None:
         t = stamp(self.k * self.dt)
-        if clock or self.k % self.p['clock_every'] == 0 or self.done:
+        if self.k % self.p['clock_every'] == 0 or self.done:
             self.clock_pub.publish(Clock(clock=t))
         out = plant_outputs(self.model, self.y)
         s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist(),
@@ -239,6 +242,8 @@ class ElasticPlantNode(Node):
         s.header.stamp = t
         self.sent_at[self.k] = time.monotonic()
         self.state_pub.publish(s)
+        self.recent[self.k] = s                 # published again while lockstep waits for its command
+        self.recent.pop(self.k - self.robot.control.delay_ticks - 1, None)
         g = PlantState(tick=self.k, joint_position=s.position, joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
                        elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), slack=out.slack.tolist())
         g.header.stamp = t

@@ -1,0 +1,347 @@
+"""The fault matrix of the safety table, in simulated time: the supervisors alone, then the supervised loop."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cdpr_model.closed_loop import simulate_closed_loop
+from cdpr_model.outage import Faults, simulate_supervised
+from cdpr_model.reference_models import reference_trajectory
+from cdpr_model.robot import load_robot
+from cdpr_model.scenario import SimSettings, build_scenario
+from cdpr_model.supervision import (REFERENCE_ARRAYS, ControllerSettings, ControllerSupervisor, Event, Level, Mode,
+                                    PlantSettings, PlantSupervisor, SafeBehaviour)
+
+ROBOT = load_robot('creator')
+SC = build_scenario(ROBOT, SimSettings())
+PLANT = SC.true_plant()
+N = PLANT.n
+DT = ROBOT.control.dt_feedback
+DELAY = ROBOT.control.delay_ticks
+INPUTS = SC.loop_inputs(reference_trajectory(SC, 'elasto_static').q_ref)
+HOLD = [-0.2] * N
+
+
+def events(reports):
+    return [r.event for r in reports]
+
+
+def plant(mode, **kw):
+    return PlantSupervisor(PlantSettings(mode, N, DELAY, DT, **kw), np.array(HOLD), 0.0)
+
+
+def controller(mode, **kw):
+    return ControllerSupervisor(ControllerSettings(mode, **kw), SC.gains, N, DELAY)
+
+
+def ref(q=40.0, zeta=-0.2):
+    arrays = {f: [0.0] * N for f in REFERENCE_ARRAYS}
+    arrays.update(q_ref=[q] * N, q_rg=[q] * N, zeta_rg=[zeta] * N, tensions=[4.0] * N)
+    return arrays
+
+
+def state(tick, q=40.0, braked=False, applied=HOLD):
+    return (tick, {'position': [q] * N, 'velocity': [0.0] * N, 'applied_torque': list(applied)}, braked, None)
+
+
+def test_event_values_are_the_status_codes_and_levels_the_status_levels():
+    from cdpr_msgs.msg import Status
+    assert [int(v) for v in Level] == [Status.OK, Status.WARN, Status.ERROR]
+    assert len({e.value for e in Event}) == len(Event) and all(e.value == e.value.lower() for e in Event)
+
+
+# ----------------------------------------------------------------------------------------------- plant
+
+@pytest.mark.parametrize('mode', list(Mode))
+@pytest.mark.parametrize('torque', [[0.1, math.nan, 0.1], [0.1, math.inf, 0.1], [0.1, 0.1]])
+def test_plant_rejects_a_bad_command_and_never_applies_it(mode, torque):
+    p = plant(mode)
+    assert events(p.on_command(0, torque, False, 0.0)) == [Event.COMMAND_REJECTED]
+    assert not p.has_command
+    p.start(0.0)
+    step = p.tick(0.0)                          # j_beta = 1: tick 0 holds the start torque anyway
+    assert step is not None and np.allclose(step.torque, HOLD)
+    step = p.tick(0.001)
+    assert step is None if mode is Mode.LOCKSTEP else np.allclose(step.torque, HOLD)
+
+
+def test_lockstep_waits_for_each_command_never_brakes_and_asks_again_while_it_waits():
+    p = plant(Mode.LOCKSTEP, command_timeout=0.5, wait_period=0.1, wait_report=1.0)
+    p.on_command(0, [0.3] * N, False, 0.0)
+    p.start(0.0)
+    assert p.tick(0.0).torque.tolist() == HOLD and p.tick(0.0).torque.tolist() == [0.3] * N
+    # no command for tick 1: time stands still, whatever the wall clock says
+    assert p.tick(0.05) is None
+    assert p.check_wait(0.05).republish is False
+    assert p.check_wait(0.11).ticks == (1, 2) and not p.check_wait(0.15).republish and p.check_wait(0.25).republish
+    waits = [p.check_wait(t) for t in np.arange(0.3, 30.0, 0.05)]
+    reports = [r for w in waits for r in w.reports]
+    assert events(reports) == [Event.WAITING_FOR_COMMAND] and 'command of tick 1' in reports[0].message
+    assert p.tick(30.0) is None and not p.braking     # still waiting, never braked
+    p.on_command(1, [0.4] * N, False, 30.0)
+    assert p.tick(30.0).torque.tolist() == [0.4] * N and p.k == 3
+
+
+def test_free_run_holds_the_newest_older_command_for_a_late_one_and_counts_it():
+    p = plant(Mode.FREE_RUN)
+    p.on_command(0, [0.1] * N, False, 0.0)
+    p.start(0.0)
+    p.tick(0.0)
+    assert p.tick(0.001).torque.tolist() == [0.1] * N          # tick 1 applies command 0
+    assert p.tick(0.002).torque.tolist() == [0.1] * N and p.late == 1   # command 1 is late: 0 is held
+    p.on_command(2, [0.2] * N, False, 0.0025)
+    assert p.tick(0.003).torque.tolist() == [0.2] * N and p.late == 1
+
+
+def test_free_run_brakes_after_command_timeout_and_a_command_releases_them():
+    p = plant(Mode.FREE_RUN, command_timeout=0.5)
+    p.on_command(0, [0.1] * N, False, 0.0)
+    p.start(0.0)
+    steps = [p.tick(k * DT) for k in range(600)]
+    braked = [k for k, s in enumerate(steps) if s.torque is None]
+    assert braked and braked[0] == 501 and braked == list(range(501, 600))   # 0.5 s after the last command
+    assert events(steps[501].reports) == [Event.COMMAND_TIMEOUT]
+    assert events(p.on_command(599, [0.1] * N, False, 0.6)) == [Event.BRAKES_RELEASED]
+    assert p.tick(0.6).torque is not None
+
+
+def test_free_run_drops_a_command_more_than_command_timeout_late_and_it_does_not_release_the_brakes():
+    p = plant(Mode.FREE_RUN, command_timeout=0.5)
+    p.on_command(0, [0.1] * N, False, 0.0)
+    p.start(0.0)
+    for k in range(700):
+        p.tick(k * DT)
+    assert p.braking
+    reports = p.on_command(100, [5.0] * N, False, 0.7)        # from before a stall: 0.6 s late
+    assert events(reports) == [Event.COMMAND_TOO_OLD] and p.too_old == 1
+    assert p.braking and p.tick(0.7).torque is None           # not applied, brakes still on
+
+
+@pytest.mark.parametrize('mode', list(Mode))
+def test_a_safe_stop_is_held_until_regular_commands_return(mode):
+    p = plant(mode)
+    p.on_command(0, [0.1] * N, False, 0.0)
+    p.start(0.0)
+    p.tick(0.0)
+    p.tick(0.001)
+    reports = p.on_command(1, [-0.3] * N, True, 0.0015)
+    if mode is Mode.FREE_RUN:                 # held from the next tick on, whatever its tick
+        assert events(reports) == [Event.SAFE_STOP]
+        assert [p.tick(t).torque.tolist() for t in (0.002, 0.003)] == [[-0.3] * N] * 2
+        assert events(p.on_command(3, [0.2] * N, False, 0.0035)) == [Event.RESUMED]
+        assert p.tick(0.004).torque.tolist() == [0.2] * N
+    else:                                     # lockstep: the safe torque is the command of its tick
+        assert reports == [] and p.tick(0.002).torque.tolist() == [-0.3] * N and p.tick(0.003) is None
+
+
+@pytest.mark.parametrize('mode', list(Mode))
+def test_estop_brakes_every_tick_in_either_mode_until_reset(mode):
+    p = plant(mode)
+    p.on_command(0, [0.1] * N, False, 0.0)
+    p.start(0.0)
+    p.tick(0.0)
+    assert events(p.estop(0.0005)) == [Event.ESTOP] and p.estop(0.0006) == []
+    for k in range(1, 5):
+        p.on_command(k - 1 + 1, [0.1] * N, False, k * DT)   # the controller keeps answering
+        assert p.tick(k * DT).torque is None
+    assert events(p.estop_reset(0.005)) == [Event.ESTOP_RESET] and not p.braking
+    p.on_command(5, [0.1] * N, False, 0.005)
+    assert p.tick(0.005).torque is not None
+
+
+def test_slack_is_reported_when_it_starts_and_when_it_ends():
+    p = plant(Mode.LOCKSTEP)
+    assert p.observe(0, [False] * N) == []
+    assert events(p.observe(1, [False, True, False])) == [Event.CABLE_SLACK]
+    assert p.observe(2, [False, True, False]) == []
+    assert events(p.observe(3, [False] * N)) == [Event.CABLES_TAUT]
+
+
+# ------------------------------------------------------------------------------------------ controller
+
+@pytest.mark.parametrize('mode', list(Mode))
+def test_controller_rejects_bad_arrays_by_name_and_commands_nothing_from_them(mode):
+    c = controller(mode)
+    for field in REFERENCE_ARRAYS:
+        bad = ref()
+        bad[field] = [0.0, math.nan, 0.0]
+        out = c.on_reference(0, bad, 0.0)
+        assert events(out.reports) == [Event.INPUT_REJECTED] and f'{field} must be 3 finite' in out.reports[0].message
+    for field in ('position', 'velocity', 'applied_torque'):
+        tick, arrays, braked, stamp = state(0)
+        arrays[field] = arrays[field][:2]
+        out = c.on_states([(tick, arrays, braked, stamp)], 0.0)
+        assert events(out.reports) == [Event.INPUT_REJECTED] and out.commands == []
+    assert c.on_states([state(0)], 0.0).commands == []          # good state, but no good reference yet: waits
+    out = c.on_reference(0, ref(), 0.0)
+    assert len(out.commands) == 1 and np.allclose(out.commands[0].torque, HOLD)   # bumpless from the held torque
+
+
+def test_a_repeated_state_is_answered_again_without_integrating_twice():
+    c = controller(Mode.LOCKSTEP)
+    c.on_reference(0, ref(), 0.0)
+    c.on_reference(1, ref(q=40.01), 0.0)
+    first = c.on_states([state(0)], 0.0).commands
+    second = c.on_states([state(1)], 0.001).commands
+    again = c.on_states([state(1)], 0.1).commands
+    assert [x.tick for x in again] == [0, 1] and again[-1] is second[0] and again[0] is first[0]
+    assert c.pid.integral.tolist() == pytest.approx([0.01 * DT + c.pid.integral[0] - 0.01 * DT] * N)
+
+
+@pytest.mark.parametrize('behaviour, torque', [(SafeBehaviour.HOLD, HOLD), (SafeBehaviour.ZERO, [0.0] * N)])
+def test_free_run_stale_states_give_the_safe_torque_and_fresh_data_resumes(behaviour, torque):
+    c = controller(Mode.FREE_RUN, state_timeout=0.25, safe_behaviour=behaviour)
+    c.on_reference(0, ref(), 0.0)
+    c.on_states([state(0)], 0.0)
+    assert c.check(0.2).commands == []
+    out = c.check(0.26)
+    assert events(out.reports) == [Event.STATE_STALE] and out.commands[0].safe_stop
+    assert np.allclose(out.commands[0].torque, torque)
+    assert c.check(0.3).reports == [] and c.check(0.3).commands[0].safe_stop     # said once, commanded every look
+    c.on_reference(1, ref(), 0.3)
+    out = c.on_states([state(1)], 0.3)
+    assert Event.RESUMED in events(out.reports) and not out.commands[-1].safe_stop
+
+
+def test_free_run_a_state_waiting_for_its_reference_gives_reference_stale():
+    c = controller(Mode.FREE_RUN, reference_timeout=0.5, state_timeout=10.0)
+    c.on_reference(0, ref(), 0.0)
+    c.on_states([state(0)], 0.0)
+    c.on_states([state(1)], 0.001)                 # no reference 1
+    assert c.check(0.4).reports == []
+    out = c.check(0.6)
+    assert events(out.reports) == [Event.REFERENCE_STALE] and 'tick 1' in out.reports[0].message
+
+
+def test_lockstep_has_no_wall_clock_rule():
+    c = controller(Mode.LOCKSTEP, state_timeout=0.25, reference_timeout=0.5)
+    c.on_reference(0, ref(), 0.0)
+    c.on_states([state(0)], 0.0)
+    c.on_states([state(1)], 0.001)
+    assert c.check(1e6).commands == [] and c.check(1e6).reports == []
+
+
+def test_a_state_gap_engages_afresh_from_the_winches_as_they_are():
+    c = controller(Mode.FREE_RUN, state_timeout=0.25)
+    for k in (0, 1):
+        c.on_reference(k, ref(), 0.0)
+        c.on_states([state(k)], k * DT)
+    c.on_reference(700, ref(q=41.0), 0.7)
+    out = c.on_states([state(700, q=40.0, applied=[-0.5] * N)], 0.7)   # 0.7 s later, 1 rad from the reference
+    assert events(out.reports) == [Event.STATE_GAP, Event.REJOINING]
+    assert np.allclose(out.commands[0].torque, [-0.5] * N)               # bumpless: the applied torque
+
+
+def test_only_the_newest_queued_states_are_answered():
+    c = controller(Mode.FREE_RUN)
+    for k in range(10):
+        c.on_reference(k, ref(), 0.0)
+    out = c.on_states([state(k) for k in range(10)], 0.0)
+    assert events(out.reports)[0] is Event.STATES_SKIPPED and [x.tick for x in out.commands] == [8, 9]
+
+
+def test_a_tracking_error_gives_the_safe_torque_until_the_error_is_back_under():
+    c = controller(Mode.LOCKSTEP, max_error=2.0)
+    c.on_reference(0, ref(), 0.0)
+    c.on_states([state(0)], 0.0)
+    c.on_reference(1, ref(), 0.0)
+    out = c.on_states([state(1, q=37.0)], 0.001)                         # blocked 3 rad away
+    assert events(out.reports) == [Event.TRACKING_ERROR] and out.commands[0].safe_stop and out.commands[0].tick == 1
+    assert np.allclose(out.commands[0].torque, HOLD)
+    c.on_reference(2, ref(), 0.0)
+    out = c.on_states([state(2)], 0.002)
+    assert events(out.reports) == [Event.RESUMED] and not out.commands[0].safe_stop
+
+
+def test_braked_drums_get_the_brakes_torque_and_the_first_free_tick_engages_afresh():
+    c = controller(Mode.FREE_RUN)
+    c.on_reference(0, ref(), 0.0)
+    c.on_states([state(0)], 0.0)
+    for k in (1, 2):
+        c.on_reference(k, ref(q=41.0), 0.0)
+        out = c.on_states([state(k, braked=True, applied=[-0.7] * N)], k * DT)
+        assert np.allclose(out.commands[0].torque, [-0.7] * N) and not out.commands[0].safe_stop
+    c.on_reference(3, ref(q=41.0), 0.0)
+    out = c.on_states([state(3, applied=[-0.7] * N)], 3 * DT)
+    assert events(out.reports) == [Event.REJOINING] and np.allclose(out.commands[0].torque, [-0.7] * N)
+
+
+# ------------------------------------------------------------------------------- the supervised loop
+
+def run(mode, faults=Faults(), **kw):
+    return simulate_supervised(SC, PLANT, INPUTS, SC.y0, SC.zeta0, PlantSettings(mode, N, DELAY, DT),
+                               ControllerSettings(mode), faults, **kw)
+
+
+@pytest.mark.parametrize('mode', list(Mode))
+def test_without_faults_the_supervisors_pass_every_command_through_unchanged(mode):
+    offline = simulate_closed_loop(PLANT, SC.gains, INPUTS, SC.y0, SC.zeta0, DELAY)
+    log = run(mode)
+    assert log.reports == []
+    assert np.array_equal(log.states, offline.states)
+    assert np.array_equal(np.array([log.commands[k] for k in range(len(log.states))]), offline.torques)
+
+
+def test_lockstep_is_deterministic_through_lost_messages_and_a_stalled_controller():
+    clean = run(Mode.LOCKSTEP)
+    faults = Faults(lost_commands=frozenset({0, 1500, 1501, 4000}), lost_states=frozenset({2000, 6000}), stall=(3.0, 2.0))
+    log = run(Mode.LOCKSTEP, faults)
+    assert np.array_equal(log.states, clean.states)               # the same run, only later
+    assert log.time[-1] > clean.time[-1] + 2.0
+    waits = log.events(Event.WAITING_FOR_COMMAND)
+    assert len(waits) == 1                    # the 2 s stall is reported; each lost message healed within wait_report
+    assert not log.events(Event.COMMAND_TIMEOUT) and not log.braked.any()
+
+
+def test_free_run_lost_commands_are_late_ticks_and_tracking_stays_close():
+    lost = frozenset(range(1000, 8000, 50))
+    log = run(Mode.FREE_RUN, Faults(lost_commands=lost))
+    clean = run(Mode.FREE_RUN)
+    off = 2 * N
+    assert log.slack_ticks.size == 0 and not log.braked.any()
+    assert np.max(np.abs(log.states[:, off:off + 3] - clean.states[:, off:off + 3])) < 1e-4    # m
+
+
+def test_a_dead_controller_the_brakes_stop_every_drum_within_v_over_a_and_hold_it():
+    lost_at, a = 2.6, 20.0
+    log = run(Mode.FREE_RUN, Faults(lost_at=lost_at), ticks=6000, brake_deceleration=a)
+    braked = np.flatnonzero(log.braked)
+    first = braked[0]
+    assert first == round((lost_at + 0.5) / DT) + 1 and braked.size == 6000 - first     # 0.5 s after the loss, for good
+    speeds = np.abs(log.states[:, N:2 * N])
+    v = speeds[first].max()
+    assert v > 1.0                                                    # rad/s: it was moving
+    stopped = first + math.ceil(v / a / DT)
+    assert np.all(speeds[stopped:] < 1e-12) and speeds[stopped - 2].max() > 1e-3
+    assert np.all(np.diff(speeds[first:stopped + 1].max(axis=1)) <= a * DT + 1e-9)       # never faster than a
+    q = log.states[stopped:, :N]
+    assert np.max(np.abs(q - q[0])) < 1e-12                           # held
+    assert log.slack_ticks.size == 0 and events([r for _, r in log.reports]).count(Event.COMMAND_TIMEOUT) == 1
+
+
+@pytest.mark.parametrize('outage', [0.3, 0.7, 1.5])
+def test_a_stalled_or_restarted_controller_rejoins_without_slack_and_reaches_the_goal(outage):
+    for faults in (Faults(stall=(2.6, outage)), Faults(lost_at=2.6, back_at=2.6 + outage)):
+        log = run(Mode.FREE_RUN, faults)
+        assert log.braked.any() == (outage > 0.5)                  # command_timeout
+        assert bool(log.events(Event.BRAKES_RELEASED)) == (outage > 0.5)
+        assert log.events(Event.REJOINING) and log.events(Event.REJOINED)
+        if faults.stall is not None:
+            assert log.events(Event.STATE_GAP)                      # it noticed it was held up
+        assert log.slack_ticks.size == 0 and log.tensions.min() > 0.5
+        final = log.states[-1][2 * N:2 * N + 3]
+        assert np.max(np.abs(final - ROBOT.trajectory.goal)) < 1e-3, faults
+
+
+@pytest.mark.parametrize('mode', list(Mode))
+def test_estop_mid_motion_holds_the_platform_and_the_reset_rejoins(mode):
+    log = run(mode, Faults(estop=(3.0, 4.5)))
+    braked = np.flatnonzero(log.braked)
+    assert braked.size and log.events(Event.ESTOP) and log.events(Event.ESTOP_RESET)
+    speeds = np.abs(log.states[:, N:2 * N]).max(axis=1)
+    stopped = braked[0] + math.ceil(speeds[braked[0]] / 20.0 / DT)  # brake_deceleration
+    assert speeds[braked[0]] > 1.0 and np.all(speeds[stopped:braked[-1] + 1] < 1e-12)    # at rest at once, held
+    assert log.events(Event.REJOINING) and log.events(Event.REJOINED) and log.slack_ticks.size == 0
+    final = log.states[-1][2 * N:2 * N + 3]
+    assert np.max(np.abs(final - ROBOT.trajectory.goal)) < 1e-3
