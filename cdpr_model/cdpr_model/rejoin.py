@@ -33,7 +33,7 @@ moving reference, or winches still turning, add their own speed. The first outpu
 torque with an empty integrator. An earlier
 version blended q_ref alone and made the start bumpless through the integrator instead, which then
 carried the difference between the held torque and the reference's set-point through the whole
-ramp: offline (:func:`cdpr_model.outage.simulate_outage`, CREATOR, controller lost at 4 ticks of the
+ramp: offline (:mod:`cdpr_model.outage`, CREATOR, controller lost at 4 ticks of the
 motion and back 1 or 1.5 s later), a cable went slack in 5 of those 8 cases, in 4 with the brakes'
 torque reported instead of the last command, and in none with every input blended
 (``tests/test_plant_closed_loop.py``).
