@@ -9,7 +9,7 @@ import pytest
 
 from cdpr_model.experiment import first_natural_frequency, run_experiment
 from cdpr_model.robot import load_robot
-from cdpr_model.scenario import SimSettings
+from cdpr_model.scenario import SimSettings, build_scenario
 
 MODELS = ['rigid', 'elasto_static', 'elasto_dynamic', 'elasto_dynamic_iterated']
 
@@ -108,3 +108,46 @@ def test_experiment_cli_writes_the_figures_and_takes_a_trajectory_file(tmp_path)
     for name in ('tracking_error.png', 'torques.png', 'peak_to_peak.png'):
         assert (out / name).stat().st_size > 10_000
     assert 'rigid' in proc.stdout and 'paper' in proc.stdout
+
+
+def _creator_without_motion(tmp_path):
+    import yaml
+    from importlib import resources
+    data = yaml.safe_load((resources.files('cdpr_model') / 'robots' / 'creator.yaml').read_text())
+    del data['trajectory']
+    path = tmp_path / 'creator_no_motion.yaml'
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_a_robot_file_without_a_motion_describes_the_robot_and_the_experiment_asks_for_one(tmp_path):
+    path = _creator_without_motion(tmp_path)
+    pose = ['--pose', '0.3', '0', '0.9', '--json']
+    with_motion = subprocess.run(['cdpr-robot-info', 'creator', *pose], capture_output=True, text=True, timeout=120)
+    without = subprocess.run(['cdpr-robot-info', str(path), *pose], capture_output=True, text=True, timeout=120)
+    assert without.returncode == 0, without.stderr
+    assert json.loads(without.stdout) == json.loads(with_motion.stdout)
+    proc = subprocess.run(['cdpr-experiment', '--robot', str(path), '--models', 'rigid', '--no-plots', '--out', str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and 'has no trajectory section' in proc.stderr and '--trajectory' in proc.stderr
+    motion = tmp_path / 'short.yaml'
+    motion.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.2\nsegments:\n  - {goal: [0.299, -0.047, 0.7], duration: 0.5}\n')
+    proc = subprocess.run(['cdpr-experiment', '--robot', str(path), '--models', 'rigid', '--no-plots', '--out', str(tmp_path),
+                           '--trajectory', str(motion)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize('samples, period, expected', [
+    (1, None, 'trajectory has 1 samples: at least 3 are needed'),
+    (2, None, 'trajectory has 2 samples: at least 3 are needed'),
+    (50, 0.002, "sample_period 0.002 s must equal the robot's control.dt_feedforward, 0.001 s"),
+])
+def test_short_or_mis_sampled_trajectories_get_a_message_naming_the_rule(samples, period, expected):
+    from cdpr_model.trajectory import SampledTrajectory, point_to_point
+    robot = load_robot('creator')
+    dt = period or robot.control.dt_feedforward
+    full = point_to_point(robot.trajectory.start, robot.trajectory.goal, 0.05, 0.0, dt, 0.0)
+    traj = SampledTrajectory(full.time[:samples], full.pose[:samples], full.twist[:samples], full.acceleration[:samples],
+                             full.dt, full.motion_end)
+    with pytest.raises(ValueError, match=expected.replace('(', r'\(').replace(')', r'\)')):
+        build_scenario(robot, SimSettings(), traj)

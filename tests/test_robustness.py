@@ -333,6 +333,38 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
     probe.destroy_node()
 
 
+def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env):
+    # A second node publishing 1e9 N m at about 1 kHz for 1 s, for the plant's next ticks, mid-motion
+    # (free-run). Before arbitration the plant applied it: the platform fell to z = -69 m.
+    robot = load_robot('creator')
+    ns = '/rogue'
+    probe, truth = _watch(ns)
+    states = []
+    probe.polled.add(ActuatorState, f'{ns}/actuator_state', states.append, CONTROL)
+    rogue = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
+    end_tick = _motion_ticks(robot)
+    with NodeGroup() as group:
+        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
+        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
+        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
+        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
+        log = _failure_log(probe, truth, 0, plant, ctl)
+        assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500), log()
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            rogue.publish(TorqueCommand(tick=truth[-1].tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
+            probe.spin_for(0.001)
+        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > end_tick + 1500), log()
+        assert group.dead() is None, group.dead().last_lines()
+    named = [s.message for s in probe.status if s.code == 'multiple_command_publishers']
+    assert named and any('cdpr_test_probe' in m or 'an unnamed source' in m for m in named), log()
+    assert max(abs(t) for m in states for t in m.applied_torque) <= robot.actuator.torque_max
+    _assert_nothing_ran_away(robot, truth, log)
+    final = np.array(truth[-1].pose)
+    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3 and np.max(np.abs(truth[-1].joint_velocity)) < 1e-3, log()
+    probe.destroy_node()
+
+
 # After a crash Fast DDS gives the restarted process the dead one's participant id and shared-memory
 # ports; in 4 of 23 runs here the test's reader then got the new controller's commands and status late
 # or never (README, known defects), so this variant runs only with --known-defects.
@@ -427,7 +459,7 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'rigid',
                                                                    'wait_for': ['cdpr_test_probe']}))
         group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'watchdog': False}))
-        group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'autostart': False}))
+        group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'autostart': False, 'controller': ''}))   # the probe commands too
         assert probe.load.wait_for_service(timeout_sec=30.0)
         assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() and sample_pub.get_subscription_count()
                               and cmd_pub.get_subscription_count() and probe.ref_pub.get_subscription_count() >= 2

@@ -212,7 +212,7 @@ def test_lockstep_plant_names_a_best_effort_state_reader(ros_context):
     watch.create_subscription(ActuatorState, '/lossy/actuator_state', seen.append, STREAM)
     cmd = watch.create_publisher(TorqueCommand, '/lossy/torque_command', CONTROL)
     with NodeGroup() as group:
-        group.start('cdpr_sim', 'elastic_plant', ros_args('/lossy', {'mode': 'lockstep'}))
+        group.start('cdpr_sim', 'elastic_plant', ros_args('/lossy', {'mode': 'lockstep', 'controller': ''}))
         # the node names travel separately from the endpoints: wait until the plant's is known here
         known = lambda s: seen and any(i.node_name == 'elastic_plant' for i in watch.get_publishers_info_by_topic('/lossy/actuator_state'))
         assert watch.wait_for(known, 60.0, group)

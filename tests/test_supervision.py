@@ -10,8 +10,8 @@ from cdpr_model.outage import Faults, simulate_supervised
 from cdpr_model.reference_models import reference_trajectory
 from cdpr_model.robot import load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
-from cdpr_model.supervision import (REFERENCE_ARRAYS, ControllerSettings, ControllerSupervisor, Event, Level, Mode,
-                                    PlantSettings, PlantSupervisor, SafeBehaviour)
+from cdpr_model.supervision import (REFERENCE_ARRAYS, ControllerSettings, ControllerSupervisor, Event, ForeignCommands, Level,
+                                    Mode, PlantSettings, PlantSupervisor, SafeBehaviour)
 
 ROBOT = load_robot('creator')
 SC = build_scenario(ROBOT, SimSettings())
@@ -158,6 +158,44 @@ def test_slack_is_reported_when_it_starts_and_when_it_ends():
     assert events(p.observe(3, [False] * N)) == [Event.CABLES_TAUT]
 
 
+@pytest.mark.parametrize('mode', list(Mode))
+def test_every_applied_torque_is_clamped_at_torque_max_and_saturation_is_reported(mode):
+    p = plant(mode, torque_max=5.0)
+    p.start(0.0)
+    p.on_command(0, [1e9, -2.0, -1e9], False, 0.0)
+    p.on_command(1, [1.0, 1.0, 1.0], False, 0.0)
+    p.tick(0.0)
+    step = p.tick(0.001)
+    assert step.torque.tolist() == [5.0, -2.0, -5.0] and step.saturated.tolist() == [True, False, True]
+    assert events(step.reports) == [Event.COMMAND_SATURATED] and p.saturated_ticks == 2
+    step = p.tick(0.002)
+    assert events(step.reports) == [Event.COMMAND_UNSATURATED] and not step.saturated.any()
+
+
+@pytest.mark.parametrize('foreign, braked', [(ForeignCommands.IGNORE, False), (ForeignCommands.BRAKE, True)])
+def test_commands_from_another_source_are_dropped_and_named(foreign, braked):
+    p = plant(Mode.FREE_RUN, controller='/cdpr/pid_controller', foreign_commands=foreign)
+    p.on_command(0, [0.1] * N, False, 0.0, '/cdpr/pid_controller')
+    p.start(0.0)
+    p.tick(0.0)
+    reports = p.on_command(1, [1e9] * N, False, 0.0005, '/rogue')
+    assert Event.MULTIPLE_COMMAND_PUBLISHERS in events(reports) and '/rogue' in reports[0].message
+    assert p.on_command(1, [1e9] * N, False, 0.0006, '/rogue') == [] and p.foreign == 2   # named once, counted
+
+    step = p.tick(0.001)
+    assert (step.torque is None) == braked and (braked or step.torque.tolist() == [0.1] * N)
+    assert events(p.check_publishers(['/cdpr/pid_controller', '/rogue', '/other'])) == [Event.MULTIPLE_COMMAND_PUBLISHERS]
+    assert p.check_publishers(['/cdpr/pid_controller', '/rogue', '/other']) == []
+
+
+def test_a_tension_above_tension_max_is_reported_when_it_starts_and_ends():
+    p = plant(Mode.LOCKSTEP, tension_max=(100.0,) * N)
+    assert p.observe(0, [False] * N, [50.0] * N) == []
+    reports = p.observe(1, [False] * N, [50.0, 120.0, 50.0])
+    assert events(reports) == [Event.TENSION_LIMIT] and 'cables [1]' in reports[0].message
+    assert events(p.observe(2, [False] * N, [50.0] * N)) == [Event.TENSIONS_WITHIN_LIMIT]
+
+
 # ------------------------------------------------------------------------------------------ controller
 
 @pytest.mark.parametrize('mode', list(Mode))
@@ -184,9 +222,13 @@ def test_a_repeated_state_is_answered_again_without_integrating_twice():
     c.on_reference(1, ref(q=40.01), 0.0)
     first = c.on_states([state(0)], 0.0).commands
     second = c.on_states([state(1)], 0.001).commands
+    integral = c.pid.integral.copy()
     again = c.on_states([state(1)], 0.1).commands
     assert [x.tick for x in again] == [0, 1] and again[-1] is second[0] and again[0] is first[0]
-    assert c.pid.integral.tolist() == pytest.approx([0.01 * DT + c.pid.integral[0] - 0.01 * DT] * N)
+    assert np.array_equal(c.pid.integral, integral)                  # not integrated twice
+    c.on_reference(2, ref(q=40.01), 0.1)
+    c.on_states([state(2)], 0.1)
+    assert np.allclose(c.pid.integral - integral, 0.01 * DT)         # a new tick is (e = 0.01 rad)
 
 
 @pytest.mark.parametrize('behaviour, torque', [(SafeBehaviour.HOLD, HOLD), (SafeBehaviour.ZERO, [0.0] * N)])
@@ -231,6 +273,14 @@ def test_a_state_gap_engages_afresh_from_the_winches_as_they_are():
     out = c.on_states([state(700, q=40.0, applied=[-0.5] * N)], 0.7)   # 0.7 s later, 1 rad from the reference
     assert events(out.reports) == [Event.STATE_GAP, Event.REJOINING]
     assert np.allclose(out.commands[0].torque, [-0.5] * N)               # bumpless: the applied torque
+
+
+def test_a_second_state_publisher_is_reported():
+    c = controller(Mode.FREE_RUN)
+    assert c.check_publishers(['/cdpr/elastic_plant']) == []
+    reports = c.check_publishers(['/cdpr/elastic_plant', '/fake'])
+    assert events(reports) == [Event.MULTIPLE_STATE_PUBLISHERS] and '/fake' in reports[0].message
+    assert c.check_publishers(['/fake', '/cdpr/elastic_plant']) == []
 
 
 def test_only_the_newest_queued_states_are_answered():
@@ -345,3 +395,68 @@ def test_estop_mid_motion_holds_the_platform_and_the_reset_rejoins(mode):
     assert log.events(Event.REJOINING) and log.events(Event.REJOINED) and log.slack_ticks.size == 0
     final = log.states[-1][2 * N:2 * N + 3]
     assert np.max(np.abs(final - ROBOT.trajectory.goal)) < 1e-3
+
+
+def _limited_robot(floor_z=-math.inf, length_max=math.inf):
+    from dataclasses import replace
+    cables = tuple(replace(c, length_max=length_max) for c in ROBOT.cables)
+    return replace(ROBOT, cables=cables, floor_z=floor_z)
+
+
+def _drive(robot, torque, ticks, source='/rogue', controller=''):
+    """The plant alone under one command per tick from ``source``: (states, steps, reports)."""
+    from cdpr_model.plant import actuate, make_plant_model, plant_outputs
+    model = make_plant_model(robot)
+    settings = PlantSettings(Mode.FREE_RUN, N, DELAY, DT, torque_max=robot.actuator.torque_max,
+                             tension_max=tuple(robot.tension_max), controller=controller)
+    p = PlantSupervisor(settings, SC.zeta0, 0.0)
+    y, reports, states, steps = SC.y0.copy(), [], [], []
+    reports += p.on_command(0, SC.zeta0.tolist(), False, 0.0, source)
+    p.start(0.0)
+    for k in range(ticks):
+        reports += p.on_command(k, list(torque), False, k * DT, source)
+        step = p.tick(k * DT)
+        reports += step.reports
+        y, _ = actuate(model, y, step.torque, 20.0, DT)
+        out = plant_outputs(model, y)
+        reports += p.observe(k + 1, out.slack, out.tensions, out.end_stop, out.on_floor)
+        states.append(y)
+        steps.append(step)
+    return np.array(states), steps, reports
+
+
+def test_a_rogue_1e9_n_m_command_is_clamped_and_the_platform_comes_to_rest_on_the_floor():
+    robot = _limited_robot(floor_z=0.5)
+    states, steps, reports = _drive(robot, [1e9] * N, 2000)          # arbitration off: every source applies
+    assert max(np.max(np.abs(s.torque)) for s in steps) <= robot.actuator.torque_max
+    assert all(s.saturated.all() for s in steps[2:])               # (ticks 0 and 1 hold the start torque)
+    z = states[:, 2 * N + 2]
+    assert z.min() >= 0.5 and z[-1] == 0.5 and np.all(states[-200:, 2 * N + 3:2 * N + 6] == 0.0)   # at rest on it
+    assert Event.FLOOR_CONTACT in events(reports) and Event.COMMAND_SATURATED in events(reports)
+
+
+def test_a_drum_at_its_end_stop_holds_there():
+    l0 = float(np.max(SC.plant.chi * SC.y0[:N]))
+    robot = _limited_robot(length_max=l0 + 0.05)                         # 5 cm of cable left on the longest drum
+    states, _, reports = _drive(robot, [5.0] * N, 1500)
+    q_max = (l0 + 0.05) / robot.actuator.chi
+    q = states[:, :N]
+    assert q.max() <= q_max and np.isclose(q[-1].max(), q_max)
+    i = int(np.argmax(q[-1]))
+    assert np.all(q[-300:, i] == q_max) and np.all(states[-300:, N + i] == 0.0)
+    assert Event.DRUM_END_STOP in events(reports)
+
+
+def test_commands_of_a_rogue_source_are_never_applied_with_arbitration_on():
+    _, steps, reports = _drive(ROBOT, [1e9] * N, 50, source='/rogue', controller='/cdpr/pid_controller')
+    assert all(np.allclose(s.torque, SC.zeta0) or s.torque is None for s in steps)
+    assert events(reports).count(Event.MULTIPLE_COMMAND_PUBLISHERS) == 1
+
+
+def test_a_motion_past_a_drum_end_stop_is_rejected_naming_the_cable_and_the_bound():
+    from cdpr_model.feedforward import InfeasibleTrajectoryError
+    from dataclasses import replace
+    shortest = float(SC.rigid.lengths.min())                             # the motion winds a cable in to this
+    robot = replace(ROBOT, cables=tuple(replace(c, length_min=shortest + 0.01) for c in ROBOT.cables))
+    with pytest.raises(InfeasibleTrajectoryError, match=r'length .* outside \[length_min, length_max\]'):
+        build_scenario(robot, SimSettings())

@@ -75,6 +75,7 @@ class PidControllerNode(Node):
                                       p['max_error'], p['rejoin_speed'], p['rejoin_tolerance'], p['rejoin_deceleration'],
                                       SafeBehaviour(p['safe_behaviour']))
         self.sup = ControllerSupervisor(settings, gains, self.n, c.delay_ticks, int(round(c.dt_feedback / c.dt_feedforward)))
+        self.source_name = self.get_fully_qualified_name()   # the plant applies commands from this source only
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
         self.state_sub = self.create_subscription(ActuatorState, 'actuator_state', self._on_state, per_tick_input(settings.mode))
@@ -82,6 +83,7 @@ class PidControllerNode(Node):
         self.hot_path = HotPath(self, [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))]) \
             if p['hot_path'] else None
         self.create_timer(p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(1.0, self._check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME))
         refused = make_realtime(int(p['realtime_priority']))
         if refused:
             self.status.report(Status.WARN, 'realtime_unavailable', refused)
@@ -90,7 +92,7 @@ class PidControllerNode(Node):
     def _emit(self, out: Outcome) -> None:
         for cmd in out.commands:
             msg = TorqueCommand(tick=cmd.tick, torque=cmd.torque.tolist(), saturated=cmd.saturated.tolist(),
-                                saturation_count=cmd.saturation_count, safe_stop=cmd.safe_stop)
+                                saturation_count=cmd.saturation_count, safe_stop=cmd.safe_stop, source=self.source_name)
             msg.header.stamp = cmd.stamp if cmd.stamp is not None else self.get_clock().now().to_msg()
             self.pub.publish(msg)
         self.status.publish(out.reports)
@@ -113,6 +115,11 @@ class PidControllerNode(Node):
 
     def _on_state(self, msg: ActuatorState) -> None:
         self._on_states([msg])
+
+    def _check_publishers(self) -> None:
+        names = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in self.get_publishers_info_by_topic(
+            self.state_sub.topic_name) if not i.node_name.startswith('_NODE_NAME_UNKNOWN')]
+        self.status.publish(self.sup.check_publishers(names))
 
     def _watchdog(self) -> None:
         # Data queued while this process was not scheduled is not stale: handle it before judging.

@@ -72,7 +72,7 @@ def initial_controller_state(zeta_hold: np.ndarray, zeta_rg0: np.ndarray, zeta_f
 @numba.njit(cache=True)
 def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,
           kp, kd, ki, iact_ctl, tmax, dt,
-          substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law):
+          substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, qmin, qmax, floor):
     ticks = q_ref.shape[0]
     states = np.empty((ticks, y0.size))
     torques = np.empty((ticks, n))
@@ -90,7 +90,8 @@ def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,
         hold = zeta0 if src < 0 else torques[src]
         applied[k] = hold
         if k + 1 < ticks:
-            y = _advance(y, hold, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law)
+            y = _advance(y, hold, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law,
+                         qmin, qmax, floor)
     return states, torques, applied, count
 
 
@@ -125,6 +126,6 @@ def simulate_closed_loop(
         gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt,
         plant.substeps, plant.n, plant.dof, plant.exit_points, plant.anchor_points, plant.es, plant.chi,
         plant.inertia_act, plant.dry, plant.viscous, plant.eps, plant.mass, plant.inertia_inv, plant.inertia,
-        plant.gravity, plant.law,
+        plant.gravity, plant.law, plant.q_min, plant.q_max, plant.floor_z,
     )
     return ClosedLoopLog(inputs.time.copy(), states, torques, applied, int(count))

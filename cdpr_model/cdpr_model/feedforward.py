@@ -97,6 +97,13 @@ def rigid_feedforward(
             bad = int(np.flatnonzero(~np.all(np.isfinite(arr), axis=1))[0])
             raise InfeasibleTrajectoryError(bad, float(traj.time[bad]), f'{name} is not finite')
     lengths, w = cable_geometry_batch(robot, traj.pose)
+    lmin = np.array([c.length_min for c in robot.cables])
+    lmax = np.array([c.length_max for c in robot.cables])
+    outside = (lengths < lmin) | (lengths > lmax)
+    if np.any(outside):
+        k, i = (int(v[0]) for v in np.nonzero(outside))
+        raise InfeasibleTrajectoryError(k, float(traj.time[k]), f'cable {i}: length {lengths[k, i]:.4g} m outside '
+                                        f'[length_min, length_max] = [{lmin[i]:.4g}, {lmax[i]:.4g}] m (the drum\'s end stops)')
     chi = robot.actuator.chi
     # dl/dt = -W^T t (Eq. 3 maps the twist to the cable velocities), q' = l' / chi (Eq. 2)
     qd = -np.einsum('kmn,km->kn', w, traj.twist) / chi

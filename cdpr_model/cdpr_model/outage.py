@@ -117,7 +117,7 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
     def publish(k: int) -> None:
         if k not in recent:
             out = plant_outputs(plant, y)
-            reports.extend(('plant', r) for r in ps.observe(k, out.slack))
+            reports.extend(('plant', r) for r in ps.observe(k, out.slack, out.tensions, out.end_stop, out.on_floor))
             recent[k] = ({'position': out.q.tolist(), 'velocity': out.qd.tolist(),
                           'applied_torque': applied_before.tolist()}, braked_before)
             recent.pop(k - delay - 1, None)

@@ -66,6 +66,9 @@ class PlantModel:
     law: int                    # 0: Eq. (13), 1: Hooke
     friction: str               # 'literal' or 'near_dry'
     substeps: int               # RK4 sub-steps per control period
+    q_min: np.ndarray           # (n,), rad: the drums' end stops, length_min / chi
+    q_max: np.ndarray           # (n,), rad: length_max / chi (inf: none)
+    floor_z: float              # m, the floor under P (-inf: none)
 
     @property
     def state_size(self) -> int:
@@ -122,6 +125,9 @@ def make_plant_model(
         law=CABLE_LAWS.index(law),
         friction=friction,
         substeps=int(substeps),
+        q_min=np.array([c.length_min for c in robot.cables]) / a.chi,
+        q_max=np.array([c.length_max for c in robot.cables]) / a.chi,
+        floor_z=float(robot.floor_z),
     )
 
 
@@ -232,7 +238,26 @@ def _derivative(y, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv
 
 
 @numba.njit(cache=True)
-def _advance(y, zeta, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law):
+def _limits(out, n, dof, qmin, qmax, floor):
+    """Hard stops after a sub-step: a drum at its end stop stays there, P rests on the floor."""
+    for i in range(n):
+        if out[i] > qmax[i]:
+            out[i] = qmax[i]
+            if out[n + i] > 0.0:
+                out[n + i] = 0.0
+        elif out[i] < qmin[i]:
+            out[i] = qmin[i]
+            if out[n + i] < 0.0:
+                out[n + i] = 0.0
+    off = 2 * n
+    if out[off + 2] < floor:
+        out[off + 2] = floor
+        for k in range(3):             # an inelastic landing, held by friction
+            out[off + dof + k] = 0.0
+
+
+@numba.njit(cache=True)
+def _advance(y, zeta, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, qmin, qmax, floor):
     size = y.size
     h = dt / substeps
     k1 = np.empty(size)
@@ -254,6 +279,7 @@ def _advance(y, zeta, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps,
         _derivative(tmp, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k4)
         for j in range(size):
             out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
+        _limits(out, n, dof, qmin, qmax, floor)
     return out
 
 
@@ -275,7 +301,7 @@ def prescribed_advance(model: PlantModel, y: np.ndarray, qdd: np.ndarray, dt: fl
     return _advance(
         y, qdd, dt, model.substeps, model.n, model.dof, model.exit_points, model.anchor_points,
         model.es, model.chi, -1.0, 0.0, 0.0, 1.0, model.mass,
-        model.inertia_inv, model.inertia, model.gravity, model.law,
+        model.inertia_inv, model.inertia, model.gravity, model.law, model.q_min, model.q_max, model.floor_z,
     )
 
 
@@ -294,7 +320,7 @@ def plant_advance(model: PlantModel, y: np.ndarray, zeta: np.ndarray, dt: float)
     return _advance(
         y, zeta, dt, model.substeps, model.n, model.dof, model.exit_points, model.anchor_points,
         model.es, model.chi, model.inertia_act, model.dry, model.viscous, model.eps, model.mass,
-        model.inertia_inv, model.inertia, model.gravity, model.law,
+        model.inertia_inv, model.inertia, model.gravity, model.law, model.q_min, model.q_max, model.floor_z,
     )
 
 
@@ -370,6 +396,8 @@ class PlantOutputs:
     elongations: np.ndarray     # m, l - chi q
     unstrained: np.ndarray      # m, chi q
     slack: np.ndarray           # bool
+    end_stop: np.ndarray        # bool per winch: the drum is at one of its end stops
+    on_floor: bool              # P rests on the floor
 
 
 def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
@@ -392,6 +420,7 @@ def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
     return PlantOutputs(
         q=y[:n].copy(), qd=y[n:2 * n].copy(), pose=y[2 * n:2 * n + m].copy(), twist=y[2 * n + m:].copy(),
         tensions=tau, elongations=lengths - unstrained, unstrained=unstrained, slack=tau <= 0.0,
+        end_stop=(y[:n] >= model.q_max) | (y[:n] <= model.q_min), on_floor=bool(y[2 * n + 2] <= model.floor_z),
     )
 
 

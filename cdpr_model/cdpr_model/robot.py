@@ -44,6 +44,8 @@ class Cable:
     axial_rigidity: float       # E*S, N
     tension_min: float          # N
     tension_max: float          # N
+    length_min: float = 0.0     # m, shortest unstrained length the winch can wind in to (its end stop)
+    length_max: float = math.inf     # m, longest it can pay out (the end of the cable on the drum)
 
 
 @dataclass(frozen=True)
@@ -94,9 +96,10 @@ class Robot:
     cables: tuple[Cable, ...]
     actuator: Actuator
     control: Control
-    trajectory: TrajectorySpec
+    trajectory: TrajectorySpec | None   # the default experiment motion (optional: a robot file describes the robot)
     source: str = ''            # path the robot was loaded from
     notes: Mapping[str, Any] = field(default_factory=dict)
+    floor_z: float = -math.inf  # m, workspace.floor_z: the platform's point P rests on a floor at this height
 
     @property
     def n_cables(self) -> int:
@@ -296,7 +299,11 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
         tmax = _number(_get(merged, 'tension_max', where), f'{where}.tension_max', positive=True)
         if tmax <= tmin:
             raise RobotFileError(f'{where}.tension_max ({tmax}) must exceed tension_min ({tmin})')
-        cables.append(Cable(exit_point, anchor, es, tmin, tmax))
+        lmin = _number(merged.get('length_min', 0.0), f'{where}.length_min', nonneg=True)
+        lmax = _number(merged['length_max'], f'{where}.length_max', positive=True) if 'length_max' in merged else math.inf
+        if lmax <= lmin:
+            raise RobotFileError(f'{where}.length_max ({lmax}) must exceed length_min ({lmin})')
+        cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax))
 
     winch = _get(data, 'winch', '')
     radius = _number(_get(winch, 'drum_radius', 'winch'), 'winch.drum_radius', positive=True)
@@ -344,14 +351,20 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
         raise RobotFileError('missing key control.gains (or a motor section to derive them, Eq. 17)')
     control = Control(dt_a, dt_b, delay, kp, kd, ki)
 
-    traj = _get(data, 'trajectory', '')
-    trajectory = TrajectorySpec(
-        start=_vector(_get(traj, 'start', 'trajectory'), 'trajectory.start', dof),
-        goal=_vector(_get(traj, 'goal', 'trajectory'), 'trajectory.goal', dof),
-        duration=_number(_get(traj, 'duration', 'trajectory'), 'trajectory.duration', positive=True),
-        pause=_number(traj.get('pause', 0.0), 'trajectory.pause', nonneg=True),
-        settle=_number(traj.get('settle', 2.0), 'trajectory.settle', nonneg=True),
-    )
+    trajectory = None
+    if data.get('trajectory') is not None:
+        traj = _get(data, 'trajectory', '')
+        trajectory = TrajectorySpec(
+            start=_vector(_get(traj, 'start', 'trajectory'), 'trajectory.start', dof),
+            goal=_vector(_get(traj, 'goal', 'trajectory'), 'trajectory.goal', dof),
+            duration=_number(_get(traj, 'duration', 'trajectory'), 'trajectory.duration', positive=True),
+            pause=_number(traj.get('pause', 0.0), 'trajectory.pause', nonneg=True),
+            settle=_number(traj.get('settle', 2.0), 'trajectory.settle', nonneg=True),
+        )
+    workspace = data.get('workspace', {}) or {}
+    if not isinstance(workspace, Mapping):
+        raise RobotFileError('workspace must be a mapping')
+    floor_z = _number(workspace['floor_z'], 'workspace.floor_z') if 'floor_z' in workspace else -math.inf
     notes = data.get('notes', {}) or {}
     return Robot(
         name=name,
@@ -365,4 +378,5 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
         trajectory=trajectory,
         source=source,
         notes=notes if isinstance(notes, Mapping) else {'text': str(notes)},
+        floor_z=floor_z,
     )

@@ -125,9 +125,19 @@ def rest_at(robot: Robot, plant: PlantModel, pose: np.ndarray) -> tuple[np.ndarr
     return y0, -plant.chi * tau
 
 
+MIN_SAMPLES = 3                 # a second-order finite difference needs three samples
+
+
 def default_trajectory(robot: Robot) -> SampledTrajectory:
-    """The robot file's experiment motion, sampled at Delta t_b with the settle time before t = 0."""
+    """The robot file's experiment motion, sampled at Delta t_b with the settle time before t = 0.
+
+    Raises:
+        ValueError: the robot file has no ``trajectory`` section.
+    """
     spec = robot.trajectory
+    if spec is None:
+        raise ValueError(f'robot {robot.name!r} ({robot.source or "no file"}) has no trajectory section: give a motion '
+                         '(cdpr-experiment --trajectory FILE; trajectory_publisher parameter trajectory_file)')
     return point_to_point(spec.start, spec.goal, spec.duration, spec.pause, robot.control.dt_feedforward, spec.settle)
 
 
@@ -148,8 +158,11 @@ def build_scenario(robot: Robot, settings: SimSettings | None = None, trajectory
     settings = settings or SimSettings()
     traj = trajectory if trajectory is not None else default_trajectory(robot)
     ctl = robot.control
+    if len(traj) < MIN_SAMPLES:
+        raise ValueError(f'trajectory has {len(traj)} samples: at least {MIN_SAMPLES} are needed (speeds and '
+                         'accelerations of the reference are second-order finite differences)')
     if abs(traj.dt - ctl.dt_feedforward) > 1e-12:
-        raise ValueError(f'trajectory sampled at {traj.dt} s, robot dt_feedforward is {ctl.dt_feedforward} s')
+        raise ValueError(f'sample_period {traj.dt} s must equal the robot\'s control.dt_feedforward, {ctl.dt_feedforward} s')
     rigid = rigid_feedforward(robot, traj, settings.tension_method, friction_velocity_scale=settings.model_friction_scale)
     gains = PidGains(ctl.kp, ctl.kd, ctl.ki, robot.actuator.inertia, robot.actuator.torque_max, ctl.dt_feedback)
     plant = make_plant_model(robot, settings.model_friction, settings.law, settings.substeps, settings.near_dry_velocity)

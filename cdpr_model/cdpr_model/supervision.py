@@ -23,7 +23,7 @@ from cdpr_model.controller import PidGains, PidState, applied_command_tick, pid_
 from cdpr_model.rejoin import RejoinRamp, engage, rejoin_inputs
 
 __all__ = [
-    'Command', 'ControllerSettings', 'ControllerSupervisor', 'Event', 'Level', 'Mode', 'PlantSettings', 'PlantStep',
+    'Command', 'ControllerSettings', 'ControllerSupervisor', 'Event', 'ForeignCommands', 'Level', 'Mode', 'PlantSettings', 'PlantStep',
     'PlantSupervisor', 'REFERENCE_ARRAYS', 'Report', 'SafeBehaviour', 'STATE_ARRAYS', 'WaitCheck', 'check_arrays',
 ]
 
@@ -40,6 +40,13 @@ class SafeBehaviour(str, Enum):
 
     HOLD = 'hold'               # the torque balancing the last static tensions, -chi tau_rg
     ZERO = 'zero'               # no torque
+
+
+class ForeignCommands(str, Enum):
+    """What the plant does with commands from another source than its controller."""
+
+    IGNORE = 'ignore'           # drop them (counted, reported)
+    BRAKE = 'brake'             # drop them and engage the brakes until ``estop_reset``
 
 
 class Level(IntEnum):
@@ -65,12 +72,22 @@ class Event(str, Enum):
     ESTOP_RESET = 'estop_reset'
     CABLE_SLACK = 'cable_slack'
     CABLES_TAUT = 'cables_taut'
+    COMMAND_SATURATED = 'command_saturated'
+    COMMAND_UNSATURATED = 'command_unsaturated'
+    TENSION_LIMIT = 'tension_limit'
+    TENSIONS_WITHIN_LIMIT = 'tensions_within_limit'
+    DRUM_END_STOP = 'drum_end_stop'
+    DRUMS_OFF_END_STOPS = 'drums_off_end_stops'
+    FLOOR_CONTACT = 'floor_contact'
+    OFF_THE_FLOOR = 'off_the_floor'
+    MULTIPLE_COMMAND_PUBLISHERS = 'multiple_command_publishers'
     # controller
     INPUT_REJECTED = 'input_rejected'
     STATES_SKIPPED = 'states_skipped'
     STATE_STALE = 'state_stale'
     REFERENCE_STALE = 'reference_stale'
     STATE_GAP = 'state_gap'
+    MULTIPLE_STATE_PUBLISHERS = 'multiple_state_publishers'
     TRACKING_ERROR = 'tracking_error'
     REJOINING = 'rejoining'
     REJOINED = 'rejoined'
@@ -117,6 +134,10 @@ class PlantSettings:
     wait_period: float = 0.1         # s, waiting this long (lockstep, or for the first command), /clock and the state
                                      # are published again
     wait_report: float = 1.0         # s, lockstep: waiting this long is reported (once per wait)
+    torque_max: float = math.inf     # N m, the actuators' peak torque: every applied torque is clamped at it
+    tension_max: tuple[float, ...] = ()   # N per cable: a tension above it is reported (empty: none)
+    controller: str = ''             # the only source commands are taken from ('': any)
+    foreign_commands: ForeignCommands = ForeignCommands.IGNORE
 
 
 @dataclass(frozen=True)
@@ -124,8 +145,9 @@ class PlantStep:
     """What the actuators hold over [k, k + 1]."""
 
     tick: int                   # k
-    torque: np.ndarray | None   # motor torques, N m; None: the winch brakes hold the drums
+    torque: np.ndarray | None   # motor torques, N m (clamped at torque_max); None: the winch brakes hold the drums
     reports: list[Report]
+    saturated: np.ndarray       # bool per winch: the command asked for more than torque_max
 
 
 @dataclass(frozen=True)
@@ -169,7 +191,14 @@ class PlantSupervisor:
         self.wait_reported = False
         self.late = 0
         self.too_old = 0
+        self.foreign = 0                        # commands dropped for coming from another source
+        self.foreign_sources: set[str] = set()
+        self.saturated_ticks = 0                # winch-ticks clamped at torque_max
+        self.saturated = np.zeros(settings.n, dtype=bool)
         self.slack: tuple[int, ...] = ()
+        self.over: tuple[int, ...] = ()         # cables above tension_max
+        self.stops: tuple[int, ...] = ()        # drums at an end stop
+        self.on_floor = False
 
     @property
     def has_command(self) -> bool:
@@ -181,7 +210,7 @@ class PlantSupervisor:
         self.started = True
         self.last_command = self.last_progress = self.waiting_since = now
 
-    def on_command(self, tick: int, torque: Sequence[float], safe_stop: bool, now: float) -> list[Report]:
+    def on_command(self, tick: int, torque: Sequence[float], safe_stop: bool, now: float, source: str = '') -> list[Report]:
         """A torque command arrived.
 
         Args:
@@ -189,11 +218,14 @@ class PlantSupervisor:
             torque: N m per winch.
             safe_stop: a controller watchdog's safe torque (held from the next tick on, whatever its tick).
             now: wall time, s.
+            source: the sending node's fully qualified name, as the command says.
 
         Returns:
-            The reports (rejected, too old, safe stop, resumed, brakes released).
+            The reports (foreign source, rejected, too old, safe stop, resumed, brakes released).
         """
         s = self.s
+        if s.controller and source != s.controller:
+            return self._foreign(source, tick)
         if len(torque) != s.n or not all(map(math.isfinite, torque)):
             return [Report(Event.COMMAND_REJECTED, Level.ERROR, f'tick {tick}: torque must be {s.n} finite numbers', tick)]
         reports: list[Report] = []
@@ -225,6 +257,28 @@ class PlantSupervisor:
         # The first command for a tick wins (the controller may answer a repeated state twice).
         self.commands.setdefault(int(tick), value)
         return reports
+
+    def _foreign(self, source: str, tick: int) -> list[Report]:
+        self.foreign += 1
+        reports = []
+        if source not in self.foreign_sources:
+            self.foreign_sources.add(source)
+            act = 'brakes engaged until estop_reset' if self.s.foreign_commands is ForeignCommands.BRAKE else 'ignored'
+            reports.append(Report(Event.MULTIPLE_COMMAND_PUBLISHERS, Level.WARN,
+                                  f'commands from {source or "an unnamed source"} (tick {tick}), not from the controller '
+                                  f'{self.s.controller}: {act} ({self.foreign} so far)', self.k))
+        if self.s.foreign_commands is ForeignCommands.BRAKE:
+            reports += self.estop(0.0)
+        return reports
+
+    def check_publishers(self, names: Sequence[str]) -> list[Report]:
+        """The graph's publishers on the command topic: a report for each one not seen before besides the controller."""
+        others = sorted(set(names) - {self.s.controller} - self.foreign_sources)
+        if not self.s.controller or not others:
+            return []
+        self.foreign_sources.update(others)
+        return [Report(Event.MULTIPLE_COMMAND_PUBLISHERS, Level.WARN, f'{", ".join(others)} also publish on the command '
+                       f'topic of the controller {self.s.controller}: their commands are not applied', self.k)]
 
     def tick(self, now: float) -> PlantStep | None:
         """Decide the interval [k, k + 1] and count it; None in lockstep while its command is missing."""
@@ -261,7 +315,23 @@ class PlantSupervisor:
                 self.zeta0 if src < 0 else self.held
         if self.estopped:
             torque = None
-        step = PlantStep(self.k, torque, reports)
+        saturated = np.zeros(s.n, dtype=bool)
+        if torque is not None:
+            # the actuators' physics, whoever commands them: a motor delivers at most its peak torque
+            saturated = np.abs(torque) > s.torque_max
+            if saturated.any():
+                requested = torque
+                torque = np.clip(torque, -s.torque_max, s.torque_max)
+                self.saturated_ticks += int(saturated.sum())
+                if not self.saturated.any():
+                    reports.append(Report(Event.COMMAND_SATURATED, Level.WARN, f'winches {np.flatnonzero(saturated).tolist()}'
+                                          f' asked for {requested.tolist()} N m: clamped at torque_max {s.torque_max} N m',
+                                          self.k))
+        if self.saturated.any() and not saturated.any():
+            reports.append(Report(Event.COMMAND_UNSATURATED, Level.OK, f'commands within torque_max again '
+                                  f'({self.saturated_ticks} winch-ticks clamped so far)', self.k))
+        self.saturated = saturated
+        step = PlantStep(self.k, torque, reports, saturated)
         self.k += 1
         self.last_progress = self.waiting_since = now
         self.wait_reported = False
@@ -306,15 +376,40 @@ class PlantSupervisor:
         """The brakes hold the drums over the next interval (free-run timeout or e-stop)."""
         return self.braked or self.estopped
 
-    def observe(self, tick: int, slack: Sequence[bool]) -> list[Report]:
-        """The plant's cables at ``tick``: a report when the set of slack cables changes."""
+    def observe(self, tick: int, slack: Sequence[bool], tensions: Sequence[float] = (), end_stop: Sequence[bool] = (),
+                on_floor: bool = False) -> list[Report]:
+        """The plant at ``tick``: a report when the set of slack cables, of cables above ``tension_max``,
+        or of drums at an end stop changes, and when the platform lands on the floor or leaves it."""
+        reports = []
+        stops = tuple(i for i, v in enumerate(end_stop) if v)
+        if stops != self.stops:
+            self.stops = stops
+            if stops:
+                reports.append(Report(Event.DRUM_END_STOP, Level.WARN, f'winches {list(stops)} at their end stop '
+                                      '(cable length_min or length_max): held there', tick))
+            else:
+                reports.append(Report(Event.DRUMS_OFF_END_STOPS, Level.OK, 'every drum off its end stops', tick))
+        if on_floor != self.on_floor:
+            self.on_floor = on_floor
+            reports.append(Report(Event.FLOOR_CONTACT, Level.WARN, 'the platform rests on the floor (workspace.floor_z)', tick)
+                           if on_floor else Report(Event.OFF_THE_FLOOR, Level.OK, 'the platform left the floor', tick))
         now_slack = tuple(i for i, v in enumerate(slack) if v)
-        if now_slack == self.slack:
-            return []
-        self.slack = now_slack
-        if now_slack:
-            return [Report(Event.CABLE_SLACK, Level.WARN, f'cables {list(now_slack)} slack', tick)]
-        return [Report(Event.CABLES_TAUT, Level.OK, 'every cable carries tension again', tick)]
+        if now_slack != self.slack:
+            self.slack = now_slack
+            if now_slack:
+                reports.append(Report(Event.CABLE_SLACK, Level.WARN, f'cables {list(now_slack)} slack', tick))
+            else:
+                reports.append(Report(Event.CABLES_TAUT, Level.OK, 'every cable carries tension again', tick))
+        limit = self.s.tension_max
+        over = tuple(i for i, t in enumerate(tensions) if limit and t > limit[i])
+        if over != self.over:
+            self.over = over
+            if over:
+                reports.append(Report(Event.TENSION_LIMIT, Level.WARN, f'cables {list(over)} above tension_max: '
+                                      f'{[round(float(tensions[i]), 3) for i in over]} N', tick))
+            else:
+                reports.append(Report(Event.TENSIONS_WITHIN_LIMIT, Level.OK, 'every tension within tension_max again', tick))
+        return reports
 
 
 # ----------------------------------------------------------------------------------------- controller
@@ -415,6 +510,7 @@ class ControllerSupervisor:
         self.stale: Event | None = None          # STATE_STALE, REFERENCE_STALE or TRACKING_ERROR while not tracking
         self.was_braked = False
         self.hold_torque = np.zeros(n)
+        self.state_publishers: tuple[str, ...] = ()
 
     # -- inputs
 
@@ -473,6 +569,15 @@ class ControllerSupervisor:
             tick = max(self.pending)
             self._safe(Event.REFERENCE_STALE, f'no reference for tick {tick} after {now - self.pending_since:.3f} s', tick, out)
         return out
+
+    def check_publishers(self, names: Sequence[str]) -> list[Report]:
+        """The graph's publishers of actuator states: a report when more than one node publishes them."""
+        found = tuple(sorted(set(names)))
+        if len(found) < 2 or found == self.state_publishers:
+            return []
+        self.state_publishers = found
+        return [Report(Event.MULTIPLE_STATE_PUBLISHERS, Level.WARN, f'{", ".join(found)} all publish actuator states: '
+                       'states from any of them are taken', 0)]
 
     @property
     def saturations(self) -> int:

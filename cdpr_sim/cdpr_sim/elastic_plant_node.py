@@ -35,7 +35,7 @@ from rclpy.clock import Clock as SteadyClock, ClockType
 from cdpr_model.kinematics import cable_geometry
 from cdpr_model.plant import FRICTION_MODELS, actuate, brake_advance, make_plant_model, plant_advance, plant_outputs
 from cdpr_model.scenario import rest_at
-from cdpr_model.supervision import Mode, PlantSettings, PlantStep, PlantSupervisor
+from cdpr_model.supervision import ForeignCommands, Mode, PlantSettings, PlantStep, PlantSupervisor
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.node_main import run_node
@@ -68,6 +68,10 @@ PARAMS = [
           '(a reader that matched late or missed one catches up)', 's', low=0.001, high=60.0),
     Param('wait_report', 1.0, 'lockstep: waiting this long for a command is reported (waiting_for_command), once per '
           'wait; the plant waits on', 's', low=0.001, high=3600.0),
+    Param('controller', 'pid_controller', 'the node whose commands are applied (relative to the namespace, or '
+          "absolute); others are dropped and reported (multiple_command_publishers); '' accepts any source"),
+    Param('foreign_commands', ForeignCommands.IGNORE.value, 'commands from another source: ignore, or brake (as the '
+          'e-stop, until estop_reset)', choices=tuple(f.value for f in ForeignCommands)),
     Param('autostart', True, "start on the first command; false: wait for the 'start' service too "
           '(so a recorder can subscribe first)'),
 ]
@@ -84,6 +88,8 @@ class ElasticPlantNode(Node):
         self.model = make_plant_model(r, self.p['friction'], self.p['law'], int(self.p['substeps']))
         pose = np.array(self.p['initial_pose'], dtype=float)
         if pose.size == 1:
+            if r.trajectory is None:
+                raise ParameterError(f"parameter 'initial_pose' is required: robot {r.name!r} has no trajectory section")
             pose = r.trajectory.start
         if pose.shape != (r.dof,) or not np.all(np.isfinite(pose)):
             raise ParameterError(f"parameter 'initial_pose' must be {r.dof} finite numbers, got {pose.tolist()}")
@@ -96,8 +102,14 @@ class ElasticPlantNode(Node):
         brake_advance(self.model, self.y.copy(), self.p['brake_deceleration'], self.dt)
         plant_advance(self.model, self.y.copy(), self.zeta0, self.dt)
         self.mode = Mode(self.p['mode'])
+        controller = self.p['controller']
+        if controller and not controller.startswith('/'):
+            controller = f'{self.get_namespace().rstrip("/")}/{controller}'
         self.sup = PlantSupervisor(PlantSettings(self.mode, r.n_cables, r.control.delay_ticks, self.dt, self.p['command_timeout'],
-                                                 self.p['wait_period'], self.p['wait_report']), self.zeta0, time.monotonic())
+                                                 self.p['wait_period'], self.p['wait_report'], r.actuator.torque_max,
+                                                 tuple(float(t) for t in r.tension_max), controller,
+                                                 ForeignCommands(self.p['foreign_commands'])), self.zeta0, time.monotonic())
+        self.saturated = np.zeros(r.n_cables, dtype=bool)
         self.k = 0
         self.started = False
         self.done = False
@@ -114,11 +126,13 @@ class ElasticPlantNode(Node):
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
         commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.mode))
+        self.command_topic = commands.topic_name
         self.hot_path = HotPath(self, [(commands, each(self._on_command))], self.dt, self._free_run_tick) if self.p['hot_path'] else None
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
         self.create_service(Trigger, 'estop', self._on_estop)
         self.create_service(Trigger, 'estop_reset', self._on_estop_reset)
+        self.create_timer(1.0, self._check_publishers, clock=self._wall_clock())
         refused = make_realtime(int(self.p['realtime_priority']))
         if refused:
             self.status.report(Status.WARN, 'realtime_unavailable', refused)
@@ -134,7 +148,7 @@ class ElasticPlantNode(Node):
         return SteadyClock(clock_type=ClockType.STEADY_TIME)
 
     def _on_command(self, msg: TorqueCommand) -> None:
-        self.status.publish(self.sup.on_command(int(msg.tick), msg.torque, msg.safe_stop, time.monotonic()))
+        self.status.publish(self.sup.on_command(int(msg.tick), msg.torque, msg.safe_stop, time.monotonic(), msg.source))
         sent = self.sent_at.pop(int(msg.tick), None)
         if sent is not None and self.started:
             self.latencies.append(time.monotonic() - sent)
@@ -158,6 +172,11 @@ class ElasticPlantNode(Node):
         response.success = True
         response.message = f'brakes released at tick {self.k}: commands drive the winches again'
         return response
+
+    def _check_publishers(self) -> None:
+        names = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in self.get_publishers_info_by_topic(self.command_topic)
+                 if not i.node_name.startswith('_NODE_NAME_UNKNOWN')]   # graph info not arrived yet
+        self.status.publish(self.sup.check_publishers(names))
 
     def _maybe_start(self) -> None:
         if not self.enabled or not self.sup.has_command:
@@ -221,6 +240,7 @@ class ElasticPlantNode(Node):
         self.status.publish(step.reports)
         self.y, self.applied = actuate(self.model, self.y, step.torque, self.p['brake_deceleration'], self.dt)
         self.braked = step.torque is None
+        self.saturated = step.saturated
         self.k = self.sup.k
         self._publish()
         end = self.p['end_time']
@@ -238,18 +258,19 @@ class ElasticPlantNode(Node):
             self.clock_pub.publish(Clock(clock=t))
         out = plant_outputs(self.model, self.y)
         s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist(),
-                          braked=self.braked)
+                          braked=self.braked, saturated=self.saturated.tolist())
         s.header.stamp = t
         self.sent_at[self.k] = time.monotonic()
         self.state_pub.publish(s)
         self.recent[self.k] = s                 # published again while lockstep waits for its command
         self.recent.pop(self.k - self.robot.control.delay_ticks - 1, None)
         g = PlantState(tick=self.k, joint_position=s.position, joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
-                       elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), slack=out.slack.tolist())
+                       elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), slack=out.slack.tolist(),
+                       saturated=s.saturated, braked=self.braked)
         g.header.stamp = t
         g.header.frame_id = self.p['frame_id']
         self.truth_pub.publish(g)
-        self.status.publish(self.sup.observe(self.k, out.slack))
+        self.status.publish(self.sup.observe(self.k, out.slack, out.tensions, out.end_stop, out.on_floor))
         if self.k % self.marker_every == 0:
             self.marker_pub.publish(self._markers(out, t))
 
