@@ -333,35 +333,77 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
     probe.destroy_node()
 
 
-def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env):
-    # A second node publishing 1e9 N m at about 1 kHz for 1 s, for the plant's next ticks, mid-motion
-    # (free-run). Before arbitration the plant applied it: the platform fell to z = -69 m.
-    robot = load_robot('creator')
-    ns = '/rogue'
-    probe, truth = _watch(ns)
-    states = []
-    probe.polled.add(ActuatorState, f'{ns}/actuator_state', states.append, CONTROL)
+def _rogue(probe, ns, robot, truth, plant_params, robot_file):
+    """The free-run node set with a second node publishing 1e9 N m at about 1 kHz for 1 s, for the
+    plant's next ticks, mid-motion. Returns the failure log."""
     rogue = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
-    end_tick = _motion_ticks(robot)
     with NodeGroup() as group:
-        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
-        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
-        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
-        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
+        common = {'use_sim_time': True, 'robot': robot_file}
+        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0, 'robot': robot_file,
+                                                                     **plant_params}))
+        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {**common, 'mode': 'free_run'}))
+        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {**common, 'reference_model': 'elasto_static'}))
+        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, common))
         log = _failure_log(probe, truth, 0, plant, ctl)
         assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500), log()
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             rogue.publish(TorqueCommand(tick=truth[-1].tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
             probe.spin_for(0.001)
-        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > end_tick + 1500), log()
+        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > _motion_ticks(robot) + 1500), log()
         assert group.dead() is None, group.dead().last_lines()
+    return log
+
+
+def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env):
+    # Before arbitration the plant applied the rogue's torque: the platform fell to z = -69 m.
+    robot = load_robot('creator')
+    ns = '/rogue'
+    probe, truth = _watch(ns)
+    states = []
+    probe.polled.add(ActuatorState, f'{ns}/actuator_state', states.append, CONTROL)
+    log = _rogue(probe, ns, robot, truth, {}, 'creator')
     named = [s.message for s in probe.status if s.code == 'multiple_command_publishers']
     assert named and any('cdpr_test_probe' in m or 'an unnamed source' in m for m in named), log()
     assert max(abs(t) for m in states for t in m.applied_torque) <= robot.actuator.torque_max
     _assert_nothing_ran_away(robot, truth, log)
     final = np.array(truth[-1].pose)
     assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3 and np.max(np.abs(truth[-1].joint_velocity)) < 1e-3, log()
+    probe.destroy_node()
+
+
+def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_on_the_floor(probe_env, tmp_path):
+    # The plant alone, accepting any source, driven only by the rogue: 1e9 N m of pay-out for 1 s.
+    import yaml
+    from importlib import resources
+    data = yaml.safe_load((resources.files('cdpr_model') / 'robots' / 'creator.yaml').read_text())
+    data['workspace'] = {'floor_z': 0.3}           # m, 0.32 m under the start pose
+    path = tmp_path / 'creator_floor.yaml'
+    path.write_text(yaml.safe_dump(data))
+    robot = load_robot(str(path))
+    ns = '/rogue_off'
+    probe, truth = _watch(ns)
+    states = []
+    probe.polled.add(ActuatorState, f'{ns}/actuator_state', states.append, CONTROL)
+    rogue = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
+    with NodeGroup() as group:
+        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'robot': str(path), 'controller': ''}))
+        assert probe.spin_for(60.0, until=lambda: rogue.get_subscription_count() > 0 and truth)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            rogue.publish(TorqueCommand(tick=truth[-1].tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
+            probe.spin_for(0.001)
+        # no command any more: the brakes hold the drums after command_timeout; the platform lies on the floor
+        assert probe.spin_for(60.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status)
+                              and truth[-1].tick > next(s.tick for s in probe.status if s.code == 'command_timeout') + 1000)
+        assert group.dead() is None, group.dead().last_lines()
+        tail = plant.last_lines()
+    codes = [s.code for s in probe.status]
+    assert 'command_saturated' in codes and 'floor_contact' in codes, (codes, tail)
+    assert any(all(m.saturated) for m in states)
+    assert max(abs(t) for m in states if not m.braked for t in m.applied_torque) <= robot.actuator.torque_max
+    z = np.array([m.pose[2] for m in truth])
+    assert z.min() >= 0.3 and z[-1] == 0.3 and np.max(np.abs(truth[-1].twist[:3])) == 0.0, (z.min(), z[-1], tail)
     probe.destroy_node()
 
 

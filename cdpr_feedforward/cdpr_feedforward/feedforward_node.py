@@ -16,6 +16,7 @@ dropped with a ``sample_rejected`` status and the last good reference is publish
 from __future__ import annotations
 
 import numpy as np
+from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 
 from cdpr_model.feedforward import InfeasibleTrajectoryError, sample_feedforward
@@ -31,6 +32,8 @@ from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
 from cdpr_ros.qos import CLOCK, CONTROL, LATCHED
 from cdpr_ros.settings import MODEL_PARAMS, sim_settings
 from cdpr_ros.status import StatusReporter
+
+STREAM_RETRY = 0.1              # s of wall time between looks for the listeners and the clock
 
 PARAMS = [
     ROBOT,
@@ -65,6 +68,9 @@ class FeedforwardNode(Node):
         self.sent = 0
         self.newest_tick = 0
         self.ratio = int(round(self.robot.control.dt_feedback / self.robot.control.dt_feedforward))
+        # The listeners may become known after the trajectory and with no /clock yet (no plant): look
+        # again on the wall clock (measured: a probe known 10 s late got no reference at all).
+        self.create_timer(STREAM_RETRY, self._stream, clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self.status.report(Status.OK, 'ready', f'robot {self.robot.name}, model {self.model}')
 
     def _accept(self, msg: Trajectory) -> tuple[bool, str, float]:
