@@ -31,6 +31,15 @@ def plant(mode, **kw):
     return PlantSupervisor(PlantSettings(mode, N, DELAY, DT, **kw), np.array(HOLD), 0.0)
 
 
+def running(mode, **kw):
+    """A plant that took command 0 and stepped tick 0."""
+    p = plant(mode, **kw)
+    p.on_command(0, [0.1] * N, False, 0.0)
+    p.start(0.0)
+    p.tick(0.0)
+    return p
+
+
 def controller(mode, **kw):
     return ControllerSupervisor(ControllerSettings(mode, **kw), SC.gains, N, DELAY)
 
@@ -84,10 +93,7 @@ def test_lockstep_waits_for_each_command_never_brakes_and_asks_again_while_it_wa
 
 
 def test_free_run_holds_the_newest_older_command_for_a_late_one_and_counts_it():
-    p = plant(Mode.FREE_RUN)
-    p.on_command(0, [0.1] * N, False, 0.0)
-    p.start(0.0)
-    p.tick(0.0)
+    p = running(Mode.FREE_RUN)
     assert p.tick(0.001).torque.tolist() == [0.1] * N          # tick 1 applies command 0
     assert p.tick(0.002).torque.tolist() == [0.1] * N and p.late == 1   # command 1 is late: 0 is held
     p.on_command(2, [0.2] * N, False, 0.0025)
@@ -120,10 +126,7 @@ def test_free_run_drops_a_command_more_than_command_timeout_late_and_it_does_not
 
 @pytest.mark.parametrize('mode', list(Mode))
 def test_a_safe_stop_is_held_until_regular_commands_return(mode):
-    p = plant(mode)
-    p.on_command(0, [0.1] * N, False, 0.0)
-    p.start(0.0)
-    p.tick(0.0)
+    p = running(mode)
     p.tick(0.001)
     reports = p.on_command(1, [-0.3] * N, True, 0.0015)
     if mode is Mode.FREE_RUN:                 # held from the next tick on, whatever its tick
@@ -137,13 +140,10 @@ def test_a_safe_stop_is_held_until_regular_commands_return(mode):
 
 @pytest.mark.parametrize('mode', list(Mode))
 def test_estop_brakes_every_tick_in_either_mode_until_reset(mode):
-    p = plant(mode)
-    p.on_command(0, [0.1] * N, False, 0.0)
-    p.start(0.0)
-    p.tick(0.0)
+    p = running(mode)
     assert events(p.estop(0.0005)) == [Event.ESTOP] and p.estop(0.0006) == []
     for k in range(1, 5):
-        p.on_command(k - 1 + 1, [0.1] * N, False, k * DT)   # the controller keeps answering
+        p.on_command(k, [0.1] * N, False, k * DT)          # the controller keeps answering
         assert p.tick(k * DT).torque is None
     assert events(p.estop_reset(0.005)) == [Event.ESTOP_RESET] and not p.braking
     p.on_command(5, [0.1] * N, False, 0.005)
