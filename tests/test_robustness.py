@@ -409,7 +409,7 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
 
 # After a crash Fast DDS gives the restarted process the dead one's participant id and shared-memory
 # ports; in 4 of 23 runs here the test's reader then got the new controller's commands and status late
-# or never (README, known defects), so this variant runs only with --known-defects.
+# or never (docs/known-issues.md), so this variant runs only with --known-defects.
 @pytest.mark.parametrize('how', ['stop', pytest.param('crash', marks=pytest.mark.known_defect)])
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how):
     robot = load_robot('creator')
@@ -421,7 +421,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
         # Restart once the old controller has left the graph: at once after a stop, after Fast DDS's
         # participant lease (20 s) after a crash. Within the lease every writer that served the dead
         # reader over shared memory is ~10x slower per publish, and a controller restarted then made
-        # the loop oscillate and slacken cables (README, known defects).
+        # the loop oscillate and slacken cables (docs/known-issues.md).
         gone = probe.spin_for(40.0, until=lambda: probe.count_subscribers(f'{ns}/actuator_state') == 0)
         assert gone, 'the stopped controller never left the graph'
         seen_before = len(probe.status)
