@@ -25,6 +25,7 @@ from cdpr_model.controller import PidGains, PidState, pid_torque
 from cdpr_model.supervision import (REFERENCE_ARRAYS, STATE_ARRAYS, ControllerSettings, ControllerSupervisor, Mode, Outcome,
                                     SafeBehaviour)
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
+from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, declare, load_robot_param
@@ -117,8 +118,7 @@ class PidControllerNode(Node):
         self._on_states([msg])
 
     def _check_publishers(self) -> None:
-        names = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in self.get_publishers_info_by_topic(
-            self.state_sub.topic_name) if not i.node_name.startswith('_NODE_NAME_UNKNOWN')]
+        names = known_node_names(self.get_publishers_info_by_topic(self.state_sub.topic_name))
         self.status.publish(self.sup.check_publishers(names))
 
     def _watchdog(self) -> None:

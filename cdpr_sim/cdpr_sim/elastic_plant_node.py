@@ -38,6 +38,7 @@ from cdpr_model.scenario import rest_at
 from cdpr_model.supervision import ForeignCommands, Mode, PlantSettings, PlantStep, PlantSupervisor
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
+from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, ParameterError, declare, load_robot_param
@@ -110,7 +111,6 @@ class ElasticPlantNode(Node):
                                                  tuple(float(t) for t in r.tension_max), controller,
                                                  ForeignCommands(self.p['foreign_commands'])), self.zeta0, time.monotonic())
         self.saturated = np.zeros(r.n_cables, dtype=bool)
-        self.k = 0
         self.started = False
         self.done = False
         self.applied = self.zeta0.copy()
@@ -141,6 +141,11 @@ class ElasticPlantNode(Node):
         # references); only then does time start to run. In lockstep a wait is repeated the same way.
         self.create_timer(min(self.p['wait_period'], self.p['wait_report']) / 2.0, self._check_wait, clock=self._wall_clock())
         self._publish()
+
+    @property
+    def k(self) -> int:
+        """The plant's tick (the supervisor counts it)."""
+        return self.sup.k
 
     @staticmethod
     def _wall_clock() -> SteadyClock:
@@ -174,8 +179,7 @@ class ElasticPlantNode(Node):
         return response
 
     def _check_publishers(self) -> None:
-        names = [f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in self.get_publishers_info_by_topic(self.command_topic)
-                 if not i.node_name.startswith('_NODE_NAME_UNKNOWN')]   # graph info not arrived yet
+        names = known_node_names(self.get_publishers_info_by_topic(self.command_topic))
         self.status.publish(self.sup.check_publishers(names))
 
     def _maybe_start(self) -> None:
@@ -199,9 +203,7 @@ class ElasticPlantNode(Node):
         # A best-effort reader (a controller left in free_run mode) may lose a state, and lockstep
         # would then wait for its command for ever: say so before that happens.
         def name(info) -> str:
-            if info.node_name.startswith('_NODE_NAME_UNKNOWN'):      # its graph info has not arrived yet
-                return 'a reader whose node is not yet known to the graph'
-            return f'{info.node_namespace.rstrip("/")}/{info.node_name}'
+            return node_name(info) or 'a reader whose node is not yet known to the graph'
 
         readers = self.get_subscriptions_info_by_topic(self.state_pub.topic_name)
         lossy = sorted({name(i) for i in readers if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
@@ -241,7 +243,6 @@ class ElasticPlantNode(Node):
         self.y, self.applied = actuate(self.model, self.y, step.torque, self.p['brake_deceleration'], self.dt)
         self.braked = step.torque is None
         self.saturated = step.saturated
-        self.k = self.sup.k
         self._publish()
         end = self.p['end_time']
         if end > 0.0 and self.k * self.dt >= end - 1e-12:
