@@ -106,7 +106,8 @@ def test_free_run_completes_and_counts_late_ticks(short_motion):
     # previous torque). With reliable state input one start in about fifteen lost 0.25 s of states to a
     # DDS gap repair, and a clean-clone run once ended 300 mm off: this bound catches that.
     offline = run_model(sc, 'rigid')
-    assert abs(run.metrics['error_at_tf_mm'] - offline.metrics['error_at_tf_mm']) < 1.0
+    events = [(s.node, s.code, s.tick, s.message) for s in data.status if s.level >= Status.WARN]
+    assert abs(run.metrics['error_at_tf_mm'] - offline.metrics['error_at_tf_mm']) < 1.0, events
     stalls = [s for s in data.status if s.code in ('state_stale', 'reference_stale') and s.header.stamp.sec < 2]
     assert not stalls, [s.message for s in stalls]
     assert time.monotonic() - t0 >= 2.0           # free-run follows the wall clock
