@@ -319,14 +319,22 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
         # held for 0.8 s: the drums are at rest within v / brake_deceleration (< 0.5 s here)
         assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > pressed + 800), log()
         call(reset)
-        assert probe.spin_for(120.0, until=lambda: any(s.code == 'rejoined' and s.tick > pressed for s in probe.status)), log()
-        joined = next(s.tick for s in probe.status if s.code == 'rejoined' and s.tick > pressed)
+
+        def after_reset(code):
+            return [s.tick for s in probe.status if s.code == code and s.tick > pressed]
+        # A rejoin ramp is needed only if the reference moved on while braked (on a slow machine this
+        # process may see tick 2500 only after the motion ended): then it must finish.
+        assert probe.spin_for(120.0, until=lambda: after_reset('estop_reset') and (
+            not after_reset('rejoining') or after_reset('rejoined'))), log()
+        joined = max(after_reset('rejoined') or after_reset('estop_reset'))
         assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > max(end_tick, joined) + 1500), log()
+        if after_reset('rejoining'):        # (its status may have come after the reset's)
+            assert probe.spin_for(120.0, until=lambda: after_reset('rejoined')
+                                  and truth[-1].tick > max(after_reset('rejoined')) + 1500), log()
         assert group.dead() is None, group.dead().last_lines()
     released = next(s.tick for s in probe.status if s.code == 'estop_reset')
     held = [m for m in truth if pressed + 500 < m.tick <= released]
     assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), log()
-    assert any(s.code == 'rejoining' for s in probe.status)
     _assert_nothing_ran_away(robot, truth, log)
     final = np.array(truth[-1].pose)
     assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, (final - robot.trajectory.goal, log())
