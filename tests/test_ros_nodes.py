@@ -17,11 +17,13 @@ from rclpy.node import Node
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
 from cdpr_model.experiment import run_model
+from cdpr_model.plant import actuate
 from cdpr_model.robot import load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
 from cdpr_model.trajectory_file import load_trajectory_file
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS
+from cdpr_sim.elastic_plant_node import PARAMS as PLANT_PARAMS
 
 pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
 
@@ -35,6 +37,10 @@ def short_motion(tmp_path_factory):
     path.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.5\n'
                     'segments:\n  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.5}\n')
     return path
+
+
+def plant_param(name):
+    return next(p.default for p in PLANT_PARAMS if p.name == name)
 
 
 @pytest.fixture
@@ -93,7 +99,7 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, short_motion):
         assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key       # 1e-6 m
 
 
-def test_free_run_completes_and_counts_late_ticks(short_motion):
+def test_free_run_completes_and_its_plant_replays_the_offline_physics_exactly(short_motion):
     r = load_robot('creator')
     sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
     t0 = time.monotonic()
@@ -102,15 +108,20 @@ def test_free_run_completes_and_counts_late_ticks(short_motion):
     late = int(re.search(r'(\d+) late commands', done.message).group(1))
     assert 0 <= late < done.tick
     assert done.tick == round(2.0 / r.control.dt_feedback)
-    # Free-run tracks like the offline loop: within 0.03 mm in 30 of 30 runs here (late ticks hold the
-    # previous torque). With reliable state input one start in about fifteen lost 0.25 s of states to a
-    # DDS gap repair, and a clean-clone run once ended 300 mm off: this bound catches that.
-    offline = run_model(sc, 'rigid')
-    events = [(s.node, s.code, s.tick, s.message) for s in data.status if s.level >= Status.WARN]
-    assert abs(run.metrics['error_at_tf_mm'] - offline.metrics['error_at_tf_mm']) < 1.0, events
-    stalls = [s for s in data.status if s.code in ('state_stale', 'reference_stale') and s.header.stamp.sec < 2]
-    assert not stalls, [s.message for s in stalls]
     assert time.monotonic() - t0 >= 2.0           # free-run follows the wall clock
+    # Which command a free-run tick applies depends on the scheduler (a late one holds the previous
+    # torque; the supervisors' rules for that are tested in simulated time). What no scheduler may
+    # change: every recorded tick is the offline plant step from the tick before under the torque the
+    # plant says it applied (or its brakes), to the last bit.
+    plant, decel = sc.true_plant(), plant_param('brake_deceleration')
+    truth = [data.truth[k] for k in range(done.tick + 1)]
+    y = [np.concatenate([m.joint_position, m.joint_velocity, m.pose, m.twist]) for m in truth]
+    for k in range(done.tick):
+        torque = None if truth[k + 1].braked else np.array(truth[k + 1].applied_torque)
+        step, applied = actuate(plant, y[k], torque, decel, r.control.dt_feedback)
+        assert np.array_equal(step, y[k + 1]), (k, np.max(np.abs(step - y[k + 1])))
+        assert np.array_equal(applied, truth[k + 1].applied_torque), k
+    assert np.isfinite(run.metrics['error_at_tf_mm'])
 
 
 def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):

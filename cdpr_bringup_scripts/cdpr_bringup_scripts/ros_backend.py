@@ -218,8 +218,8 @@ def evaluate_messages(sc: Scenario, model: str, data: Collected) -> ModelRun:
     states = np.array([np.concatenate([data.truth[k].joint_position, data.truth[k].joint_velocity,
                                        data.truth[k].pose, data.truth[k].twist]) for k in ticks])
     torques = np.array([data.commands[k].torque if k in data.commands else np.full(n, np.nan) for k in ticks])
-    delay = sc.robot.control.delay_ticks
-    applied = np.array([torques[k - delay] if k >= delay else np.full(n, np.nan) for k in ticks])
+    # The torque held from tick k to k + 1, as the plant recorded it at k + 1 (free-run may hold an older one).
+    applied = np.array([data.truth[k + 1].applied_torque if k + 1 in data.truth else np.full(n, np.nan) for k in ticks])
     sat = int(max((c.saturation_count for c in data.commands.values()), default=0))
     time_axis = sc.tick_time[: len(ticks)]
     log = ClosedLoopLog(time_axis, states, torques, applied, sat)

@@ -266,7 +266,8 @@ class ElasticPlantNode(Node):
         self.recent[self.k] = s                 # published again while lockstep waits for its command
         self.recent.pop(self.k - self.robot.control.delay_ticks - 1, None)
         g = PlantState(tick=self.k, joint_position=s.position, joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
-                       elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), slack=out.slack.tolist(),
+                       elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), applied_torque=s.applied_torque,
+                       slack=out.slack.tolist(),
                        saturated=s.saturated, braked=self.braked)
         g.header.stamp = t
         g.header.frame_id = self.p['frame_id']
