@@ -9,7 +9,7 @@ PKGS := cdpr_msgs cdpr_model cdpr_ros cdpr_feedforward cdpr_controller cdpr_sim 
 SOURCES := $(shell find $(PKGS) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 ENV := source env.sh &&
 
-.PHONY: all venv build test demo bench clean distclean
+.PHONY: all venv build lint test demo bench clean distclean
 
 all: build
 
@@ -32,7 +32,11 @@ $(STAMP_BUILD): $(STAMP_VENV) $(SOURCES)
 
 build: $(STAMP_BUILD)
 
-test: build
+# ruff (style, imports, docstrings, bugbear, pyupgrade) and mypy (strict for cdpr_model), both set in pyproject.toml
+lint: build
+	$(ENV) ruff check . && mypy
+
+test: lint
 	$(ENV) python -m pytest tests
 
 demo: build

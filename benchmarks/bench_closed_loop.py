@@ -1,13 +1,13 @@
-"""Closed-loop speed: one 6 s CREATOR run at 1 kHz (6,000 ticks, 10 RK4 sub-steps each), the plant
-step per tick, and a step-by-step numpy baseline measured in the same run."""
+"""Closed-loop speed: a 6 s CREATOR run, the plant step, and a numpy baseline, in one run.
+
+The run is 6,000 ticks at 1 kHz with 10 RK4 sub-steps each; the baseline steps the same plant tick by tick.
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import statistics
 import time
-
-import numpy as np
 
 from cdpr_model.closed_loop import simulate_closed_loop
 from cdpr_model.plant import plant_advance, plant_derivative_numpy
@@ -27,7 +27,9 @@ def _numpy_tick(robot, model, y, zeta, dt):
 
 
 def main() -> None:
+    """Run the benchmark and print its table."""
     robot = load_robot('creator')
+    assert robot.trajectory is not None
     robot = dataclasses.replace(robot, trajectory=dataclasses.replace(robot.trajectory, settle=0.0))
     sc = build_scenario(robot, trajectory=default_trajectory(robot))
     inputs = sc.loop_inputs(sc.rigid.q_rg)

@@ -25,6 +25,7 @@ import rclpy  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
+from cdpr_model.supervision import Mode  # noqa: E402
 from cdpr_msgs.msg import ActuatorState, TorqueCommand  # noqa: E402
 from cdpr_ros.hot_path import HotPath, each  # noqa: E402
 from cdpr_ros.qos import CONTROL, per_tick_input  # noqa: E402
@@ -39,7 +40,9 @@ class Echo(Node):
     def __init__(self) -> None:
         super().__init__('floor_echo')
         self.pub = self.create_publisher(TorqueCommand, 'floor/torque_command', CONTROL)
-        sub = self.create_subscription(ActuatorState, 'floor/actuator_state', self._on_state, per_tick_input('free_run'))
+        sub = self.create_subscription(
+            ActuatorState, 'floor/actuator_state', self._on_state, per_tick_input(Mode.FREE_RUN)
+        )
         self.hot_path = HotPath(self, [(sub, each(self._on_state))])
 
     def _on_state(self, msg: ActuatorState) -> None:
@@ -56,7 +59,9 @@ class Pinger(Node):
         self.sent: dict[int, float] = {}
         self.rtt: list[float] = []
         self.pub = self.create_publisher(ActuatorState, 'floor/actuator_state', CONTROL)
-        sub = self.create_subscription(TorqueCommand, 'floor/torque_command', self._on_command, per_tick_input('free_run'))
+        sub = self.create_subscription(
+            TorqueCommand, 'floor/torque_command', self._on_command, per_tick_input(Mode.FREE_RUN)
+        )
         self.hot_path = HotPath(self, [(sub, each(self._on_command))], PERIOD, self._tick)
 
     def _tick(self) -> None:
@@ -73,13 +78,14 @@ class Pinger(Node):
             self.rtt.append(time.monotonic() - sent)
 
 
-def _spin(node: Node) -> None:
+def _spin(node: Echo | Pinger) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     node.hot_path.spin(executor)
 
 
 def main() -> None:
+    """Run the benchmark and print its table."""
     count = int(sys.argv[1]) if len(sys.argv) > 1 else 8000
     priority = int(sys.argv[2]) if len(sys.argv) > 2 else 50
     if len(sys.argv) > 3 and sys.argv[3] == '--echo':
@@ -111,9 +117,13 @@ def main() -> None:
         rtt = np.array(node.rtt) * 1e6
         p50, p90, p99, p999 = np.percentile(rtt, [50, 90, 99, 99.9])
         sched = f'SCHED_FIFO {priority}' if priority and not refused else 'normal scheduling'
-        print(f'bare 1 kHz round trip, 2 processes, {os.cpu_count()} cores, {sched}: {count} states, {rtt.size} answered, '
-              f'{lost} unanswered; round trip p50 {p50:.0f} us, p90 {p90:.0f} us, p99 {p99:.0f} us, p99.9 {p999:.0f} us, '
-              f'over 1 ms: {int(np.sum(rtt > 1000))}')
+        print(
+            f'bare 1 kHz round trip, 2 processes, {os.cpu_count()} cores, {sched}: {count} states, '
+            f'{rtt.size} answered, '
+            f'{lost} unanswered; round trip p50 {p50:.0f} us, p90 {p90:.0f} us, p99 {p99:.0f} us, p99.9 '
+            f'{p999:.0f} us, '
+            f'over 1 ms: {int(np.sum(rtt > 1000))}'
+        )
     finally:
         echo.send_signal(2)
         echo.wait(timeout=10)

@@ -1,4 +1,6 @@
-"""The node set at 1 kHz: lockstep real-time factor (process start excluded), state-to-command
+"""The node set at 1 kHz: real-time factor, latency and CPU per node, lockstep and free-run.
+
+Lockstep real-time factor (process start excluded), state-to-command
 latency percentiles in lockstep and free-run, CPU seconds per node (start-up included, about 1 s
 each), for the plant and controller on their hot path (cdpr_ros.hot_path) and on the
 SingleThreadedExecutor alone. Medians over repeated runs, all in one process, one after the other.
@@ -41,22 +43,35 @@ EXECUTORS = {
 
 
 def main() -> None:
+    """Run the benchmark and print its table."""
     sc = build_scenario(load_robot('creator'), SimSettings())
-    print(f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} cores')
-    for mode, repeats, executor in [(m, r, e) for m, r in (('lockstep', 3), ('free_run', 2)) for e in EXECUTORS]:
+    print(
+        f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} '
+        'cores'
+    )
+    for mode, repeats, executor in [
+        (m, r, e) for m, r in (('lockstep', 3), ('free_run', 2)) for e in EXECUTORS
+    ]:
         rows = []
         cpu: dict[str, list[float]] = {}
         failed = 0
         for k in range(repeats):
             try:
-                _, data = run_model_ros(sc, 'rigid', namespace=f'/bench_{executor.replace("+", "_")}_{mode}_{k}', mode=mode,
-                                        timeout=120, overrides=EXECUTORS[executor])
+                _, data = run_model_ros(
+                    sc,
+                    'rigid',
+                    namespace=f'/bench_{executor.replace("+", "_")}_{mode}_{k}',
+                    mode=mode,
+                    timeout=120,
+                    overrides=EXECUTORS[executor],
+                )
             except RunFailed as exc:         # a stalled run is a result too: count it, show why, go on
                 failed += 1
                 print(f'  {mode:<9} {executor:<15}: run {k} FAILED: {str(exc)[:2000]}')
                 continue
             done = next(s for s in data.status if s.code == 'run_complete')
             m = PATTERN.search(done.message)
+            assert m is not None, done.message
             rows.append([float(x) for x in m.groups()])
             for label, sec in (data.cpu_seconds or {}).items():
                 cpu.setdefault(label.rsplit('/', 1)[1], []).append(sec)
@@ -64,10 +79,16 @@ def main() -> None:
             continue
         med = [statistics.median(r[i] for r in rows) for i in range(6)]
         sim_s = med[0] * sc.robot.control.dt_feedback
-        print(f'  {mode:<9} {executor:<15}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, real-time factor '
-              f'{med[2]:.2f}, late {int(med[3])}, latency p50 {med[4]:.0f} us, p99 {med[5]:.0f} us '
-              f'(median of {len(rows)}' + (f', {failed} failed)' if failed else ')'))
-        print('             CPU s per node: ' + ', '.join(f'{k} {statistics.median(v):.2f}' for k, v in sorted(cpu.items())))
+        print(
+            f'  {mode:<9} {executor:<15}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, '
+            'real-time factor '
+            f'{med[2]:.2f}, late {int(med[3])}, latency p50 {med[4]:.0f} us, p99 {med[5]:.0f} us '
+            f'(median of {len(rows)}' + (f', {failed} failed)' if failed else ')')
+        )
+        print(
+            '             CPU s per node: '
+            + ', '.join(f'{k} {statistics.median(v):.2f}' for k, v in sorted(cpu.items()))
+        )
 
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / 'bench_bag'
@@ -75,6 +96,7 @@ def main() -> None:
         _, data = run_model_ros(sc, 'rigid', namespace='/bench_rec', record=bag, timeout=300)
         done = next(s for s in data.status if s.code == 'run_complete')
         m = PATTERN.search(done.message)
+        assert m is not None, done.message
         ticks, wall = int(m.group(1)), float(m.group(2))
         counts: dict[str, set[int]] = {}
         total = 0
@@ -87,10 +109,13 @@ def main() -> None:
         expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
                     'feedforward_reference': len(sc.trajectory)}
         drops = {k: len(set(range(expected[k])) - counts.get(k, set())) for k in expected}
-        print(f'  recording: real-time factor {float(m.group(3)):.2f} with the recorder; distinct ticks missing per '
-              f'topic {drops}; {total} messages, {size / 1e6:.2f} MB for {sim_s:.1f} s of run '
-              f'({size / sim_s / 1e3:.0f} kB per second of run); {total / wall:.0f} messages/s written '
-              f'(whole run {time.monotonic() - t0:.1f} s with start-up)')
+        print(
+            f'  recording: real-time factor {float(m.group(3)):.2f} with the recorder; distinct ticks '
+            'missing per '
+            f'topic {drops}; {total} messages, {size / 1e6:.2f} MB for {sim_s:.1f} s of run '
+            f'({size / sim_s / 1e3:.0f} kB per second of run); {total / wall:.0f} messages/s written '
+            f'(whole run {time.monotonic() - t0:.1f} s with start-up)'
+        )
 
 
 if __name__ == '__main__':

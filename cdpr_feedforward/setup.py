@@ -17,7 +17,8 @@ setup(
     zip_safe=True,
     maintainer='CDPR control maintainers',
     maintainer_email='maintainers@cdpr-control.org',
-    description='CDPR feed-forward nodes: desired trajectory publisher and the model-based feed-forward (tension distribution, elastic pre-compensation).',
+    description=('CDPR feed-forward nodes: desired trajectory publisher and the model-based feed-forward '
+                 '(tension distribution, elastic pre-compensation).'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

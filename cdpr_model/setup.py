@@ -18,7 +18,8 @@ setup(
     zip_safe=True,
     maintainer='CDPR control maintainers',
     maintainer_email='maintainers@cdpr-control.org',
-    description='Plain-Python CDPR mechanics library (no ROS): robot files, kinematics, dynamics, tension distribution, elastic cable models, discrete-time control and plant steps, trajectories, metrics.',
+    description=('Plain-Python CDPR mechanics library (no ROS): robot files, kinematics, dynamics, tension '
+                 'distribution, elastic cables, control and plant steps, supervision, motions, metrics.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -17,11 +17,10 @@ setup(
     zip_safe=True,
     maintainer='CDPR control maintainers',
     maintainer_email='maintainers@cdpr-control.org',
-    description='Shared rclpy plumbing for the CDPR nodes: QoS profiles, parameter declaration with descriptors, message conversions, status reporting.',
+    description=('Shared rclpy plumbing for the CDPR nodes: QoS profiles, parameter declaration with '
+                 'descriptors, message conversions, status reporting.'),
     license='Apache-2.0',
     entry_points={
-        'console_scripts': [
-
-        ],
+        'console_scripts': [],
     },
 )

@@ -11,8 +11,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import pytest
 from _pytest.runner import runtestprotocol
@@ -43,8 +44,14 @@ class Processes:
         self.children: list[subprocess.Popen[str]] = []
 
     def start(self, *args: str) -> subprocess.Popen[str]:
-        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
-                                preexec_fn=interrupt_when_parent_dies)
+        proc = subprocess.Popen(
+            args,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+            preexec_fn=interrupt_when_parent_dies,
+        )
         self.children.append(proc)
         return proc
 
@@ -75,14 +82,22 @@ def python() -> str:
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption('--known-defects', action='store_true',
-                     help='also run the tests of known defects (docs/known-issues.md), which fail now and then on this stack')
+    parser.addoption(
+        '--known-defects',
+        action='store_true',
+        help='also run the tests of known defects (docs/known-issues.md): they fail now and then',
+    )
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line('markers', 'known_defect: exercises a known defect (docs/known-issues.md); run with --known-defects')
-    config.addinivalue_line('markers', f'{ROS_MARK}: creates DDS entities in the test process: runs in a forked child '
-                                       'killed at its deadline')
+    config.addinivalue_line(
+        'markers', 'known_defect: exercises a known defect (docs/known-issues.md); run with --known-defects'
+    )
+    config.addinivalue_line(
+        'markers',
+        f'{ROS_MARK}: creates DDS entities in the test process: runs in a forked child '
+        'killed at its deadline',
+    )
     config.pluginmanager.register(HangGuard(), 'cdpr_hang_guard')
 
 
@@ -136,7 +151,9 @@ def _child(item: pytest.Item, nextitem: pytest.Item | None, out_fd: int, stacks:
         with open(stacks, 'w') as f:
             faulthandler.dump_traceback_later(TEST_TIME_LIMIT, exit=True, file=f)
             reports = runtestprotocol(item, nextitem=nextitem, log=False)
-            data = [item.config.hook.pytest_report_to_serializable(config=item.config, report=r) for r in reports]
+            data = [
+                item.config.hook.pytest_report_to_serializable(config=item.config, report=r) for r in reports
+            ]
             with os.fdopen(out_fd, 'wb') as out:
                 out.write(json.dumps(data).encode())
     except BaseException:       # noqa: B036 - nothing may escape a forked child
@@ -146,7 +163,9 @@ def _child(item: pytest.Item, nextitem: pytest.Item | None, out_fd: int, stacks:
 
 
 def _failed_report(item: pytest.Item, why: str) -> Any:
-    return pytest.TestReport(item.nodeid, item.location, {x: 1 for x in item.keywords}, 'failed', why, 'call', [], 0.0)
+    return pytest.TestReport(
+        item.nodeid, item.location, {x: 1 for x in item.keywords}, 'failed', why, 'call', [], 0.0
+    )
 
 
 def run_forked(item: pytest.Item, nextitem: pytest.Item | None) -> list[Any]:

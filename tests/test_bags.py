@@ -1,12 +1,10 @@
-"""Bags: a real ROS run recorded to MCAP, read back independently, replayed, killed and repaired,
-and analysed from the bag alone."""
+"""Bags: a ROS run recorded to MCAP, read back, replayed, killed and repaired, analysed from the bag alone."""
 
 import json
 import os
 import signal
 import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,9 +25,28 @@ def recorded(tmp_path_factory):
     motion = root / 'short.yaml'
     motion.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.5\n'
                       'segments:\n  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.5}\n')
-    proc = subprocess.run(['cdpr-experiment', '--backend', 'ros', '--models', 'elasto_static', '--trajectory', str(motion),
-                           '--namespace', '/bagtest', '--record', str(root / 'rec'), '--out', str(root / 'out'),
-                           '--json', '--no-plots'], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            'cdpr-experiment',
+            '--backend',
+            'ros',
+            '--models',
+            'elasto_static',
+            '--trajectory',
+            str(motion),
+            '--namespace',
+            '/bagtest',
+            '--record',
+            str(root / 'rec'),
+            '--out',
+            str(root / 'out'),
+            '--json',
+            '--no-plots',
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     return root / 'rec' / 'elasto_static', json.loads(proc.stdout), motion
 
@@ -46,7 +63,9 @@ def test_bag_layout_is_rosbag2_mcap(recorded):
         assert {s.encoding for s in summary.schemas.values()} == {'ros2msg'}
         assert {c.message_encoding for c in summary.channels.values()} == {'cdr'}
         for c in summary.channels.values():
-            assert 'offered_qos_profiles' in c.metadata and c.metadata['topic_type_hash'].startswith('RIHS01_')
+            assert 'offered_qos_profiles' in c.metadata and c.metadata['topic_type_hash'].startswith(
+                'RIHS01_'
+            )
         plant = next(s for s in summary.schemas.values() if s.name == 'cdpr_msgs/msg/PlantState')
         assert b'MSG: std_msgs/Header' in plant.data          # nested definitions included
         names = [m.name for m in reader.iter_metadata()]
@@ -59,13 +78,15 @@ def test_rosbags_and_mcap_readers_agree(recorded):
     counts_rb, first_rb = {}, {}
     store = typestore()
     with Reader(bag) as reader:
-        for conn, t, raw in reader.messages():
+        for conn, _, raw in reader.messages():
             counts_rb[conn.topic] = counts_rb.get(conn.topic, 0) + 1
             if conn.topic.endswith('plant_state') and conn.topic not in first_rb:
                 first_rb[conn.topic] = store.deserialize_cdr(raw, conn.msgtype)
     counts_mc, first_mc = {}, {}
     with open(mcap_file(bag), 'rb') as f:
-        for schema, channel, message, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+        for _, channel, _, decoded in make_reader(
+            f, decoder_factories=[DecoderFactory()]
+        ).iter_decoded_messages():
             counts_mc[channel.topic] = counts_mc.get(channel.topic, 0) + 1
             if channel.topic.endswith('plant_state') and channel.topic not in first_mc:
                 first_mc[channel.topic] = decoded
@@ -88,7 +109,10 @@ def test_metrics_from_the_bag_equal_the_live_run(recorded, tmp_path):
     from_bag = json.loads(proc.stdout)['models']['elasto_static']
     assert from_bag == live['models']['elasto_static']
     table = (tmp_path / 'csv' / 'bagtest__plant_state.csv').read_text().splitlines()
-    assert len(table) == 1 + sum(1 for _ in read_messages(bag, {'/bagtest/plant_state'})) and 'pose[2]' in table[0]
+    assert (
+        len(table) == 1 + sum(1 for _ in read_messages(bag, {'/bagtest/plant_state'}))
+        and 'pose[2]' in table[0]
+    )
 
 
 @pytest.mark.ros_process
@@ -100,7 +124,11 @@ def test_replay_republishes_into_a_subscriber(recorded):
     node.create_subscription(PlantState, '/bagtest/plant_state', got.append, CONTROL)
     try:
         with NodeGroup() as group:
-            group.start('cdpr_bringup_scripts', 'replay', [str(bag), '--rate', '5', '--topics', '/bagtest/plant_state', *ros_args()])
+            group.start(
+                'cdpr_bringup_scripts',
+                'replay',
+                [str(bag), '--rate', '5', '--topics', '/bagtest/plant_state', *ros_args()],
+            )
             deadline = time.monotonic() + 60
             recorded_ticks = [m.tick for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'})]
             while len(got) < len(recorded_ticks) and time.monotonic() < deadline:
@@ -117,11 +145,25 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(tmp_pa
     bag = tmp_path / 'killed'
     with NodeGroup() as group:
         group.start('cdpr_sim', 'elastic_plant', ros_args('/killbag', {'end_time': 0.0, 'mode': 'free_run'}))
-        group.start('cdpr_controller', 'pid_controller', ros_args('/killbag', {'use_sim_time': True, 'mode': 'free_run'}))
-        group.start('cdpr_feedforward', 'feedforward', ros_args('/killbag', {'use_sim_time': True, 'reference_model': 'rigid'}))
+        group.start(
+            'cdpr_controller',
+            'pid_controller',
+            ros_args('/killbag', {'use_sim_time': True, 'mode': 'free_run'}),
+        )
+        group.start(
+            'cdpr_feedforward',
+            'feedforward',
+            ros_args('/killbag', {'use_sim_time': True, 'reference_model': 'rigid'}),
+        )
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args('/killbag', {'use_sim_time': True}))
-        rec = group.start('cdpr_bringup_scripts', 'recorder', ros_args('/killbag', {'output': str(bag), 'chunk_size': 65536,
-                                                                               'run_info': json.dumps({'purpose': 'kill test'})}))
+        rec = group.start(
+            'cdpr_bringup_scripts',
+            'recorder',
+            ros_args(
+                '/killbag',
+                {'output': str(bag), 'chunk_size': 65536, 'run_info': json.dumps({'purpose': 'kill test'})},
+            ),
+        )
         time.sleep(12.0)
         os.killpg(rec.proc.pid, signal.SIGKILL)
         rec.proc.wait(timeout=5)
@@ -137,5 +179,7 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(tmp_pa
     assert counts['/killbag/plant_state'] == kept
     assert custom_data(bag)['purpose'] == 'kill test'
     with open(mcap_file(bag), 'rb') as f:
-        ticks = [m.sequence for _, c, m in make_reader(f).iter_messages() if c.topic == '/killbag/plant_state']
+        ticks = [
+            m.sequence for _, c, m in make_reader(f).iter_messages() if c.topic == '/killbag/plant_state'
+        ]
     assert ticks == list(range(kept))                  # a gap-free prefix survived

@@ -5,8 +5,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cdpr_model.elastic import (cable_stiffness, cable_tensions, elastic_wrench, natural_frequencies,
-                                static_equilibrium, stiffness_matrix, unstrained_lengths_for)
+from cdpr_model.elastic import (
+    cable_stiffness,
+    cable_tensions,
+    elastic_wrench,
+    natural_frequencies,
+    static_equilibrium,
+    stiffness_matrix,
+    unstrained_lengths_for,
+)
 from cdpr_model.robot import Cable, load_robot
 from cdpr_model.statics import rest_tensions
 
@@ -31,7 +38,12 @@ def test_point_mass_stiffness_equals_numerical_jacobian():
     l0 = unstrained_lengths_for(robot, x, rest_tensions(robot, x).tensions) - 0.001
     k = stiffness_matrix(robot, x, l0)
     h = 1e-7
-    num = np.column_stack([-(elastic_wrench(robot, x + h * e, l0) - elastic_wrench(robot, x - h * e, l0)) / (2 * h) for e in np.eye(3)])
+    num = np.column_stack(
+        [
+            -(elastic_wrench(robot, x + h * e, l0) - elastic_wrench(robot, x - h * e, l0)) / (2 * h)
+            for e in np.eye(3)
+        ]
+    )
     assert np.allclose(k, num, rtol=1e-6, atol=1e-6)
 
 
@@ -57,4 +69,6 @@ def test_rigid_lengths_sag_under_gravity():
 
 def test_slack_cable_carries_nothing():
     assert cable_tensions(np.array([1.0, 1.0]), np.array([1.1, 0.9]), np.array([1e3, 1e3]))[0] == 0.0
-    assert cable_tensions(np.array([1.0]), np.array([0.9]), np.array([1e3]), 'linear')[0] == pytest.approx(1e3 * 0.1 / 0.9)
+    assert cable_tensions(np.array([1.0]), np.array([0.9]), np.array([1e3]), 'linear')[0] == pytest.approx(
+        1e3 * 0.1 / 0.9
+    )

@@ -37,7 +37,9 @@ def test_redundant_robots_keep_tensions_above_the_minimum(name, models):
     sc, runs = run_experiment(robot, models)
     for r in runs:
         assert r.metrics['min_tension_rg_n'] >= np.min(robot.tension_min) - 1e-9
-        assert r.metrics['min_tension_n'] >= np.min(robot.tension_min) * 0.9   # plant tensions stay near the plan
+        assert (
+            r.metrics['min_tension_n'] >= np.min(robot.tension_min) * 0.9
+        )  # plant tensions stay near the plan
         assert r.metrics['slack_ticks'] == 0
         assert r.metrics['error_at_tf_mm'] < 20.0
     if name == 'suspended4':
@@ -46,8 +48,22 @@ def test_redundant_robots_keep_tensions_above_the_minimum(name, models):
 
 def test_experiment_cli_writes_finite_json(tmp_path):
     out = tmp_path / 'exp'
-    proc = subprocess.run(['cdpr-experiment', '--robot', 'creator', '--models', 'rigid,elasto_static',
-                           '--out', str(out), '--json', '--no-plots'], capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [
+            'cdpr-experiment',
+            '--robot',
+            'creator',
+            '--models',
+            'rigid,elasto_static',
+            '--out',
+            str(out),
+            '--json',
+            '--no-plots',
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     printed = json.loads(proc.stdout)
     saved = json.loads((out / 'results.json').read_text())
@@ -56,14 +72,20 @@ def test_experiment_cli_writes_finite_json(tmp_path):
     for name in ('rigid', 'elasto_static'):
         for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'p2p_fifth_mm', 'p2p_dz_first_mm',
                     'decrement', 'min_tension_n', 'max_torque_nm'):
-            assert isinstance(saved['models'][name][key], float) and math.isfinite(saved['models'][name][key]), key
+            assert isinstance(saved['models'][name][key], float) and math.isfinite(
+                saved['models'][name][key]
+            ), key
     assert 'paper' in saved
 
 
 def test_experiment_cli_rejects_unknown_model_and_robot():
-    proc = subprocess.run(['cdpr-experiment', '--models', 'rigid,magic', '--no-plots'], capture_output=True, text=True)
+    proc = subprocess.run(
+        ['cdpr-experiment', '--models', 'rigid,magic', '--no-plots'], capture_output=True, text=True
+    )
     assert proc.returncode == 2 and 'magic' in proc.stderr and 'elasto_static' in proc.stderr
-    proc = subprocess.run(['cdpr-experiment', '--robot', 'nope', '--no-plots'], capture_output=True, text=True)
+    proc = subprocess.run(
+        ['cdpr-experiment', '--robot', 'nope', '--no-plots'], capture_output=True, text=True
+    )
     assert proc.returncode == 2 and 'unknown robot' in proc.stderr
 
 
@@ -72,13 +94,26 @@ def test_robot_info_cli_json_and_bad_pose():
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     report = json.loads(proc.stdout)
-    assert set(report) >= {'lengths', 'wrench_matrix', 'tensions', 'feasible', 'natural_frequencies_hz', 'static_deflection_m'}
+    assert set(report) >= {
+        'lengths',
+        'wrench_matrix',
+        'tensions',
+        'feasible',
+        'natural_frequencies_hz',
+        'static_deflection_m',
+    }
     assert set(report['tensions']) == {'closed_form', 'qp'} and all(report['feasible'].values())
     assert report['natural_frequencies_hz'] == sorted(report['natural_frequencies_hz'])
     assert set(report['static_deflection_m']) == {'rigid', 'elasto_static'}
     assert np.allclose(report['static_deflection_m']['elasto_static'], 0.0, atol=1e-9)
-    proc = subprocess.run(['cdpr-robot-info', 'creator', '--pose', '3', '0', '1'], capture_output=True, text=True)
-    assert proc.returncode == 2 and 'outside the static workspace' in proc.stderr and 'Traceback' not in proc.stderr
+    proc = subprocess.run(
+        ['cdpr-robot-info', 'creator', '--pose', '3', '0', '1'], capture_output=True, text=True
+    )
+    assert (
+        proc.returncode == 2
+        and 'outside the static workspace' in proc.stderr
+        and 'Traceback' not in proc.stderr
+    )
     proc = subprocess.run(['cdpr-robot-info', 'creator', '--pose', '0', '0'], capture_output=True, text=True)
     assert proc.returncode == 2 and 'needs 3 numbers' in proc.stderr
 
@@ -102,8 +137,12 @@ def test_experiment_cli_writes_the_figures_and_takes_a_trajectory_file(tmp_path)
                       '  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.2}\n'
                       '  - {goal: [0.399, -0.047, 1.023], duration: 1.0, pause: 1.0}\n')
     out = tmp_path / 'exp'
-    proc = subprocess.run(['cdpr-experiment', '--models', 'rigid', '--trajectory', str(motion), '--out', str(out)],
-                          capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        ['cdpr-experiment', '--models', 'rigid', '--trajectory', str(motion), '--out', str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
     for name in ('tracking_error.png', 'torques.png', 'peak_to_peak.png'):
         assert (out / name).stat().st_size > 10_000
@@ -111,8 +150,9 @@ def test_experiment_cli_writes_the_figures_and_takes_a_trajectory_file(tmp_path)
 
 
 def _creator_without_motion(tmp_path):
-    import yaml
     from importlib import resources
+
+    import yaml
     data = yaml.safe_load((resources.files('cdpr_model') / 'robots' / 'creator.yaml').read_text())
     del data['trajectory']
     path = tmp_path / 'creator_no_motion.yaml'
@@ -123,17 +163,45 @@ def _creator_without_motion(tmp_path):
 def test_a_robot_file_without_a_motion_describes_the_robot_and_the_experiment_asks_for_one(tmp_path):
     path = _creator_without_motion(tmp_path)
     pose = ['--pose', '0.3', '0', '0.9', '--json']
-    with_motion = subprocess.run(['cdpr-robot-info', 'creator', *pose], capture_output=True, text=True, timeout=120)
-    without = subprocess.run(['cdpr-robot-info', str(path), *pose], capture_output=True, text=True, timeout=120)
+    with_motion = subprocess.run(
+        ['cdpr-robot-info', 'creator', *pose], capture_output=True, text=True, timeout=120
+    )
+    without = subprocess.run(
+        ['cdpr-robot-info', str(path), *pose], capture_output=True, text=True, timeout=120
+    )
     assert without.returncode == 0, without.stderr
     assert json.loads(without.stdout) == json.loads(with_motion.stdout)
-    proc = subprocess.run(['cdpr-experiment', '--robot', str(path), '--models', 'rigid', '--no-plots', '--out', str(tmp_path)],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2 and 'has no trajectory section' in proc.stderr and '--trajectory' in proc.stderr
+    proc = subprocess.run(
+        ['cdpr-experiment', '--robot', str(path), '--models', 'rigid', '--no-plots', '--out', str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert (
+        proc.returncode == 2 and 'has no trajectory section' in proc.stderr and '--trajectory' in proc.stderr
+    )
     motion = tmp_path / 'short.yaml'
-    motion.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.2\nsegments:\n  - {goal: [0.299, -0.047, 0.7], duration: 0.5}\n')
-    proc = subprocess.run(['cdpr-experiment', '--robot', str(path), '--models', 'rigid', '--no-plots', '--out', str(tmp_path),
-                           '--trajectory', str(motion)], capture_output=True, text=True, timeout=300)
+    motion.write_text(
+        'start: [0.299, -0.047, 0.623]\nsettle: 0.2\nsegments:\n  - '
+        '{goal: [0.299, -0.047, 0.7], duration: 0.5}\n'
+    )
+    proc = subprocess.run(
+        [
+            'cdpr-experiment',
+            '--robot',
+            str(path),
+            '--models',
+            'rigid',
+            '--no-plots',
+            '--out',
+            str(tmp_path),
+            '--trajectory',
+            str(motion),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert proc.returncode == 0, proc.stderr
 
 
@@ -147,7 +215,13 @@ def test_short_or_mis_sampled_trajectories_get_a_message_naming_the_rule(samples
     robot = load_robot('creator')
     dt = period or robot.control.dt_feedforward
     full = point_to_point(robot.trajectory.start, robot.trajectory.goal, 0.05, 0.0, dt, 0.0)
-    traj = SampledTrajectory(full.time[:samples], full.pose[:samples], full.twist[:samples], full.acceleration[:samples],
-                             full.dt, full.motion_end)
+    traj = SampledTrajectory(
+        full.time[:samples],
+        full.pose[:samples],
+        full.twist[:samples],
+        full.acceleration[:samples],
+        full.dt,
+        full.motion_end,
+    )
     with pytest.raises(ValueError, match=expected.replace('(', r'\(').replace(')', r'\)')):
         build_scenario(robot, SimSettings(), traj)

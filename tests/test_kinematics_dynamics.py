@@ -4,8 +4,14 @@ import numpy as np
 import pytest
 
 from cdpr_model.dynamics import coriolis_matrix, mass_matrix
-from cdpr_model.kinematics import (angular_velocity_map, cable_geometry, cable_lengths, forward_kinematics,
-                                   rotation_matrix, rotation_vector_matrix)
+from cdpr_model.kinematics import (
+    angular_velocity_map,
+    cable_geometry,
+    cable_lengths,
+    forward_kinematics,
+    rotation_matrix,
+    rotation_vector_matrix,
+)
 from cdpr_model.robot import load_robot
 
 
@@ -29,7 +35,9 @@ def test_angular_velocity_map_matches_rotation_derivative():
     assert np.allclose(omega, angular_velocity_map(o) @ od, atol=1e-8)
 
 
-@pytest.mark.parametrize('name, pose', [('creator', [0.3, -0.05, 1.0]), ('spatial8', [0.1, -0.1, 1.0, 0.05, -0.1, 0.2])])
+@pytest.mark.parametrize(
+    'name, pose', [('creator', [0.3, -0.05, 1.0]), ('spatial8', [0.1, -0.1, 1.0, 0.05, -0.1, 0.2])]
+)
 def test_wrench_matrix_is_minus_length_gradient(name, pose):
     robot = load_robot(name)
     x = np.array(pose)

@@ -57,6 +57,8 @@ def test_via_points_and_rigid_body_twist():
                                          Segment(np.array([0.0, 0, 0.1, 0.0, 0.0, 0.0]), 1.0)], 1e-3)
     assert np.allclose(traj.pose[np.isclose(traj.time, 1.2)], [0.1, 0, 0, 0.2, 0.1, 0.3])
     assert np.allclose(traj.pose[-1], [0.0, 0, 0.1, 0, 0, 0])
-    assert np.allclose(np.gradient(traj.twist[:, 3:], traj.dt, axis=0)[5:-5], traj.acceleration[5:-5, 3:], atol=1e-2)  # O(dt) at the jerk steps
+    assert np.allclose(
+        np.gradient(traj.twist[:, 3:], traj.dt, axis=0)[5:-5], traj.acceleration[5:-5, 3:], atol=1e-2
+    )  # O(dt) at the jerk steps
     with pytest.raises(ValueError, match='finite'):
         sample_segments(np.zeros(3), [Segment(np.array([np.nan, 0, 0]), 1.0)], 1e-3)

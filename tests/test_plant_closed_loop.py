@@ -7,7 +7,14 @@ from cdpr_model.closed_loop import simulate_closed_loop
 from cdpr_model.controller import PidState, pid_torque
 from cdpr_model.experiment import run_model
 from cdpr_model.kinematics import cable_lengths
-from cdpr_model.plant import _derivative, make_plant_model, plant_advance, plant_derivative_numpy, plant_outputs, rest_state
+from cdpr_model.plant import (
+    _derivative,
+    make_plant_model,
+    plant_advance,
+    plant_derivative_numpy,
+    plant_outputs,
+    rest_state,
+)
 from cdpr_model.robot import load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
 from cdpr_model.supervision import Event
@@ -24,9 +31,7 @@ def test_compiled_derivative_equals_numpy_reference(name, friction):
     y = y + rng.normal(0, 1e-3, y.size)
     zeta = rng.normal(0, 0.2, model.n)
     out = np.empty(y.size)
-    _derivative(y, zeta, model.n, model.dof, model.exit_points, model.anchor_points, model.es, model.chi,
-                model.inertia_act, model.dry, model.viscous, model.eps, model.mass, model.inertia_inv,
-                model.inertia, model.gravity, model.law, out)
+    _derivative(y, zeta, model.kernel, out)
     assert np.allclose(out, plant_derivative_numpy(robot, model, y, zeta), rtol=1e-9, atol=1e-9)
 
 
@@ -74,8 +79,12 @@ def test_closed_loop_at_rest_stays_at_rest():
 @pytest.mark.parametrize('friction', ['literal', 'near_dry'])
 def test_metrics_converge_when_the_step_is_halved(friction):
     robot = load_robot('creator')
-    coarse = run_model(build_scenario(robot, SimSettings(friction=friction, substeps=10)), 'elasto_static').metrics
-    fine = run_model(build_scenario(robot, SimSettings(friction=friction, substeps=20)), 'elasto_static').metrics
+    coarse = run_model(
+        build_scenario(robot, SimSettings(friction=friction, substeps=10)), 'elasto_static'
+    ).metrics
+    fine = run_model(
+        build_scenario(robot, SimSettings(friction=friction, substeps=20)), 'elasto_static'
+    ).metrics
     for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm'):
         assert abs(coarse[key] - fine[key]) < 1e-3, key     # mm: 1 um
 
@@ -95,8 +104,10 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
         ramp = plan_rejoin(q, q_ref, held, speed, dt, 1e-3)
         out = []
         for k in range(ramp.ticks + 2):
-            t = k * dt          # the reference moves on meanwhile: q_ref + a t^2 / 2
-            out.append(rejoin_inputs(ramp, k, q_ref + accel * t * t / 2, accel * t, accel, zeta_rg, zeta_f, dt))
+            t = k * dt  # the reference moves on meanwhile: q_ref + a t^2 / 2
+            out.append(
+                rejoin_inputs(ramp, k, q_ref + accel * t * t / 2, accel * t, accel, zeta_rg, zeta_f, dt)
+            )
         return ramp, out
 
     still = np.zeros(3)
@@ -110,13 +121,16 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
     assert ramp.finished(ramp.ticks) and not ramp.finished(ramp.ticks - 1)
     assert np.allclose(last.q_ref, q_ref) and np.allclose(last.zeta_rg, zeta_rg)
     assert np.allclose(last.zeta_f, zeta_f) and np.max(np.abs(seen[-3].qd_ref)) < 1e-3 * speed
-    assert np.max(np.abs(np.diff([s.q_ref for s in seen], axis=0))) <= speed * dt + 1e-12   # never faster than v
+    assert (
+        np.max(np.abs(np.diff([s.q_ref for s in seen], axis=0))) <= speed * dt + 1e-12
+    )  # never faster than v
     # speeds and accelerations are the derivatives of the blended angles, also on a moving reference
     ramp, seen = run(np.array([0.0, 0.4, -0.2]))
     qs, qds, qdds = (np.array([getattr(s, f) for s in seen]) for f in ('q_ref', 'qd_ref', 'qdd_rg'))
     assert np.allclose(np.diff(qs, axis=0) / dt, (qds[1:] + qds[:-1]) / 2, atol=1e-4)
     assert np.allclose(np.diff(qds, axis=0) / dt, (qdds[1:] + qdds[:-1]) / 2, atol=1e-3)
-    # engaging on winches at rest is bumpless, with a ramp and without one: the first command is the held torque
+    # engaging on winches at rest is bumpless, with a ramp and without one: the first command is the held
+    # torque
     from cdpr_model.controller import PidGains, PidState, pid_torque
     from cdpr_model.rejoin import engage
     gains = PidGains(1125.8, 58.12, 7269.6, 1e-3, 10.0, dt)
@@ -124,10 +138,17 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
         ramp, integral = engage(at, q_ref, held, zeta_rg, zeta_f, gains, speed, 1e-3)
         assert (ramp is None) == (at is not q)
         r = rejoin_inputs(ramp, 0, q_ref, still, still, zeta_rg, zeta_f, dt) if ramp else None
-        args = (r.q_ref, r.qd_ref, r.qdd_rg, r.zeta_rg, r.zeta_f) if r else (q_ref, still, still, zeta_rg, zeta_f)
+        args = (
+            (r.q_ref, r.qd_ref, r.qdd_rg, r.zeta_rg, r.zeta_f)
+            if r
+            else (q_ref, still, still, zeta_rg, zeta_f)
+        )
         first, _ = pid_torque(gains, PidState(integral), at, still, *args)
-        assert np.allclose(first, held, atol=1e-3 if r is None else 1e-12), first - held   # a 1e-4 rad error without
-    # the ramp runs on the states' ticks: skipped ticks (a controller not scheduled for a while) do not stretch it
+        assert np.allclose(first, held, atol=1e-3 if r is None else 1e-12), (
+            first - held
+        )  # a 1e-4 rad error without
+    # the ramp runs on the states' ticks: skipped ticks (a controller not scheduled for a while) do not
+    # stretch it
     late = plan_rejoin(q, q_ref, held, speed, dt, 1e-3, tick=4000)
     for k in (0, 1, 300, 749, 751):
         b = rejoin_inputs(late, 4000 + k, q_ref, still, still, zeta_rg, zeta_f, dt)
@@ -155,13 +176,17 @@ def test_rejoin_on_turning_drums_starts_on_their_motion_and_brings_it_to_rest_at
     ramp, integral = engage(q, q_ref, applied, zeta_rg, zeta_f, gains, speed, 1e-3, 100, qd, decel)
     # as long as the larger offset, at the start (0.3 rad) or where the hold comes to rest (joint 0: 1.8 rad)
     assert ramp.ticks == int(np.ceil(1.875 * 1.8 / (speed * dt)))
-    seen = [rejoin_inputs(ramp, 100 + k, q_ref, still, still, zeta_rg, zeta_f, dt) for k in range(ramp.ticks + 1)]
+    seen = [
+        rejoin_inputs(ramp, 100 + k, q_ref, still, still, zeta_rg, zeta_f, dt) for k in range(ramp.ticks + 1)
+    ]
     first = seen[0]
-    assert np.allclose(first.q_ref, q) and np.allclose(first.qd_ref, qd)          # on the drums as they turn
-    assert np.allclose(first.qdd_rg, [decel, 0.0, -decel])                         # being brought to rest at a
-    out, _ = pid_torque(gains, PidState(integral), q, qd, first.q_ref, first.qd_ref, first.qdd_rg, first.zeta_rg, first.zeta_f)
-    assert np.allclose(out, applied, atol=1e-12)                                   # bumpless on moving drums too
-    h, hd, hdd = ramp.hold(1.0)                                                    # 0.8 s: joint 0 (4 rad/s) at rest
+    assert np.allclose(first.q_ref, q) and np.allclose(first.qd_ref, qd)  # on the drums as they turn
+    assert np.allclose(first.qdd_rg, [decel, 0.0, -decel])  # being brought to rest at a
+    out, _ = pid_torque(
+        gains, PidState(integral), q, qd, first.q_ref, first.qd_ref, first.qdd_rg, first.zeta_rg, first.zeta_f
+    )
+    assert np.allclose(out, applied, atol=1e-12)  # bumpless on moving drums too
+    h, hd, hdd = ramp.hold(1.0)  # 0.8 s: joint 0 (4 rad/s) at rest
     assert np.allclose(h, [1.0 - 1.6, -0.2, 0.3 + 0.625]) and np.allclose(hd, 0.0) and np.allclose(hdd, 0.0)
     qs, qds, qdds = (np.array([getattr(b, f) for b in seen]) for f in ('q_ref', 'qd_ref', 'qdd_rg'))
     assert np.allclose(np.diff(qs, axis=0) / dt, (qds[1:] + qds[:-1]) / 2, atol=1e-3)
@@ -212,8 +237,16 @@ def _outage(lost, back):
     inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
     plant = sc.true_plant()
     dt, delay = robot.control.dt_feedback, robot.control.delay_ticks
-    return simulate_supervised(sc, plant, inputs, sc.y0, sc.zeta0, PlantSettings(Mode.FREE_RUN, plant.n, delay, dt),
-                               ControllerSettings(Mode.FREE_RUN), Faults(lost_at=lost * dt, back_at=back * dt))
+    return simulate_supervised(
+        sc,
+        plant,
+        inputs,
+        sc.y0,
+        sc.zeta0,
+        PlantSettings(Mode.FREE_RUN, plant.n, delay, dt),
+        ControllerSettings(Mode.FREE_RUN),
+        Faults(lost_at=lost * dt, back_at=back * dt),
+    )
 
 
 @pytest.mark.parametrize('lost', [2450, 2600, 2800, 3000])
@@ -226,9 +259,15 @@ def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_ca
     for outage in (1.0, 1.5):
         back = lost + int(round(outage / robot.control.dt_feedback))
         log = _outage(lost, back)
-        assert log.braked[lost + 510:back].all() and not log.braked[:lost + 490].any() and not log.braked[back + 3:].any()
+        assert (
+            log.braked[lost + 510 : back].all()
+            and not log.braked[: lost + 490].any()
+            and not log.braked[back + 3 :].any()
+        )
         ramp = log.events(Event.REJOINING)
-        assert len(ramp) == 1 and float(ramp[0].message.split('over ')[1].split(' s')[0]) > 1.0   # a real rejoin
+        assert (
+            len(ramp) == 1 and float(ramp[0].message.split('over ')[1].split(' s')[0]) > 1.0
+        )  # a real rejoin
         assert log.slack_ticks.size == 0, (outage, log.slack_ticks[:5])
         assert log.tensions[lost:].min() > 1.0                    # N, with margin
         final = log.states[-1][2 * n:2 * n + 3]

@@ -14,7 +14,9 @@ print(repr(reason)); print(sorted(policies))
 
 
 def _run(priority):
-    out = subprocess.run([sys.executable, '-c', PROBE.format(priority=priority)], capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [sys.executable, '-c', PROBE.format(priority=priority)], capture_output=True, text=True, timeout=60
+    )
     assert out.returncode == 0, out.stderr
     reason, policies = out.stdout.strip().splitlines()
     return eval(reason), eval(policies)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.robot import load_robot
@@ -17,8 +18,9 @@ from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCom
 from cdpr_msgs.srv import LoadTrajectory
 from cdpr_ros.convert import trajectory_to_msg
 from cdpr_ros.polling import PolledSubscriptions
-from cdpr_ros.qos import CONTROL, STATUS
+from cdpr_ros.qos import CONTROL, STATUS_MONITOR
 
+NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
 
@@ -31,7 +33,7 @@ class Probe(Node):
         super().__init__('cdpr_test_probe')
         Probe.live.append(self)
         self.status, self.refs, self.cmds = [], [], []
-        self.create_subscription(Status, f'{ns}/status', self.status.append, STATUS)
+        self.create_subscription(Status, f'{ns}/status', self.status.append, STATUS_MONITOR)
         # per-tick topics in batches: one executor wake-up per message falls behind a 1 kHz loop
         self.polled = PolledSubscriptions(self)
         if refs:                 # 1 kHz of it: a test that does not look at it spares the 2 cores the load
@@ -87,8 +89,11 @@ def _mutations():
     def unreachable(m):
         m.poses = [v + (3.0 if i % 3 == 0 else 0.0) for i, v in enumerate(m.poses)]
     def too_fast(m):
-        m.accelerations = [v - 30.0 if i % 3 == 2 and 4000 <= i // 3 < 4100 else v for i, v in enumerate(m.accelerations)]
-    def over_torque(m):          # a 1 m/s twist spike: the winch inertia term I q''_rg alone exceeds the limit
+        m.accelerations = [
+            v - 30.0 if i % 3 == 2 and 4000 <= i // 3 < 4100 else v for i, v in enumerate(m.accelerations)
+        ]
+
+    def over_torque(m):  # a 1 m/s twist spike: the winch inertia term I q''_rg alone exceeds the limit
         m.twists[4000 * 3 + 2] += 1.0
     def bad_dof(m):
         m.dof = 4
@@ -101,12 +106,22 @@ def _mutations():
 def test_feedforward_rejects_bad_trajectories_and_streams_nothing(probe_env):
     probe = Probe('/robust_ff')
     with NodeGroup() as group:
-        group.start('cdpr_feedforward', 'feedforward', ros_args('/robust_ff', {'use_sim_time': True, 'reference_model': 'elasto_static',
-                                                                             'wait_for': ['cdpr_test_probe']}))
+        group.start(
+            'cdpr_feedforward',
+            'feedforward',
+            ros_args(
+                '/robust_ff',
+                {'use_sim_time': True, 'reference_model': 'elasto_static', 'wait_for': ['cdpr_test_probe']},
+            ),
+        )
         assert probe.load.wait_for_service(timeout_sec=30.0)
         for name, mutate, expected in _mutations():
             msg = _good_trajectory()
-            msg.poses, msg.twists, msg.accelerations = list(msg.poses), list(msg.twists), list(msg.accelerations)
+            msg.poses, msg.twists, msg.accelerations = (
+                list(msg.poses),
+                list(msg.twists),
+                list(msg.accelerations),
+            )
             mutate(msg)
             res = probe.call_load(msg)
             assert res is not None and not res.accepted, name
@@ -124,9 +139,19 @@ def test_feedforward_rejects_bad_trajectories_and_streams_nothing(probe_env):
 
 
 def _ref(tick, n=3, zeta=-0.2):
-    return FeedforwardReference(tick=tick, reference_model='rigid', q_ref=[40.0] * n, qd_ref=[0.0] * n, q_rg=[40.0] * n,
-                                qd_rg=[0.0] * n, qdd_rg=[0.0] * n, zeta_rg=[zeta] * n, zeta_f=[0.0] * n,
-                                tensions=[4.0] * n, feasible=True)
+    return FeedforwardReference(
+        tick=tick,
+        reference_model='rigid',
+        q_ref=[40.0] * n,
+        qd_ref=[0.0] * n,
+        q_rg=[40.0] * n,
+        qd_rg=[0.0] * n,
+        qdd_rg=[0.0] * n,
+        zeta_rg=[zeta] * n,
+        zeta_f=[0.0] * n,
+        tensions=[4.0] * n,
+        feasible=True,
+    )
 
 
 def _state(tick, n=3, q=40.0):
@@ -137,9 +162,15 @@ def test_controller_drops_non_finite_input_and_watchdog_holds_then_resumes(probe
     probe = Probe('/robust_ctl')
     with NodeGroup() as group:
         # the watchdog is a free-run rule (in lockstep time belongs to the plant)
-        group.start('cdpr_controller', 'pid_controller', ros_args('/robust_ctl', {'use_sim_time': True, 'state_timeout': 0.2,
-                                                                                'mode': 'free_run'}))
-        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() and probe.ref_pub.get_subscription_count())
+        group.start(
+            'cdpr_controller',
+            'pid_controller',
+            ros_args('/robust_ctl', {'use_sim_time': True, 'state_timeout': 0.2, 'mode': 'free_run'}),
+        )
+        assert probe.spin_for(
+            30.0,
+            until=lambda: probe.state_pub.get_subscription_count() and probe.ref_pub.get_subscription_count(),
+        )
         probe.spin_for(0.5)
         probe.ref_pub.publish(_ref(0))
         bad = _state(0)
@@ -148,7 +179,9 @@ def test_controller_drops_non_finite_input_and_watchdog_holds_then_resumes(probe
         short = _state(0)
         short.velocity = [0.0, 0.0]
         probe.state_pub.publish(short)
-        assert probe.spin_for(5.0, until=lambda: len([s for s in probe.status if s.code == 'input_rejected']) == 2)
+        assert probe.spin_for(
+            5.0, until=lambda: len([s for s in probe.status if s.code == 'input_rejected']) == 2
+        )
         assert probe.cmds == []                                  # nothing commanded from bad data
         probe.state_pub.publish(_state(0))
         assert probe.spin_for(5.0, until=lambda: len(probe.cmds) >= 1)
@@ -172,8 +205,13 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
     probe = Probe('/fuzz')
     with NodeGroup() as group:
         group.start('cdpr_controller', 'pid_controller', ros_args('/fuzz', {'use_sim_time': True}))
-        group.start('cdpr_feedforward', 'feedforward', ros_args('/fuzz', {'use_sim_time': True, 'reference_model': 'rigid',
-                                                                        'wait_for': ['cdpr_test_probe']}))
+        group.start(
+            'cdpr_feedforward',
+            'feedforward',
+            ros_args(
+                '/fuzz', {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}
+            ),
+        )
         assert probe.load.wait_for_service(timeout_sec=30.0)
         assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0)
         specials = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0]
@@ -187,9 +225,22 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
 
         for k in range(300):
             tick = int(rng.integers(0, 50))
-            probe.ref_pub.publish(FeedforwardReference(tick=tick, q_ref=values(3), qd_ref=values(3), q_rg=values(3), qd_rg=values(3),
-                                                       qdd_rg=values(3), zeta_rg=values(3), zeta_f=values(3), tensions=values(3)))
-            probe.state_pub.publish(ActuatorState(tick=tick, position=values(3), velocity=values(3), applied_torque=values(3)))
+            probe.ref_pub.publish(
+                FeedforwardReference(
+                    tick=tick,
+                    q_ref=values(3),
+                    qd_ref=values(3),
+                    q_rg=values(3),
+                    qd_rg=values(3),
+                    qdd_rg=values(3),
+                    zeta_rg=values(3),
+                    zeta_f=values(3),
+                    tensions=values(3),
+                )
+            )
+            probe.state_pub.publish(
+                ActuatorState(tick=tick, position=values(3), velocity=values(3), applied_torque=values(3))
+            )
             if k % 30 == 0:
                 m = _good_trajectory()
                 n = int(rng.integers(1, 50)) * 3
@@ -211,6 +262,11 @@ def _watch(ns):
     probe = Probe(ns, refs=False)
     truth = []
     probe.polled.add(PlantState, f'{ns}/plant_state', truth.append, CONTROL)
+    # The plant's newest tick, never queued: best effort, depth 1. The reliable readers (the ground truth
+    # above, /clock) lag seconds behind when a sample lost at this process's full shared-memory port waits
+    # for the writer's next heartbeat: a stop meant for 0.5 s into the motion twice came after its end.
+    probe.newest_tick = 0
+    probe.polled.add(PlantState, f'{ns}/plant_state', lambda m: setattr(probe, 'newest_tick', m.tick), NEWEST)
     return probe, truth
 
 
@@ -220,26 +276,40 @@ def _motion_ticks(robot):
 
 
 def _failure_log(probe, truth, since, plant, controller):
-    """What to print when a scenario fails: every status, what the test process received, both nodes' last lines."""
+    """What to print when a scenario fails: every status, what the test received, both nodes' last lines."""
+
     def log():
-        seen = (f'probe: {len(probe.status)} status, newest plant tick {truth[-1].tick if truth else None}, newest '
-                f'command tick {probe.cmds[-1].tick if probe.cmds else None}, '
-                f'{sum(c.tick > since for c in probe.cmds)} commands after tick {since}')
-        return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
-                         + [seen, '--- plant:', plant.last_lines(), '--- controller:', controller.last_lines()])
+        seen = (
+            f'probe: {len(probe.status)} status, newest plant tick {truth[-1].tick if truth else None}, '
+            'newest '
+            f'command tick {probe.cmds[-1].tick if probe.cmds else None}, '
+            f'{sum(c.tick > since for c in probe.cmds)} commands after tick {since}'
+        )
+        return '\n'.join(
+            [f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
+            + [seen, '--- plant:', plant.last_lines(), '--- controller:', controller.last_lines()]
+        )
+
     return log
 
 
 def _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how):
-    """Start the free-run node set, stop or crash the controller 0.5 s into the motion and wait for
-    the plant's brakes. Returns (plant, controller, newest command tick seen)."""
+    """Start the free-run node set, stop or crash the controller mid-motion, wait for the brakes.
+
+    The controller goes 0.5 s into the motion. Returns (plant, controller, newest command tick seen).
+    """
     plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
-    ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
-    group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
+    ctl = group.start(
+        'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'})
+    )
+    group.start(
+        'cdpr_feedforward',
+        'feedforward',
+        ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}),
+    )
     group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
-    # 0.5 s into the 3 s motion by the plant's own clock (this process runs beside two SCHED_FIFO
-    # ones and may see the ticks late; a count of commands seen once stopped it after the motion)
-    assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500)
+    # 0.5 s into the 3 s motion by the plant's own clock
+    assert probe.spin_for(60.0, until=lambda: probe.newest_tick > 2500)
     # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs out).
     # (A stalled controller is tested in simulated time: tests/test_supervision.py.)
     if how == 'stop':
@@ -251,7 +321,10 @@ def _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how):
     assert probe.spin_for(10.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status))
     braked = next(s.tick for s in probe.status if s.code == 'command_timeout')
     motion_end = round((robot.trajectory.settle + robot.trajectory.duration) / robot.control.dt_feedback)
-    assert braked - 500 < motion_end, f'controller stopped at tick {braked - 500}, after the motion'  # command_timeout 0.5 s
+    assert braked - 500 < motion_end, (
+        f'controller stopped at tick {braked - 500}, after the motion',
+        [(m.node, m.code, m.tick, m.message[:100]) for m in probe.status], killed_at,
+    )  # command_timeout 0.5 s
     return plant, ctl, killed_at
 
 
@@ -261,8 +334,14 @@ def _assert_nothing_ran_away(robot, truth, context):
     # the platform stays between the motion's ends (holding the last torque once sent it to 3.4 m)
     low, high = robot.trajectory.start[2] - 0.05, robot.trajectory.goal[2] + 0.05
     zmin, zmax = int(np.argmin(poses[:, 2])), int(np.argmax(poses[:, 2]))
-    assert low < poses[zmin, 2] and poses[zmax, 2] < high, (truth[zmin].tick, poses[zmin], truth[zmax].tick, poses[zmax], context())
-    assert not any(any(m.slack) for m in truth), context()          # every cable stayed taut, braking included
+    assert low < poses[zmin, 2] and poses[zmax, 2] < high, (
+        truth[zmin].tick,
+        poses[zmin],
+        truth[zmax].tick,
+        poses[zmax],
+        context(),
+    )
+    assert not any(any(m.slack) for m in truth), context()  # every cable stayed taut, braking included
 
 
 def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env):
@@ -274,16 +353,22 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env):
         log = _failure_log(probe, truth, killed_at, plant, ctl)
 
         def braked():
-            # the last engagement counts: a controller starved before the kill may have had the brakes on and off
+            # the last engagement counts: a controller starved before the kill may have had the brakes on and
+            # off
             return [s.tick for s in probe.status if s.code == 'command_timeout'][-1]
         # 3 s under the brakes: the drums are stopped within v / brake_deceleration (< 0.5 s here), then held
         assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > braked() + 3000), log()
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl)     # the others go on
     last = braked()
-    assert not any(s.code == 'brakes_released' and s.tick > last for s in probe.status), log()   # nobody commands any more
+    assert not any(s.code == 'brakes_released' and s.tick > last for s in probe.status), (
+        log()
+    )  # nobody commands any more
     _assert_nothing_ran_away(robot, truth, log)
     held = [m for m in truth if m.tick > last + 2000]
-    assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), (held[0].joint_velocity, log())
+    assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), (
+        held[0].joint_velocity,
+        log(),
+    )
     probe.destroy_node()
 
 
@@ -308,8 +393,14 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
 
     with NodeGroup() as group:
         plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'end_time': 0.0, 'mode': 'free_run'}))
-        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
-        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}))
+        ctl = group.start(
+            'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'})
+        )
+        group.start(
+            'cdpr_feedforward',
+            'feedforward',
+            ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}),
+        )
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
         log = _failure_log(probe, truth, 0, plant, ctl)
         assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > 2500), log()
@@ -327,7 +418,9 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
         assert probe.spin_for(120.0, until=lambda: after_reset('estop_reset') and (
             not after_reset('rejoining') or after_reset('rejoined'))), log()
         joined = max(after_reset('rejoined') or after_reset('estop_reset'))
-        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > max(end_tick, joined) + 1500), log()
+        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > max(end_tick, joined) + 1500), (
+            log()
+        )
         if after_reset('rejoining'):        # (its status may have come after the reset's)
             assert probe.spin_for(120.0, until=lambda: after_reset('rejoined')
                                   and truth[-1].tick > max(after_reset('rejoined')) + 1500), log()
@@ -342,15 +435,22 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
 
 
 def _rogue(probe, ns, robot, truth, plant_params, robot_file):
-    """The free-run node set with a second node publishing 1e9 N m at about 1 kHz for 1 s, for the
-    plant's next ticks, mid-motion. Returns the failure log."""
+    """The free-run node set with a second node publishing 1e9 N m mid-motion.
+
+    It publishes at about 1 kHz for 1 s, for the plant's next ticks. Returns the failure log.
+    """
     rogue = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
     with NodeGroup() as group:
         common = {'use_sim_time': True, 'robot': robot_file}
-        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0, 'robot': robot_file,
-                                                                     **plant_params}))
+        plant = group.start(
+            'cdpr_sim',
+            'elastic_plant',
+            ros_args(ns, {'mode': 'free_run', 'end_time': 0.0, 'robot': robot_file, **plant_params}),
+        )
         ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {**common, 'mode': 'free_run'}))
-        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {**common, 'reference_model': 'elasto_static'}))
+        group.start(
+            'cdpr_feedforward', 'feedforward', ros_args(ns, {**common, 'reference_model': 'elasto_static'})
+        )
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, common))
         log = _failure_log(probe, truth, 0, plant, ctl)
         assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500), log()
@@ -358,7 +458,9 @@ def _rogue(probe, ns, robot, truth, plant_params, robot_file):
         while time.monotonic() < end:
             rogue.publish(TorqueCommand(tick=truth[-1].tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
             probe.spin_for(0.001)
-        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > _motion_ticks(robot) + 1500), log()
+        assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > _motion_ticks(robot) + 1500), (
+            log()
+        )
         assert group.dead() is None, group.dead().last_lines()
     return log
 
@@ -376,14 +478,20 @@ def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env):
     assert max(abs(t) for m in states for t in m.applied_torque) <= robot.actuator.torque_max
     _assert_nothing_ran_away(robot, truth, log)
     final = np.array(truth[-1].pose)
-    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3 and np.max(np.abs(truth[-1].joint_velocity)) < 1e-3, log()
+    assert (
+        np.max(np.abs(final - robot.trajectory.goal)) < 2e-3
+        and np.max(np.abs(truth[-1].joint_velocity)) < 1e-3
+    ), log()
     probe.destroy_node()
 
 
-def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_on_the_floor(probe_env, tmp_path):
+def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_on_the_floor(
+    probe_env, tmp_path
+):
     # The plant alone, accepting any source, driven only by the rogue: 1e9 N m of pay-out for 1 s.
-    import yaml
     from importlib import resources
+
+    import yaml
     data = yaml.safe_load((resources.files('cdpr_model') / 'robots' / 'creator.yaml').read_text())
     data['workspace'] = {'floor_z': 0.3}           # m, 0.32 m under the start pose
     path = tmp_path / 'creator_floor.yaml'
@@ -395,15 +503,24 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
     probe.polled.add(ActuatorState, f'{ns}/actuator_state', states.append, CONTROL)
     rogue = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
     with NodeGroup() as group:
-        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'robot': str(path), 'controller': ''}))
+        plant = group.start(
+            'cdpr_sim',
+            'elastic_plant',
+            ros_args(ns, {'mode': 'free_run', 'robot': str(path), 'controller': ''}),
+        )
         assert probe.spin_for(60.0, until=lambda: rogue.get_subscription_count() > 0 and truth)
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             rogue.publish(TorqueCommand(tick=truth[-1].tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
             probe.spin_for(0.001)
         # no command any more: the brakes hold the drums after command_timeout; the platform lies on the floor
-        assert probe.spin_for(60.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status)
-                              and truth[-1].tick > next(s.tick for s in probe.status if s.code == 'command_timeout') + 1000)
+        assert probe.spin_for(
+            60.0,
+            until=lambda: (
+                any(s.code == 'command_timeout' for s in probe.status)
+                and truth[-1].tick > next(s.tick for s in probe.status if s.code == 'command_timeout') + 1000
+            ),
+        )
         assert group.dead() is None, group.dead().last_lines()
         tail = plant.last_lines()
     codes = [s.code for s in probe.status]
@@ -411,7 +528,11 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
     assert any(all(m.saturated) for m in states)
     assert max(abs(t) for m in states if not m.braked for t in m.applied_torque) <= robot.actuator.torque_max
     z = np.array([m.pose[2] for m in truth])
-    assert z.min() >= 0.3 and z[-1] == 0.3 and np.max(np.abs(truth[-1].twist[:3])) == 0.0, (z.min(), z[-1], tail)
+    assert z.min() >= 0.3 and z[-1] == 0.3 and np.max(np.abs(truth[-1].twist[:3])) == 0.0, (
+        z.min(),
+        z[-1],
+        tail,
+    )
     probe.destroy_node()
 
 
@@ -433,7 +554,9 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
         gone = probe.spin_for(40.0, until=lambda: probe.count_subscribers(f'{ns}/actuator_state') == 0)
         assert gone, 'the stopped controller never left the graph'
         seen_before = len(probe.status)
-        restarted = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'}))
+        restarted = group.start(
+            'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'})
+        )
         # the new controller finds the platform braked away from the reference and joins it gently
         log = _failure_log(probe, truth, killed_at, plant, restarted)
         # (only the new controller's rejoin counts: the first one may have rejoined after a watchdog stop
@@ -453,11 +576,17 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, how)
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
     final_second = [c for c in after if c.tick > after[-1].tick - 1000]
-    assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), log()   # the PID law, not a hold
+    assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), (
+        log()
+    )  # the PID law, not a hold
     assert any(s.code == 'command_timeout' for s in probe.status)     # the brakes caught the outage
     _assert_nothing_ran_away(robot, truth, log)
     final = np.array(truth[-1].pose)
-    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, (final - robot.trajectory.goal, truth[-1].tick, log())   # elasto-static: at the goal
+    assert np.max(np.abs(final - robot.trajectory.goal)) < 2e-3, (
+        final - robot.trajectory.goal,
+        truth[-1].tick,
+        log(),
+    )  # elasto-static: at the goal
     probe.destroy_node()
 
 
@@ -466,25 +595,33 @@ def test_streamed_samples_are_checked_and_a_bad_one_holds_the_last_good(probe_en
     probe = Probe('/stream')
     pub = probe.create_publisher(EndEffectorSample, '/stream/desired_sample', CONTROL)
     with NodeGroup() as group:
-        group.start('cdpr_feedforward', 'feedforward', ros_args('/stream', {'use_sim_time': True, 'reference_model': 'elasto_static'}))
+        group.start(
+            'cdpr_feedforward',
+            'feedforward',
+            ros_args('/stream', {'use_sim_time': True, 'reference_model': 'elasto_static'}),
+        )
         assert probe.spin_for(30.0, until=lambda: pub.get_subscription_count() > 0)
         probe.spin_for(0.5)
         good = [0.299, -0.047, 0.623]
-        samples = [EndEffectorSample(tick=0, pose=good, twist=[0.0] * 3, acceleration=[0.0] * 3),
-                   EndEffectorSample(tick=1, pose=[0.299, math.nan, 0.623], twist=[0.0] * 3, acceleration=[0.0] * 3),
-                   EndEffectorSample(tick=2, pose=[3.0, 0.0, 1.0], twist=[0.0] * 3, acceleration=[0.0] * 3),
-                   EndEffectorSample(tick=3, pose=good, twist=[0.0] * 3, acceleration=[0.0, 0.0, 1.0])]
+        samples = [
+            EndEffectorSample(tick=0, pose=good, twist=[0.0] * 3, acceleration=[0.0] * 3),
+            EndEffectorSample(tick=1, pose=[0.299, math.nan, 0.623], twist=[0.0] * 3, acceleration=[0.0] * 3),
+            EndEffectorSample(tick=2, pose=[3.0, 0.0, 1.0], twist=[0.0] * 3, acceleration=[0.0] * 3),
+            EndEffectorSample(tick=3, pose=good, twist=[0.0] * 3, acceleration=[0.0, 0.0, 1.0]),
+        ]
         for s in samples:
             pub.publish(s)
         assert probe.spin_for(10.0, until=lambda: len(probe.refs) >= 4
                               and len([s for s in probe.status if s.code == 'sample_rejected']) >= 2)
         refs = {r.tick: r for r in probe.refs}
-        assert refs[1].q_ref == refs[0].q_ref and refs[2].q_ref == refs[0].q_ref      # held, not moved
-        assert list(refs[3].tensions) != list(refs[0].tensions)                        # accelerating: more tension
+        assert refs[1].q_ref == refs[0].q_ref and refs[2].q_ref == refs[0].q_ref  # held, not moved
+        assert list(refs[3].tensions) != list(refs[0].tensions)  # accelerating: more tension
         rejected = [s.message for s in probe.status if s.code == 'sample_rejected']
-        assert any('pose is not finite' in m for m in rejected) and any('tension_min' in m for m in rejected), rejected
+        assert any('pose is not finite' in m for m in rejected) and any(
+            'tension_min' in m for m in rejected
+        ), rejected
         # elasto-static: q_ref is shorter than q_rg by the cable elongation
-        assert all(a < b for a, b in zip(refs[0].q_ref, refs[0].q_rg))
+        assert all(a < b for a, b in zip(refs[0].q_ref, refs[0].q_rg, strict=True))
         assert all(np.isfinite(v) for r in probe.refs for v in r.q_ref)
     probe.destroy_node()
 
@@ -506,14 +643,28 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         return [s for s in probe.status if s.code == code]
 
     with NodeGroup() as group:
-        group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {'use_sim_time': True, 'reference_model': 'rigid',
-                                                                   'wait_for': ['cdpr_test_probe']}))
-        group.start('cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'watchdog': False}))
-        group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'autostart': False, 'controller': ''}))   # the probe commands too
+        group.start(
+            'cdpr_feedforward',
+            'feedforward',
+            ros_args(ns, {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}),
+        )
+        group.start(
+            'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'watchdog': False})
+        )
+        group.start(
+            'cdpr_sim', 'elastic_plant', ros_args(ns, {'autostart': False, 'controller': ''})
+        )  # the probe commands too
         assert probe.load.wait_for_service(timeout_sec=30.0)
-        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() and sample_pub.get_subscription_count()
-                              and cmd_pub.get_subscription_count() and probe.ref_pub.get_subscription_count() >= 2
-                              and states)     # the controller and the probe itself read the references
+        assert probe.spin_for(
+            30.0,
+            until=lambda: (
+                probe.state_pub.get_subscription_count()
+                and sample_pub.get_subscription_count()
+                and cmd_pub.get_subscription_count()
+                and probe.ref_pub.get_subscription_count() >= 2
+                and states
+            ),
+        )     # the controller and the probe itself read the references
         probe.spin_for(0.5)
 
         # Trajectory (service): every scalar and array float field
@@ -533,8 +684,10 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
 
         # EndEffectorSample (stream): every array; nothing is published for a bad first sample
         for field in ('pose', 'twist', 'acceleration'):
-            for label, value in FLOAT_SPECIALS:
-                s = EndEffectorSample(tick=1, pose=[0.299, -0.047, 0.623], twist=[0.0] * 3, acceleration=[0.0] * 3)
+            for _, value in FLOAT_SPECIALS:
+                s = EndEffectorSample(
+                    tick=1, pose=[0.299, -0.047, 0.623], twist=[0.0] * 3, acceleration=[0.0] * 3
+                )
                 values = list(getattr(s, field))
                 values[1] = value
                 setattr(s, field, values)
@@ -548,7 +701,7 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         bad_inputs = 0
         for field in ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions',
                       'position', 'velocity', 'applied_torque'):
-            for label, value in FLOAT_SPECIALS:
+            for _, value in FLOAT_SPECIALS:
                 if field in ('position', 'velocity', 'applied_torque'):
                     st = _state(7)
                     setattr(st, field, [40.0, value, 40.0])
@@ -558,14 +711,25 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
                     setattr(r, field, [0.0, value, 0.0])
                     probe.ref_pub.publish(r)
                 bad_inputs += 1
-            assert probe.spin_for(10.0, until=lambda: len(codes('input_rejected')) >= bad_inputs), field
+            assert probe.spin_for(10.0, until=lambda n=bad_inputs: len(codes('input_rejected')) >= n), field
         rejected = [s.message for s in codes('input_rejected')]
-        for field in ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'zeta_f', 'tensions', 'position', 'velocity',
-                      'applied_torque'):
+        for field in (
+            'q_ref',
+            'qd_ref',
+            'q_rg',
+            'qd_rg',
+            'qdd_rg',
+            'zeta_rg',
+            'zeta_f',
+            'tensions',
+            'position',
+            'velocity',
+            'applied_torque',
+        ):
             assert sum(f': {field} must be 3 finite numbers' in m for m in rejected) == 3, field
 
         # TorqueCommand (plant): the torque array; the plant does not start on a rejected command
-        for label, value in FLOAT_SPECIALS:
+        for _, value in FLOAT_SPECIALS:
             cmd_pub.publish(TorqueCommand(tick=0, torque=[-0.2, value, -0.2], saturated=[False] * 3))
         assert probe.spin_for(10.0, until=lambda: len(codes('command_rejected')) >= 3)
         assert all('torque must be 3 finite numbers' in s.message for s in codes('command_rejected'))
@@ -574,7 +738,9 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         # nothing was streamed or commanded from bad data: all the probe hears is its own poisoned messages
         assert len(probe.refs) == 24 and all(r.tick == 7 for r in probe.refs)
         assert len(probe.cmds) == 3 and not any(all(map(math.isfinite, c.torque)) for c in probe.cmds)
-        plant_states = [m for m in states if all(map(math.isfinite, [*m.position, *m.velocity, *m.applied_torque]))]
+        plant_states = [
+            m for m in states if all(map(math.isfinite, [*m.position, *m.velocity, *m.applied_torque]))
+        ]
         assert plant_states and {m.tick for m in plant_states} == {0}     # and the plant never left tick 0
         assert not codes('trajectory_accepted')
         assert group.dead() is None

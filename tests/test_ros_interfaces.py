@@ -5,11 +5,10 @@ import time
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
+from conftest import HELPERS  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from cdpr_msgs import msg, srv  # noqa: E402
-
-from conftest import HELPERS  # noqa: E402
 
 pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
 
@@ -17,18 +16,51 @@ pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked c
 def _samples():
     stamp = {'sec': 12, 'nanosec': 345}
     out = {
-        'EndEffectorSample': msg.EndEffectorSample(tick=7, pose=[0.1, 0.2, 0.3], twist=[0.0, 0.0, 0.5], acceleration=[0.0, 0.0, 1.0]),
-        'Trajectory': msg.Trajectory(name='line', dof=3, sample_period=0.001, poses=[0.0] * 3 + [0.1] * 3,
-                                     twists=[0.0] * 6, accelerations=[0.0] * 6),
-        'FeedforwardReference': msg.FeedforwardReference(tick=3, reference_model='elasto_static', q_ref=[1.0, 2.0, 3.0],
-                                                         q_rg=[1.1, 2.1, 3.1], qd_rg=[0.0] * 3, qdd_rg=[0.5] * 3,
-                                                         zeta_rg=[-0.1] * 3, zeta_f=[0.01] * 3, tensions=[2.0, 3.0, 4.0], feasible=True),
-        'TorqueCommand': msg.TorqueCommand(tick=9, torque=[-0.2, -0.3, -0.1], saturated=[False, True, False], saturation_count=4),
-        'ActuatorState': msg.ActuatorState(tick=9, position=[40.0, 41.0, 42.0], velocity=[0.1, 0.2, 0.3], applied_torque=[-0.2] * 3),
-        'PlantState': msg.PlantState(tick=9, pose=[0.3, 0.0, 0.6], twist=[0.0] * 3, tensions=[3.0, 2.5, 4.3],
-                                     elongations=[0.004, 0.003, 0.005], unstrained_lengths=[2.3, 2.4, 2.1], slack=[False] * 3),
-        'Status': msg.Status(node='/cdpr/feedforward', level=msg.Status.ERROR, code='trajectory_rejected',
-                             message='sample 12: cable 1 below tension_min', tick=12),
+        'EndEffectorSample': msg.EndEffectorSample(
+            tick=7, pose=[0.1, 0.2, 0.3], twist=[0.0, 0.0, 0.5], acceleration=[0.0, 0.0, 1.0]
+        ),
+        'Trajectory': msg.Trajectory(
+            name='line',
+            dof=3,
+            sample_period=0.001,
+            poses=[0.0] * 3 + [0.1] * 3,
+            twists=[0.0] * 6,
+            accelerations=[0.0] * 6,
+        ),
+        'FeedforwardReference': msg.FeedforwardReference(
+            tick=3,
+            reference_model='elasto_static',
+            q_ref=[1.0, 2.0, 3.0],
+            q_rg=[1.1, 2.1, 3.1],
+            qd_rg=[0.0] * 3,
+            qdd_rg=[0.5] * 3,
+            zeta_rg=[-0.1] * 3,
+            zeta_f=[0.01] * 3,
+            tensions=[2.0, 3.0, 4.0],
+            feasible=True,
+        ),
+        'TorqueCommand': msg.TorqueCommand(
+            tick=9, torque=[-0.2, -0.3, -0.1], saturated=[False, True, False], saturation_count=4
+        ),
+        'ActuatorState': msg.ActuatorState(
+            tick=9, position=[40.0, 41.0, 42.0], velocity=[0.1, 0.2, 0.3], applied_torque=[-0.2] * 3
+        ),
+        'PlantState': msg.PlantState(
+            tick=9,
+            pose=[0.3, 0.0, 0.6],
+            twist=[0.0] * 3,
+            tensions=[3.0, 2.5, 4.3],
+            elongations=[0.004, 0.003, 0.005],
+            unstrained_lengths=[2.3, 2.4, 2.1],
+            slack=[False] * 3,
+        ),
+        'Status': msg.Status(
+            node='/cdpr/feedforward',
+            level=msg.Status.ERROR,
+            code='trajectory_rejected',
+            message='sample 12: cable 1 below tension_min',
+            tick=12,
+        ),
     }
     for m in out.values():
         if hasattr(m, 'header'):
@@ -54,7 +86,9 @@ def test_every_message_and_service_round_trips_through_another_process(processes
         for name, m in samples.items():
             cls = type(m)
             pubs[name] = node.create_publisher(cls, f'in/{name}', qos)
-            node.create_subscription(cls, f'out/{name}', lambda x, name=name: received.setdefault(name, x), qos)
+            node.create_subscription(
+                cls, f'out/{name}', lambda x, name=name: received.setdefault(name, x), qos
+            )
         deadline = time.monotonic() + 30.0
         while len(received) < len(samples) and time.monotonic() < deadline:
             assert echo.poll() is None, echo.stdout.read()
@@ -66,7 +100,10 @@ def test_every_message_and_service_round_trips_through_another_process(processes
         for name, m in samples.items():
             assert _fields(received[name]) == _fields(m), name
             if hasattr(m, 'header'):
-                assert received[name].header.frame_id == 'cdpr_base' and received[name].header.stamp.nanosec == 345
+                assert (
+                    received[name].header.frame_id == 'cdpr_base'
+                    and received[name].header.stamp.nanosec == 345
+                )
 
         load = node.create_client(srv.LoadTrajectory, 'load_trajectory')
         setm = node.create_client(srv.SetReferenceModel, 'set_reference_model')

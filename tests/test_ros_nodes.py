@@ -1,9 +1,7 @@
-"""The node set over real topics: discovery like ros2 run, lockstep equality with the offline loop,
-free-run, two namespaced robots at once, a killed node."""
+"""The node set over real topics: discovery, lockstep equals offline, free-run, two robots, a killed node."""
 
 import os
 import re
-import signal
 import subprocess
 import threading
 import time
@@ -22,20 +20,26 @@ from cdpr_model.robot import load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
 from cdpr_model.trajectory_file import load_trajectory_file
 from cdpr_msgs.msg import Status
-from cdpr_ros.qos import STATUS
+from cdpr_ros.qos import STATUS_MONITOR
 from cdpr_sim.elastic_plant_node import PARAMS as PLANT_PARAMS
 
-pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
+pytestmark = pytest.mark.ros_process  # DDS entities in the test: a forked child (conftest)
 
-NODE_EXECUTABLES = [('cdpr_feedforward', 'trajectory_publisher'), ('cdpr_feedforward', 'feedforward'),
-                    ('cdpr_controller', 'pid_controller'), ('cdpr_sim', 'elastic_plant')]
+NODE_EXECUTABLES = [
+    ('cdpr_feedforward', 'trajectory_publisher'),
+    ('cdpr_feedforward', 'feedforward'),
+    ('cdpr_controller', 'pid_controller'),
+    ('cdpr_sim', 'elastic_plant'),
+]
 
 
 @pytest.fixture(scope='module')
 def short_motion(tmp_path_factory):
     path = tmp_path_factory.mktemp('motion') / 'short.yaml'
-    path.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.5\n'
-                    'segments:\n  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.5}\n')
+    path.write_text(
+        'start: [0.299, -0.047, 0.623]\nsettle: 0.5\n'
+        'segments:\n  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.5}\n'
+    )
     return path
 
 
@@ -55,7 +59,7 @@ class StatusWatch(Node):
         super().__init__('cdpr_test_status_watch')
         self.seen = []
         for ns in namespaces:
-            self.create_subscription(Status, f'{ns}/status', self.seen.append, STATUS)
+            self.create_subscription(Status, f'{ns}/status', self.seen.append, STATUS_MONITOR)
 
     def wait_for(self, predicate, timeout, group=None):
         deadline = time.monotonic() + timeout
@@ -76,7 +80,12 @@ def test_every_node_executable_is_found_like_ros2_run_and_starts(ros_context):
             path = executable(package, name)
             assert path.parent.name == package and path.parent.parent.name == 'lib'
             group.start(package, name, ros_args('/discovery', {'use_sim_time': True}))
-        ready = lambda seen: {s.node for s in seen if s.code == 'ready'} >= {f'/discovery/{n}' for _, n in NODE_EXECUTABLES}
+
+        def ready(seen):
+            return {s.node for s in seen if s.code == 'ready'} >= {
+                f'/discovery/{n}' for _, n in NODE_EXECUTABLES
+            }
+
         assert watch.wait_for(ready, 60.0, group)
     assert all(n.proc.poll() is not None for n in group.nodes)
     watch.destroy_node()
@@ -94,21 +103,23 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, short_motion):
     run, data = run_model_ros(sc, model, namespace=f'/eq_{robot}', trajectory_file=motion, timeout=240)
     offline = run_model(sc, model)
     assert run.log.states.shape == offline.log.states.shape
-    assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6    # m
+    assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6  # m
     for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'min_tension_n'):
-        assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key       # 1e-6 m
+        assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key  # 1e-6 m
 
 
 def test_free_run_completes_and_its_plant_replays_the_offline_physics_exactly(short_motion):
     r = load_robot('creator')
     sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
     t0 = time.monotonic()
-    run, data = run_model_ros(sc, 'rigid', namespace='/freerun', mode='free_run', trajectory_file=str(short_motion), timeout=120)
+    run, data = run_model_ros(
+        sc, 'rigid', namespace='/freerun', mode='free_run', trajectory_file=str(short_motion), timeout=120
+    )
     done = next(s for s in data.status if s.code == 'run_complete')
     late = int(re.search(r'(\d+) late commands', done.message).group(1))
     assert 0 <= late < done.tick
     assert done.tick == round(2.0 / r.control.dt_feedback)
-    assert time.monotonic() - t0 >= 2.0           # free-run follows the wall clock
+    assert time.monotonic() - t0 >= 2.0  # free-run follows the wall clock
     # Which command a free-run tick applies depends on the scheduler (a late one holds the previous
     # torque; the supervisors' rules for that are tested in simulated time). What no scheduler may
     # change: every recorded tick is the offline plant step from the tick before under the torque the
@@ -137,9 +148,17 @@ def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):
                 if name == 'trajectory_publisher' and motion:
                     params['trajectory_file'] = motion
                 group.start(package, name, ros_args(ns, params))
-        both = lambda seen: {s.node for s in seen if s.code == 'run_complete'} == {'/left/elastic_plant', '/right/elastic_plant'}
+
+        def both(seen):
+            return {s.node for s in seen if s.code == 'run_complete'} == {
+                '/left/elastic_plant',
+                '/right/elastic_plant',
+            }
+
         assert watch.wait_for(both, 180.0, group)
-        robots = {s.node: s.message for s in watch.seen if s.code == 'ready' and s.node.endswith('elastic_plant')}
+        robots = {
+            s.node: s.message for s in watch.seen if s.code == 'ready' and s.node.endswith('elastic_plant')
+        }
         assert 'creator' in robots['/left/elastic_plant'] and 'suspended4' in robots['/right/elastic_plant']
         assert not [s for s in watch.seen if s.level >= Status.ERROR]
     watch.destroy_node()
@@ -156,33 +175,58 @@ def test_killing_a_node_stops_the_bring_up_and_names_it(short_motion):
     threading.Thread(target=kill_controller, daemon=True).start()
     with pytest.raises(RunFailed, match='/killtest/pid_controller'):
         run_model_ros(sc, 'rigid', namespace='/killtest', timeout=120)
-    leftovers = subprocess.run(['pgrep', '-f', '__ns:=/killtest'], capture_output=True, text=True).stdout.split()
+    leftovers = subprocess.run(
+        ['pgrep', '-f', '__ns:=/killtest'], capture_output=True, text=True
+    ).stdout.split()
     assert leftovers == []
 
 
 def test_shipped_params_file_starts_the_nodes(ros_context):
     from ament_index_python.packages import get_package_share_directory
+
     params = os.path.join(get_package_share_directory('cdpr_bringup_scripts'), 'config', 'creator.yaml')
     watch = StatusWatch(['/paramsfile'])
     with NodeGroup() as group:
         for package, name in NODE_EXECUTABLES:
             group.start(package, name, ['--ros-args', '-r', '__ns:=/paramsfile', '--params-file', params])
-        ready = lambda seen: len({s.node for s in seen if s.code == 'ready'}) == 4
+
+        def ready(seen):
+            return len({s.node for s in seen if s.code == 'ready'}) == 4
+
         assert watch.wait_for(ready, 60.0, group)
         assert watch.wait_for(lambda seen: any(s.code == 'trajectory_accepted' for s in seen), 60.0, group)
-        assert 'model elasto_dynamic' in next(s.message for s in watch.seen if s.code == 'trajectory_accepted')
+        assert 'model elasto_dynamic' in next(
+            s.message for s in watch.seen if s.code == 'trajectory_accepted'
+        )
     watch.destroy_node()
 
 
-@pytest.mark.parametrize('package, name, params, expected', [
-    ('cdpr_feedforward', 'feedforward', {'reference_model': 'magic'}, "parameter 'reference_model' = 'magic' is unknown"),
-    ('cdpr_sim', 'elastic_plant', {'substeps': 0}, "parameter 'substeps'"),
-    ('cdpr_controller', 'pid_controller', {'robot': 'no_such_robot'}, "parameter 'robot': unknown robot"),
-    ('cdpr_sim', 'elastic_plant', {'initial_pose': [0.0, 0.0]}, "parameter 'initial_pose' must be 3 finite numbers"),
-])
+@pytest.mark.parametrize(
+    'package, name, params, expected',
+    [
+        (
+            'cdpr_feedforward',
+            'feedforward',
+            {'reference_model': 'magic'},
+            "parameter 'reference_model' = 'magic' is unknown",
+        ),
+        ('cdpr_sim', 'elastic_plant', {'substeps': 0}, "parameter 'substeps'"),
+        ('cdpr_controller', 'pid_controller', {'robot': 'no_such_robot'}, "parameter 'robot': unknown robot"),
+        (
+            'cdpr_sim',
+            'elastic_plant',
+            {'initial_pose': [0.0, 0.0]},
+            "parameter 'initial_pose' must be 3 finite numbers",
+        ),
+    ],
+)
 def test_bad_parameters_stop_the_node_with_a_clear_error(package, name, params, expected):
-    proc = subprocess.run([str(executable(package, name)), *ros_args('/badparams', params)],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [str(executable(package, name)), *ros_args('/badparams', params)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2
     assert expected in proc.stderr + proc.stdout
     assert 'Traceback' not in proc.stderr
@@ -190,16 +234,18 @@ def test_bad_parameters_stop_the_node_with_a_clear_error(package, name, params, 
 
 def test_nodes_stop_when_the_bring_up_is_killed():
     """A bring-up killed by SIGKILL (no cleanup runs) must not leave its nodes behind."""
-    script = ("from cdpr_bringup_scripts.processes import NodeGroup, ros_args\n"
-              "import time\n"
-              "g = NodeGroup()\n"
-              "n = g.start('cdpr_feedforward', 'trajectory_publisher', ros_args('/orphan', {}))\n"
-              "print(n.proc.pid, flush=True)\n"
-              "time.sleep(60)\n")
+    script = (
+        "from cdpr_bringup_scripts.processes import NodeGroup, ros_args\n"
+        "import time\n"
+        "g = NodeGroup()\n"
+        "n = g.start('cdpr_feedforward', 'trajectory_publisher', ros_args('/orphan', {}))\n"
+        "print(n.proc.pid, flush=True)\n"
+        "time.sleep(60)\n"
+    )
     parent = subprocess.Popen([os.sys.executable, '-c', script], stdout=subprocess.PIPE, text=True)
     child = int(parent.stdout.readline())
     time.sleep(3.0)
-    assert os.path.exists(f'/proc/{child}')                      # the node runs
+    assert os.path.exists(f'/proc/{child}')  # the node runs
     parent.kill()
     parent.wait(timeout=10)
     end = time.monotonic() + 15.0
@@ -219,25 +265,40 @@ def test_lockstep_plant_names_a_best_effort_state_reader(ros_context):
     """A controller left in free_run mode reads states best effort; lockstep would stall on a lost one."""
     from cdpr_msgs.msg import ActuatorState, TorqueCommand
     from cdpr_ros.qos import CONTROL, STREAM
+
     watch = StatusWatch(['/lossy'])
     seen = []
     watch.create_subscription(ActuatorState, '/lossy/actuator_state', seen.append, STREAM)
     cmd = watch.create_publisher(TorqueCommand, '/lossy/torque_command', CONTROL)
     with NodeGroup() as group:
         group.start('cdpr_sim', 'elastic_plant', ros_args('/lossy', {'mode': 'lockstep', 'controller': ''}))
+
         # the node names travel separately from the endpoints: wait until the plant's is known here
-        known = lambda s: seen and any(i.node_name == 'elastic_plant' for i in watch.get_publishers_info_by_topic('/lossy/actuator_state'))
+        def known(s):
+            return seen and any(
+                i.node_name == 'elastic_plant'
+                for i in watch.get_publishers_info_by_topic('/lossy/actuator_state')
+            )
+
         assert watch.wait_for(known, 60.0, group)
         watch.wait_for(lambda s: False, 1.0)
-        cmd.publish(TorqueCommand(tick=0, torque=list(seen[-1].applied_torque)))      # starts the run
-        warned = lambda s: any(m.code == 'lockstep_best_effort_reader' for m in s)
+        cmd.publish(TorqueCommand(tick=0, torque=list(seen[-1].applied_torque)))  # starts the run
+
+        def warned(s):
+            return any(m.code == 'lockstep_best_effort_reader' for m in s)
+
         assert watch.wait_for(warned, 30.0, group)
         message = next(m.message for m in watch.seen if m.code == 'lockstep_best_effort_reader')
-        assert '/cdpr_test_status_watch read actuator_state best effort' in message and 'mode:=lockstep' in message
+        assert (
+            '/cdpr_test_status_watch read actuator_state best effort' in message
+            and 'mode:=lockstep' in message
+        )
     watch.destroy_node()
 
 
-@pytest.mark.parametrize('extra', [[], ['-p', 'clock_every:=100000']], ids=['shipped', 'clock_only_at_tick_0'])
+@pytest.mark.parametrize(
+    'extra', [[], ['-p', 'clock_every:=100000']], ids=['shipped', 'clock_only_at_tick_0']
+)
 def test_the_readme_by_hand_recipe_reaches_the_end_of_the_motion(extra):
     """The four executables with the shipped params (tools/run_by_hand.py), as ``ros2 run`` starts them.
 
@@ -246,7 +307,11 @@ def test_the_readme_by_hand_recipe_reaches_the_end_of_the_motion(extra):
     /clock the lockstep plant publishes again while it waits (before that, this stalled at tick 201).
     """
     script = Path(__file__).resolve().parent.parent / 'tools' / 'run_by_hand.py'
-    proc = subprocess.run([os.sys.executable, str(script), '--runs', '1', '--timeout', '150', *extra],
-                          capture_output=True, text=True, timeout=240)
+    proc = subprocess.run(
+        [os.sys.executable, str(script), '--runs', '1', '--timeout', '150', *extra],
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert 'tick 8000' in proc.stdout and '1 of 1 runs reached the end' in proc.stdout

@@ -1,4 +1,4 @@
-"""The fault matrix of the safety table, in simulated time: the supervisors alone, then the supervised loop."""
+"""The safety table's fault matrix in simulated time: the supervisors alone, then the supervised loop."""
 
 import math
 
@@ -10,8 +10,18 @@ from cdpr_model.outage import Faults, simulate_supervised
 from cdpr_model.reference_models import reference_trajectory
 from cdpr_model.robot import load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
-from cdpr_model.supervision import (REFERENCE_ARRAYS, ControllerSettings, ControllerSupervisor, Event, ForeignCommands, Level,
-                                    Mode, PlantSettings, PlantSupervisor, SafeBehaviour)
+from cdpr_model.supervision import (
+    REFERENCE_ARRAYS,
+    ControllerSettings,
+    ControllerSupervisor,
+    Event,
+    ForeignCommands,
+    Level,
+    Mode,
+    PlantSettings,
+    PlantSupervisor,
+    SafeBehaviour,
+)
 
 ROBOT = load_robot('creator')
 SC = build_scenario(ROBOT, SimSettings())
@@ -83,7 +93,11 @@ def test_lockstep_waits_for_each_command_never_brakes_and_asks_again_while_it_wa
     # no command for tick 1: time stands still, whatever the wall clock says
     assert p.tick(0.05) is None
     assert p.check_wait(0.05).republish is False
-    assert p.check_wait(0.11).ticks == (1, 2) and not p.check_wait(0.15).republish and p.check_wait(0.25).republish
+    assert (
+        p.check_wait(0.11).ticks == (1, 2)
+        and not p.check_wait(0.15).republish
+        and p.check_wait(0.25).republish
+    )
     waits = [p.check_wait(t) for t in np.arange(0.3, 30.0, 0.05)]
     reports = [r for w in waits for r in w.reports]
     assert events(reports) == [Event.WAITING_FOR_COMMAND] and 'command of tick 1' in reports[0].message
@@ -180,11 +194,13 @@ def test_commands_from_another_source_are_dropped_and_named(foreign, braked):
     p.tick(0.0)
     reports = p.on_command(1, [1e9] * N, False, 0.0005, '/rogue')
     assert Event.MULTIPLE_COMMAND_PUBLISHERS in events(reports) and '/rogue' in reports[0].message
-    assert p.on_command(1, [1e9] * N, False, 0.0006, '/rogue') == [] and p.foreign == 2   # named once, counted
+    assert p.on_command(1, [1e9] * N, False, 0.0006, '/rogue') == [] and p.foreign == 2  # named once, counted
 
     step = p.tick(0.001)
     assert (step.torque is None) == braked and (braked or step.torque.tolist() == [0.1] * N)
-    assert events(p.check_publishers(['/cdpr/pid_controller', '/rogue', '/other'])) == [Event.MULTIPLE_COMMAND_PUBLISHERS]
+    assert events(p.check_publishers(['/cdpr/pid_controller', '/rogue', '/other'])) == [
+        Event.MULTIPLE_COMMAND_PUBLISHERS
+    ]
     assert p.check_publishers(['/cdpr/pid_controller', '/rogue', '/other']) == []
 
 
@@ -205,7 +221,10 @@ def test_controller_rejects_bad_arrays_by_name_and_commands_nothing_from_them(mo
         bad = ref()
         bad[field] = [0.0, math.nan, 0.0]
         out = c.on_reference(0, bad, 0.0)
-        assert events(out.reports) == [Event.INPUT_REJECTED] and f'{field} must be 3 finite' in out.reports[0].message
+        assert (
+            events(out.reports) == [Event.INPUT_REJECTED]
+            and f'{field} must be 3 finite' in out.reports[0].message
+        )
     for field in ('position', 'velocity', 'applied_torque'):
         tick, arrays, braked, stamp = state(0)
         arrays[field] = arrays[field][:2]
@@ -213,7 +232,9 @@ def test_controller_rejects_bad_arrays_by_name_and_commands_nothing_from_them(mo
         assert events(out.reports) == [Event.INPUT_REJECTED] and out.commands == []
     assert c.on_states([state(0)], 0.0).commands == []          # good state, but no good reference yet: waits
     out = c.on_reference(0, ref(), 0.0)
-    assert len(out.commands) == 1 and np.allclose(out.commands[0].torque, HOLD)   # bumpless from the held torque
+    assert len(out.commands) == 1 and np.allclose(
+        out.commands[0].torque, HOLD
+    )  # bumpless from the held torque
 
 
 def test_a_repeated_state_is_answered_again_without_integrating_twice():
@@ -240,7 +261,9 @@ def test_free_run_stale_states_give_the_safe_torque_and_fresh_data_resumes(behav
     out = c.check(0.26)
     assert events(out.reports) == [Event.STATE_STALE] and out.commands[0].safe_stop
     assert np.allclose(out.commands[0].torque, torque)
-    assert c.check(0.3).reports == [] and c.check(0.3).commands[0].safe_stop     # said once, commanded every look
+    assert (
+        c.check(0.3).reports == [] and c.check(0.3).commands[0].safe_stop
+    )  # said once, commanded every look
     c.on_reference(1, ref(), 0.3)
     out = c.on_states([state(1)], 0.3)
     assert Event.RESUMED in events(out.reports) and not out.commands[-1].safe_stop
@@ -291,13 +314,33 @@ def test_only_the_newest_queued_states_are_answered():
     assert events(out.reports)[0] is Event.STATES_SKIPPED and [x.tick for x in out.commands] == [8, 9]
 
 
+def test_skipped_states_are_reported_at_once_then_summed_once_per_report_period():
+    c = controller(Mode.FREE_RUN)                   # report_period 1 s = 1000 ticks
+    for k in range(3200):
+        c.on_reference(k, ref(), 0.0)
+    reports = []
+    for k in range(0, 2400, 4):                     # four queued states at a time: two of them skipped
+        reports += [r for r in c.on_states([state(k + i) for i in range(4)], 0.0).reports
+                    if r.event is Event.STATES_SKIPPED]
+    for k in range(2400, 3100):                     # then none skipped; the remainder still comes out
+        reports += [r for r in c.on_states([state(k)], 0.0).reports if r.event is Event.STATES_SKIPPED]
+    assert [r.tick for r in reports] == [3, 1003, 2003, 3003]
+    counts = [int(r.message.split()[0]) for r in reports]
+    assert counts[0] == 2 and sum(counts) == 2 * 600      # every skipped state counted once
+    assert '(ticks 4..1001)' in reports[1].message
+
+
 def test_a_tracking_error_gives_the_safe_torque_until_the_error_is_back_under():
     c = controller(Mode.LOCKSTEP, max_error=2.0)
     c.on_reference(0, ref(), 0.0)
     c.on_states([state(0)], 0.0)
     c.on_reference(1, ref(), 0.0)
-    out = c.on_states([state(1, q=37.0)], 0.001)                         # blocked 3 rad away
-    assert events(out.reports) == [Event.TRACKING_ERROR] and out.commands[0].safe_stop and out.commands[0].tick == 1
+    out = c.on_states([state(1, q=37.0)], 0.001)  # blocked 3 rad away
+    assert (
+        events(out.reports) == [Event.TRACKING_ERROR]
+        and out.commands[0].safe_stop
+        and out.commands[0].tick == 1
+    )
     assert np.allclose(out.commands[0].torque, HOLD)
     c.on_reference(2, ref(), 0.0)
     out = c.on_states([state(2)], 0.002)
@@ -319,9 +362,9 @@ def test_braked_drums_get_the_brakes_torque_and_the_first_free_tick_engages_afre
 
 # ------------------------------------------------------------------------------- the supervised loop
 
-def run(mode, faults=Faults(), **kw):
+def run(mode, faults=None, **kw):
     return simulate_supervised(SC, PLANT, INPUTS, SC.y0, SC.zeta0, PlantSettings(mode, N, DELAY, DT),
-                               ControllerSettings(mode), faults, **kw)
+                               ControllerSettings(mode), faults or Faults(), **kw)
 
 
 @pytest.mark.parametrize('mode', list(Mode))
@@ -335,12 +378,14 @@ def test_without_faults_the_supervisors_pass_every_command_through_unchanged(mod
 
 def test_lockstep_is_deterministic_through_lost_messages_and_a_stalled_controller():
     clean = run(Mode.LOCKSTEP)
-    faults = Faults(lost_commands=frozenset({0, 1500, 1501, 4000}), lost_states=frozenset({2000, 6000}), stall=(3.0, 2.0))
+    faults = Faults(
+        lost_commands=frozenset({0, 1500, 1501, 4000}), lost_states=frozenset({2000, 6000}), stall=(3.0, 2.0)
+    )
     log = run(Mode.LOCKSTEP, faults)
     assert np.array_equal(log.states, clean.states)               # the same run, only later
     assert log.time[-1] > clean.time[-1] + 2.0
     waits = log.events(Event.WAITING_FOR_COMMAND)
-    assert len(waits) == 1                    # the 2 s stall is reported; each lost message healed within wait_report
+    assert len(waits) == 1  # the 2 s stall is reported; each lost message healed within wait_report
     assert not log.events(Event.COMMAND_TIMEOUT) and not log.braked.any()
 
 
@@ -358,7 +403,9 @@ def test_a_dead_controller_the_brakes_stop_every_drum_within_v_over_a_and_hold_i
     log = run(Mode.FREE_RUN, Faults(lost_at=lost_at), ticks=6000, brake_deceleration=a)
     braked = np.flatnonzero(log.braked)
     first = braked[0]
-    assert first == round((lost_at + 0.5) / DT) + 1 and braked.size == 6000 - first     # 0.5 s after the loss, for good
+    assert (
+        first == round((lost_at + 0.5) / DT) + 1 and braked.size == 6000 - first
+    )  # 0.5 s after the loss, for good
     speeds = np.abs(log.states[:, N:2 * N])
     v = speeds[first].max()
     assert v > 1.0                                                    # rad/s: it was moving
@@ -391,7 +438,9 @@ def test_estop_mid_motion_holds_the_platform_and_the_reset_rejoins(mode):
     assert braked.size and log.events(Event.ESTOP) and log.events(Event.ESTOP_RESET)
     speeds = np.abs(log.states[:, N:2 * N]).max(axis=1)
     stopped = braked[0] + math.ceil(speeds[braked[0]] / 20.0 / DT)  # brake_deceleration
-    assert speeds[braked[0]] > 1.0 and np.all(speeds[stopped:braked[-1] + 1] < 1e-12)    # at rest at once, held
+    assert speeds[braked[0]] > 1.0 and np.all(
+        speeds[stopped : braked[-1] + 1] < 1e-12
+    )  # at rest at once, held
     assert log.events(Event.REJOINING) and log.events(Event.REJOINED) and log.slack_ticks.size == 0
     final = log.states[-1][2 * N:2 * N + 3]
     assert np.max(np.abs(final - ROBOT.trajectory.goal)) < 1e-3
@@ -431,13 +480,15 @@ def test_a_rogue_1e9_n_m_command_is_clamped_and_the_platform_comes_to_rest_on_th
     assert max(np.max(np.abs(s.torque)) for s in steps) <= robot.actuator.torque_max
     assert all(s.saturated.all() for s in steps[2:])               # (ticks 0 and 1 hold the start torque)
     z = states[:, 2 * N + 2]
-    assert z.min() >= 0.5 and z[-1] == 0.5 and np.all(states[-200:, 2 * N + 3:2 * N + 6] == 0.0)   # at rest on it
+    assert (
+        z.min() >= 0.5 and z[-1] == 0.5 and np.all(states[-200:, 2 * N + 3 : 2 * N + 6] == 0.0)
+    )  # at rest on it
     assert Event.FLOOR_CONTACT in events(reports) and Event.COMMAND_SATURATED in events(reports)
 
 
 def test_a_drum_at_its_end_stop_holds_there():
     l0 = float(np.max(SC.plant.chi * SC.y0[:N]))
-    robot = _limited_robot(length_max=l0 + 0.05)                         # 5 cm of cable left on the longest drum
+    robot = _limited_robot(length_max=l0 + 0.05)  # 5 cm of cable left on the longest drum
     states, _, reports = _drive(robot, [5.0] * N, 1500)
     q_max = (l0 + 0.05) / robot.actuator.chi
     q = states[:, :N]
@@ -454,8 +505,9 @@ def test_commands_of_a_rogue_source_are_never_applied_with_arbitration_on():
 
 
 def test_a_motion_past_a_drum_end_stop_is_rejected_naming_the_cable_and_the_bound():
-    from cdpr_model.feedforward import InfeasibleTrajectoryError
     from dataclasses import replace
+
+    from cdpr_model.feedforward import InfeasibleTrajectoryError
     shortest = float(SC.rigid.lengths.min())                             # the motion winds a cable in to this
     robot = replace(ROBOT, cables=tuple(replace(c, length_min=shortest + 0.01) for c in ROBOT.cables))
     with pytest.raises(InfeasibleTrajectoryError, match=r'length .* outside \[length_min, length_max\]'):

@@ -32,7 +32,9 @@ def test_symmetric_robot_gives_equal_tensions():
 
 def _random_poses(n, seed=7):
     rng = np.random.default_rng(seed)
-    return [np.r_[rng.uniform(-0.3, 0.3, 2), rng.uniform(0.7, 1.3), rng.uniform(-0.1, 0.1, 3)] for _ in range(n)]
+    return [
+        np.r_[rng.uniform(-0.3, 0.3, 2), rng.uniform(0.7, 1.3), rng.uniform(-0.1, 0.1, 3)] for _ in range(n)
+    ]
 
 
 def test_qp_and_closed_form_agree_on_random_feasible_poses_of_8_cable_robot():
@@ -45,7 +47,9 @@ def test_qp_and_closed_form_agree_on_random_feasible_poses_of_8_cable_robot():
             continue
         assert qp.feasible
         tm = 0.5 * (robot.tension_min + robot.tension_max)
-        interior = np.all(cf.tensions > robot.tension_min + 1e-6) and np.all(cf.tensions < robot.tension_max - 1e-6)
+        interior = np.all(cf.tensions > robot.tension_min + 1e-6) and np.all(
+            cf.tensions < robot.tension_max - 1e-6
+        )
         if interior:   # same objective, no active bound: the same optimum
             assert np.allclose(cf.tensions, qp.tensions, atol=1e-6)
         else:          # the QP is optimal; the closed form is feasible but may be above its cost

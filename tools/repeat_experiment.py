@@ -1,4 +1,4 @@
-"""Lockstep runs of ``cdpr-experiment --backend ros`` in a row, each timed and compared with the offline backend.
+"""Lockstep runs of ``cdpr-experiment --backend ros`` in a row, each timed and compared with offline.
 
     python tools/repeat_experiment.py --runs 50 [--models rigid] [--limit 60]
 
@@ -23,9 +23,24 @@ KEYS = ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm')
 def experiment(backend: str, models: str, out: str, timeout: float) -> tuple[dict, float]:
     """One cdpr-experiment run; returns (results.json, wall seconds)."""
     t0 = time.monotonic()
-    proc = subprocess.run(['cdpr-experiment', '--backend', backend, '--models', models, '--json', '--no-plots',
-                           '--out', out, '--namespace', f'/repeat_{int(t0 * 1000) % 100000}'],
-                          capture_output=True, text=True, timeout=timeout)
+    proc = subprocess.run(
+        [
+            'cdpr-experiment',
+            '--backend',
+            backend,
+            '--models',
+            models,
+            '--json',
+            '--no-plots',
+            '--out',
+            out,
+            '--namespace',
+            f'/repeat_{int(t0 * 1000) % 100000}',
+        ],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
     wall = time.monotonic() - t0
     if proc.returncode != 0:
         raise RuntimeError(f'exit {proc.returncode}: {proc.stderr[-2000:]}')
@@ -50,7 +65,9 @@ def main(argv: list[str] | None = None) -> int:
         for i in range(args.runs):
             try:
                 results, wall = experiment('ros', args.models, out, args.limit + 60.0)
-                diff = max(abs(v - offline[m][k]) for m, row in metrics(results).items() for k, v in row.items())
+                diff = max(
+                    abs(v - offline[m][k]) for m, row in metrics(results).items() for k, v in row.items()
+                )
                 ok = wall <= args.limit and diff <= 1e-3
                 what = f'{wall:.1f} s, largest metric difference to offline {diff:.2e} mm'
             except (RuntimeError, subprocess.TimeoutExpired) as exc:

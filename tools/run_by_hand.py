@@ -1,4 +1,4 @@
-"""The README's by-hand recipe, timed: the four executables with the shipped params, as ``ros2 run`` starts them.
+"""The README's by-hand recipe, timed: the four executables with the shipped params, as ``ros2 run`` does.
 
 Each run starts the plant, the controller, the feed-forward and the trajectory publisher in a fresh
 namespace with ``--params-file cdpr_bringup_scripts/config/creator.yaml`` and waits for the plant's
@@ -20,7 +20,7 @@ from rclpy.node import Node
 
 from cdpr_bringup_scripts.processes import NodeGroup
 from cdpr_msgs.msg import Status
-from cdpr_ros.qos import STATUS
+from cdpr_ros.qos import STATUS_MONITOR
 
 NODES = (('cdpr_sim', 'elastic_plant'), ('cdpr_controller', 'pid_controller'),
          ('cdpr_feedforward', 'feedforward'), ('cdpr_feedforward', 'trajectory_publisher'))
@@ -35,12 +35,16 @@ def one_run(namespace: str, timeout: float, extra: list[str]) -> tuple[bool, flo
     """Start the four nodes, wait for run_complete. Returns (completed, wall seconds, what was seen)."""
     watch = Node('cdpr_by_hand_watch')
     seen: list[Status] = []
-    watch.create_subscription(Status, f'{namespace}/status', seen.append, STATUS)
+    watch.create_subscription(Status, f'{namespace}/status', seen.append, STATUS_MONITOR)
     t0 = time.monotonic()
     try:
         with NodeGroup() as group:
             for package, name in NODES:
-                group.start(package, name, ['--ros-args', '-r', f'__ns:={namespace}', '--params-file', params_file(), *extra])
+                group.start(
+                    package,
+                    name,
+                    ['--ros-args', '-r', f'__ns:={namespace}', '--params-file', params_file(), *extra],
+                )
             while time.monotonic() - t0 < timeout:
                 rclpy.spin_once(watch, timeout_sec=0.05)
                 done = next((s for s in seen if s.code == 'run_complete'), None)
@@ -48,8 +52,14 @@ def one_run(namespace: str, timeout: float, extra: list[str]) -> tuple[bool, flo
                     return True, time.monotonic() - t0, f'tick {done.tick}: {done.message}'
                 dead = group.dead()
                 if dead is not None:
-                    return False, time.monotonic() - t0, f'{dead.label} exited {dead.proc.returncode}: {dead.last_lines()}'
-            events = ', '.join(f'{s.node.rsplit("/", 1)[-1]}:{s.code}@{s.tick}' for s in seen if s.code != 'ready')
+                    return (
+                        False,
+                        time.monotonic() - t0,
+                        f'{dead.label} exited {dead.proc.returncode}: {dead.last_lines()}',
+                    )
+            events = ', '.join(
+                f'{s.node.rsplit("/", 1)[-1]}:{s.code}@{s.tick}' for s in seen if s.code != 'ready'
+            )
             tails = ''.join(f'\n--- {n.label}:\n{n.last_lines()}' for n in group.nodes)
             return False, time.monotonic() - t0, f'not complete within {timeout} s; status: {events}{tails}'
     finally:
@@ -61,7 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--runs', type=int, default=1)
     parser.add_argument('--timeout', type=float, default=120.0, help='per run, s of wall time')
-    parser.add_argument('-p', dest='params', action='append', default=[], help='extra NAME:=VALUE for every node')
+    parser.add_argument(
+        '-p', dest='params', action='append', default=[], help='extra NAME:=VALUE for every node'
+    )
     args = parser.parse_args(argv)
     extra = [a for p in args.params for a in ('-p', p)]
     rclpy.init()
@@ -70,7 +82,10 @@ def main(argv: list[str] | None = None) -> int:
         for i in range(args.runs):
             ok, wall, what = one_run(f'/by_hand_{os.getpid()}_{i}', args.timeout, extra)
             failed += not ok
-            print(f'run {i + 1}/{args.runs}: {"completed" if ok else "FAILED"} in {wall:.1f} s; {what}', flush=True)
+            print(
+                f'run {i + 1}/{args.runs}: {"completed" if ok else "FAILED"} in {wall:.1f} s; {what}',
+                flush=True,
+            )
     finally:
         rclpy.try_shutdown()
     print(f'{args.runs - failed} of {args.runs} runs reached the end of the motion')

@@ -13,8 +13,9 @@ import csv
 import dataclasses
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -41,11 +42,15 @@ def analyse_bag(bag: Path) -> tuple[dict[str, Any], ModelRun, Any]:
     info = custom_data(bag)
     missing = [k for k in ('robot', 'model', 'namespace', *SETTINGS_KEYS) if k not in info]
     if missing:
-        raise ValueError(f'bag {bag} has no run settings {missing} in its custom data (not recorded by cdpr-experiment?)')
+        raise ValueError(
+            f'bag {bag} has no run settings {missing} in its custom data (not recorded by cdpr-experiment?)'
+        )
     ns = info['namespace'].rstrip('/')
     traj_msg = None
     data = Collected({}, {}, [])
-    for topic, _, _, msg in read_messages(bag, {f'{ns}/desired_trajectory', f'{ns}/plant_state', f'{ns}/torque_command'}):
+    for topic, _, _, msg in read_messages(
+        bag, {f'{ns}/desired_trajectory', f'{ns}/plant_state', f'{ns}/torque_command'}
+    ):
         if topic.endswith('/desired_trajectory'):
             traj_msg = msg
         elif topic.endswith('/plant_state'):
@@ -55,7 +60,8 @@ def analyse_bag(bag: Path) -> tuple[dict[str, Any], ModelRun, Any]:
     if traj_msg is None:
         raise ValueError(f'bag {bag} has no {ns}/desired_trajectory message')
     robot = load_robot(info['robot'])
-    settings = SimSettings(**{k: (int(info[k]) if k == 'substeps' else info[k]) for k in SETTINGS_KEYS})
+    settings = SimSettings(friction=info['friction'], model_friction=info['model_friction'], law=info['law'],
+                           substeps=int(info['substeps']), tension_method=info['tension_method'])
     sc = build_scenario(robot, settings, trajectory_from_msg(traj_msg))
     run = evaluate_messages(sc, info['model'], data)
     results = results_dict(robot.name, first_natural_frequency(sc), [run],
@@ -75,7 +81,11 @@ def _flatten(msg: Any, prefix: str = '') -> dict[str, Any]:
         elif isinstance(v, np.ndarray):
             out.update({f'{key}[{i}]': x for i, x in enumerate(v.tolist())})
         elif isinstance(v, (list, tuple)):
-            out.update({f'{key}[{i}]': x for i, x in enumerate(v)} if v and not dataclasses.is_dataclass(v[0]) else {key: len(v)})
+            out.update(
+                {f'{key}[{i}]': x for i, x in enumerate(v)}
+                if v and not dataclasses.is_dataclass(v[0])
+                else {key: len(v)}
+            )
         else:
             out[key] = v
     return out

@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import io
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import yaml
 from ament_index_python.packages import get_package_share_directory
@@ -32,7 +33,7 @@ DEFAULT_CHUNK_SIZE = 256 * 1024
 
 
 def typestore() -> Typestore:
-    """rosbags type store with the Jazzy standard types and every cdpr_msgs message."""
+    """Rosbags type store with the Jazzy standard types and every cdpr_msgs message."""
     store = get_typestore(Stores.ROS2_JAZZY)
     share = Path(get_package_share_directory('cdpr_msgs')) / 'msg'
     types: dict[str, Any] = {}
@@ -60,8 +61,11 @@ def qos_dicts(profiles: list[Any]) -> list[dict[str, Any]]:
 
 
 class _DirectFile:
-    """A write-through file: each write goes to the OS at once, so a SIGKILL loses only the chunk the
-    MCAP writer is still assembling in memory (mcap wraps raw files in a buffer it never flushes)."""
+    """A write-through file: each write goes to the OS at once.
+
+    A SIGKILL so loses only the chunk the MCAP writer is still assembling in memory (mcap wraps raw
+    files in a buffer it never flushes).
+    """
 
     def __init__(self, path: Path) -> None:
         self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
@@ -111,7 +115,8 @@ class BagWriter:
         self.path.mkdir(parents=True)
         self.file_name = f'{self.path.name}.mcap'
         self._stream = _DirectFile(self.path / self.file_name)
-        self._writer = Writer(self._stream, chunk_size=self.chunk_size, compression=CompressionType.ZSTD)
+        self._writer = Writer(self._stream,  # type: ignore[arg-type]  # it only calls write, tell and flush
+                              chunk_size=self.chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile='ros2', library='cdpr_bringup_scripts recorder')
         if self.custom_data:
             # Written at once, outside any chunk, so the run's settings survive a SIGKILL.
@@ -146,7 +151,9 @@ class BagWriter:
 
     def metadata(self) -> dict[str, Any]:
         """The rosbag2 (version 9) metadata of what was written."""
-        return bag_metadata(self.file_name, list(self.topics.values()), self.start_ns or 0, self.end_ns, self.custom_data)
+        return bag_metadata(
+            self.file_name, list(self.topics.values()), self.start_ns or 0, self.end_ns, self.custom_data
+        )
 
     def close(self) -> None:
         """Finish the MCAP file (summary, footer) and write metadata.yaml."""
@@ -154,13 +161,17 @@ class BagWriter:
             return
         self.closed = True
         meta = self.metadata()
-        self._writer.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(meta['rosbag2_bagfile_information'])})
+        self._writer.add_metadata(
+            'rosbag2', {'serialized_metadata': yaml.safe_dump(meta['rosbag2_bagfile_information'])}
+        )
         self._writer.finish()
         self._stream.close()
         write_metadata_yaml(self.path, meta)
 
 
-def bag_metadata(file_name: str, topics: list[Any], start_ns: int, end_ns: int, custom: dict[str, str]) -> dict[str, Any]:
+def bag_metadata(
+    file_name: str, topics: list[Any], start_ns: int, end_ns: int, custom: dict[str, str]
+) -> dict[str, Any]:
     """metadata.yaml content (rosbag2 version 9) for one MCAP file."""
     count = sum(t.count for t in topics)
     duration = max(0, end_ns - start_ns)
@@ -265,13 +276,17 @@ def repair_bag(bag: Path) -> dict[str, Any]:
         if custom:
             w.add_metadata('cdpr_run', custom)
         sid = {s.id: w.register_schema(s.name, s.encoding, s.data) for s in got.schemas.values()}
-        cid = {c.id: w.register_channel(c.topic, c.message_encoding, sid.get(c.schema_id, 0), dict(c.metadata))
-               for c in got.channels.values()}
+        cid = {
+            c.id: w.register_channel(c.topic, c.message_encoding, sid.get(c.schema_id, 0), dict(c.metadata))
+            for c in got.channels.values()
+        }
         topics: dict[int, _Topic] = {}
         for c in got.channels.values():
             schema = got.schemas.get(c.schema_id)
             qos = yaml.safe_load(c.metadata.get('offered_qos_profiles', '[]')) or []
-            topics[c.id] = _Topic(c.topic, schema.name if schema else '', c.metadata.get('topic_type_hash', ''), qos, cid[c.id])
+            topics[c.id] = _Topic(
+                c.topic, schema.name if schema else '', c.metadata.get('topic_type_hash', ''), qos, cid[c.id]
+            )
         start, end = None, 0
         for m in got.messages:
             w.add_message(cid[m.channel_id], m.log_time, m.data, m.publish_time, m.sequence)
@@ -279,7 +294,9 @@ def repair_bag(bag: Path) -> dict[str, Any]:
             start = m.log_time if start is None else min(start, m.log_time)
             end = max(end, m.log_time)
         meta = bag_metadata(src.name, list(topics.values()), start or 0, end, custom)
-        w.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(meta['rosbag2_bagfile_information'])})
+        w.add_metadata(
+            'rosbag2', {'serialized_metadata': yaml.safe_dump(meta['rosbag2_bagfile_information'])}
+        )
         w.finish()
     write_metadata_yaml(bag, meta)
     return {'complete_before': got.complete, 'read_error': got.error,

@@ -7,9 +7,10 @@ import dataclasses
 import json
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
+from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
 from cdpr_model.experiment import first_natural_frequency, monte_carlo, run_model
 from cdpr_model.feedforward import InfeasibleTrajectoryError
 from cdpr_model.plant import FRICTION_MODELS
@@ -17,8 +18,6 @@ from cdpr_model.reference_models import REFERENCE_MODELS
 from cdpr_model.robot import RobotFileError, load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
 from cdpr_model.trajectory_file import load_trajectory_file
-
-from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
 
 EXIT_USAGE = 2
 
@@ -45,10 +44,17 @@ class _Progress:
 def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     """The command-line interface."""
     p = argparse.ArgumentParser(prog=prog, description=__doc__)
-    p.add_argument('--robot', default='creator', help='shipped robot name or robot file path (default creator)')
-    p.add_argument('--models', default='rigid,elasto_static,elasto_dynamic,elasto_dynamic_ee,elasto_dynamic_iterated',
-                   help=f'comma-separated reference models, from: {", ".join(REFERENCE_MODELS)}')
-    p.add_argument('--out', type=Path, default=Path('out/experiment'), help='output folder for results.json and PNGs')
+    p.add_argument(
+        '--robot', default='creator', help='shipped robot name or robot file path (default creator)'
+    )
+    p.add_argument(
+        '--models',
+        default='rigid,elasto_static,elasto_dynamic,elasto_dynamic_ee,elasto_dynamic_iterated',
+        help=f'comma-separated reference models, from: {", ".join(REFERENCE_MODELS)}',
+    )
+    p.add_argument(
+        '--out', type=Path, default=Path('out/experiment'), help='output folder for results.json and PNGs'
+    )
     p.add_argument('--json', action='store_true', help='print results.json to stdout instead of the table')
     p.add_argument('--backend', choices=('offline', 'ros'), default='offline')
     p.add_argument('--friction', choices=FRICTION_MODELS, default='literal',
@@ -56,11 +62,21 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--law', choices=('eq13', 'linear'), default='eq13', help='cable law of plant and model')
     p.add_argument('--substeps', type=int, default=10, help='RK4 sub-steps per control tick (default 10)')
     p.add_argument('--trajectory', type=Path, help='motion YAML file (default: the robot file\'s motion)')
-    p.add_argument('--uncertainty', type=float, default=0.0, help='Monte Carlo half-width on plant ES, mass, friction, %%')
+    p.add_argument(
+        '--uncertainty',
+        type=float,
+        default=0.0,
+        help='Monte Carlo half-width on plant ES, mass, friction, %%',
+    )
     p.add_argument('--samples', type=int, default=20, help='Monte Carlo samples (with --uncertainty)')
     p.add_argument('--seed', type=int, default=0, help='Monte Carlo seed')
     p.add_argument('--namespace', default='/cdpr', help='ROS namespace of the robot (--backend ros)')
-    p.add_argument('--mode', choices=('lockstep', 'free_run'), default='lockstep', help='plant time stepping (--backend ros)')
+    p.add_argument(
+        '--mode',
+        choices=('lockstep', 'free_run'),
+        default='lockstep',
+        help='plant time stepping (--backend ros)',
+    )
     p.add_argument('--record', type=Path, help='record each model run to the bag DIR/<model> (--backend ros)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     return p
@@ -71,7 +87,10 @@ def run(args: argparse.Namespace) -> int:
     models = [m.strip() for m in args.models.split(',') if m.strip()]
     unknown = [m for m in models if m not in REFERENCE_MODELS]
     if unknown or not models:
-        print(f'error: unknown reference model(s) {unknown}; known: {", ".join(REFERENCE_MODELS)}', file=sys.stderr)
+        print(
+            f'error: unknown reference model(s) {unknown}; known: {", ".join(REFERENCE_MODELS)}',
+            file=sys.stderr,
+        )
         return EXIT_USAGE
     if args.record and args.backend != 'ros':
         print('error: --record needs --backend ros', file=sys.stderr)
@@ -88,7 +107,9 @@ def run(args: argparse.Namespace) -> int:
     try:
         robot = load_robot(args.robot)
         settings = SimSettings(friction=args.friction, law=args.law, substeps=args.substeps)
-        traj = load_trajectory_file(args.trajectory, robot.control.dt_feedforward) if args.trajectory else None
+        traj = (
+            load_trajectory_file(args.trajectory, robot.control.dt_feedforward) if args.trajectory else None
+        )
         sc = build_scenario(robot, settings, traj)
     except (RobotFileError, InfeasibleTrajectoryError, ValueError) as exc:
         print(f'error: {exc}', file=sys.stderr)
@@ -116,9 +137,18 @@ def run(args: argparse.Namespace) -> int:
               'models': monte_carlo(sc, models, args.uncertainty, args.samples, args.seed,
                                     progress=lambda k: bar.step(f'monte carlo {k + 1}'))}
     bar.close()
-    results = results_dict(robot.name, first_natural_frequency(sc), runs,
-                           {**dataclasses.asdict(settings), 'backend': args.backend, 'mode': args.mode if args.backend == 'ros' else 'offline',
-                            'robot_source': robot.source}, mc)
+    results = results_dict(
+        robot.name,
+        first_natural_frequency(sc),
+        runs,
+        {
+            **dataclasses.asdict(settings),
+            'backend': args.backend,
+            'mode': args.mode if args.backend == 'ros' else 'offline',
+            'robot_source': robot.source,
+        },
+        mc,
+    )
     write_results(args.out, results)
     if not args.no_plots:
         write_figures(args.out, runs, sc.trajectory.motion_end)
@@ -137,16 +167,33 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def demo(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``cdpr-demo`` (``make demo``): CREATOR through the ROS nodes (lockstep), every
-    reference model, each recorded to a bag, then the same study offline with the near-dry plant friction."""
+    """Entry point of ``cdpr-demo`` (``make demo``).
+
+    CREATOR through the ROS nodes (lockstep), every reference model, each recorded to a bag, then the
+    same study offline with the near-dry plant friction.
+    """
     args = list(argv if argv is not None else sys.argv[1:])
     bags = Path('out/demo/bags') / time.strftime('%Y%m%d-%H%M%S')
     print('=== CREATOR through the ROS 2 nodes (lockstep), plant friction literal ===', flush=True)
-    code = main(['--robot', 'creator', '--backend', 'ros', '--out', 'out/demo/ros_literal', '--record', str(bags), *args])
+    code = main(
+        [
+            '--robot',
+            'creator',
+            '--backend',
+            'ros',
+            '--out',
+            'out/demo/ros_literal',
+            '--record',
+            str(bags),
+            *args,
+        ]
+    )
     if code == 0:
         print(f'bags in {bags}/<model>: try  cdpr-analyze {bags}/elasto_dynamic', flush=True)
     print('=== CREATOR offline, plant friction near_dry ===', flush=True)
-    code |= main(['--robot', 'creator', '--friction', 'near_dry', '--out', 'out/demo/offline_near_dry', *args])
+    code |= main(
+        ['--robot', 'creator', '--friction', 'near_dry', '--out', 'out/demo/offline_near_dry', *args]
+    )
     return code
 
 

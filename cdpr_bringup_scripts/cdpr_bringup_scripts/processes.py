@@ -9,9 +9,10 @@ import signal
 import subprocess
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
@@ -25,7 +26,9 @@ def executable(package: str, name: str) -> Path:
     try:
         prefix = get_package_prefix(package)
     except PackageNotFoundError as exc:
-        raise FileNotFoundError(f'package {package!r} not found in the ament index (is env.sh sourced?)') from exc
+        raise FileNotFoundError(
+            f'package {package!r} not found in the ament index (is env.sh sourced?)'
+        ) from exc
     path = Path(prefix) / 'lib' / package / name
     if not os.access(path, os.X_OK):
         raise FileNotFoundError(f'no executable {name!r} in {path.parent}')
@@ -79,6 +82,7 @@ class NodeProcess:
     tail: collections.deque[str] = field(default_factory=lambda: collections.deque(maxlen=40))
 
     def last_lines(self) -> str:
+        """The newest lines the process wrote, for an error message."""
         return ''.join(self.tail)
 
     def cpu_seconds(self) -> float:
@@ -145,7 +149,7 @@ class NodeGroup:
                     pass
                 n.proc.wait(timeout=5.0)
 
-    def __enter__(self) -> 'NodeGroup':
+    def __enter__(self) -> NodeGroup:
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -26,11 +26,25 @@ from cdpr_ros.status import StatusReporter
 PARAMS = [
     Param('output', '', 'bag directory to create (must not exist)'),
     Param('topics', [''], "topics to record ([''] = every topic of the namespace and /clock)"),
-    Param('chunk_size', DEFAULT_CHUNK_SIZE, 'MCAP chunk size: the most a SIGKILL can lose', 'bytes', low=1024, high=2**30),
+    Param(
+        'chunk_size',
+        DEFAULT_CHUNK_SIZE,
+        'MCAP chunk size: the most a SIGKILL can lose',
+        'bytes',
+        low=1024,
+        high=2**30,
+    ),
     Param('discovery_period', 0.5, 'how often new topics are looked for', 's', low=0.05, high=60.0),
     Param('run_info', '{}', 'JSON object of run settings stored in the bag custom data'),
-    Param('poll_period', 0.02, 'queued messages are taken in batches this often (one wake-up per message costs '
-          'more CPU than the 1 kHz loop can spare)', 's', low=0.001, high=1.0),
+    Param(
+        'poll_period',
+        0.02,
+        'queued messages are taken in batches this often (one wake-up per message costs '
+        'more CPU than the 1 kHz loop can spare)',
+        's',
+        low=0.001,
+        high=1.0,
+    ),
 ]
 
 
@@ -48,7 +62,9 @@ class Recorder(Node):
         except (ValueError, AssertionError) as exc:
             raise ParameterError(f"parameter 'run_info' must be a JSON object: {exc}") from exc
         try:
-            self.bag = BagWriter(self.p['output'], int(self.p['chunk_size']), {k: str(v) for k, v in info.items()})
+            self.bag = BagWriter(
+                self.p['output'], int(self.p['chunk_size']), {k: str(v) for k, v in info.items()}
+            )
         except (FileExistsError, OSError) as exc:
             raise ParameterError(f"parameter 'output': {exc}") from exc
         self.wanted = [t for t in self.p['topics'] if t]
@@ -66,7 +82,11 @@ class Recorder(Node):
         if self.wanted:
             return topic in self.wanted
         ns = self.get_namespace().rstrip('/')
-        return topic == '/clock' or topic.startswith(ns + '/') and not topic.endswith(('/rosout', '/parameter_events'))
+        return (
+            topic == '/clock'
+            or topic.startswith(ns + '/')
+            and not topic.endswith(('/rosout', '/parameter_events'))
+        )
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -78,17 +98,26 @@ class Recorder(Node):
             offered = [i.qos_profile for i in infos]
             reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
             latched = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
-                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=10000,
+                reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+            )
             msgtype = types[0]
             th = infos[0].topic_type_hash
             type_hash = f'RIHS{th.version:02d}_{bytes(th.value).hex()}' if th.version else ''
             module, _, name = msgtype.replace('/msg/', '.msg/').partition('/')
             cls = getattr(__import__(module, fromlist=[name]), name)
             self.bag.add_topic(topic, msgtype, qos_dicts(offered), type_hash)
-            self.subs[topic] = self.polled.add(cls, topic, lambda raw, info, topic=topic: self._on(topic, raw, info), qos,
-                                               raw=True, with_info=True)
+            self.subs[topic] = self.polled.add(
+                cls,
+                topic,
+                lambda raw, info, topic=topic: self._on(topic, raw, info),
+                qos,
+                raw=True,
+                with_info=True,
+            )
 
     def _progress(self) -> None:
         self.polled.poll()      # counts that include everything received so far
@@ -102,6 +131,7 @@ class Recorder(Node):
         self.received += 1
 
     def destroy_node(self) -> None:
+        """Close the bag, then the node."""
         self.polled.poll()
         self.bag.close()
         self.polled.destroy()

@@ -18,6 +18,7 @@ from mcap.reader import make_reader
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 
@@ -46,7 +47,7 @@ class Replay(Node):
     def __init__(self, bag: Path, rate: float, topics: list[str]) -> None:
         super().__init__('replay')
         self.bag, self.rate, self.topics = bag, rate, set(topics)
-        self.pubs: dict[int, object] = {}
+        self.pubs: dict[int, Publisher] = {}
         self.published = 0
 
     def play_once(self) -> int:
@@ -54,15 +55,19 @@ class Replay(Node):
         count = 0
         with open(mcap_file(self.bag), 'rb') as f:
             reader = make_reader(f)
-            start_wall = None
-            t0 = None
+            start_wall: float | None = None
+            t0: int | None = None
             for schema, channel, message in reader.iter_messages(log_time_order=True):
                 if self.topics and channel.topic not in self.topics:
                     continue
                 if channel.id not in self.pubs:
-                    self.pubs[channel.id] = self.create_publisher(_msg_class(schema.name), channel.topic, _qos(channel.metadata))
-                if t0 is None:
-                    t0, start_wall = message.log_time, time.monotonic()
+                    if schema is None:
+                        raise ValueError(f'{self.bag}: channel {channel.topic} has no schema')
+                    self.pubs[channel.id] = self.create_publisher(
+                        _msg_class(schema.name), channel.topic, _qos(channel.metadata)
+                    )
+                if t0 is None or start_wall is None:
+                    t0 = message.log_time
                     time.sleep(0.5)              # let subscribers match the new publishers
                     start_wall = time.monotonic()
                 due = start_wall + (message.log_time - t0) * 1e-9 / self.rate
@@ -102,12 +107,19 @@ def main(args: list[str] | None = None) -> int:
             if not opts.loop or not rclpy.ok():
                 break
         # A reliable subscriber that is behind loses what is still in flight when the publisher goes
-        # away (with a fixed 0.5 s wait a fresh-clone test run once got 1,606 of 2,005 messages, the last 399 lost): wait for
+        # away (with a fixed 0.5 s wait a fresh-clone test run once got 1,606 of 2,005 messages, the last 399
+        # lost): wait for
         # every acknowledgement, up to ACK_TIMEOUT, and say so if some never came.
-        unacked = [p.topic_name for p in node.pubs.values() if not p.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))]
+        unacked = [
+            p.topic_name
+            for p in node.pubs.values()
+            if not p.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT))
+        ]
         if unacked:
-            node.get_logger().warning(f'not every subscriber acknowledged every message within {ACK_TIMEOUT} s: '
-                                      f'{", ".join(unacked)}')
+            node.get_logger().warning(
+                f'not every subscriber acknowledged every message within {ACK_TIMEOUT} s: '
+                f'{", ".join(unacked)}'
+            )
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

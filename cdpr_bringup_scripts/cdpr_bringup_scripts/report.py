@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -71,8 +72,10 @@ def format_table(results: dict[str, Any]) -> str:
         lines.append(
             f"{name:<24} {fmt(m['error_at_tf_mm'], '12.4f')} {fmt(paper.get(name), '9.2f')} "
             f"{fmt(None if rel is None else 100 * rel, '8.1f')}% {fmt(m['max_error_mm'], '8.4f')} "
-            f"{fmt(m['p2p_first_mm'], '8.4f')} {fmt(m['p2p_fifth_mm'], '8.4f')} {fmt(m['decrement'], '6.2f')} "
-            f"{fmt(m['p2p_dz_first_mm'], '8.4f')} {fmt(m['min_tension_n'], '9.3f')} {fmt(m['max_torque_nm'], '8.4f')}"
+            f"{fmt(m['p2p_first_mm'], '8.4f')} {fmt(m['p2p_fifth_mm'], '8.4f')} "
+            f"{fmt(m['decrement'], '6.2f')} "
+            f"{fmt(m['p2p_dz_first_mm'], '8.4f')} {fmt(m['min_tension_n'], '9.3f')} "
+            f"{fmt(m['max_torque_nm'], '8.4f')}"
         )
     lines.append('paper (numerical, Sec. 5): |dp|(t_f) 13.14 / 2.18 / 0.58 mm (rigid / elasto-static / '
                  'elasto-dynamic); elasto-dynamic vs rigid: first p2p -35 %, fifth p2p -26 %')
@@ -122,8 +125,8 @@ def write_figures(out_dir: Path, runs: Sequence[ModelRun], t_f: float) -> list[P
     plt.close(fig)
 
     n = runs[0].series['torque'].shape[1]
-    fig, ax = plt.subplots(n, 1, figsize=(9, 2.2 * n), sharex=True)
-    ax = np.atleast_1d(ax)
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.2 * n), sharex=True)
+    ax = np.atleast_1d(axes)  # type: ignore[call-overload]  # one Axes when n == 1
     for r in runs:
         t = r.series['time']
         for i in range(n):

@@ -1,5 +1,7 @@
-"""``cdpr-experiment --backend ros``: each model through the four node processes, metrics from the
-messages they exchanged (the same functions as the offline backend compute them)."""
+"""``cdpr-experiment --backend ros``: each model through the four node processes.
+
+Metrics come from the messages they exchanged (the same functions as the offline backend compute them).
+"""
 
 from __future__ import annotations
 
@@ -13,15 +15,14 @@ import rclpy
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
+from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.closed_loop import ClosedLoopLog
 from cdpr_model.experiment import ModelRun, evaluate_run
 from cdpr_model.reference_models import Reference
 from cdpr_model.scenario import Scenario
 from cdpr_msgs.msg import PlantState, Status, TorqueCommand
 from cdpr_ros.polling import PolledSubscriptions
-from cdpr_ros.qos import CONTROL, STATUS
-
-from cdpr_bringup_scripts.processes import NodeGroup, ros_args
+from cdpr_ros.qos import CONTROL, STATUS_MONITOR
 
 NODES = (('cdpr_sim', 'elastic_plant'), ('cdpr_controller', 'pid_controller'),
          ('cdpr_feedforward', 'feedforward'), ('cdpr_feedforward', 'trajectory_publisher'))
@@ -52,7 +53,7 @@ class Monitor(Node):
         self.polled = PolledSubscriptions(self)
         self.polled.add(PlantState, 'plant_state', self._on_truth, CONTROL)
         self.polled.add(TorqueCommand, 'torque_command', self._on_command, CONTROL)
-        self.create_subscription(Status, 'status', self.data.status.append, STATUS)
+        self.create_subscription(Status, 'status', self.data.status.append, STATUS_MONITOR)
 
     def spin_once(self, period: float = 0.02) -> None:
         """Handle status and services for up to ``period`` s, then take the queued per-tick messages."""
@@ -60,6 +61,7 @@ class Monitor(Node):
         self.polled.poll()
 
     def destroy_node(self) -> None:
+        """Destroy the polled subscriptions, then the node."""
         self.polled.destroy()
         super().destroy_node()
 
@@ -85,6 +87,7 @@ class Monitor(Node):
         return all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
 
     def has(self, code: str) -> Status | None:
+        """The first status received with this code, if any."""
         return next((s for s in self.data.status if s.code == code), None)
 
 
@@ -95,8 +98,17 @@ def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) ->
     common = {'robot': robot, 'use_sim_time': True}
     if name == 'elastic_plant':
         duration = sc.trajectory.time[-1] - sc.trajectory.time[0]
-        return {**common, 'use_sim_time': False, 'autostart': False, 'mode': mode, 'friction': s.friction, 'law': s.law,
-                'substeps': s.substeps, 'initial_pose': sc.trajectory.pose[0].tolist(), 'end_time': float(duration)}
+        return {
+            **common,
+            'use_sim_time': False,
+            'autostart': False,
+            'mode': mode,
+            'friction': s.friction,
+            'law': s.law,
+            'substeps': s.substeps,
+            'initial_pose': sc.trajectory.pose[0].tolist(),
+            'end_time': float(duration),
+        }
     if name == 'feedforward':
         return {**common, 'reference_model': model, 'law': s.law, 'substeps': s.substeps,
                 'tension_method': s.tension_method, 'model_friction': s.model_friction}
@@ -157,7 +169,10 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 monitor.spin_once()
                 dead = group.dead()
                 if dead is not None:
-                    raise RunFailed(f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}')
+                    raise RunFailed(
+                        f'node {dead.label} exited with code {dead.proc.returncode}; last '
+                        f'lines:\n{dead.last_lines()}'
+                    )
                 bad = next((s for s in monitor.data.status if s.level >= Status.ERROR), None)
                 if bad is not None:
                     raise RunFailed(f'{bad.node} reported {bad.code}: {bad.message}')
@@ -167,19 +182,27 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                                     f'{max(monitor.data.truth, default=None)}, newest command '
                                     f'{max(monitor.data.commands, default=None)}; last lines:\n{tails}')
             monitor.data.cpu_seconds = {n.label: n.cpu_seconds() for n in group.nodes}
-            total = int(monitor.has('run_complete').tick) + 1
+            complete = monitor.has('run_complete')
+            assert complete is not None                 # the loop above ends only on it
+            total = int(complete.tick) + 1
             end = time.monotonic() + 10.0
-            while (len(monitor.data.truth) < total or len(monitor.data.commands) < total) and time.monotonic() < end:
+            while (
+                len(monitor.data.truth) < total or len(monitor.data.commands) < total
+            ) and time.monotonic() < end:
                 monitor.spin_once()
             if recorder is not None:
                 end = time.monotonic() + 60.0
                 while not monitor.recorder_caught_up(namespace, total):
                     monitor.spin_once()
                     if time.monotonic() > end:
-                        raise RunFailed(f'the recorder did not catch up within 60 s; last lines:\n{recorder.last_lines()}')
+                        raise RunFailed(
+                            f'the recorder did not catch up within 60 s; last lines:\n{recorder.last_lines()}'
+                        )
                 group.stop_one(recorder)
                 if recorder.proc.returncode not in (0, -2):
-                    raise RunFailed(f'recorder exited with {recorder.proc.returncode}:\n{recorder.last_lines()}')
+                    raise RunFailed(
+                        f'recorder exited with {recorder.proc.returncode}:\n{recorder.last_lines()}'
+                    )
     finally:
         data = monitor.data
         monitor.destroy_node()
@@ -188,8 +211,10 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
     return evaluate_messages(sc, model, data), data
 
 
-def _start_when_matched(monitor: Monitor, namespace: str, group: NodeGroup, deadline: float, listeners: int) -> None:
-    """Call the plant's 'start' once every listener (monitor, recorder) subscribes, so that no tick is missed."""
+def _start_when_matched(
+    monitor: Monitor, namespace: str, group: NodeGroup, deadline: float, listeners: int
+) -> None:
+    """Call the plant's 'start' once every listener (monitor, recorder) subscribes: no tick is missed."""
     ns = namespace.rstrip('/')
     client = monitor.create_client(Trigger, f'{ns}/start')
     while not (monitor.count_subscribers(f'{ns}/plant_state') >= listeners
@@ -199,7 +224,9 @@ def _start_when_matched(monitor: Monitor, namespace: str, group: NodeGroup, dead
         monitor.spin_once()
         dead = group.dead()
         if dead is not None:
-            raise RunFailed(f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}')
+            raise RunFailed(
+                f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}'
+            )
         if time.monotonic() > deadline:
             raise RunFailed('the plant never offered its start service')
     time.sleep(0.2)    # discovery of a publisher precedes matching by a little
@@ -214,12 +241,17 @@ def evaluate_messages(sc: Scenario, model: str, data: Collected) -> ModelRun:
     ticks = sorted(data.truth)
     n = sc.plant.n
     if ticks != list(range(len(ticks))):
-        raise RunFailed(f'plant states missing: received {len(ticks)} ticks, last {ticks[-1] if ticks else None}')
+        raise RunFailed(
+            f'plant states missing: received {len(ticks)} ticks, last {ticks[-1] if ticks else None}'
+        )
     states = np.array([np.concatenate([data.truth[k].joint_position, data.truth[k].joint_velocity,
                                        data.truth[k].pose, data.truth[k].twist]) for k in ticks])
     torques = np.array([data.commands[k].torque if k in data.commands else np.full(n, np.nan) for k in ticks])
-    # The torque held from tick k to k + 1, as the plant recorded it at k + 1 (free-run may hold an older one).
-    applied = np.array([data.truth[k + 1].applied_torque if k + 1 in data.truth else np.full(n, np.nan) for k in ticks])
+    # The torque held from tick k to k + 1, as the plant recorded it at k + 1 (free-run may hold an older
+    # one).
+    applied = np.array(
+        [data.truth[k + 1].applied_torque if k + 1 in data.truth else np.full(n, np.nan) for k in ticks]
+    )
     sat = int(max((c.saturation_count for c in data.commands.values()), default=0))
     time_axis = sc.tick_time[: len(ticks)]
     log = ClosedLoopLog(time_axis, states, torques, applied, sat)

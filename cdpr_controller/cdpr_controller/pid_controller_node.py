@@ -22,8 +22,15 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from cdpr_model.controller import PidGains, PidState, pid_torque
-from cdpr_model.supervision import (REFERENCE_ARRAYS, STATE_ARRAYS, ControllerSettings, ControllerSupervisor, Mode, Outcome,
-                                    SafeBehaviour)
+from cdpr_model.supervision import (
+    REFERENCE_ARRAYS,
+    STATE_ARRAYS,
+    ControllerSettings,
+    ControllerSupervisor,
+    Mode,
+    Outcome,
+    SafeBehaviour,
+)
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each
@@ -39,22 +46,69 @@ PARAMS = [
     MODE,
     HOT_PATH,
     REALTIME_PRIORITY,
-    Param('watchdog', True, 'free-run: enable the wall-clock watchdog on stale data (lockstep never uses it: there '
-          'time belongs to the plant)'),
-    Param('state_timeout', 0.25, 'free-run: no actuator state for this long (wall clock) triggers the safe behaviour; '
-          'a state this much sim time past the last command engages afresh (state_gap)', 's', low=0.001, high=60.0),
-    Param('reference_timeout', 0.5, 'free-run: a state waiting this long (wall clock) for its reference triggers it too', 's',
-          low=0.001, high=60.0),
+    Param(
+        'watchdog',
+        True,
+        'free-run: enable the wall-clock watchdog on stale data (lockstep never uses it: there '
+        'time belongs to the plant)',
+    ),
+    Param(
+        'state_timeout',
+        0.25,
+        'free-run: no actuator state for this long (wall clock) triggers the safe behaviour; '
+        'a state this much sim time past the last command engages afresh (state_gap)',
+        's',
+        low=0.001,
+        high=60.0,
+    ),
+    Param(
+        'reference_timeout',
+        0.5,
+        'free-run: a state waiting this long (wall clock) for its reference triggers it too',
+        's',
+        low=0.001,
+        high=60.0,
+    ),
     Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),
-    Param('max_error', 2.0, 'a joint error |q_ref - q| above this stops tracking (safe behaviour) until it is back under',
-          'rad', low=1e-6, high=1e6),
-    Param('rejoin_speed', 2.0, 'engaging away from the reference: peak joint speed at which the offset is removed', 'rad/s',
-          low=1e-6, high=1e4),
-    Param('rejoin_tolerance', 1e-3, 'engaging closer than this to the reference: no rejoin ramp', 'rad', low=0.0, high=1e3),
-    Param('rejoin_deceleration', 5.0, 'engaging on moving winches: the rate their motion is brought to rest at while '
-          'the reference is blended in', 'rad/s^2', low=1e-3, high=1e6),
-    Param('safe_behaviour', SafeBehaviour.HOLD.value, 'torque while it cannot track: hold = balance the last static '
-          'tensions, zero = none', choices=tuple(b.value for b in SafeBehaviour)),
+    Param(
+        'max_error',
+        2.0,
+        'a joint error |q_ref - q| above this stops tracking (safe behaviour) until it is back under',
+        'rad',
+        low=1e-6,
+        high=1e6,
+    ),
+    Param(
+        'rejoin_speed',
+        2.0,
+        'engaging away from the reference: peak joint speed at which the offset is removed',
+        'rad/s',
+        low=1e-6,
+        high=1e4,
+    ),
+    Param(
+        'rejoin_tolerance',
+        1e-3,
+        'engaging closer than this to the reference: no rejoin ramp',
+        'rad',
+        low=0.0,
+        high=1e3,
+    ),
+    Param(
+        'rejoin_deceleration',
+        5.0,
+        'engaging on moving winches: the rate their motion is brought to rest at while '
+        'the reference is blended in',
+        'rad/s^2',
+        low=1e-3,
+        high=1e6,
+    ),
+    Param(
+        'safe_behaviour',
+        SafeBehaviour.HOLD.value,
+        'torque while it cannot track: hold = balance the last static tensions, zero = none',
+        choices=tuple(b.value for b in SafeBehaviour),
+    ),
 ]
 
 
@@ -72,17 +126,34 @@ class PidControllerNode(Node):
         z = np.zeros(self.n)
         pid_torque(gains, PidState(z.copy()), z, z, z, z, z, z, z)
         p = self.p
-        settings = ControllerSettings(Mode(p['mode']), p['watchdog'], p['state_timeout'], p['reference_timeout'],
-                                      p['max_error'], p['rejoin_speed'], p['rejoin_tolerance'], p['rejoin_deceleration'],
-                                      SafeBehaviour(p['safe_behaviour']))
-        self.sup = ControllerSupervisor(settings, gains, self.n, c.delay_ticks, int(round(c.dt_feedback / c.dt_feedforward)))
-        self.source_name = self.get_fully_qualified_name()   # the plant applies commands from this source only
+        settings = ControllerSettings(
+            Mode(p['mode']),
+            p['watchdog'],
+            p['state_timeout'],
+            p['reference_timeout'],
+            p['max_error'],
+            p['rejoin_speed'],
+            p['rejoin_tolerance'],
+            p['rejoin_deceleration'],
+            SafeBehaviour(p['safe_behaviour']),
+        )
+        self.sup = ControllerSupervisor(
+            settings, gains, self.n, c.delay_ticks, int(round(c.dt_feedback / c.dt_feedforward))
+        )
+        self.source_name = self.get_fully_qualified_name()  # the plant applies commands from this source only
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
-        self.state_sub = self.create_subscription(ActuatorState, 'actuator_state', self._on_state, per_tick_input(settings.mode))
-        self.ref_sub = self.create_subscription(FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL)
-        self.hot_path = HotPath(self, [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))]) \
-            if p['hot_path'] else None
+        self.state_sub = self.create_subscription(
+            ActuatorState, 'actuator_state', self._on_state, per_tick_input(settings.mode)
+        )
+        self.ref_sub = self.create_subscription(
+            FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL
+        )
+        self.hot_path = (
+            HotPath(self, [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))])
+            if p['hot_path']
+            else None
+        )
         self.create_timer(p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME))
         refused = make_realtime(int(p['realtime_priority']))
@@ -92,8 +163,14 @@ class PidControllerNode(Node):
 
     def _emit(self, out: Outcome) -> None:
         for cmd in out.commands:
-            msg = TorqueCommand(tick=cmd.tick, torque=cmd.torque.tolist(), saturated=cmd.saturated.tolist(),
-                                saturation_count=cmd.saturation_count, safe_stop=cmd.safe_stop, source=self.source_name)
+            msg = TorqueCommand(
+                tick=cmd.tick,
+                torque=cmd.torque.tolist(),
+                saturated=cmd.saturated.tolist(),
+                saturation_count=cmd.saturation_count,
+                safe_stop=cmd.safe_stop,
+                source=self.source_name,
+            )
             msg.header.stamp = cmd.stamp if cmd.stamp is not None else self.get_clock().now().to_msg()
             self.pub.publish(msg)
         self.status.publish(out.reports)
@@ -108,10 +185,16 @@ class PidControllerNode(Node):
             self._store_reference(m)
 
     def _store_reference(self, msg: FeedforwardReference) -> None:
-        self._emit(self.sup.on_reference(int(msg.tick), {f: getattr(msg, f) for f in REFERENCE_ARRAYS}, time.monotonic()))
+        self._emit(
+            self.sup.on_reference(
+                int(msg.tick), {f: getattr(msg, f) for f in REFERENCE_ARRAYS}, time.monotonic()
+            )
+        )
 
     def _on_states(self, batch: list[ActuatorState]) -> None:
-        states = [(int(m.tick), {f: getattr(m, f) for f in STATE_ARRAYS}, m.braked, m.header.stamp) for m in batch]
+        states = [
+            (int(m.tick), {f: getattr(m, f) for f in STATE_ARRAYS}, m.braked, m.header.stamp) for m in batch
+        ]
         self._emit(self.sup.on_states(states, time.monotonic()))
 
     def _on_state(self, msg: ActuatorState) -> None:

@@ -1,0 +1,1 @@
+"""The desired-trajectory publisher and the model-based feed-forward node."""

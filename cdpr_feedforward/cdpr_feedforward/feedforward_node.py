@@ -18,12 +18,12 @@ from __future__ import annotations
 import numpy as np
 from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 
+from cdpr_model.closed_loop import LoopInputs
 from cdpr_model.feedforward import InfeasibleTrajectoryError, sample_feedforward
 from cdpr_model.reference_models import REFERENCE_MODELS, reference_trajectory
 from cdpr_model.scenario import build_scenario
-from rosgraph_msgs.msg import Clock
-
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros.convert import seconds, stamp, trajectory_from_msg
@@ -37,9 +37,16 @@ STREAM_RETRY = 0.1              # s of wall time between looks for the listeners
 
 PARAMS = [
     ROBOT,
-    Param('reference_model', 'elasto_dynamic', 'reference model giving q_ref (Sec. 3.2)', choices=REFERENCE_MODELS),
+    Param(
+        'reference_model',
+        'elasto_dynamic',
+        'reference model giving q_ref (Sec. 3.2)',
+        choices=REFERENCE_MODELS,
+    ),
     Param('wait_for', ['pid_controller'], 'node names that must subscribe before references are streamed'),
-    Param('lookahead', 200, 'references published ahead of the simulator clock', 'samples', low=1, high=100000),
+    Param(
+        'lookahead', 200, 'references published ahead of the simulator clock', 'samples', low=1, high=100000
+    ),
     *MODEL_PARAMS,
 ]
 
@@ -61,7 +68,7 @@ class FeedforwardNode(Node):
         self.last_good: FeedforwardReference | None = None
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
-        self.samples = None
+        self.samples: tuple[LoopInputs, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.held: FeedforwardReference | None = None      # the last sample, built once (see _stream)
         self.ready = False
         self.subscribers = 0
@@ -77,7 +84,9 @@ class FeedforwardNode(Node):
         try:
             traj = trajectory_from_msg(msg)
             if traj.pose.shape[1] != self.robot.dof:
-                raise ValueError(f'trajectory has dof {traj.pose.shape[1]}, robot {self.robot.name!r} has {self.robot.dof}')
+                raise ValueError(
+                    f'trajectory has dof {traj.pose.shape[1]}, robot {self.robot.name!r} has {self.robot.dof}'
+                )
             sc = build_scenario(self.robot, self.settings, traj)
             ref = reference_trajectory(sc, self.model)
         except (InfeasibleTrajectoryError, ValueError) as exc:
@@ -89,7 +98,9 @@ class FeedforwardNode(Node):
         self.held = None
         self.sent = 0
         info = ', '.join(f'{k} {v}' for k, v in ref.info.items() if isinstance(v, (int, float)))
-        text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (f', {info}' if info else '')
+        text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (
+            f', {info}' if info else ''
+        )
         self.status.report(Status.OK, 'trajectory_accepted', text)
         self._stream()
         return True, text, r.min_tension
@@ -97,14 +108,20 @@ class FeedforwardNode(Node):
     def _on_trajectory(self, msg: Trajectory) -> None:
         self._accept(msg)
 
-    def _on_load(self, request: LoadTrajectory.Request, response: LoadTrajectory.Response) -> LoadTrajectory.Response:
+    def _on_load(
+        self, request: LoadTrajectory.Request, response: LoadTrajectory.Response
+    ) -> LoadTrajectory.Response:
         response.accepted, response.message, response.min_tension = self._accept(request.trajectory)
         return response
 
-    def _on_set_model(self, request: SetReferenceModel.Request, response: SetReferenceModel.Response) -> SetReferenceModel.Response:
+    def _on_set_model(
+        self, request: SetReferenceModel.Request, response: SetReferenceModel.Response
+    ) -> SetReferenceModel.Response:
         if request.model not in REFERENCE_MODELS:
             response.success = False
-            response.message = f'unknown reference model {request.model!r}; known: {", ".join(REFERENCE_MODELS)}'
+            response.message = (
+                f'unknown reference model {request.model!r}; known: {", ".join(REFERENCE_MODELS)}'
+            )
             self.status.report(Status.WARN, 'model_rejected', response.message)
             return response
         self.model = request.model
@@ -119,12 +136,24 @@ class FeedforwardNode(Node):
         prev = self.last_good
         dt = self.robot.control.dt_feedforward
         try:
-            r = sample_feedforward(self.robot, msg.pose, msg.twist, msg.acceleration, self.model,
-                                   None if prev is None else np.array(prev.qd_rg), dt, self.settings.model_friction_scale)
+            r = sample_feedforward(
+                self.robot,
+                msg.pose,
+                msg.twist,
+                msg.acceleration,
+                self.model,
+                None if prev is None else np.array(prev.qd_rg),
+                dt,
+                self.settings.model_friction_scale,
+            )
         except (InfeasibleTrajectoryError, ValueError) as exc:
-            self.status.report(Status.WARN, 'sample_rejected', f'sample tick {msg.tick}: {exc}', int(msg.tick))
+            self.status.report(
+                Status.WARN, 'sample_rejected', f'sample tick {msg.tick}: {exc}', int(msg.tick)
+            )
             if prev is not None:
-                held = FeedforwardReference(**{f: getattr(prev, f) for f in prev.get_fields_and_field_types()})
+                held = FeedforwardReference(
+                    **{f: getattr(prev, f) for f in prev.get_fields_and_field_types()}
+                )
                 held.tick = msg.tick
                 held.qd_ref = [0.0] * len(prev.q_ref)
                 held.qdd_rg = [0.0] * len(prev.q_ref)
@@ -132,15 +161,27 @@ class FeedforwardNode(Node):
                 self.pub.publish(held)
             return
         qd_ref = np.zeros_like(r.q_ref) if prev is None else (r.q_ref - np.array(prev.q_ref)) / dt
-        m = FeedforwardReference(tick=msg.tick, reference_model=self.model, q_ref=r.q_ref.tolist(), qd_ref=qd_ref.tolist(),
-                                 q_rg=r.q_rg.tolist(), qd_rg=r.qd_rg.tolist(), qdd_rg=r.qdd_rg.tolist(),
-                                 zeta_rg=r.zeta_rg.tolist(), zeta_f=r.zeta_f.tolist(), tensions=r.tensions.tolist(), feasible=True)
+        m = FeedforwardReference(
+            tick=msg.tick,
+            reference_model=self.model,
+            q_ref=r.q_ref.tolist(),
+            qd_ref=qd_ref.tolist(),
+            q_rg=r.q_rg.tolist(),
+            qd_rg=r.qd_rg.tolist(),
+            qdd_rg=r.qdd_rg.tolist(),
+            zeta_rg=r.zeta_rg.tolist(),
+            zeta_f=r.zeta_f.tolist(),
+            tensions=r.tensions.tolist(),
+            feasible=True,
+        )
         m.header.stamp = msg.header.stamp
         self.pub.publish(m)
         self.last_good = m
 
     def _on_clock(self, msg: Clock) -> None:
-        self.newest_tick = max(self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback)))
+        self.newest_tick = max(
+            self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback))
+        )
         count = self.pub.get_subscription_count()
         if count > self.subscribers:
             # A (re)started controller needs the references of the present, not those sent before it came.
@@ -168,7 +209,9 @@ class FeedforwardNode(Node):
         dt = self.robot.control.dt_feedforward
         while self.sent < until:
             if self.sent == total:
-                self.status.report(Status.OK, 'trajectory_finished', f'holding its last sample from tick {total}', total)
+                self.status.report(
+                    Status.OK, 'trajectory_finished', f'holding its last sample from tick {total}', total
+                )
             # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal
             # under the PID law instead of the controller's watchdog calling the references stale.
             k = min(self.sent, total - 1)

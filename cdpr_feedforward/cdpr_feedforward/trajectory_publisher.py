@@ -36,14 +36,20 @@ class TrajectoryPublisher(Node):
         robot = load_robot_param(self.p['robot'])
         try:
             path = self.p['trajectory_file']
-            traj = load_trajectory_file(path, robot.control.dt_feedforward) if path else default_trajectory(robot)
+            traj = (
+                load_trajectory_file(path, robot.control.dt_feedforward)
+                if path
+                else default_trajectory(robot)
+            )
         except ValueError as exc:
             raise ParameterError(f"parameter 'trajectory_file': {exc}") from exc
         self.traj = traj
         self.status = StatusReporter(self)
         msg = trajectory_to_msg(traj, path or f'{robot.name}_default', self.p['frame_id'])
         self.create_publisher(Trajectory, 'desired_trajectory', LATCHED).publish(msg)
-        self.status.report(Status.OK, 'ready', f'published {len(traj)} samples ({traj.time[-1] - traj.time[0]:.3f} s)')
+        self.status.report(
+            Status.OK, 'ready', f'published {len(traj)} samples ({traj.time[-1] - traj.time[0]:.3f} s)'
+        )
         self.k = 0
         if self.p['sampled']:
             self.sample_pub = self.create_publisher(EndEffectorSample, 'desired_sample', CONTROL)

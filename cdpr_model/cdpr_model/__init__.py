@@ -1,0 +1,1 @@
+"""The CDPR model in plain Python (no rclpy): mechanics, control, simulation, supervision, study."""

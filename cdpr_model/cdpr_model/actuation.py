@@ -88,7 +88,9 @@ def pid_gains(upsilon_n: float, upsilon: float = 1.0) -> tuple[float, float, flo
     return k * upsilon_n**2, k * upsilon_n, upsilon_n**3
 
 
-def braking_pulse(torque_constant: float, back_emf_constant: float, resistance: float, inertia: float) -> float:
+def braking_pulse(
+    torque_constant: float, back_emf_constant: float, resistance: float, inertia: float
+) -> float:
     """Braking pulse of the motors, Sec. 3.3: Upsilon_c = k_t k_e / (varpi I).
 
     Args:

@@ -1,5 +1,6 @@
-"""The discrete-time closed loop of Fig. 3: feed-forward samples -> PID (Eq. 6-8) -> delay j_beta
-and zero-order hold -> elastic plant, tick by tick at Delta t_a.
+"""The discrete-time closed loop of Fig. 3, tick by tick at Delta t_a.
+
+Feed-forward samples -> PID (Eq. 6-8) -> delay j_beta and zero-order hold -> elastic plant.
 
 :func:`simulate_closed_loop` runs the loop in one compiled kernel that calls the same PID and plant
 kernels the ROS nodes call per tick (:func:`cdpr_model.controller.pid_torque`,
@@ -52,7 +53,9 @@ class ClosedLoopLog:
         return np.array([plant_outputs(model, y).tensions for y in self.states])
 
 
-def initial_controller_state(zeta_hold: np.ndarray, zeta_rg0: np.ndarray, zeta_f0: np.ndarray, gains: PidGains) -> np.ndarray:
+def initial_controller_state(
+    zeta_hold: np.ndarray, zeta_rg0: np.ndarray, zeta_f0: np.ndarray, gains: PidGains
+) -> np.ndarray:
     """Integrator value that makes the first PID output equal the holding torque (bumpless start).
 
     Args:
@@ -66,13 +69,15 @@ def initial_controller_state(zeta_hold: np.ndarray, zeta_rg0: np.ndarray, zeta_f
     """
     if gains.ki == 0.0:
         return np.zeros_like(zeta_hold)
-    return (zeta_hold - zeta_rg0 - zeta_f0) / (gains.inertia * gains.ki)
+    integral: np.ndarray = (zeta_hold - zeta_rg0 - zeta_f0) / (gains.inertia * gains.ki)
+    return integral
 
 
 @numba.njit(cache=True)
-def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,
-          kp, kd, ki, iact_ctl, tmax, dt,
-          substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, qmin, qmax, floor):
+def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,  # type: ignore[no-untyped-def]
+          kp, kd, ki, iact_ctl, tmax, dt, p):
+    """The whole run in one compiled call (numba types it): PID, delay and zero-order hold, plant."""
+    n = p.n
     ticks = q_ref.shape[0]
     states = np.empty((ticks, y0.size))
     torques = np.empty((ticks, n))
@@ -90,8 +95,7 @@ def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,
         hold = zeta0 if src < 0 else torques[src]
         applied[k] = hold
         if k + 1 < ticks:
-            y = _advance(y, hold, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law,
-                         qmin, qmax, floor)
+            y = _advance(y, hold, dt, p)
     return states, torques, applied, count
 
 
@@ -121,11 +125,8 @@ def simulate_closed_loop(
     """
     integral = initial_controller_state(zeta0, inputs.zeta_rg[0], inputs.zeta_f[0], gains)
     states, torques, applied, count = _loop(
-        np.asarray(y0, dtype=float), inputs.q_ref, inputs.qd_ref, inputs.qdd_rg, inputs.zeta_rg, inputs.zeta_f,
-        integral, np.asarray(zeta0, dtype=float), int(delay_ticks),
-        gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt,
-        plant.substeps, plant.n, plant.dof, plant.exit_points, plant.anchor_points, plant.es, plant.chi,
-        plant.inertia_act, plant.dry, plant.viscous, plant.eps, plant.mass, plant.inertia_inv, plant.inertia,
-        plant.gravity, plant.law, plant.q_min, plant.q_max, plant.floor_z,
+        np.asarray(y0, dtype=float), inputs.q_ref, inputs.qd_ref, inputs.qdd_rg, inputs.zeta_rg,
+        inputs.zeta_f, integral, np.asarray(zeta0, dtype=float), int(delay_ticks),
+        gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt, plant.kernel,
     )
     return ClosedLoopLog(inputs.time.copy(), states, torques, applied, int(count))

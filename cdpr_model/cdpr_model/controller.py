@@ -38,7 +38,8 @@ class PidState:
 
 
 @numba.njit(cache=True)
-def _pid(q, qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, kp, kd, ki, inertia, tmax, dt, out, saturated):
+def _pid(q, qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral,  # type: ignore[no-untyped-def]  # numba types it
+         kp, kd, ki, inertia, tmax, dt, out, saturated):
     count = 0
     for i in range(q.size):
         e = q_ref[i] - q[i]

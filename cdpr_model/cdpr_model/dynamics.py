@@ -90,7 +90,11 @@ def external_wrench(
         (m,) wrench.
     """
     t = np.asarray(t, dtype=float)
-    w = gravity_wrench(robot) - mass_matrix(robot, x) @ np.asarray(td, dtype=float) - coriolis_matrix(robot, x, t) @ t
+    w: np.ndarray = (
+        gravity_wrench(robot)
+        - mass_matrix(robot, x) @ np.asarray(td, dtype=float)
+        - coriolis_matrix(robot, x, t) @ t
+    )
     if w_e is not None:
         w = w + np.asarray(w_e, dtype=float)
     return w

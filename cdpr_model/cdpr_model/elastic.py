@@ -1,5 +1,6 @@
-"""Elastic cables: Eq. (13), elasto-static elongation (Sec. 3.2.2), stiffness matrix, natural
-frequencies (the paper's ref. [38] method) and the elastic static equilibrium.
+"""Elastic cables: Eq. (13), elongation, stiffness, natural frequencies and elastic equilibrium.
+
+The elasto-static elongation is Sec. 3.2.2's, the natural frequencies use the paper's ref. [38] method.
 
 Cable laws (``law``):
 
@@ -43,7 +44,9 @@ def _check_law(law: str) -> None:
         raise ValueError(f'unknown cable law {law!r}; known: {", ".join(CABLE_LAWS)}')
 
 
-def cable_tensions(lengths: np.ndarray, unstrained: np.ndarray, es: np.ndarray, law: str = 'eq13') -> np.ndarray:
+def cable_tensions(
+    lengths: np.ndarray, unstrained: np.ndarray, es: np.ndarray, law: str = 'eq13'
+) -> np.ndarray:
     """Cable tensions from stretched and unstrained lengths, Eq. (13) or Hooke's law.
 
     Args:
@@ -61,7 +64,9 @@ def cable_tensions(lengths: np.ndarray, unstrained: np.ndarray, es: np.ndarray, 
     return np.where(dl > 0.0, es * dl / denom, 0.0)
 
 
-def cable_stiffness(lengths: np.ndarray, unstrained: np.ndarray, es: np.ndarray, law: str = 'eq13') -> np.ndarray:
+def cable_stiffness(
+    lengths: np.ndarray, unstrained: np.ndarray, es: np.ndarray, law: str = 'eq13'
+) -> np.ndarray:
     """Axial stiffness d tau / d l of each cable at fixed unstrained length.
 
     Args:
@@ -80,7 +85,9 @@ def cable_stiffness(lengths: np.ndarray, unstrained: np.ndarray, es: np.ndarray,
     return np.where(lengths > unstrained, k, 0.0)
 
 
-def elasto_static_elongation(lengths: np.ndarray, tensions: np.ndarray, es: np.ndarray, law: str = 'eq13') -> np.ndarray:
+def elasto_static_elongation(
+    lengths: np.ndarray, tensions: np.ndarray, es: np.ndarray, law: str = 'eq13'
+) -> np.ndarray:
     """Elongation of each isolated cable that carries ``tensions`` at stretched length ``lengths``.
 
     This is the elasto-static model of Sec. 3.2.2: dl_es such that a cable of unstrained length
@@ -98,12 +105,13 @@ def elasto_static_elongation(lengths: np.ndarray, tensions: np.ndarray, es: np.n
     _check_law(law)
     lengths = np.asarray(lengths, dtype=float)
     tensions = np.asarray(tensions, dtype=float)
-    if law == 'eq13':
-        return lengths * tensions / es
-    return lengths * tensions / (es + tensions)
+    dl: np.ndarray = lengths * tensions / es if law == 'eq13' else lengths * tensions / (es + tensions)
+    return dl
 
 
-def unstrained_lengths_for(robot: Robot, x: np.ndarray, tensions: np.ndarray, law: str = 'eq13') -> np.ndarray:
+def unstrained_lengths_for(
+    robot: Robot, x: np.ndarray, tensions: np.ndarray, law: str = 'eq13'
+) -> np.ndarray:
     """Unstrained lengths that put the elastic robot in equilibrium at x with the given tensions.
 
     Args:
@@ -116,7 +124,8 @@ def unstrained_lengths_for(robot: Robot, x: np.ndarray, tensions: np.ndarray, la
         l0 = l(x) - dl_es, m.
     """
     lengths = cable_geometry(robot, x).lengths
-    return lengths - elasto_static_elongation(lengths, tensions, robot.axial_rigidity, law)
+    l0: np.ndarray = lengths - elasto_static_elongation(lengths, tensions, robot.axial_rigidity, law)
+    return l0
 
 
 def _perturbed_pose(robot: Robot, x: np.ndarray, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
@@ -142,7 +151,8 @@ def elastic_wrench(
         (m,) wrench, N (and N m).
     """
     g = cable_geometry(robot, x, rotation)
-    return g.wrench_matrix @ cable_tensions(g.lengths, unstrained, robot.axial_rigidity, law)
+    w: np.ndarray = g.wrench_matrix @ cable_tensions(g.lengths, unstrained, robot.axial_rigidity, law)
+    return w
 
 
 def stiffness_matrix(
@@ -171,14 +181,17 @@ def stiffness_matrix(
         k = cable_stiffness(g.lengths, unstrained, robot.axial_rigidity, law)
         dd = np.einsum('ij,ik->ijk', g.unit_vectors, g.unit_vectors)
         geo = (tau / g.lengths)[:, None, None] * (np.eye(3) - dd)
-        return np.einsum('i,ijk->jk', k, dd) + geo.sum(axis=0)
+        point: np.ndarray = np.einsum('i,ijk->jk', k, dd) + geo.sum(axis=0)
+        return point
     kmat = np.zeros((6, 6))
     for j in range(6):
         dx = np.zeros(6)
         dx[j] = step
         xp, rp = _perturbed_pose(robot, x, dx)
         xm, rm = _perturbed_pose(robot, x, -dx)
-        kmat[:, j] = -(elastic_wrench(robot, xp, unstrained, law, rp) - elastic_wrench(robot, xm, unstrained, law, rm)) / (2 * step)
+        kmat[:, j] = -(
+            elastic_wrench(robot, xp, unstrained, law, rp) - elastic_wrench(robot, xm, unstrained, law, rm)
+        ) / (2 * step)
     return kmat
 
 
@@ -211,7 +224,10 @@ def natural_frequencies(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law
     m = mass_matrix(robot, x)
     w2, shapes = linalg.eigh(k, m)
     if np.min(w2) <= 0.0:
-        raise ValueError(f'stiffness matrix not positive definite at pose {np.asarray(x).tolist()} (min eigenvalue {np.min(w2):.3g})')
+        raise ValueError(
+            f'stiffness matrix not positive definite at pose {np.asarray(x).tolist()} (min eigenvalue '
+            f'{np.min(w2):.3g})'
+        )
     return Modes(np.sqrt(w2) / (2 * np.pi), shapes, k)
 
 
@@ -247,7 +263,8 @@ def static_equilibrium(
     wg = gravity_wrench(robot)
 
     def residual(x: np.ndarray) -> np.ndarray:
-        return elastic_wrench(robot, x, unstrained, law) + wg
+        r: np.ndarray = elastic_wrench(robot, x, unstrained, law) + wg
+        return r
 
     sol = optimize.root(residual, np.asarray(guess, dtype=float), method='hybr', tol=tol)
     res = float(np.linalg.norm(residual(sol.x)))

@@ -1,11 +1,14 @@
-"""The paper's numerical study (Sec. 5): each reference model driven through the closed loop on the
-elastic plant, with the metrics of Sec. 5-6. Also a Monte Carlo over plant-parameter errors."""
+"""The paper's numerical study (Sec. 5): each reference model through the closed loop on the elastic plant.
+
+With the metrics of Sec. 5-6. Also a Monte Carlo over plant-parameter errors.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +20,15 @@ from cdpr_model.reference_models import IterationSettings, Reference, reference_
 from cdpr_model.robot import Robot
 from cdpr_model.scenario import Scenario, SimSettings, build_scenario
 
-__all__ = ['PAPER', 'ModelRun', 'evaluate_run', 'first_natural_frequency', 'monte_carlo', 'run_model', 'run_experiment']
+__all__ = [
+    'PAPER',
+    'ModelRun',
+    'evaluate_run',
+    'first_natural_frequency',
+    'monte_carlo',
+    'run_model',
+    'run_experiment',
+]
 
 # The paper's figures for CREATOR (Sec. 5 numerical; Sec. 6.3 experimental), for side-by-side tables.
 PAPER: dict[str, Any] = {
@@ -49,7 +60,9 @@ def first_natural_frequency(sc: Scenario) -> float:
     return float(natural_frequencies(sc.robot, x0, l0).frequencies_hz[0])
 
 
-def evaluate_run(sc: Scenario, plant: PlantModel, log: ClosedLoopLog) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+def evaluate_run(
+    sc: Scenario, plant: PlantModel, log: ClosedLoopLog
+) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """Metrics of a closed-loop run against the desired motion (Sec. 5: dp = p - p_rg).
 
     Args:
@@ -90,8 +103,13 @@ def evaluate_run(sc: Scenario, plant: PlantModel, log: ClosedLoopLog) -> tuple[d
     return metrics, series
 
 
-def run_model(sc: Scenario, model: str, plant: PlantModel | None = None, iteration: IterationSettings | None = None,
-              reference: Reference | None = None) -> ModelRun:
+def run_model(
+    sc: Scenario,
+    model: str,
+    plant: PlantModel | None = None,
+    iteration: IterationSettings | None = None,
+    reference: Reference | None = None,
+) -> ModelRun:
     """Compute a model's q_ref with the nominal model and run it on ``plant`` (default: nominal).
 
     Args:
@@ -107,7 +125,9 @@ def run_model(sc: Scenario, model: str, plant: PlantModel | None = None, iterati
     ref = reference or reference_trajectory(sc, model, iteration)
     plant = plant or sc.true_plant()
     y0, zeta0 = (sc.y0, sc.zeta0) if plant is sc.plant else sc.rest_of(plant)
-    log = simulate_closed_loop(plant, sc.gains, sc.loop_inputs(ref.q_ref), y0, zeta0, sc.robot.control.delay_ticks)
+    log = simulate_closed_loop(
+        plant, sc.gains, sc.loop_inputs(ref.q_ref), y0, zeta0, sc.robot.control.delay_ticks
+    )
     metrics, series = evaluate_run(sc, plant, log)
     for key, value in ref.info.items():
         if isinstance(value, (int, float)):
@@ -115,8 +135,13 @@ def run_model(sc: Scenario, model: str, plant: PlantModel | None = None, iterati
     return ModelRun(model, ref, log, metrics, series)
 
 
-def run_experiment(robot: Robot, models: Sequence[str], settings: SimSettings | None = None,
-                   trajectory: Any = None, progress: Callable[[str], None] | None = None) -> tuple[Scenario, list[ModelRun]]:
+def run_experiment(
+    robot: Robot,
+    models: Sequence[str],
+    settings: SimSettings | None = None,
+    trajectory: Any = None,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[Scenario, list[ModelRun]]:
     """Run every model on the nominal plant.
 
     Args:
@@ -176,6 +201,13 @@ def monte_carlo(sc: Scenario, models: Sequence[str], percent: float, samples: in
         for key, vals in per.items():
             arr = np.array(vals, dtype=float)
             arr = arr[np.isfinite(arr)]
-            out[m][key] = ({'median': float(np.median(arr)), 'p05': float(np.percentile(arr, 5)), 'p95': float(np.percentile(arr, 95))}
-                           if arr.size else {'median': math.nan, 'p05': math.nan, 'p95': math.nan})
+            out[m][key] = (
+                {
+                    'median': float(np.median(arr)),
+                    'p05': float(np.percentile(arr, 5)),
+                    'p95': float(np.percentile(arr, 95)),
+                }
+                if arr.size
+                else {'median': math.nan, 'p05': math.nan, 'p95': math.nan}
+            )
     return out

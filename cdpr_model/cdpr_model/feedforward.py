@@ -20,7 +20,14 @@ from cdpr_model.robot import Robot
 from cdpr_model.tension_distribution import distribute_tensions, distribute_tensions_batch
 from cdpr_model.trajectory import SampledTrajectory
 
-__all__ = ['STREAMABLE_MODELS', 'InfeasibleTrajectoryError', 'RigidFeedforward', 'SampleReference', 'rigid_feedforward', 'sample_feedforward']
+__all__ = [
+    'STREAMABLE_MODELS',
+    'InfeasibleTrajectoryError',
+    'RigidFeedforward',
+    'SampleReference',
+    'rigid_feedforward',
+    'sample_feedforward',
+]
 
 
 class InfeasibleTrajectoryError(ValueError):
@@ -102,13 +109,19 @@ def rigid_feedforward(
     outside = (lengths < lmin) | (lengths > lmax)
     if np.any(outside):
         k, i = (int(v[0]) for v in np.nonzero(outside))
-        raise InfeasibleTrajectoryError(k, float(traj.time[k]), f'cable {i}: length {lengths[k, i]:.4g} m outside '
-                                        f'[length_min, length_max] = [{lmin[i]:.4g}, {lmax[i]:.4g}] m (the drum\'s end stops)')
+        raise InfeasibleTrajectoryError(
+            k,
+            float(traj.time[k]),
+            f'cable {i}: length {lengths[k, i]:.4g} m outside '
+            f'[length_min, length_max] = [{lmin[i]:.4g}, {lmax[i]:.4g}] m (the drum\'s end stops)',
+        )
     chi = robot.actuator.chi
     # dl/dt = -W^T t (Eq. 3 maps the twist to the cable velocities), q' = l' / chi (Eq. 2)
     qd = -np.einsum('kmn,km->kn', w, traj.twist) / chi
     qdd = np.gradient(qd, traj.dt, axis=0, edge_order=2)
-    batch = distribute_tensions_batch(w, _external_wrench_batch(robot, traj), robot.tension_min, robot.tension_max, method, solver)
+    batch = distribute_tensions_batch(
+        w, _external_wrench_batch(robot, traj), robot.tension_min, robot.tension_max, method, solver
+    )
     failure = batch.first_failure()
     if failure is not None:
         k, why = failure
@@ -121,8 +134,12 @@ def rigid_feedforward(
     over = np.abs(torque) > a.torque_max
     if np.any(over):
         k, i = (int(v[0]) for v in np.nonzero(over))
-        raise InfeasibleTrajectoryError(k, float(traj.time[k]), f'cable {i}: feed-forward torque {torque[k, i]:.4g} N m '
-                                        f'exceeds torque_max {a.torque_max:.4g} N m')
+        raise InfeasibleTrajectoryError(
+            k,
+            float(traj.time[k]),
+            f'cable {i}: feed-forward torque {torque[k, i]:.4g} N m '
+            f'exceeds torque_max {a.torque_max:.4g} N m',
+        )
     return RigidFeedforward(
         trajectory=traj,
         lengths=lengths,
@@ -169,7 +186,9 @@ def sample_feedforward(
 
     Args:
         robot: the robot.
-        pose, twist, acceleration: the desired sample (m, rad; m/s, rad/s; m/s^2, rad/s^2).
+        pose: the desired pose, m (and rad).
+        twist: its rate, m/s (and rad/s).
+        acceleration: its second derivative, m/s^2 (and rad/s^2).
         model: 'rigid' or 'elasto_static'.
         previous_qd: q'_rg of the previous sample (None for the first: q''_rg = 0).
         dt: sample period, s.
@@ -183,7 +202,9 @@ def sample_feedforward(
         ValueError: a model that cannot be streamed.
     """
     if model not in STREAMABLE_MODELS:
-        raise ValueError(f'reference model {model!r} needs a whole trajectory; streamed samples take {STREAMABLE_MODELS}')
+        raise ValueError(
+            f'reference model {model!r} needs a whole trajectory; streamed samples take {STREAMABLE_MODELS}'
+        )
     arrays = {'pose': pose, 'twist': twist, 'acceleration': acceleration}
     for name, value in arrays.items():
         a = np.asarray(value, dtype=float)
@@ -194,18 +215,28 @@ def sample_feedforward(
     x, t, td = (np.asarray(v, dtype=float) for v in arrays.values())
     g = cable_geometry(robot, x)
     chi = robot.actuator.chi
-    res = distribute_tensions(g.wrench_matrix, external_wrench(robot, x, t, td), robot.tension_min, robot.tension_max)
+    res = distribute_tensions(
+        g.wrench_matrix, external_wrench(robot, x, t, td), robot.tension_min, robot.tension_max
+    )
     if not res.feasible:
         raise InfeasibleTrajectoryError(0, 0.0, res.message)
     qd = -(g.wrench_matrix.T @ t) / chi
     qdd = np.zeros_like(qd) if previous_qd is None else (qd - previous_qd) / dt
-    a = robot.actuator
+    act = robot.actuator
     zeta_rg = -chi * res.tensions
-    zeta_f = friction_torque(qd, a.dry_friction, a.viscous_friction, friction_velocity_scale)
-    torque = zeta_rg + zeta_f + a.inertia * qdd
-    if np.any(np.abs(torque) > a.torque_max):
+    zeta_f = friction_torque(qd, act.dry_friction, act.viscous_friction, friction_velocity_scale)
+    torque = zeta_rg + zeta_f + act.inertia * qdd
+    if np.any(np.abs(torque) > act.torque_max):
         i = int(np.argmax(np.abs(torque)))
-        raise InfeasibleTrajectoryError(0, 0.0, f'cable {i}: feed-forward torque {torque[i]:.4g} N m exceeds torque_max {a.torque_max:.4g} N m')
+        raise InfeasibleTrajectoryError(
+            0,
+            0.0,
+            f'cable {i}: feed-forward torque {torque[i]:.4g} N m exceeds torque_max {act.torque_max:.4g} N m',
+        )
     q_rg = g.lengths / chi
-    q_ref = q_rg if model == 'rigid' else q_rg - elasto_static_elongation(g.lengths, res.tensions, robot.axial_rigidity) / chi
+    q_ref = (
+        q_rg
+        if model == 'rigid'
+        else q_rg - elasto_static_elongation(g.lengths, res.tensions, robot.axial_rigidity) / chi
+    )
     return SampleReference(q_ref, q_rg, qd, qdd, res.tensions, zeta_rg, zeta_f)

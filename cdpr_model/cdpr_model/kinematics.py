@@ -1,5 +1,4 @@
-"""Kinematics: rotation (Euler angles), cable vectors and lengths (Eq. 1), wrench matrix (Eq. 3),
-winch model (Eq. 2) and numerical forward kinematics.
+"""Kinematics: rotations, cable lengths (Eq. 1), wrench matrix (Eq. 3), winches (Eq. 2), forward kinematics.
 
 Euler convention: o = [phi, theta, psi], R = Rx(phi) Ry(theta) Rz(psi) (rotations about the moving
 x, then y, then z axes). Twists are t = [v, omega] with omega the angular velocity in the base frame.
@@ -9,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from scipy import optimize
 
@@ -20,12 +20,31 @@ __all__ = [
     'cable_geometry',
     'cable_geometry_batch',
     'cable_lengths',
+    'euler_rotation',
     'forward_kinematics',
     'joint_angles',
     'rotation_matrix',
     'rotation_vector_matrix',
     'wrench_matrix',
 ]
+
+
+@numba.njit(cache=True)
+def euler_rotation(phi: float, theta: float, psi: float) -> np.ndarray:
+    """bR_p = Rx(phi) Ry(theta) Rz(psi), compiled: the one rotation of the library and the kernels."""
+    c1, c2, c3 = np.cos(phi), np.cos(theta), np.cos(psi)
+    s1, s2, s3 = np.sin(phi), np.sin(theta), np.sin(psi)
+    r = np.empty((3, 3))
+    r[0, 0] = c2 * c3
+    r[0, 1] = -c2 * s3
+    r[0, 2] = s2
+    r[1, 0] = c1 * s3 + s1 * s2 * c3
+    r[1, 1] = c1 * c3 - s1 * s2 * s3
+    r[1, 2] = -s1 * c2
+    r[2, 0] = s1 * s3 - c1 * s2 * c3
+    r[2, 1] = s1 * c3 + c1 * s2 * s3
+    r[2, 2] = c1 * c2
+    return r
 
 
 def rotation_matrix(o: np.ndarray) -> np.ndarray:
@@ -37,13 +56,8 @@ def rotation_matrix(o: np.ndarray) -> np.ndarray:
     Returns:
         3x3 rotation matrix from the platform frame to the base frame.
     """
-    c1, c2, c3 = np.cos(o)
-    s1, s2, s3 = np.sin(o)
-    return np.array([
-        [c2 * c3, -c2 * s3, s2],
-        [c1 * s3 + s1 * s2 * c3, c1 * c3 - s1 * s2 * s3, -s1 * c2],
-        [s1 * s3 - c1 * s2 * c3, s1 * c3 + c1 * s2 * s3, c1 * c2],
-    ])
+    r: np.ndarray = euler_rotation(float(o[0]), float(o[1]), float(o[2]))
+    return r
 
 
 def angular_velocity_map(o: np.ndarray) -> np.ndarray:
@@ -72,9 +86,11 @@ def rotation_vector_matrix(rv: np.ndarray) -> np.ndarray:
     angle = float(np.linalg.norm(rv))
     k = np.array([[0.0, -rv[2], rv[1]], [rv[2], 0.0, -rv[0]], [-rv[1], rv[0], 0.0]])
     if angle < 1e-12:
-        return np.eye(3) + k
+        first: np.ndarray = np.eye(3) + k
+        return first
     k /= angle
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+    r: np.ndarray = np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+    return r
 
 
 @dataclass(frozen=True)
@@ -165,7 +181,9 @@ def joint_angles(robot: Robot, lengths: np.ndarray) -> np.ndarray:
     return np.asarray(lengths, dtype=float) / robot.actuator.chi
 
 
-def forward_kinematics(robot: Robot, lengths: np.ndarray, guess: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+def forward_kinematics(
+    robot: Robot, lengths: np.ndarray, guess: np.ndarray, tol: float = 1e-12
+) -> np.ndarray:
     """Numerical forward kinematics: the pose whose cable lengths best match ``lengths``.
 
     Solves min ||l(x) - lengths||^2 by Gauss-Newton (scipy least squares) from ``guess``; for a
@@ -186,7 +204,8 @@ def forward_kinematics(robot: Robot, lengths: np.ndarray, guess: np.ndarray, tol
     target = np.asarray(lengths, dtype=float)
 
     def residual(x: np.ndarray) -> np.ndarray:
-        return cable_lengths(robot, x) - target
+        r: np.ndarray = cable_lengths(robot, x) - target
+        return r
 
     def jac(x: np.ndarray) -> np.ndarray:
         g = cable_geometry(robot, x)
@@ -197,10 +216,13 @@ def forward_kinematics(robot: Robot, lengths: np.ndarray, guess: np.ndarray, tol
             jt[:, 3:] = jt[:, 3:] @ angular_velocity_map(x[3:])
         return jt
 
-    sol = optimize.least_squares(residual, np.asarray(guess, dtype=float), jac=jac, xtol=tol, ftol=tol, gtol=tol)
+    sol = optimize.least_squares(
+        residual, np.asarray(guess, dtype=float), jac=jac, xtol=tol, ftol=tol, gtol=tol
+    )
     if not sol.success:
         raise ValueError(f'forward kinematics did not converge: {sol.message}')
-    return sol.x
+    x: np.ndarray = sol.x
+    return x
 
 
 def cable_geometry_batch(robot: Robot, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

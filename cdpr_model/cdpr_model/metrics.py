@@ -1,5 +1,8 @@
-"""Performance metrics of Sec. 5-6: error norm at a time, peak-to-peak amplitudes of the residual
-vibration, decrement (first / fifth peak-to-peak), static deflection."""
+"""Performance metrics of Sec. 5-6.
+
+Error norm at a time, peak-to-peak amplitudes of the residual vibration, decrement (first / fifth
+peak-to-peak), static deflection.
+"""
 
 from __future__ import annotations
 
@@ -76,7 +79,9 @@ class Vibration:
     decrement: float            # first / fifth (Sec. 6.3.2; NaN if undefined)
 
 
-def residual_vibration(time: np.ndarray, signal: np.ndarray, t_start: float, floor: float = 1e-9) -> Vibration:
+def residual_vibration(
+    time: np.ndarray, signal: np.ndarray, t_start: float, floor: float = 1e-9
+) -> Vibration:
     """Peak-to-peak amplitudes and decrement of ``signal`` after ``t_start`` (the pause).
 
     Args:

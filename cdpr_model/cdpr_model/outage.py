@@ -1,4 +1,4 @@
-"""Offline: the node set's loop with injected faults, through the supervisors the nodes use, in simulated time.
+"""Offline: the node set's loop with injected faults, through the nodes' supervisors, in simulated time.
 
 Not in the paper. The plant and the controller are the :mod:`cdpr_model.supervision` objects of
 ``cdpr_sim`` and ``cdpr_controller`` with the same physics and PID kernels; only the middleware is
@@ -16,8 +16,16 @@ import numpy as np
 from cdpr_model.closed_loop import LoopInputs
 from cdpr_model.plant import PlantModel, actuate, plant_outputs
 from cdpr_model.scenario import Scenario
-from cdpr_model.supervision import (REFERENCE_ARRAYS, ControllerSettings, ControllerSupervisor, Event, PlantSettings,
-                                    PlantSupervisor, Report)
+from cdpr_model.supervision import (
+    REFERENCE_ARRAYS,
+    ControllerSettings,
+    ControllerSupervisor,
+    Event,
+    Outcome,
+    PlantSettings,
+    PlantSupervisor,
+    Report,
+)
 
 __all__ = ['Faults', 'SupervisedLog', 'simulate_supervised']
 
@@ -66,9 +74,19 @@ def _reference_arrays(inputs: LoopInputs, i: int) -> dict[str, list[float]]:
     return {f: values[f].tolist() if f in values else [0.0] * n for f in REFERENCE_ARRAYS}
 
 
-def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0: np.ndarray, zeta0: np.ndarray,
-                        plant_settings: PlantSettings, controller_settings: ControllerSettings, faults: Faults = Faults(),
-                        brake_deceleration: float = 20.0, ticks: int = 0, time_limit: float = 0.0) -> SupervisedLog:
+def simulate_supervised(
+    sc: Scenario,
+    plant: PlantModel,
+    inputs: LoopInputs,
+    y0: np.ndarray,
+    zeta0: np.ndarray,
+    plant_settings: PlantSettings,
+    controller_settings: ControllerSettings,
+    faults: Faults = Faults(),
+    brake_deceleration: float = 20.0,
+    ticks: int = 0,
+    time_limit: float = 0.0,
+) -> SupervisedLog:
     """Run the supervised loop over the inputs (held at their last sample past the end).
 
     Args:
@@ -101,8 +119,8 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
     ps = PlantSupervisor(plant_settings, zeta0, 0.0)
     ctl: ControllerSupervisor | None = new_controller()
     reports: list[tuple[str, Report]] = []
-    queue: list[tuple[int, dict[str, list[float]], bool]] = []      # states published, not yet taken
-    refs_sent = 0                                                   # references are streamed to the controller
+    queue: list[tuple[int, dict[str, list[float]], bool]] = []  # states published, not yet taken
+    refs_sent = 0  # references are streamed to the controller
     lost_c, lost_s = set(faults.lost_commands), set(faults.lost_states)
     y = np.asarray(y0, dtype=float).copy()
     applied_before = np.asarray(zeta0, dtype=float).copy()        # over the interval that ended at tick k
@@ -117,7 +135,9 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
     def publish(k: int) -> None:
         if k not in recent:
             out = plant_outputs(plant, y)
-            reports.extend(('plant', r) for r in ps.observe(k, out.slack, out.tensions, out.end_stop, out.on_floor))
+            reports.extend(
+                ('plant', r) for r in ps.observe(k, out.slack, out.tensions, out.end_stop, out.on_floor)
+            )
             recent[k] = ({'position': out.q.tolist(), 'velocity': out.qd.tolist(),
                           'applied_torque': applied_before.tolist()}, braked_before)
             recent.pop(k - delay - 1, None)
@@ -133,7 +153,7 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
             return False
         return faults.stall is None or not faults.stall[0] <= t < faults.stall[0] + faults.stall[1]
 
-    def deliver(outcome, t: float) -> None:
+    def deliver(outcome: Outcome, t: float) -> None:
         reports.extend(('controller', r) for r in outcome.reports)
         for cmd in outcome.commands:
             if not cmd.safe_stop:
@@ -141,7 +161,9 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
             if not cmd.safe_stop and cmd.tick in lost_c:
                 lost_c.discard(cmd.tick)
                 continue
-            reports.extend(('plant', r) for r in ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t))
+            reports.extend(
+                ('plant', r) for r in ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t)
+            )
 
     started = False
     while ps.k < total and now <= limit:
@@ -149,7 +171,10 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
                 (faults.back_at is None or now < faults.back_at):
             ctl, queue = None, []
         if faults.back_at is not None and ctl is None and now >= faults.back_at:
-            ctl, refs_sent = new_controller(), ps.k      # the feed-forward streams from the present to a new reader
+            ctl, refs_sent = (
+                new_controller(),
+                ps.k,
+            )  # the feed-forward streams from the present to a new reader
             if not ticks:
                 total = max(total, ps.k + settle)
         if faults.estop is not None:
@@ -162,8 +187,10 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
             published = ps.k
         if running(now):
             assert ctl is not None
-            while refs_sent <= ps.k + 1:                 # references run ahead of the states
-                deliver(ctl.on_reference(refs_sent, _reference_arrays(inputs, min(refs_sent, last)), now), now)
+            while refs_sent <= ps.k + 1:  # references run ahead of the states
+                deliver(
+                    ctl.on_reference(refs_sent, _reference_arrays(inputs, min(refs_sent, last)), now), now
+                )
                 refs_sent += 1
             batch, queue = queue, []
             if batch:
@@ -177,7 +204,7 @@ def simulate_supervised(sc: Scenario, plant: PlantModel, inputs: LoopInputs, y0:
             ps.start(now)
             started = True
         step = ps.tick(now) if started else None
-        if step is None:                                 # waiting for the first command, or lockstep for the next
+        if step is None:  # waiting for the first command, or lockstep for the next
             now += dt
             check = ps.check_wait(now)
             reports.extend(('plant', r) for r in check.reports)

@@ -17,13 +17,15 @@ tested against.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from cdpr_model.dynamics import gravity_wrench, mass_matrix
 from cdpr_model.elastic import CABLE_LAWS, cable_tensions, static_equilibrium
-from cdpr_model.kinematics import angular_velocity_map, cable_geometry
+from cdpr_model.kinematics import angular_velocity_map, cable_geometry, euler_rotation
 from cdpr_model.robot import Robot
 
 __all__ = [
@@ -43,6 +45,30 @@ __all__ = [
 
 FRICTION_MODELS = ('literal', 'near_dry')
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
+
+
+class KernelParams(NamedTuple):
+    """The plant's parameters as the compiled kernels take them (one argument instead of nineteen)."""
+
+    n: int
+    dof: int
+    b: np.ndarray           # exit points, (n, 3), m
+    a: np.ndarray           # anchor points, (n, 3), m, platform frame
+    es: np.ndarray          # (n,), N
+    chi: float              # m/rad
+    iact: float             # kg m^2; <= 0: the winches follow a prescribed acceleration
+    dry: float              # N m
+    visc: float             # N m s/rad
+    eps: float              # rad/s
+    mass: float             # kg
+    iinv: np.ndarray        # (3, 3), 1/(kg m^2)
+    ip: np.ndarray          # (3, 3), kg m^2
+    g: np.ndarray           # (3,), m/s^2
+    law: int                # 0: Eq. (13), 1: Hooke
+    substeps: int
+    qmin: np.ndarray        # (n,), rad
+    qmax: np.ndarray        # (n,), rad
+    floor: float            # m
 
 
 @dataclass(frozen=True)
@@ -74,6 +100,19 @@ class PlantModel:
     def state_size(self) -> int:
         """Length of the state vector."""
         return 2 * self.n + 2 * self.dof
+
+    @cached_property
+    def kernel(self) -> KernelParams:
+        """The parameters packed for the compiled kernels."""
+        return KernelParams(self.n, self.dof, self.exit_points, self.anchor_points, self.es, self.chi,
+                            self.inertia_act, self.dry, self.viscous, self.eps, self.mass, self.inertia_inv,
+                            self.inertia, self.gravity, self.law, self.substeps, self.q_min, self.q_max,
+                            self.floor_z)
+
+    @cached_property
+    def prescribed_kernel(self) -> KernelParams:
+        """:attr:`kernel` with the winches following a prescribed acceleration (no actuator dynamics)."""
+        return self.kernel._replace(iact=-1.0, dry=0.0, visc=0.0, eps=1.0)
 
 
 def make_plant_model(
@@ -132,28 +171,12 @@ def make_plant_model(
 
 
 @numba.njit(cache=True)
-def _rotation(phi: float, theta: float, psi: float) -> np.ndarray:
-    c1, c2, c3 = np.cos(phi), np.cos(theta), np.cos(psi)
-    s1, s2, s3 = np.sin(phi), np.sin(theta), np.sin(psi)
-    r = np.empty((3, 3))
-    r[0, 0] = c2 * c3
-    r[0, 1] = -c2 * s3
-    r[0, 2] = s2
-    r[1, 0] = c1 * s3 + s1 * s2 * c3
-    r[1, 1] = c1 * c3 - s1 * s2 * s3
-    r[1, 2] = -s1 * c2
-    r[2, 0] = s1 * s3 - c1 * s2 * c3
-    r[2, 1] = s1 * c3 + c1 * s2 * s3
-    r[2, 2] = c1 * c2
-    return r
-
-
-@numba.njit(cache=True)
-def _cables(y, n, dof, b, a, es, chi, law, lengths, units, anchors_b, tau):
+def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba types it
     """Fill cable lengths, unit vectors, rotated anchors and tensions (Eq. 1, 3, 13)."""
+    n, dof, b, a, es, chi, law = p.n, p.dof, p.b, p.a, p.es, p.chi, p.law
     off = 2 * n
     if dof == 6:
-        r = _rotation(y[off + 3], y[off + 4], y[off + 5])
+        r = euler_rotation(y[off + 3], y[off + 4], y[off + 5])
     for i in range(n):
         if dof == 6:
             for k in range(3):
@@ -178,12 +201,15 @@ def _cables(y, n, dof, b, a, es, chi, law, lengths, units, anchors_b, tau):
 
 
 @numba.njit(cache=True)
-def _derivative(y, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, out):
+def _derivative(y, zeta, p, out):  # type: ignore[no-untyped-def]  # numba types it
+    """The plant's right-hand side y' at y under the held torque zeta, into out."""
+    n, dof, chi, iact, dry, visc, eps = p.n, p.dof, p.chi, p.iact, p.dry, p.visc, p.eps
+    mass, iinv, ip, g = p.mass, p.iinv, p.ip, p.g
     lengths = np.empty(n)
     units = np.empty((n, 3))
     anchors_b = np.empty((n, 3))
     tau = np.empty(n)
-    _cables(y, n, dof, b, a, es, chi, law, lengths, units, anchors_b, tau)
+    _cables(y, p, lengths, units, anchors_b, tau)
     for i in range(n):
         qd = y[n + i]
         out[i] = qd
@@ -216,7 +242,7 @@ def _derivative(y, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv
             mx += tau[i] * (anchors_b[i, 1] * units[i, 2] - anchors_b[i, 2] * units[i, 1])
             my += tau[i] * (anchors_b[i, 2] * units[i, 0] - anchors_b[i, 0] * units[i, 2])
             mz += tau[i] * (anchors_b[i, 0] * units[i, 1] - anchors_b[i, 1] * units[i, 0])
-        r = _rotation(phi, theta, y[off + 5])
+        r = euler_rotation(phi, theta, y[off + 5])
         ib = r @ ip @ r.T
         ibinv = r @ iinv @ r.T
         hx = ib[0, 0] * wx + ib[0, 1] * wy + ib[0, 2] * wz
@@ -238,8 +264,9 @@ def _derivative(y, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv
 
 
 @numba.njit(cache=True)
-def _limits(out, n, dof, qmin, qmax, floor):
+def _limits(out, p):  # type: ignore[no-untyped-def]  # numba types it
     """Hard stops after a sub-step: a drum at its end stop stays there, P rests on the floor."""
+    n, dof, qmin, qmax, floor = p.n, p.dof, p.qmin, p.qmax, p.floor
     for i in range(n):
         if out[i] > qmax[i]:
             out[i] = qmax[i]
@@ -257,7 +284,9 @@ def _limits(out, n, dof, qmin, qmax, floor):
 
 
 @numba.njit(cache=True)
-def _advance(y, zeta, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, qmin, qmax, floor):
+def _advance(y, zeta, dt, p):  # type: ignore[no-untyped-def]  # numba types it
+    """One control period dt under the held torque zeta: RK4 sub-steps, each followed by the hard stops."""
+    substeps = p.substeps
     size = y.size
     h = dt / substeps
     k1 = np.empty(size)
@@ -267,19 +296,19 @@ def _advance(y, zeta, dt, substeps, n, dof, b, a, es, chi, iact, dry, visc, eps,
     tmp = np.empty(size)
     out = y.copy()
     for _ in range(substeps):
-        _derivative(out, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k1)
+        _derivative(out, zeta, p, k1)
         for j in range(size):
             tmp[j] = out[j] + 0.5 * h * k1[j]
-        _derivative(tmp, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k2)
+        _derivative(tmp, zeta, p, k2)
         for j in range(size):
             tmp[j] = out[j] + 0.5 * h * k2[j]
-        _derivative(tmp, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k3)
+        _derivative(tmp, zeta, p, k3)
         for j in range(size):
             tmp[j] = out[j] + h * k3[j]
-        _derivative(tmp, zeta, n, dof, b, a, es, chi, iact, dry, visc, eps, mass, iinv, ip, g, law, k4)
+        _derivative(tmp, zeta, p, k4)
         for j in range(size):
             out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-        _limits(out, n, dof, qmin, qmax, floor)
+        _limits(out, p)
     return out
 
 
@@ -298,11 +327,8 @@ def prescribed_advance(model: PlantModel, y: np.ndarray, qdd: np.ndarray, dt: fl
     Returns:
         The new state.
     """
-    return _advance(
-        y, qdd, dt, model.substeps, model.n, model.dof, model.exit_points, model.anchor_points,
-        model.es, model.chi, -1.0, 0.0, 0.0, 1.0, model.mass,
-        model.inertia_inv, model.inertia, model.gravity, model.law, model.q_min, model.q_max, model.floor_z,
-    )
+    new: np.ndarray = _advance(y, qdd, dt, model.prescribed_kernel)
+    return new
 
 
 def plant_advance(model: PlantModel, y: np.ndarray, zeta: np.ndarray, dt: float) -> np.ndarray:
@@ -317,19 +343,16 @@ def plant_advance(model: PlantModel, y: np.ndarray, zeta: np.ndarray, dt: float)
     Returns:
         The new state.
     """
-    return _advance(
-        y, zeta, dt, model.substeps, model.n, model.dof, model.exit_points, model.anchor_points,
-        model.es, model.chi, model.inertia_act, model.dry, model.viscous, model.eps, model.mass,
-        model.inertia_inv, model.inertia, model.gravity, model.law, model.q_min, model.q_max, model.floor_z,
-    )
+    new: np.ndarray = _advance(y, zeta, dt, model.kernel)
+    return new
 
 
 @dataclass(frozen=True)
 class BrakeStep:
     """One tick with the winch brakes engaged."""
 
-    y: np.ndarray               # state at the end of the tick
-    torque: np.ndarray          # N m, the torque the brakes exerted at the start of the tick (pay-out positive)
+    y: np.ndarray  # state at the end of the tick
+    torque: np.ndarray  # N m, the torque the brakes exerted at the start of the tick (pay-out positive)
 
 
 def brake_advance(model: PlantModel, y: np.ndarray, deceleration: float, dt: float) -> BrakeStep:
@@ -360,7 +383,9 @@ def brake_advance(model: PlantModel, y: np.ndarray, deceleration: float, dt: flo
     qd = y[n:2 * n]
     qdd = -np.sign(qd) * np.minimum(np.abs(qd) / dt, deceleration)
     tau = plant_outputs(model, y).tensions
-    torque = model.inertia_act * qdd - model.chi * tau + model.dry * np.tanh(qd / model.eps) + model.viscous * qd
+    torque = (
+        model.inertia_act * qdd - model.chi * tau + model.dry * np.tanh(qd / model.eps) + model.viscous * qd
+    )
     return BrakeStep(prescribed_advance(model, y, qdd, dt), torque)
 
 
@@ -415,12 +440,19 @@ def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
     units = np.empty((n, 3))
     anchors = np.empty((n, 3))
     tau = np.empty(n)
-    _cables(y, n, m, model.exit_points, model.anchor_points, model.es, model.chi, model.law, lengths, units, anchors, tau)
+    _cables(y, model.kernel, lengths, units, anchors, tau)
     unstrained = model.chi * y[:n]
     return PlantOutputs(
-        q=y[:n].copy(), qd=y[n:2 * n].copy(), pose=y[2 * n:2 * n + m].copy(), twist=y[2 * n + m:].copy(),
-        tensions=tau, elongations=lengths - unstrained, unstrained=unstrained, slack=tau <= 0.0,
-        end_stop=(y[:n] >= model.q_max) | (y[:n] <= model.q_min), on_floor=bool(y[2 * n + 2] <= model.floor_z),
+        q=y[:n].copy(),
+        qd=y[n : 2 * n].copy(),
+        pose=y[2 * n : 2 * n + m].copy(),
+        twist=y[2 * n + m :].copy(),
+        tensions=tau,
+        elongations=lengths - unstrained,
+        unstrained=unstrained,
+        slack=tau <= 0.0,
+        end_stop=(y[:n] >= model.q_max) | (y[:n] <= model.q_min),
+        on_floor=bool(y[2 * n + 2] <= model.floor_z),
     )
 
 
@@ -442,7 +474,9 @@ def plant_derivative_numpy(robot: Robot, model: PlantModel, y: np.ndarray, zeta:
     q, qd, x, t = y[:n], y[n:2 * n], y[2 * n:2 * n + m], y[2 * n + m:]
     g = cable_geometry(robot, x)
     tau = cable_tensions(g.lengths, model.chi * q, model.es, CABLE_LAWS[model.law])
-    qdd = (zeta + model.chi * tau - model.dry * np.tanh(qd / model.eps) - model.viscous * qd) / model.inertia_act
+    qdd = (
+        zeta + model.chi * tau - model.dry * np.tanh(qd / model.eps) - model.viscous * qd
+    ) / model.inertia_act
     mm = mass_matrix(robot, x)
     rhs = g.wrench_matrix @ tau + gravity_wrench(robot)
     if m == 6:

@@ -35,7 +35,13 @@ from cdpr_model.trajectory import quintic_profile
 
 __all__ = ['REFERENCE_MODELS', 'IterationSettings', 'Reference', 'reference_trajectory']
 
-REFERENCE_MODELS = ('rigid', 'elasto_static', 'elasto_dynamic', 'elasto_dynamic_ee', 'elasto_dynamic_iterated')
+REFERENCE_MODELS = (
+    'rigid',
+    'elasto_static',
+    'elasto_dynamic',
+    'elasto_dynamic_ee',
+    'elasto_dynamic_iterated',
+)
 BLEND_FRACTION = 0.5   # share of the settle time over which the static correction is faded in
 
 
@@ -71,11 +77,15 @@ def _to_samples(sc: Scenario, tick_values: np.ndarray) -> np.ndarray:
     if sc.ratio == 1:
         return tick_values
     t = sc.trajectory.time
-    return np.stack([np.interp(t, sc.tick_time, tick_values[:, i]) for i in range(tick_values.shape[1])], axis=1)
+    return np.stack(
+        [np.interp(t, sc.tick_time, tick_values[:, i]) for i in range(tick_values.shape[1])], axis=1
+    )
 
 
 def _closed_loop_length_error(sc: Scenario, q_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    log = simulate_closed_loop(sc.plant, sc.gains, sc.loop_inputs(q_ref), sc.y0, sc.zeta0, sc.robot.control.delay_ticks)
+    log = simulate_closed_loop(
+        sc.plant, sc.gains, sc.loop_inputs(q_ref), sc.y0, sc.zeta0, sc.robot.control.delay_ticks
+    )
     poses = log.poses(sc.plant)
     lengths, _ = cable_geometry_batch(sc.robot, poses)
     rigid_lengths = sc.rigid.lengths[:: sc.ratio]
@@ -136,7 +146,9 @@ def reference_trajectory(sc: Scenario, model: str, iteration: IterationSettings 
     return _iterate(sc, q_ref, blend, it, float(np.max(err[sc.tick_time >= 0.0])))
 
 
-def _iterate(sc: Scenario, q_ref: np.ndarray, blend: np.ndarray, it: IterationSettings, first_residual: float) -> Reference:
+def _iterate(
+    sc: Scenario, q_ref: np.ndarray, blend: np.ndarray, it: IterationSettings, first_residual: float
+) -> Reference:
     chi = sc.robot.actuator.chi
     t = sc.trajectory.time
     fs = 1.0 / sc.trajectory.dt

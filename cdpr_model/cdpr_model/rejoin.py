@@ -69,7 +69,7 @@ class RejoinRamp:
     def hold(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """h, h', h'' at time t after engagement (module docstring): rad, rad/s, rad/s^2."""
         v0 = self.qd_hold
-        stop = np.abs(v0) / self.deceleration          # when each joint is at rest: 0 if it is, or if a is inf
+        stop = np.abs(v0) / self.deceleration  # when each joint is at rest: 0 if it is, or if a is inf
         moving = t < stop
         acc = -np.sign(v0) * np.where(moving, self.deceleration, 0.0)   # (no inf * 0 for a joint at rest)
         speed = np.where(moving, v0 + acc * t, 0.0)
@@ -115,7 +115,9 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float
         ValueError: non-positive speed, dt or deceleration, or non-finite input.
     """
     if not (speed > 0.0 and dt > 0.0 and deceleration > 0.0):
-        raise ValueError(f'rejoin speed, deceleration and dt must be positive, got {speed}, {deceleration} and {dt}')
+        raise ValueError(
+            f'rejoin speed, deceleration and dt must be positive, got {speed}, {deceleration} and {dt}'
+        )
     q = np.asarray(q, dtype=float)
     zeta = np.asarray(zeta, dtype=float)
     q_ref = np.asarray(q_ref, dtype=float)
@@ -128,8 +130,15 @@ def plan_rejoin(q: np.ndarray, q_ref: np.ndarray, zeta: np.ndarray, speed: float
         return None
     at_rest = q + v0 * np.abs(v0) / (2.0 * deceleration)           # where the hold stops
     distance = max(worst, float(np.max(np.abs(at_rest - q_ref))))
-    return RejoinRamp(q.copy(), zeta.copy(), offset, max(1, math.ceil(PEAK_RATE * distance / (speed * dt))), int(tick),
-                      v0.copy(), deceleration)
+    return RejoinRamp(
+        q.copy(),
+        zeta.copy(),
+        offset,
+        max(1, math.ceil(PEAK_RATE * distance / (speed * dt))),
+        int(tick),
+        v0.copy(),
+        deceleration,
+    )
 
 
 def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.ndarray, zeta_f: np.ndarray,

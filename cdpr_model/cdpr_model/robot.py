@@ -8,10 +8,11 @@ turns into a silently wrong robot.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import yaml
@@ -96,7 +97,9 @@ class Robot:
     cables: tuple[Cable, ...]
     actuator: Actuator
     control: Control
-    trajectory: TrajectorySpec | None   # the default experiment motion (optional: a robot file describes the robot)
+    trajectory: (
+        TrajectorySpec | None
+    )  # the default experiment motion (optional: a robot file describes the robot)
     source: str = ''            # path the robot was loaded from
     notes: Mapping[str, Any] = field(default_factory=dict)
     floor_z: float = -math.inf  # m, workspace.floor_z: the platform's point P rests on a floor at this height
@@ -136,7 +139,7 @@ class Robot:
         axial_rigidity_scale: float = 1.0,
         mass_scale: float = 1.0,
         friction_scale: float = 1.0,
-    ) -> 'Robot':
+    ) -> Robot:
         """Return a copy with scaled E*S, mass/inertia and friction (for Monte Carlo plants).
 
         Args:
@@ -300,7 +303,11 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
         if tmax <= tmin:
             raise RobotFileError(f'{where}.tension_max ({tmax}) must exceed tension_min ({tmin})')
         lmin = _number(merged.get('length_min', 0.0), f'{where}.length_min', nonneg=True)
-        lmax = _number(merged['length_max'], f'{where}.length_max', positive=True) if 'length_max' in merged else math.inf
+        lmax = (
+            _number(merged['length_max'], f'{where}.length_max', positive=True)
+            if 'length_max' in merged
+            else math.inf
+        )
         if lmax <= lmin:
             raise RobotFileError(f'{where}.length_max ({lmax}) must exceed length_min ({lmin})')
         cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax))
@@ -340,7 +347,9 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
     elif 'motor' in data:
         motor = _get(data, 'motor', '')
         kp, kd, ki = pid_gains_from_motor(
-            torque_constant=_number(_get(motor, 'torque_constant', 'motor'), 'motor.torque_constant', positive=True),
+            torque_constant=_number(
+                _get(motor, 'torque_constant', 'motor'), 'motor.torque_constant', positive=True
+            ),
             back_emf_constant=_number(
                 _get(motor, 'back_emf_constant', 'motor'), 'motor.back_emf_constant', positive=True
             ),

@@ -1,6 +1,8 @@
-"""Everything one closed-loop run needs: robot, desired motion, rigid feed-forward, gains, plant
-model and the initial rest state. Shared by the reference models, the offline experiment and the
-ROS nodes so that they all start from the same numbers."""
+"""Everything one closed-loop run needs: robot, motion, rigid feed-forward, gains, plant, rest state.
+
+Shared by the reference models, the offline experiment and the
+ROS nodes so that they all start from the same numbers.
+"""
 
 from __future__ import annotations
 
@@ -33,7 +35,7 @@ class SimSettings:
 
     @property
     def model_friction_scale(self) -> float:
-        """eps of tanh(q'/eps) in the controller's friction compensation zeta_f."""
+        """Eps of tanh(q'/eps) in the controller's friction compensation zeta_f."""
         return 1.0 if self.model_friction == 'literal' else self.near_dry_velocity
 
 
@@ -68,7 +70,7 @@ class Scenario:
         return self.trajectory.time[:: self.ratio]
 
     def reference_samples(self, q_ref: np.ndarray) -> LoopInputs:
-        """Everything the feedback loop reads, at every Delta t_b sample (what the feed-forward node publishes).
+        """Everything the feedback loop reads, at every Delta t_b sample (as the feed-forward node publishes).
 
         Args:
             q_ref: (N, n) reference, rad.
@@ -107,8 +109,9 @@ class Scenario:
 
 
 def rest_at(robot: Robot, plant: PlantModel, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The paper's start (Sec. 6.1): winches locked at the rigid angles of ``pose``, the platform
-    hanging at its elastic equilibrium below it.
+    """The paper's start (Sec. 6.1): winches at the rigid angles of ``pose``, the platform at rest below.
+
+    The platform hangs at its elastic equilibrium.
 
     Args:
         robot: the robot.
@@ -136,12 +139,18 @@ def default_trajectory(robot: Robot) -> SampledTrajectory:
     """
     spec = robot.trajectory
     if spec is None:
-        raise ValueError(f'robot {robot.name!r} ({robot.source or "no file"}) has no trajectory section: give a motion '
-                         '(cdpr-experiment --trajectory FILE; trajectory_publisher parameter trajectory_file)')
-    return point_to_point(spec.start, spec.goal, spec.duration, spec.pause, robot.control.dt_feedforward, spec.settle)
+        raise ValueError(
+            f'robot {robot.name!r} ({robot.source or "no file"}) has no trajectory section: give a motion '
+            '(cdpr-experiment --trajectory FILE; trajectory_publisher parameter trajectory_file)'
+        )
+    return point_to_point(
+        spec.start, spec.goal, spec.duration, spec.pause, robot.control.dt_feedforward, spec.settle
+    )
 
 
-def build_scenario(robot: Robot, settings: SimSettings | None = None, trajectory: SampledTrajectory | None = None) -> Scenario:
+def build_scenario(
+    robot: Robot, settings: SimSettings | None = None, trajectory: SampledTrajectory | None = None
+) -> Scenario:
     """Prepare a run of ``robot`` along ``trajectory`` (default: the robot file's motion).
 
     Args:
@@ -162,10 +171,19 @@ def build_scenario(robot: Robot, settings: SimSettings | None = None, trajectory
         raise ValueError(f'trajectory has {len(traj)} samples: at least {MIN_SAMPLES} are needed (speeds and '
                          'accelerations of the reference are second-order finite differences)')
     if abs(traj.dt - ctl.dt_feedforward) > 1e-12:
-        raise ValueError(f'sample_period {traj.dt} s must equal the robot\'s control.dt_feedforward, {ctl.dt_feedforward} s')
-    rigid = rigid_feedforward(robot, traj, settings.tension_method, friction_velocity_scale=settings.model_friction_scale)
-    gains = PidGains(ctl.kp, ctl.kd, ctl.ki, robot.actuator.inertia, robot.actuator.torque_max, ctl.dt_feedback)
-    plant = make_plant_model(robot, settings.model_friction, settings.law, settings.substeps, settings.near_dry_velocity)
+        raise ValueError(
+            f'sample_period {traj.dt} s must equal the robot\'s control.dt_feedforward, '
+            f'{ctl.dt_feedforward} s'
+        )
+    rigid = rigid_feedforward(
+        robot, traj, settings.tension_method, friction_velocity_scale=settings.model_friction_scale
+    )
+    gains = PidGains(
+        ctl.kp, ctl.kd, ctl.ki, robot.actuator.inertia, robot.actuator.torque_max, ctl.dt_feedback
+    )
+    plant = make_plant_model(
+        robot, settings.model_friction, settings.law, settings.substeps, settings.near_dry_velocity
+    )
     ratio = int(round(ctl.dt_feedback / ctl.dt_feedforward))
     scenario = Scenario(robot, settings, rigid, gains, plant, np.zeros(0), np.zeros(0), ratio)
     y0, zeta0 = scenario.rest_of(plant)

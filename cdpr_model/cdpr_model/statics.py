@@ -15,7 +15,9 @@ from cdpr_model.tension_distribution import TensionResult, distribute_tensions
 __all__ = ['RestAnalysis', 'rest_tensions', 'static_deflection']
 
 
-def rest_tensions(robot: Robot, x: np.ndarray, method: str = 'auto', solver: str | None = None) -> TensionResult:
+def rest_tensions(
+    robot: Robot, x: np.ndarray, method: str = 'auto', solver: str | None = None
+) -> TensionResult:
     """Tensions holding the platform at rest at x (Eq. 5 with w_ex = w_g).
 
     Args:
@@ -28,7 +30,9 @@ def rest_tensions(robot: Robot, x: np.ndarray, method: str = 'auto', solver: str
         The tension distribution result.
     """
     g = cable_geometry(robot, x)
-    return distribute_tensions(g.wrench_matrix, gravity_wrench(robot), robot.tension_min, robot.tension_max, method, solver)
+    return distribute_tensions(
+        g.wrench_matrix, gravity_wrench(robot), robot.tension_min, robot.tension_max, method, solver
+    )
 
 
 @dataclass(frozen=True)

@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import Enum, IntEnum
-from typing import Any, Mapping, Sequence
+from enum import IntEnum, StrEnum
+from typing import Any
 
 import numpy as np
 
@@ -23,26 +24,40 @@ from cdpr_model.controller import PidGains, PidState, applied_command_tick, pid_
 from cdpr_model.rejoin import RejoinRamp, engage, rejoin_inputs
 
 __all__ = [
-    'Command', 'ControllerSettings', 'ControllerSupervisor', 'Event', 'ForeignCommands', 'Level', 'Mode', 'PlantSettings', 'PlantStep',
-    'PlantSupervisor', 'REFERENCE_ARRAYS', 'Report', 'SafeBehaviour', 'STATE_ARRAYS', 'WaitCheck', 'check_arrays',
+    'Command',
+    'ControllerSettings',
+    'ControllerSupervisor',
+    'Event',
+    'ForeignCommands',
+    'Level',
+    'Mode',
+    'PlantSettings',
+    'PlantStep',
+    'PlantSupervisor',
+    'REFERENCE_ARRAYS',
+    'Report',
+    'SafeBehaviour',
+    'STATE_ARRAYS',
+    'WaitCheck',
+    'check_arrays',
 ]
 
 
-class Mode(str, Enum):
+class Mode(StrEnum):
     """How the plant steps time."""
 
     LOCKSTEP = 'lockstep'       # one tick per command: deterministic whatever the load
     FREE_RUN = 'free_run'       # one tick per dt_a of the wall clock: late commands are not waited for
 
 
-class SafeBehaviour(str, Enum):
+class SafeBehaviour(StrEnum):
     """The controller's torque while it cannot track."""
 
     HOLD = 'hold'               # the torque balancing the last static tensions, -chi tau_rg
     ZERO = 'zero'               # no torque
 
 
-class ForeignCommands(str, Enum):
+class ForeignCommands(StrEnum):
     """What the plant does with commands from another source than its controller."""
 
     IGNORE = 'ignore'           # drop them (counted, reported)
@@ -57,7 +72,7 @@ class Level(IntEnum):
     ERROR = 2
 
 
-class Event(str, Enum):
+class Event(StrEnum):
     """What a supervisor reports; each value is a ``Status.code``."""
 
     # plant
@@ -110,7 +125,7 @@ STATE_ARRAYS = ('position', 'velocity', 'applied_torque')
 
 
 def check_arrays(kind: str, tick: int, arrays: Mapping[str, Sequence[float]], n: int) -> Report | None:
-    """None if every array has ``n`` finite numbers, else the ``input_rejected`` report naming the first bad one."""
+    """None if every array has ``n`` finite numbers, else ``input_rejected`` naming the first bad one."""
     for name, values in arrays.items():
         # plain Python: for 3-8 values a tenth of the cost of numpy's checks, on every message
         if len(values) != n or not all(map(math.isfinite, values)):
@@ -130,9 +145,11 @@ class PlantSettings:
     n: int                      # winches
     delay: int                  # j_beta, ticks
     dt: float                   # Delta t_a, s
-    command_timeout: float = 0.5     # s, free-run: no regular command for this long engages the brakes
-    wait_period: float = 0.1         # s, waiting this long (lockstep, or for the first command), /clock and the state
-                                     # are published again
+    command_timeout: float = 0.5  # s, free-run: no regular command for this long engages the brakes
+    wait_period: float = (
+        0.1  # s, waiting this long (lockstep, or for the first command), /clock and the state
+    )
+    # are published again
     wait_report: float = 1.0         # s, lockstep: waiting this long is reported (once per wait)
     torque_max: float = math.inf     # N m, the actuators' peak torque: every applied torque is clamped at it
     tension_max: tuple[float, ...] = ()   # N per cable: a tension above it is reported (empty: none)
@@ -144,8 +161,10 @@ class PlantSettings:
 class PlantStep:
     """What the actuators hold over [k, k + 1]."""
 
-    tick: int                   # k
-    torque: np.ndarray | None   # motor torques, N m (clamped at torque_max); None: the winch brakes hold the drums
+    tick: int  # k
+    torque: (
+        np.ndarray | None
+    )  # motor torques, N m (clamped at torque_max); None: the winch brakes hold the drums
     reports: list[Report]
     saturated: np.ndarray       # bool per winch: the command asked for more than torque_max
 
@@ -154,13 +173,13 @@ class PlantStep:
 class WaitCheck:
     """The lockstep plant's verdict on a wait."""
 
-    republish: bool             # publish /clock and the states of ``ticks`` again (a message may have been missed)
+    republish: bool  # publish /clock and the states of ``ticks`` again (a message may have been missed)
     reports: list[Report]
     ticks: tuple[int, ...] = ()     # the states the missing command may answer: k - j_beta .. k
 
 
 class PlantSupervisor:
-    """Which torque the actuators hold each tick: commands, late and too-old commands, safe stops, brakes, e-stop.
+    """Which torque the actuators hold each tick: commands, late and old commands, safe stops, brakes, e-stop.
 
     Lockstep: tick k advances only once the command of tick k - j_beta has arrived (:meth:`tick` gives
     None until then); no wall-clock rule brakes. Free-run: :meth:`tick` is called every dt_a of the wall
@@ -171,7 +190,9 @@ class PlantSupervisor:
     """
 
     def __init__(self, settings: PlantSettings, zeta0: np.ndarray, now: float) -> None:
-        """Args:
+        """Start before the first tick.
+
+        Args:
             settings: the parameters.
             zeta0: torque held before the first delayed command (the start pose at rest), N m.
             now: wall time, s.
@@ -210,7 +231,9 @@ class PlantSupervisor:
         self.started = True
         self.last_command = self.last_progress = self.waiting_since = now
 
-    def on_command(self, tick: int, torque: Sequence[float], safe_stop: bool, now: float, source: str = '') -> list[Report]:
+    def on_command(
+        self, tick: int, torque: Sequence[float], safe_stop: bool, now: float, source: str = ''
+    ) -> list[Report]:
         """A torque command arrived.
 
         Args:
@@ -227,33 +250,62 @@ class PlantSupervisor:
         if s.controller and source != s.controller:
             return self._foreign(source, tick)
         if len(torque) != s.n or not all(map(math.isfinite, torque)):
-            return [Report(Event.COMMAND_REJECTED, Level.ERROR, f'tick {tick}: torque must be {s.n} finite numbers', tick)]
+            return [
+                Report(
+                    Event.COMMAND_REJECTED,
+                    Level.ERROR,
+                    f'tick {tick}: torque must be {s.n} finite numbers',
+                    tick,
+                )
+            ]
         reports: list[Report] = []
         value = np.array(torque, dtype=float)
         if safe_stop:
             if s.mode is Mode.FREE_RUN:
                 if self.override is None:
-                    reports.append(Report(Event.SAFE_STOP, Level.WARN, f'controller watchdog: holding {value.tolist()} N m', self.k))
+                    reports.append(
+                        Report(
+                            Event.SAFE_STOP,
+                            Level.WARN,
+                            f'controller watchdog: holding {value.tolist()} N m',
+                            self.k,
+                        )
+                    )
                 self.override = value
             else:
                 # lockstep: a safe torque for a tick is that tick's command (time waits for it like any other)
                 self.commands.setdefault(int(tick), value)
             return reports
-        if s.mode is Mode.FREE_RUN and self.started and (applied_command_tick(self.k, s.delay) - tick) * s.dt > s.command_timeout:
+        if (
+            s.mode is Mode.FREE_RUN
+            and self.started
+            and (applied_command_tick(self.k, s.delay) - tick) * s.dt > s.command_timeout
+        ):
             # From a controller that was held up: far too late to apply, and no sign that it is back in time.
             self.too_old += 1
             if self.too_old == 1 or self.too_old % 1000 == 0:
-                reports.append(Report(Event.COMMAND_TOO_OLD, Level.WARN, f'command for tick {tick} at tick {self.k}, more '
-                                      f'than command_timeout late: dropped ({self.too_old} so far)', self.k))
+                reports.append(
+                    Report(
+                        Event.COMMAND_TOO_OLD,
+                        Level.WARN,
+                        f'command for tick {tick} at tick {self.k}, more '
+                        f'than command_timeout late: dropped ({self.too_old} so far)',
+                        self.k,
+                    )
+                )
             return reports
         if self.override is not None:
             self.override = None
-            reports.append(Report(Event.RESUMED, Level.OK, f'regular commands again from tick {tick}', self.k))
+            reports.append(
+                Report(Event.RESUMED, Level.OK, f'regular commands again from tick {tick}', self.k)
+            )
         self.last_command = now
         if self.braked:
             self.braked = False
             if not self.estopped:
-                reports.append(Report(Event.BRAKES_RELEASED, Level.OK, f'commands again from tick {tick}', self.k))
+                reports.append(
+                    Report(Event.BRAKES_RELEASED, Level.OK, f'commands again from tick {tick}', self.k)
+                )
         # The first command for a tick wins (the controller may answer a repeated state twice).
         self.commands.setdefault(int(tick), value)
         return reports
@@ -263,22 +315,39 @@ class PlantSupervisor:
         reports = []
         if source not in self.foreign_sources:
             self.foreign_sources.add(source)
-            act = 'brakes engaged until estop_reset' if self.s.foreign_commands is ForeignCommands.BRAKE else 'ignored'
-            reports.append(Report(Event.MULTIPLE_COMMAND_PUBLISHERS, Level.WARN,
-                                  f'commands from {source or "an unnamed source"} (tick {tick}), not from the controller '
-                                  f'{self.s.controller}: {act} ({self.foreign} so far)', self.k))
+            act = (
+                'brakes engaged until estop_reset'
+                if self.s.foreign_commands is ForeignCommands.BRAKE
+                else 'ignored'
+            )
+            reports.append(
+                Report(
+                    Event.MULTIPLE_COMMAND_PUBLISHERS,
+                    Level.WARN,
+                    f'commands from {source or "an unnamed source"} (tick {tick}), not from the controller '
+                    f'{self.s.controller}: {act} ({self.foreign} so far)',
+                    self.k,
+                )
+            )
         if self.s.foreign_commands is ForeignCommands.BRAKE:
             reports += self.estop(0.0)
         return reports
 
     def check_publishers(self, names: Sequence[str]) -> list[Report]:
-        """The graph's publishers on the command topic: a report for each one not seen before besides the controller."""
+        """The command topic's publishers: a report for each one besides the controller not seen before."""
         others = sorted(set(names) - {self.s.controller} - self.foreign_sources)
         if not self.s.controller or not others:
             return []
         self.foreign_sources.update(others)
-        return [Report(Event.MULTIPLE_COMMAND_PUBLISHERS, Level.WARN, f'{", ".join(others)} also publish on the command '
-                       f'topic of the controller {self.s.controller}: their commands are not applied', self.k)]
+        return [
+            Report(
+                Event.MULTIPLE_COMMAND_PUBLISHERS,
+                Level.WARN,
+                f'{", ".join(others)} also publish on the command '
+                f'topic of the controller {self.s.controller}: their commands are not applied',
+                self.k,
+            )
+        ]
 
     def tick(self, now: float) -> PlantStep | None:
         """Decide the interval [k, k + 1] and count it; None in lockstep while its command is missing."""
@@ -297,7 +366,8 @@ class PlantSupervisor:
                 del self.commands[t]
         else:
             if now - self.last_command > s.command_timeout and not self.braked:
-                # No controller: holding a dynamic torque would run the platform away, so the brakes lock the winches.
+                # No controller: holding a dynamic torque would run the platform away, so the brakes lock the
+                # winches.
                 self.braked = True
                 reports.append(Report(Event.COMMAND_TIMEOUT, Level.WARN,
                                       f'no command for {s.command_timeout} s: winch brakes engaged', self.k))
@@ -324,9 +394,15 @@ class PlantSupervisor:
                 torque = np.clip(torque, -s.torque_max, s.torque_max)
                 self.saturated_ticks += int(saturated.sum())
                 if not self.saturated.any():
-                    reports.append(Report(Event.COMMAND_SATURATED, Level.WARN, f'winches {np.flatnonzero(saturated).tolist()}'
-                                          f' asked for {requested.tolist()} N m: clamped at torque_max {s.torque_max} N m',
-                                          self.k))
+                    reports.append(
+                        Report(
+                            Event.COMMAND_SATURATED,
+                            Level.WARN,
+                            f'winches {np.flatnonzero(saturated).tolist()}'
+                            f' asked for {requested.tolist()} N m: clamped at torque_max {s.torque_max} N m',
+                            self.k,
+                        )
+                    )
         if self.saturated.any() and not saturated.any():
             reports.append(Report(Event.COMMAND_UNSATURATED, Level.OK, f'commands within torque_max again '
                                   f'({self.saturated_ticks} winch-ticks clamped so far)', self.k))
@@ -338,8 +414,10 @@ class PlantSupervisor:
         return step
 
     def check_wait(self, now: float) -> WaitCheck:
-        """Before time starts (either mode) and in lockstep between ticks: publish again every ``wait_period``;
-        in lockstep report a wait once after ``wait_report``."""
+        """Before time starts, and in lockstep between ticks: what to publish again, what to report.
+
+        Either mode publishes again every ``wait_period``; lockstep reports a wait once after ``wait_report``.
+        """
         s = self.s
         if self.started and s.mode is not Mode.LOCKSTEP:
             return WaitCheck(False, [])
@@ -347,24 +425,39 @@ class PlantSupervisor:
         if self.started and not self.wait_reported and now - self.waiting_since >= s.wait_report:
             self.wait_reported = True
             src = applied_command_tick(self.k, s.delay)
-            reports.append(Report(Event.WAITING_FOR_COMMAND, Level.WARN,
-                                  f'tick {self.k}: waiting {now - self.waiting_since:.1f} s for the command of tick {src} '
-                                  '(the controller has not answered that state, or has no reference for it); '
-                                  'publishing /clock and the states again', self.k))
+            reports.append(
+                Report(
+                    Event.WAITING_FOR_COMMAND,
+                    Level.WARN,
+                    f'tick {self.k}: waiting {now - self.waiting_since:.1f} s for the command of tick {src} '
+                    '(the controller has not answered that state, or has no reference for it); '
+                    'publishing /clock and the states again',
+                    self.k,
+                )
+            )
         if now - self.last_progress < s.wait_period:
             return WaitCheck(False, reports)
         self.last_progress = now
-        return WaitCheck(True, reports, tuple(range(max(0, applied_command_tick(self.k, s.delay)), self.k + 1)))
+        return WaitCheck(
+            True, reports, tuple(range(max(0, applied_command_tick(self.k, s.delay)), self.k + 1))
+        )
 
     def estop(self, now: float) -> list[Report]:
         """The operator's e-stop: the brakes hold the drums from the next tick on, in either mode."""
         if self.estopped:
             return []
         self.estopped = True
-        return [Report(Event.ESTOP, Level.WARN, f'e-stop at tick {self.k}: winch brakes engaged until estop_reset', self.k)]
+        return [
+            Report(
+                Event.ESTOP,
+                Level.WARN,
+                f'e-stop at tick {self.k}: winch brakes engaged until estop_reset',
+                self.k,
+            )
+        ]
 
     def estop_reset(self, now: float) -> list[Report]:
-        """Release the e-stop: commands drive the winches again (the controller rejoins from the braked drums)."""
+        """Release the e-stop: commands drive the winches again (the controller rejoins from the drums)."""
         if not self.estopped:
             return []
         self.estopped = False
@@ -376,23 +469,49 @@ class PlantSupervisor:
         """The brakes hold the drums over the next interval (free-run timeout or e-stop)."""
         return self.braked or self.estopped
 
-    def observe(self, tick: int, slack: Sequence[bool], tensions: Sequence[float] = (), end_stop: Sequence[bool] = (),
-                on_floor: bool = False) -> list[Report]:
-        """The plant at ``tick``: a report when the set of slack cables, of cables above ``tension_max``,
-        or of drums at an end stop changes, and when the platform lands on the floor or leaves it."""
+    def observe(
+        self,
+        tick: int,
+        slack: Sequence[bool] | np.ndarray,
+        tensions: Sequence[float] | np.ndarray = (),
+        end_stop: Sequence[bool] | np.ndarray = (),
+        on_floor: bool = False,
+    ) -> list[Report]:
+        """The plant at ``tick``: reports when a set of cables or drums changes or the platform lands.
+
+        The sets are the slack cables, the cables above ``tension_max`` and the drums at an end stop; the
+        platform lands on the floor or leaves it.
+        """
         reports = []
         stops = tuple(i for i, v in enumerate(end_stop) if v)
         if stops != self.stops:
             self.stops = stops
             if stops:
-                reports.append(Report(Event.DRUM_END_STOP, Level.WARN, f'winches {list(stops)} at their end stop '
-                                      '(cable length_min or length_max): held there', tick))
+                reports.append(
+                    Report(
+                        Event.DRUM_END_STOP,
+                        Level.WARN,
+                        f'winches {list(stops)} at their end stop '
+                        '(cable length_min or length_max): held there',
+                        tick,
+                    )
+                )
             else:
-                reports.append(Report(Event.DRUMS_OFF_END_STOPS, Level.OK, 'every drum off its end stops', tick))
+                reports.append(
+                    Report(Event.DRUMS_OFF_END_STOPS, Level.OK, 'every drum off its end stops', tick)
+                )
         if on_floor != self.on_floor:
             self.on_floor = on_floor
-            reports.append(Report(Event.FLOOR_CONTACT, Level.WARN, 'the platform rests on the floor (workspace.floor_z)', tick)
-                           if on_floor else Report(Event.OFF_THE_FLOOR, Level.OK, 'the platform left the floor', tick))
+            reports.append(
+                Report(
+                    Event.FLOOR_CONTACT,
+                    Level.WARN,
+                    'the platform rests on the floor (workspace.floor_z)',
+                    tick,
+                )
+                if on_floor
+                else Report(Event.OFF_THE_FLOOR, Level.OK, 'the platform left the floor', tick)
+            )
         now_slack = tuple(i for i, v in enumerate(slack) if v)
         if now_slack != self.slack:
             self.slack = now_slack
@@ -405,10 +524,21 @@ class PlantSupervisor:
         if over != self.over:
             self.over = over
             if over:
-                reports.append(Report(Event.TENSION_LIMIT, Level.WARN, f'cables {list(over)} above tension_max: '
-                                      f'{[round(float(tensions[i]), 3) for i in over]} N', tick))
+                reports.append(
+                    Report(
+                        Event.TENSION_LIMIT,
+                        Level.WARN,
+                        f'cables {list(over)} above tension_max: '
+                        f'{[round(float(tensions[i]), 3) for i in over]} N',
+                        tick,
+                    )
+                )
             else:
-                reports.append(Report(Event.TENSIONS_WITHIN_LIMIT, Level.OK, 'every tension within tension_max again', tick))
+                reports.append(
+                    Report(
+                        Event.TENSIONS_WITHIN_LIMIT, Level.OK, 'every tension within tension_max again', tick
+                    )
+                )
         return reports
 
 
@@ -428,6 +558,7 @@ class ControllerSettings:
     rejoin_tolerance: float = 1e-3      # rad
     rejoin_deceleration: float = 5.0    # rad/s^2
     safe_behaviour: SafeBehaviour = SafeBehaviour.HOLD
+    report_period: float = 1.0          # s of ticks: states_skipped at most this often, counts summed
 
 
 @dataclass(frozen=True)
@@ -482,8 +613,12 @@ class ControllerSupervisor:
     A joint error above ``max_error`` gives it too, until the error is back under.
     """
 
-    def __init__(self, settings: ControllerSettings, gains: PidGains, n: int, delay: int, ratio: int = 1) -> None:
-        """Args:
+    def __init__(
+        self, settings: ControllerSettings, gains: PidGains, n: int, delay: int, ratio: int = 1
+    ) -> None:
+        """Start before the first state.
+
+        Args:
             settings: the parameters.
             gains: PID gains and limits (dt = Delta t_a).
             n: winches.
@@ -507,10 +642,15 @@ class ControllerSupervisor:
         self.last: Command | None = None
         self.recent: deque[Command] = deque(maxlen=delay + 1)   # sent again for a repeated state
         self.last_state_time: float | None = None
-        self.stale: Event | None = None          # STATE_STALE, REFERENCE_STALE or TRACKING_ERROR while not tracking
+        self.stale: Event | None = None  # STATE_STALE, REFERENCE_STALE or TRACKING_ERROR while not tracking
         self.was_braked = False
         self.hold_torque = np.zeros(n)
         self.state_publishers: tuple[str, ...] = ()
+        self.report_ticks = max(1, round(settings.report_period / gains.dt))
+        self.skipped = 0                     # states skipped since the last states_skipped report
+        self.skipped_first = 0               # the first of them
+        self.skipped_last = 0                # the newest of them
+        self.skip_reported: int | None = None   # tick of the last states_skipped report
 
     # -- inputs
 
@@ -521,7 +661,9 @@ class ControllerSupervisor:
         if bad is not None:
             out.reports.append(bad)
             return out
-        ref = _Reference(*(np.array(arrays[f], dtype=float) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')))
+        ref = _Reference(
+            *(np.array(arrays[f], dtype=float) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f'))
+        )
         self.refs[tick] = ref
         if tick % self.ratio == 0 and tick // self.ratio in self.pending:
             st = self.pending[tick // self.ratio]
@@ -531,7 +673,9 @@ class ControllerSupervisor:
                 self._drain(now, out)
         return out
 
-    def on_states(self, states: Sequence[tuple[int, Mapping[str, Sequence[float]], bool, Any]], now: float) -> Outcome:
+    def on_states(
+        self, states: Sequence[tuple[int, Mapping[str, Sequence[float]], bool, Any]], now: float
+    ) -> Outcome:
         """Actuator states, oldest first: (tick, arrays of :data:`STATE_ARRAYS`, braked, stamp) each.
 
         The plant applies the command of state k over [k + j_beta, k + j_beta + 1]: one for an older
@@ -546,28 +690,67 @@ class ControllerSupervisor:
             if bad is not None:
                 out.reports.append(bad)
                 continue
-            valid.append(_State(tick, np.array(arrays['position'], dtype=float), np.array(arrays['velocity'], dtype=float),
-                                np.array(arrays['applied_torque'], dtype=float), bool(braked), stamp))
+            valid.append(
+                _State(
+                    tick,
+                    np.array(arrays['position'], dtype=float),
+                    np.array(arrays['velocity'], dtype=float),
+                    np.array(arrays['applied_torque'], dtype=float),
+                    bool(braked),
+                    stamp,
+                )
+            )
         keep = self.delay + 1
         if len(valid) > keep:
             old = valid[:-keep]
-            out.reports.append(Report(Event.STATES_SKIPPED, Level.WARN, f'{len(old)} queued actuator states (ticks '
-                                      f'{old[0].tick}..{old[-1].tick}) skipped: commands from them would come too late',
-                                      valid[-1].tick))
+            if self.skipped == 0:
+                self.skipped_first = old[0].tick
+            self.skipped += len(old)
+            self.skipped_last = old[-1].tick
+        if valid:
+            self._report_skipped(valid[-1].tick, out)
         for st in valid[-keep:]:
             self._handle_state(st, now, out)
         return out
 
+    def _report_skipped(self, tick: int, out: Outcome) -> None:
+        # The first skip after a quiet period at once, later ones summed once per report_period: a
+        # loaded controller skips states every few ticks, and a report each time flooded status.
+        if self.skipped == 0:
+            return
+        if self.skip_reported is not None and tick - self.skip_reported < self.report_ticks:
+            return
+        out.reports.append(
+            Report(
+                Event.STATES_SKIPPED,
+                Level.WARN,
+                f'{self.skipped} queued actuator states (ticks {self.skipped_first}..{self.skipped_last}) '
+                'skipped: commands from them would come too late',
+                tick,
+            )
+        )
+        self.skipped = 0
+        self.skip_reported = tick
+
     def check(self, now: float) -> Outcome:
         """The free-run watchdog (call it periodically, after taking every queued input)."""
         out = Outcome()
-        if self.s.mode is not Mode.FREE_RUN or not self.s.watchdog or self.last is None:   # armed by the first command
+        if (
+            self.s.mode is not Mode.FREE_RUN or not self.s.watchdog or self.last is None
+        ):  # armed by the first command
             return out
         if self.last_state_time is not None and now - self.last_state_time > self.s.state_timeout:
-            self._safe(Event.STATE_STALE, f'no actuator state for {now - self.last_state_time:.3f} s', None, out)
+            self._safe(
+                Event.STATE_STALE, f'no actuator state for {now - self.last_state_time:.3f} s', None, out
+            )
         elif self.pending_since is not None and now - self.pending_since > self.s.reference_timeout:
             tick = max(self.pending)
-            self._safe(Event.REFERENCE_STALE, f'no reference for tick {tick} after {now - self.pending_since:.3f} s', tick, out)
+            self._safe(
+                Event.REFERENCE_STALE,
+                f'no reference for tick {tick} after {now - self.pending_since:.3f} s',
+                tick,
+                out,
+            )
         return out
 
     def check_publishers(self, names: Sequence[str]) -> list[Report]:
@@ -576,8 +759,14 @@ class ControllerSupervisor:
         if len(found) < 2 or found == self.state_publishers:
             return []
         self.state_publishers = found
-        return [Report(Event.MULTIPLE_STATE_PUBLISHERS, Level.WARN, f'{", ".join(found)} all publish actuator states: '
-                       'states from any of them are taken', 0)]
+        return [
+            Report(
+                Event.MULTIPLE_STATE_PUBLISHERS,
+                Level.WARN,
+                f'{", ".join(found)} all publish actuator states: states from any of them are taken',
+                0,
+            )
+        ]
 
     @property
     def saturations(self) -> int:
@@ -631,8 +820,14 @@ class ControllerSupervisor:
     def _safe(self, event: Event, why: str, tick: int | None, out: Outcome) -> None:
         if self.stale is not event:
             self.stale = event
-            out.reports.append(Report(event, Level.WARN, f'{why}: commanding {self.s.safe_behaviour.value} torque',
-                                      tick if tick is not None else 0))
+            out.reports.append(
+                Report(
+                    event,
+                    Level.WARN,
+                    f'{why}: commanding {self.s.safe_behaviour.value} torque',
+                    tick if tick is not None else 0,
+                )
+            )
         torque = self.hold_torque.copy() if self.s.safe_behaviour is SafeBehaviour.HOLD else np.zeros(self.n)
         if tick is None:
             tick = self.last.tick if self.last is not None else 0
@@ -644,13 +839,31 @@ class ControllerSupervisor:
 
     def _engage(self, st: _State, ref: _Reference, out: Outcome) -> None:
         count = self.saturations
-        self.ramp, integral = engage(st.q, ref.q_ref, st.applied, ref.zeta_rg, ref.zeta_f, self.gains, self.s.rejoin_speed,
-                                     self.s.rejoin_tolerance, st.tick, st.qd, self.s.rejoin_deceleration)
+        self.ramp, integral = engage(
+            st.q,
+            ref.q_ref,
+            st.applied,
+            ref.zeta_rg,
+            ref.zeta_f,
+            self.gains,
+            self.s.rejoin_speed,
+            self.s.rejoin_tolerance,
+            st.tick,
+            st.qd,
+            self.s.rejoin_deceleration,
+        )
         self.pid = PidState(integral, count)
         if self.ramp is not None:
             worst = float(np.max(np.abs(self.ramp.offset)))
-            out.reports.append(Report(Event.REJOINING, Level.WARN, f'engaging at tick {st.tick} {worst:.4f} rad from the '
-                                      f'reference: joining it over {self.ramp.ticks * self.gains.dt:.3f} s', st.tick))
+            out.reports.append(
+                Report(
+                    Event.REJOINING,
+                    Level.WARN,
+                    f'engaging at tick {st.tick} {worst:.4f} rad from the '
+                    f'reference: joining it over {self.ramp.ticks * self.gains.dt:.3f} s',
+                    st.tick,
+                )
+            )
 
     def _compute(self, st: _State, ref: _Reference, now: float, out: Outcome) -> None:
         g = self.gains
@@ -660,18 +873,38 @@ class ControllerSupervisor:
             assert self.last is not None
             # Measured: carrying on after a 0.7 s SIGSTOP, with the integrator and reference of before
             # against drums the brakes were stopping, slackened all three CREATOR cables again and again.
-            out.reports.append(Report(Event.STATE_GAP, Level.WARN, f'{st.tick - self.last.tick} ticks since the last '
-                                      f'command (tick {self.last.tick}): this process was held up; engaging afresh', st.tick))
+            out.reports.append(
+                Report(
+                    Event.STATE_GAP,
+                    Level.WARN,
+                    f'{st.tick - self.last.tick} ticks since the last '
+                    f'command (tick {self.last.tick}): this process was held up; engaging afresh',
+                    st.tick,
+                )
+            )
         if st.braked:
             # The brakes hold the drums (e-stop, or no command for command_timeout): command the torque they
             # apply, so that their release is bumpless, and engage afresh on the first free tick.
             self.was_braked = True
             sat = np.abs(st.applied) > g.torque_max
             self.hold_torque = ref.zeta_rg
-            self._send(Command(st.tick, np.clip(st.applied, -g.torque_max, g.torque_max), sat, self.saturations,
-                               stamp=st.stamp), out)
+            self._send(
+                Command(
+                    st.tick,
+                    np.clip(st.applied, -g.torque_max, g.torque_max),
+                    sat,
+                    self.saturations,
+                    stamp=st.stamp,
+                ),
+                out,
+            )
             return
-        if self.pid is None or gap or self.was_braked or self.stale in (Event.STATE_STALE, Event.REFERENCE_STALE):
+        if (
+            self.pid is None
+            or gap
+            or self.was_braked
+            or self.stale in (Event.STATE_STALE, Event.REFERENCE_STALE)
+        ):
             self.was_braked = False
             self._engage(st, ref, out)
         q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = ref.q_ref, ref.qd_ref, ref.qdd_rg, ref.zeta_rg, ref.zeta_f
@@ -680,17 +913,30 @@ class ControllerSupervisor:
             q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f
             if self.ramp.finished(st.tick):
                 self.ramp = None
-                out.reports.append(Report(Event.REJOINED, Level.OK, f'tracking the feed-forward reference from tick '
-                                          f'{st.tick}', st.tick))
+                out.reports.append(
+                    Report(
+                        Event.REJOINED,
+                        Level.OK,
+                        f'tracking the feed-forward reference from tick {st.tick}',
+                        st.tick,
+                    )
+                )
         err = float(np.max(np.abs(q_ref - st.q)))
         if err > self.s.max_error:
             # e.g. a blocked platform: pulling harder would only load the cables more
             if self.stale is not Event.TRACKING_ERROR:
                 self.hold_torque = zeta_rg
-            self._safe(Event.TRACKING_ERROR, f'joint error {err:.3f} rad > max_error {self.s.max_error} rad', st.tick, out)
+            self._safe(
+                Event.TRACKING_ERROR,
+                f'joint error {err:.3f} rad > max_error {self.s.max_error} rad',
+                st.tick,
+                out,
+            )
             return
         if self.stale is not None:
-            out.reports.append(Report(Event.RESUMED, Level.OK, f'fresh data at tick {st.tick}: PID law again', st.tick))
+            out.reports.append(
+                Report(Event.RESUMED, Level.OK, f'fresh data at tick {st.tick}: PID law again', st.tick)
+            )
             self.stale = None
         self.pending_since = now if self.pending else None
         self.hold_torque = zeta_rg

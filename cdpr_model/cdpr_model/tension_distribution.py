@@ -3,9 +3,10 @@
 Three methods:
 
 * ``direct`` (n = m): tau = -W^{-1} w_ex. A singular W or a tension out of bounds is reported.
-* ``closed_form`` (n >= m, compiled with numba for the 1 kHz feed-forward): Pott's improved closed-form method: tau = tau_m - W^+ (w_ex + W tau_m)
-  with tau_m the middle of the bounds; a cable that leaves its bounds is fixed at the violated bound
-  and the rest redistributed, until all fit or fewer than m cables are left (infeasible).
+* ``closed_form`` (n >= m, compiled with numba for the 1 kHz feed-forward): Pott's improved closed-form
+  method: tau = tau_m - W^+ (w_ex + W tau_m) with tau_m the middle of the bounds; a cable that leaves
+  its bounds is fixed at the violated bound and the rest redistributed, until all fit or fewer than
+  m cables are left (infeasible).
 * ``qp`` (n >= m): min ||tau - tau_m||^2 s.t. W tau = -w_ex, tau_min <= tau <= tau_max, through
   qpsolvers. Same objective as the closed form, so both agree whenever no bound is active.
 
@@ -81,7 +82,12 @@ def _bound_message(tau: np.ndarray, tmin: np.ndarray, tmax: np.ndarray) -> str:
 
 
 def _check_inputs(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray) -> None:
-    if w.ndim != 2 or w_ex.shape != (w.shape[0],) or tmin.shape != (w.shape[1],) or tmax.shape != (w.shape[1],):
+    if (
+        w.ndim != 2
+        or w_ex.shape != (w.shape[0],)
+        or tmin.shape != (w.shape[1],)
+        or tmax.shape != (w.shape[1],)
+    ):
         raise ValueError(
             f'inconsistent sizes: W {w.shape}, w_ex {w_ex.shape}, tau_min {tmin.shape}, tau_max {tmax.shape}'
         )
@@ -98,7 +104,9 @@ def _direct(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray)
     volume = abs(np.linalg.det(w)) / np.prod(np.linalg.norm(w, axis=0))
     if not volume > 1.0 / _SINGULAR_COND:
         nan = np.full(w.shape[1], np.nan)
-        return TensionResult(nan, False, float('inf'), 'direct', f'singular wrench matrix (normalised det {volume:.3g})')
+        return TensionResult(
+            nan, False, float('inf'), 'direct', f'singular wrench matrix (normalised det {volume:.3g})'
+        )
     tau = np.linalg.solve(w, -w_ex)
     res = float(np.linalg.norm(w @ tau + w_ex))
     msg = _bound_message(tau, tmin, tmax)
@@ -106,7 +114,7 @@ def _direct(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray)
 
 
 @numba.njit(cache=True)
-def _closed_form_kernel(w, w_ex, tmin, tmax, tol):  # pragma: no cover - compiled
+def _closed_form_kernel(w, w_ex, tmin, tmax, tol):  # type: ignore[no-untyped-def]  # pragma: no cover (compiled)
     """Pott's improved closed form; returns (tau, status, residual): 0 ok, 1 singular, 2 out of bounds."""
     m, n = w.shape
     tau = 0.5 * (tmin + tmax)
@@ -153,20 +161,34 @@ def _closed_form(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.nda
     if status == 1:
         return TensionResult(tau, False, float('inf'), 'closed_form', 'singular wrench matrix')
     if status == 2:
-        return TensionResult(tau, False, float(res), 'closed_form', _bound_message(tau, tmin, tmax) or 'no feasible redistribution')
+        return TensionResult(
+            tau,
+            False,
+            float(res),
+            'closed_form',
+            _bound_message(tau, tmin, tmax) or 'no feasible redistribution',
+        )
     if res > 1e-6 * max(1.0, float(np.abs(w_ex).max())):
         return TensionResult(tau, False, float(res), 'closed_form', f'wrench residual {res:.3g} N')
     return TensionResult(tau, True, float(res), 'closed_form', '')
 
 
-def _qp(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray, solver: str | None) -> TensionResult:
+def _qp(
+    w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray, solver: str | None
+) -> TensionResult:
     n = w.shape[1]
     solver = solver or _default_qp_solver()
     tm = 0.5 * (tmin + tmax)
     tau = qpsolvers.solve_qp(np.eye(n), -tm, A=w, b=-w_ex, lb=tmin, ub=tmax, solver=solver)
     method = f'qp:{solver}'
     if tau is None or not np.all(np.isfinite(tau)):
-        return TensionResult(np.full(n, np.nan), False, float('inf'), method, 'QP infeasible: no tensions within bounds balance the wrench')
+        return TensionResult(
+            np.full(n, np.nan),
+            False,
+            float('inf'),
+            method,
+            'QP infeasible: no tensions within bounds balance the wrench',
+        )
     tau = np.asarray(tau, dtype=float)
     res = float(np.linalg.norm(w @ tau + w_ex))
     msg = _bound_message(tau, tmin, tmax)

@@ -1,5 +1,6 @@
-"""Desired end-effector motions: quintic point-to-point (Eq. 18-19) with a pause, multi-segment via
-points, sampled at Delta t_b into pose / twist / acceleration arrays.
+"""Desired end-effector motions: quintic point-to-point (Eq. 18-19), via points, sampled at Delta t_b.
+
+Each motion gives pose / twist / acceleration arrays; a point-to-point segment may end in a pause.
 
 Every pose coordinate (Euler angles included) follows the same quintic profile; for a rigid body the
 twist holds the base-frame angular velocity omega = E(o) o' and its derivative E o'' + E' o'.
@@ -7,8 +8,8 @@ twist holds the base-frame angular velocity omega = E(o) o' and its derivative E
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -119,7 +120,9 @@ def sample_segments(
     for i, seg in enumerate(segments):
         goal = np.asarray(seg.goal, dtype=float)
         if goal.shape != (m,) or not np.all(np.isfinite(goal)):
-            raise ValueError(f'segment {i}: goal must have {m} finite entries, got {np.asarray(seg.goal).tolist()}')
+            raise ValueError(
+                f'segment {i}: goal must have {m} finite entries, got {np.asarray(seg.goal).tolist()}'
+            )
         if not seg.duration > 0.0 or seg.pause < 0.0:
             raise ValueError(f'segment {i}: duration must be > 0 and pause >= 0')
         mask = time >= t0 - 1e-12
@@ -138,7 +141,9 @@ def sample_segments(
     return SampledTrajectory(time, pose, twist, accel, dt, motion_end)
 
 
-def point_to_point(start: np.ndarray, goal: np.ndarray, duration: float, pause: float, dt: float, t_before: float = 0.0) -> SampledTrajectory:
+def point_to_point(
+    start: np.ndarray, goal: np.ndarray, duration: float, pause: float, dt: float, t_before: float = 0.0
+) -> SampledTrajectory:
     """The paper's motion (Sec. 4.2): quintic from ``start`` to ``goal`` in t_f, then a pause.
 
     Args:

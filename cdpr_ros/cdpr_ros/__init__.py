@@ -1,0 +1,1 @@
+"""Shared rclpy plumbing of the CDPR nodes: QoS, parameters, conversions, status, hot path."""

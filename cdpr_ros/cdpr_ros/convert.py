@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from builtin_interfaces.msg import Time
 
-from cdpr_msgs.msg import Trajectory
 from cdpr_model.trajectory import SampledTrajectory
+from cdpr_msgs.msg import Trajectory
 
 
 def stamp(seconds: float) -> Time:
@@ -66,8 +66,15 @@ def trajectory_from_msg(msg: Trajectory) -> SampledTrajectory:
     n = arrays['poses'].shape[0]
     if any(a.shape[0] != n for a in arrays.values()):
         raise ValueError('poses, twists and accelerations must have the same number of samples')
-    if not (np.isfinite(msg.motion_start) and np.isfinite(msg.motion_end) and 0.0 <= msg.motion_start <= msg.motion_end):
-        raise ValueError(f'motion_start {msg.motion_start} and motion_end {msg.motion_end} must be finite with 0 <= start <= end')
+    if not (
+        np.isfinite(msg.motion_start)
+        and np.isfinite(msg.motion_end)
+        and 0.0 <= msg.motion_start <= msg.motion_end
+    ):
+        raise ValueError(
+            f'motion_start {msg.motion_start} and motion_end {msg.motion_end} must be finite with 0 <= '
+            'start <= end'
+        )
     dt = float(msg.sample_period)
     k_start = int(round(msg.motion_start / dt))
     time = np.arange(-k_start, n - k_start) * dt

@@ -14,8 +14,8 @@ It uses rclpy's wait set binding (``rclpy.impl.implementation_singleton``), as r
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from contextlib import ExitStack
-from typing import Callable, Sequence
 
 from rclpy.executors import Executor, ExternalShutdownException, TimeoutException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -44,7 +44,8 @@ class HotPath:
         node: the node the subscriptions belong to.
         subscriptions: (subscription, callback(messages)) pairs served on every wake-up; the callback
             gets everything that was queued, oldest first (:func:`each` adapts a per-message one).
-        period: if given, ``periodic()`` runs at t0 + k period (monotonic clock) from :meth:`start_periodic` on.
+        period: if given, ``periodic()`` runs at t0 + k period (monotonic clock) from
+            :meth:`start_periodic` on.
         periodic: the callback of ``period``.
     """
 
@@ -88,16 +89,19 @@ class HotPath:
                 self._housekeeping(executor)
                 next_housekeeping = now + HOUSEKEEPING_PERIOD
             if self._next_tick is not None and now >= self._next_tick:
+                assert self.period is not None and self.periodic is not None     # start() checked both
                 self._next_tick += self.period
                 if self._next_tick < now:               # fell more than a period behind: skip, do not burst
                     self._next_tick = now + self.period
                 self.periodic()
                 continue
-            deadline = next_housekeeping if self._next_tick is None else min(next_housekeeping, self._next_tick)
+            deadline = (
+                next_housekeeping if self._next_tick is None else min(next_housekeeping, self._next_tick)
+            )
             with ExitStack() as stack:
                 for sub, _ in self.subscriptions:
                     stack.enter_context(sub.handle)
-                stack.enter_context(context.handle)
+                stack.enter_context(context.handle)  # type: ignore[arg-type]  # rclpy types it Optional; ok() said it is up
                 wait_set.clear_entities()
                 for sub, _ in self.subscriptions:
                     wait_set.add_subscription(sub.handle)

@@ -8,8 +8,9 @@ a clear message and exit code 2.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
@@ -47,7 +48,9 @@ def _descriptor(p: Param) -> ParameterDescriptor:
         elif isinstance(p.default, int):
             d.integer_range = [IntegerRange(from_value=int(p.low), to_value=int(p.high), step=1)]
         elif isinstance(p.default, float):
-            d.floating_point_range = [FloatingPointRange(from_value=float(p.low), to_value=float(p.high), step=0.0)]
+            d.floating_point_range = [
+                FloatingPointRange(from_value=float(p.low), to_value=float(p.high), step=0.0)
+            ]
     return d
 
 
@@ -73,7 +76,9 @@ def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:
         if isinstance(value, float) and not math.isfinite(value):
             raise ParameterError(f'parameter {p.name!r} must be finite, got {value}')
         if p.choices is not None and value not in p.choices:
-            raise ParameterError(f'parameter {p.name!r} = {value!r} is unknown; known: {", ".join(p.choices)}')
+            raise ParameterError(
+                f'parameter {p.name!r} = {value!r} is unknown; known: {", ".join(p.choices)}'
+            )
         if p.low is not None and value < p.low or p.high is not None and value > p.high:
             raise ParameterError(f'parameter {p.name!r} = {value} outside [{p.low}, {p.high}] {p.unit}')
         if p.check is not None:
@@ -85,11 +90,19 @@ def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:
 
 
 ROBOT = Param('robot', 'creator', 'shipped robot name or path to a robot YAML file')
-MODE = Param('mode', 'lockstep', 'time stepping: lockstep (the plant waits for every command; per-tick inputs reliable '
-             'and in order) or free_run (wall-clock ticks; per-tick inputs best effort, newest wins; cdpr_ros.qos)',
-             choices=tuple(m.value for m in Mode))
-HOT_PATH = Param('hot_path', True, 'serve the per-tick topics with a lean wait loop, the rest with the executor '
-                 '(false: the SingleThreadedExecutor alone; cdpr_ros.hot_path)')
+MODE = Param(
+    'mode',
+    'lockstep',
+    'time stepping: lockstep (the plant waits for every command; per-tick inputs reliable '
+    'and in order) or free_run (wall-clock ticks; per-tick inputs best effort, newest wins; cdpr_ros.qos)',
+    choices=tuple(m.value for m in Mode),
+)
+HOT_PATH = Param(
+    'hot_path',
+    True,
+    'serve the per-tick topics with a lean wait loop, the rest with the executor '
+    '(false: the SingleThreadedExecutor alone; cdpr_ros.hot_path)',
+)
 
 
 def load_robot_param(value: str) -> Robot:

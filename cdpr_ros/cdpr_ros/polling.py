@@ -9,7 +9,8 @@ message: it can let messages queue (the CONTROL QoS keeps 10 s at 1 kHz) and tak
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -46,7 +47,9 @@ class PolledSubscriptions:
     """
 
     def __init__(self, owner: Node) -> None:
-        """Args:
+        """Create the polling node.
+
+        Args:
             owner: the node the subscriptions belong to logically (its name, namespace and context).
         """
         self.node = Node(f'{owner.get_name()}_polled', namespace=owner.get_namespace(), context=owner.context,
@@ -55,7 +58,7 @@ class PolledSubscriptions:
 
     def add(self, msg_type: Any, topic: str, callback: Callable[..., None], qos: QoSProfile,
             raw: bool = False, with_info: bool = False) -> Subscription:
-        """Subscribe; ``callback(msg)``, or ``callback(msg, info)`` with ``with_info``, runs in :meth:`poll`."""
+        """Subscribe; ``callback(msg)`` (``callback(msg, info)`` with ``with_info``) runs in :meth:`poll`."""
         sub = self.node.create_subscription(msg_type, topic, lambda *_: None, qos, raw=raw)
         self._subs.append((sub, callback, with_info))
         return sub

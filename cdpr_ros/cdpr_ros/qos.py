@@ -39,6 +39,14 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Relia
 STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+# A monitor that must see every status (the experiment's, the tests'): the same, with a deep reader
+# queue. With 50, a reader busy for a second behind a burst of reports loses the oldest (the likely
+# cause of one test that never saw a 'rejoined' the controller had reason to send).
+STATUS_MONITOR = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
 # Visualisation markers: best effort, only the latest matters to RViz and Foxglove.
 MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.VOLATILE)

@@ -14,9 +14,15 @@ import os
 
 from cdpr_ros.params import Param
 
-REALTIME_PRIORITY = Param('realtime_priority', 50, 'SCHED_FIFO priority of every thread of the node, 1..99; 0: normal '
-                          'scheduling. Without the right to it (root, CAP_SYS_NICE or an rtprio limit) the node '
-                          'warns (status realtime_unavailable) and runs with normal scheduling', low=0, high=99)
+REALTIME_PRIORITY = Param(
+    'realtime_priority',
+    50,
+    'SCHED_FIFO priority of every thread of the node, 1..99; 0: normal '
+    'scheduling. Without the right to it (root, CAP_SYS_NICE or an rtprio limit) the node '
+    'warns (status realtime_unavailable) and runs with normal scheduling',
+    low=0,
+    high=99,
+)
 
 
 def make_realtime(priority: int) -> str:
@@ -41,10 +47,12 @@ def make_realtime(priority: int) -> str:
             os.sched_setscheduler(tid, os.SCHED_FIFO, param)
             done.append(tid)
     except (PermissionError, OSError) as exc:
-        for tid in done:               # all or nothing: a half real-time process is harder to reason about
+        for tid in done:  # all or nothing: a half real-time process is harder to reason about
             try:
                 os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
             except OSError:
                 pass
-        return f'SCHED_FIFO priority {priority} refused ({exc}); grant it with an rtprio limit or CAP_SYS_NICE'
+        return (
+            f'SCHED_FIFO priority {priority} refused ({exc}); grant it with an rtprio limit or CAP_SYS_NICE'
+        )
     return ''

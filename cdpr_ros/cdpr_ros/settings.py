@@ -6,18 +6,27 @@ from cdpr_model.elastic import CABLE_LAWS
 from cdpr_model.plant import FRICTION_MODELS
 from cdpr_model.scenario import SimSettings
 from cdpr_model.tension_distribution import METHODS
-
 from cdpr_ros.params import Param
 
 MODEL_PARAMS = [
     Param('law', 'eq13', 'cable law of the elastic model', choices=CABLE_LAWS),
     Param('substeps', 10, 'RK4 sub-steps per feedback tick', low=1, high=1000),
     Param('tension_method', 'auto', 'tension distribution method (Eq. 5)', choices=METHODS),
-    Param('model_friction', 'literal', "friction law the controller's model assumes (Eq. 9)", choices=FRICTION_MODELS),
+    Param(
+        'model_friction',
+        'literal',
+        "friction law the controller's model assumes (Eq. 9)",
+        choices=FRICTION_MODELS,
+    ),
 ]
 
 
 def sim_settings(values: dict, friction: str | None = None) -> SimSettings:
     """SimSettings from declared parameter values."""
-    return SimSettings(friction=friction or values['model_friction'], model_friction=values['model_friction'],
-                       law=values['law'], substeps=int(values['substeps']), tension_method=values['tension_method'])
+    return SimSettings(
+        friction=friction or values['model_friction'],
+        model_friction=values['model_friction'],
+        law=values['law'],
+        substeps=int(values['substeps']),
+        tension_method=values['tension_method'],
+    )

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Iterable
+from collections.abc import Iterable
 
 from rclpy.node import Node
 
 from cdpr_model.supervision import Report
-
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS
 
@@ -21,7 +20,13 @@ class StatusReporter:
 
     def report(self, level: int, code: str, message: str, tick: int = 0, quiet: bool = False) -> None:
         """Publish and log one event (``quiet``: publish only, for periodic progress reports)."""
-        msg = Status(node=self._node.get_fully_qualified_name(), level=level, code=code, message=message, tick=int(tick))
+        msg = Status(
+            node=self._node.get_fully_qualified_name(),
+            level=level,
+            code=code,
+            message=message,
+            tick=int(tick),
+        )
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
         if quiet:

@@ -1,0 +1,1 @@
+"""The elastic plant simulator node; it owns /clock in simulation."""

@@ -3,8 +3,9 @@
 Integrates actuators + elastic cables + end-effector (:func:`cdpr_model.plant.plant_advance`) under
 the motor torques of ``torque_command``, with the delay j_beta and zero-order hold of Sec. 3.1.2: over
 [k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
-one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every ``clock_every`` ticks),
-``actuator_state`` (encoders), ``plant_state`` (ground truth), ``markers`` and ``status``.
+one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every
+``clock_every`` ticks), ``actuator_state`` (encoders), ``plant_state`` (ground truth), ``markers``
+and ``status``.
 
 Fault handling is :class:`cdpr_model.supervision.PlantSupervisor`'s: in ``lockstep`` a tick advances
 only once its command has arrived, and a wait longer than ``wait_period`` publishes ``/clock`` and the
@@ -23,27 +24,33 @@ import time
 
 import numpy as np
 from geometry_msgs.msg import Point
+from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from std_srvs.srv import Trigger
 from std_msgs.msg import ColorRGBA
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from rclpy.clock import Clock as SteadyClock, ClockType
-
 from cdpr_model.kinematics import cable_geometry
-from cdpr_model.plant import FRICTION_MODELS, actuate, brake_advance, make_plant_model, plant_advance, plant_outputs
+from cdpr_model.plant import (
+    FRICTION_MODELS,
+    actuate,
+    brake_advance,
+    make_plant_model,
+    plant_advance,
+    plant_outputs,
+)
 from cdpr_model.scenario import rest_at
 from cdpr_model.supervision import ForeignCommands, Mode, PlantSettings, PlantStep, PlantSupervisor
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.graph import known_node_names, node_name
-from cdpr_ros.node_main import run_node
 from cdpr_ros.hot_path import HotPath, each
+from cdpr_ros.node_main import run_node
 from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, ParameterError, declare, load_robot_param
-from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, per_tick_input
+from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
 
 PARAMS = [
@@ -56,25 +63,72 @@ PARAMS = [
     Param('substeps', 10, 'RK4 sub-steps per tick', low=1, high=1000),
     Param('initial_pose', [0.0], "start pose, m (and rad); [0.0]: the robot file's trajectory start"),
     Param('end_time', 0.0, 'stop stepping at this sim time (0: never)', 's', low=0.0, high=1e9),
-    Param('clock_every', 10, 'publish /clock every this many ticks (nodes act on message ticks, not on the clock)',
-          'ticks', low=1, high=100000),
+    Param(
+        'clock_every',
+        10,
+        'publish /clock every this many ticks (nodes act on message ticks, not on the clock)',
+        'ticks',
+        low=1,
+        high=100000,
+    ),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
     Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
-    Param('command_timeout', 0.5, 'free-run: with no regular command for this long the winch brakes engage; a command '
-          'more than this late is dropped', 's',
-          low=0.001, high=60.0),
-    Param('brake_deceleration', 20.0, 'engaged brakes (free-run command timeout, e-stop) stop each drum at this angular deceleration, then hold it '
-          '(locking a moving drum at once jolts the platform and slackens cables)', 'rad/s^2', low=0.01, high=1e7),
-    Param('wait_period', 0.1, 'waiting this long for a command (lockstep, or the first one), /clock and the state are published again '
-          '(a reader that matched late or missed one catches up)', 's', low=0.001, high=60.0),
-    Param('wait_report', 1.0, 'lockstep: waiting this long for a command is reported (waiting_for_command), once per '
-          'wait; the plant waits on', 's', low=0.001, high=3600.0),
-    Param('controller', 'pid_controller', 'the node whose commands are applied (relative to the namespace, or '
-          "absolute); others are dropped and reported (multiple_command_publishers); '' accepts any source"),
-    Param('foreign_commands', ForeignCommands.IGNORE.value, 'commands from another source: ignore, or brake (as the '
-          'e-stop, until estop_reset)', choices=tuple(f.value for f in ForeignCommands)),
-    Param('autostart', True, "start on the first command; false: wait for the 'start' service too "
-          '(so a recorder can subscribe first)'),
+    Param(
+        'command_timeout',
+        0.5,
+        'free-run: with no regular command for this long the winch brakes engage; a command '
+        'more than this late is dropped',
+        's',
+        low=0.001,
+        high=60.0,
+    ),
+    Param(
+        'brake_deceleration',
+        20.0,
+        'engaged brakes (free-run command timeout, e-stop) stop each drum at this angular deceleration, '
+        'then hold it '
+        '(locking a moving drum at once jolts the platform and slackens cables)',
+        'rad/s^2',
+        low=0.01,
+        high=1e7,
+    ),
+    Param(
+        'wait_period',
+        0.1,
+        'waiting this long for a command (lockstep, or the first one), /clock and the state are published '
+        'again '
+        '(a reader that matched late or missed one catches up)',
+        's',
+        low=0.001,
+        high=60.0,
+    ),
+    Param(
+        'wait_report',
+        1.0,
+        'lockstep: waiting this long for a command is reported (waiting_for_command), once per '
+        'wait; the plant waits on',
+        's',
+        low=0.001,
+        high=3600.0,
+    ),
+    Param(
+        'controller',
+        'pid_controller',
+        'the node whose commands are applied (relative to the namespace, or '
+        "absolute); others are dropped and reported (multiple_command_publishers); '' accepts any source",
+    ),
+    Param(
+        'foreign_commands',
+        ForeignCommands.IGNORE.value,
+        'commands from another source: ignore, or brake (as the e-stop, until estop_reset)',
+        choices=tuple(f.value for f in ForeignCommands),
+    ),
+    Param(
+        'autostart',
+        True,
+        "start on the first command; false: wait for the 'start' service too "
+        '(so a recorder can subscribe first)',
+    ),
 ]
 
 
@@ -90,10 +144,14 @@ class ElasticPlantNode(Node):
         pose = np.array(self.p['initial_pose'], dtype=float)
         if pose.size == 1:
             if r.trajectory is None:
-                raise ParameterError(f"parameter 'initial_pose' is required: robot {r.name!r} has no trajectory section")
+                raise ParameterError(
+                    f"parameter 'initial_pose' is required: robot {r.name!r} has no trajectory section"
+                )
             pose = r.trajectory.start
         if pose.shape != (r.dof,) or not np.all(np.isfinite(pose)):
-            raise ParameterError(f"parameter 'initial_pose' must be {r.dof} finite numbers, got {pose.tolist()}")
+            raise ParameterError(
+                f"parameter 'initial_pose' must be {r.dof} finite numbers, got {pose.tolist()}"
+            )
         try:
             self.y, self.zeta0 = rest_at(r, self.model, pose)
         except ValueError as exc:
@@ -106,15 +164,28 @@ class ElasticPlantNode(Node):
         controller = self.p['controller']
         if controller and not controller.startswith('/'):
             controller = f'{self.get_namespace().rstrip("/")}/{controller}'
-        self.sup = PlantSupervisor(PlantSettings(self.mode, r.n_cables, r.control.delay_ticks, self.dt, self.p['command_timeout'],
-                                                 self.p['wait_period'], self.p['wait_report'], r.actuator.torque_max,
-                                                 tuple(float(t) for t in r.tension_max), controller,
-                                                 ForeignCommands(self.p['foreign_commands'])), self.zeta0, time.monotonic())
+        self.sup = PlantSupervisor(
+            PlantSettings(
+                self.mode,
+                r.n_cables,
+                r.control.delay_ticks,
+                self.dt,
+                self.p['command_timeout'],
+                self.p['wait_period'],
+                self.p['wait_report'],
+                r.actuator.torque_max,
+                tuple(float(t) for t in r.tension_max),
+                controller,
+                ForeignCommands(self.p['foreign_commands']),
+            ),
+            self.zeta0,
+            time.monotonic(),
+        )
         self.saturated = np.zeros(r.n_cables, dtype=bool)
         self.started = False
         self.done = False
         self.applied = self.zeta0.copy()
-        self.braked = False                     # the brakes held the drums over the interval that ended at tick k
+        self.braked = False  # the brakes held the drums over the interval that ended at tick k
         self.recent: dict[int, ActuatorState] = {}   # the newest j_beta + 1 states
         self.wall_start = time.monotonic()
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
@@ -125,9 +196,15 @@ class ElasticPlantNode(Node):
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
-        commands = self.create_subscription(TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.mode))
+        commands = self.create_subscription(
+            TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.mode)
+        )
         self.command_topic = commands.topic_name
-        self.hot_path = HotPath(self, [(commands, each(self._on_command))], self.dt, self._free_run_tick) if self.p['hot_path'] else None
+        self.hot_path = (
+            HotPath(self, [(commands, each(self._on_command))], self.dt, self._free_run_tick)
+            if self.p['hot_path']
+            else None
+        )
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
         self.create_service(Trigger, 'estop', self._on_estop)
@@ -136,10 +213,16 @@ class ElasticPlantNode(Node):
         refused = make_realtime(int(self.p['realtime_priority']))
         if refused:
             self.status.report(Status.WARN, 'realtime_unavailable', refused)
-        self.status.report(Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}')
+        self.status.report(
+            Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}'
+        )
         # Tick 0 is repeated until the first command arrives (the controller is up and has its
         # references); only then does time start to run. In lockstep a wait is repeated the same way.
-        self.create_timer(min(self.p['wait_period'], self.p['wait_report']) / 2.0, self._check_wait, clock=self._wall_clock())
+        self.create_timer(
+            min(self.p['wait_period'], self.p['wait_report']) / 2.0,
+            self._check_wait,
+            clock=self._wall_clock(),
+        )
         self._publish()
 
     @property
@@ -153,7 +236,9 @@ class ElasticPlantNode(Node):
         return SteadyClock(clock_type=ClockType.STEADY_TIME)
 
     def _on_command(self, msg: TorqueCommand) -> None:
-        self.status.publish(self.sup.on_command(int(msg.tick), msg.torque, msg.safe_stop, time.monotonic(), msg.source))
+        self.status.publish(
+            self.sup.on_command(int(msg.tick), msg.torque, msg.safe_stop, time.monotonic(), msg.source)
+        )
         sent = self.sent_at.pop(int(msg.tick), None)
         if sent is not None and self.started:
             self.latencies.append(time.monotonic() - sent)
@@ -206,11 +291,17 @@ class ElasticPlantNode(Node):
             return node_name(info) or 'a reader whose node is not yet known to the graph'
 
         readers = self.get_subscriptions_info_by_topic(self.state_pub.topic_name)
-        lossy = sorted({name(i) for i in readers if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
+        lossy = sorted(
+            {name(i) for i in readers if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT}
+        )
         if lossy:
-            self.status.report(Status.WARN, 'lockstep_best_effort_reader',
-                               f'{", ".join(lossy)} read actuator_state best effort: a lost state would stall lockstep '
-                               "(start a controller with mode:=lockstep)", self.k)
+            self.status.report(
+                Status.WARN,
+                'lockstep_best_effort_reader',
+                f'{", ".join(lossy)} read actuator_state best effort: a lost state would stall lockstep '
+                "(start a controller with mode:=lockstep)",
+                self.k,
+            )
 
     def _pump(self) -> None:
         while not self.done:
@@ -249,26 +340,47 @@ class ElasticPlantNode(Node):
             self.done = True
             wall = time.monotonic() - self.wall_start
             lat = np.percentile(self.latencies, [50, 99]) * 1e6 if self.latencies else [np.nan, np.nan]
-            self.status.report(Status.OK, 'run_complete', f'{self.k} ticks in {wall:.3f} s wall '
-                               f'(real-time factor {self.k * self.dt / wall:.2f}), {self.sup.late} late commands, '
-                               f'state-to-command latency p50 {lat[0]:.0f} us p99 {lat[1]:.0f} us', self.k)
+            self.status.report(
+                Status.OK,
+                'run_complete',
+                f'{self.k} ticks in {wall:.3f} s wall '
+                f'(real-time factor {self.k * self.dt / wall:.2f}), {self.sup.late} late commands, '
+                f'state-to-command latency p50 {lat[0]:.0f} us p99 {lat[1]:.0f} us',
+                self.k,
+            )
 
     def _publish(self) -> None:
         t = stamp(self.k * self.dt)
         if self.k % self.p['clock_every'] == 0 or self.done:
             self.clock_pub.publish(Clock(clock=t))
         out = plant_outputs(self.model, self.y)
-        s = ActuatorState(tick=self.k, position=out.q.tolist(), velocity=out.qd.tolist(), applied_torque=self.applied.tolist(),
-                          braked=self.braked, saturated=self.saturated.tolist())
+        s = ActuatorState(
+            tick=self.k,
+            position=out.q.tolist(),
+            velocity=out.qd.tolist(),
+            applied_torque=self.applied.tolist(),
+            braked=self.braked,
+            saturated=self.saturated.tolist(),
+        )
         s.header.stamp = t
         self.sent_at[self.k] = time.monotonic()
         self.state_pub.publish(s)
         self.recent[self.k] = s                 # published again while lockstep waits for its command
         self.recent.pop(self.k - self.robot.control.delay_ticks - 1, None)
-        g = PlantState(tick=self.k, joint_position=s.position, joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(), tensions=out.tensions.tolist(),
-                       elongations=out.elongations.tolist(), unstrained_lengths=out.unstrained.tolist(), applied_torque=s.applied_torque,
-                       slack=out.slack.tolist(),
-                       saturated=s.saturated, braked=self.braked)
+        g = PlantState(
+            tick=self.k,
+            joint_position=s.position,
+            joint_velocity=s.velocity,
+            pose=out.pose.tolist(),
+            twist=out.twist.tolist(),
+            tensions=out.tensions.tolist(),
+            elongations=out.elongations.tolist(),
+            unstrained_lengths=out.unstrained.tolist(),
+            applied_torque=s.applied_torque,
+            slack=out.slack.tolist(),
+            saturated=s.saturated,
+            braked=self.braked,
+        )
         g.header.stamp = t
         g.header.frame_id = self.p['frame_id']
         self.truth_pub.publish(g)
@@ -289,9 +401,16 @@ class ElasticPlantNode(Node):
         tmax = float(np.max(self.robot.tension_max))
         for i, b in enumerate(self.robot.exit_points):
             a = p + geom.anchors_base[i]
-            cables.points += [Point(x=float(b[0]), y=float(b[1]), z=float(b[2])), Point(x=float(a[0]), y=float(a[1]), z=float(a[2]))]
+            cables.points += [
+                Point(x=float(b[0]), y=float(b[1]), z=float(b[2])),
+                Point(x=float(a[0]), y=float(a[1]), z=float(a[2])),
+            ]
             level = min(1.0, float(out.tensions[i]) / tmax)
-            color = ColorRGBA(r=level, g=1.0 - level, b=0.0, a=1.0) if not out.slack[i] else ColorRGBA(r=0.5, g=0.5, b=0.5, a=1.0)
+            color = (
+                ColorRGBA(r=level, g=1.0 - level, b=0.0, a=1.0)
+                if not out.slack[i]
+                else ColorRGBA(r=0.5, g=0.5, b=0.5, a=1.0)
+            )
             cables.colors += [color, color]
         arr.markers.append(cables)
         exits = Marker(ns='exit_points', id=1, type=Marker.SPHERE_LIST, action=Marker.ADD)
@@ -302,7 +421,9 @@ class ElasticPlantNode(Node):
         exits.color = ColorRGBA(r=0.2, g=0.2, b=1.0, a=1.0)
         exits.points = [Point(x=float(b[0]), y=float(b[1]), z=float(b[2])) for b in self.robot.exit_points]
         arr.markers.append(exits)
-        body = Marker(ns='platform', id=2, type=Marker.SPHERE if self.robot.dof == 3 else Marker.CUBE, action=Marker.ADD)
+        body = Marker(
+            ns='platform', id=2, type=Marker.SPHERE if self.robot.dof == 3 else Marker.CUBE, action=Marker.ADD
+        )
         body.header.frame_id = frame
         body.header.stamp = t
         body.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))

@@ -1,6 +1,8 @@
-"""Test helper process: republishes every cdpr_msgs message from in/<Type> to out/<Type> and
-answers the cdpr_msgs services by echoing what it was sent, so a test can check that each interface
-crosses a process boundary intact."""
+"""Test helper process: echoes every cdpr_msgs message and service across a process boundary.
+
+It republishes every message from in/<Type> to out/<Type> and answers the cdpr_msgs services by
+echoing what it was sent, so a test can check that each interface crosses a process boundary intact.
+"""
 
 import sys
 
@@ -11,7 +13,15 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from cdpr_msgs import msg, srv
 
-TYPES = ['EndEffectorSample', 'Trajectory', 'FeedforwardReference', 'TorqueCommand', 'ActuatorState', 'PlantState', 'Status']
+TYPES = [
+    'EndEffectorSample',
+    'Trajectory',
+    'FeedforwardReference',
+    'TorqueCommand',
+    'ActuatorState',
+    'PlantState',
+    'Status',
+]
 
 
 class Echo(Node):

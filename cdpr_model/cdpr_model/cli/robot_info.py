@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +35,9 @@ def analyse(robot_name: str, pose: Sequence[float]) -> dict[str, Any]:
     robot = load_robot(robot_name)
     x = np.asarray(pose, dtype=float)
     if x.shape != (robot.dof,):
-        raise ValueError(f'robot {robot.name!r} has {robot.dof} DOF: --pose needs {robot.dof} numbers, got {x.size}')
+        raise ValueError(
+            f'robot {robot.name!r} has {robot.dof} DOF: --pose needs {robot.dof} numbers, got {x.size}'
+        )
     geom = cable_geometry(robot, x)
     methods = ['direct'] if robot.n_cables == robot.dof else ['closed_form', 'qp']
     results = {m: rest_tensions(robot, x, m) for m in methods}
@@ -54,7 +57,10 @@ def analyse(robot_name: str, pose: Sequence[float]) -> dict[str, Any]:
         'tensions': {m: r.tensions.tolist() for m, r in results.items()},
         'feasible': {m: bool(r.feasible) for m, r in results.items()},
         'natural_frequencies_hz': modes.frequencies_hz.tolist(),
-        'static_deflection_m': {'rigid': deflection.rigid.tolist(), 'elasto_static': deflection.elasto_static.tolist()},
+        'static_deflection_m': {
+            'rigid': deflection.rigid.tolist(),
+            'elasto_static': deflection.elasto_static.tolist(),
+        },
     }
 
 
@@ -66,7 +72,10 @@ def _print_table(report: dict[str, Any]) -> None:
         print(f"  tensions {m:<12} (N):   {np.array(t)}  feasible={report['feasible'][m]}")
     print(f"  natural frequencies (Hz):   {np.array(report['natural_frequencies_hz'])}")
     d = report['static_deflection_m']
-    print(f"  static deflection rigid (m):         {np.array(d['rigid'])}  |p|={np.linalg.norm(d['rigid'][:3]):.6f}")
+    print(
+        f"  static deflection rigid (m):         {np.array(d['rigid'])}  "
+        f"|p|={np.linalg.norm(d['rigid'][:3]):.6f}"
+    )
     print(f"  static deflection elasto_static (m): {np.array(d['elasto_static'])}")
     print('  wrench matrix W:')
     for row in report['wrench_matrix']:
@@ -77,7 +86,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``cdpr-robot-info``."""
     parser = argparse.ArgumentParser(prog='cdpr-robot-info', description=__doc__)
     parser.add_argument('robot', help='shipped robot name (e.g. creator) or path to a robot YAML file')
-    parser.add_argument('--pose', type=float, nargs='+', required=True, help='X Y Z [PHI THETA PSI], m and rad')
+    parser.add_argument(
+        '--pose', type=float, nargs='+', required=True, help='X Y Z [PHI THETA PSI], m and rad'
+    )
     parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
     args = parser.parse_args(argv)
     try:
