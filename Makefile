@@ -9,7 +9,7 @@ PKGS := cdpr_msgs cdpr_model cdpr_ros cdpr_feedforward cdpr_controller cdpr_sim 
 SOURCES := $(shell find $(PKGS) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 ENV := source env.sh &&
 
-.PHONY: all venv build lint test demo bench clean distclean
+.PHONY: all venv build lint docs test demo bench clean distclean
 
 all: build
 
@@ -35,6 +35,10 @@ build: $(STAMP_BUILD)
 # ruff (style, imports, docstrings, bugbear, pyupgrade) and mypy (strict for cdpr_model), both set in pyproject.toml
 lint: build
 	$(ENV) ruff check . && mypy
+
+# docs/parameters.md from the nodes' parameter declarations (tests/test_parameters.py checks it is current)
+docs: build
+	$(ENV) python -m cdpr_bringup_scripts.parameters docs/parameters.md
 
 test: lint
 	$(ENV) python -m pytest tests

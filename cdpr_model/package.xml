@@ -10,6 +10,9 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <!-- qpsolvers (and its quadprog/daqp backends): no rosdep key found; pip, pinned in the repository's
+       requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -7,7 +7,6 @@ import json
 import os
 import select
 import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -23,7 +22,6 @@ from _pytest.runner import runtestprotocol
 os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
-from cdpr_bringup_scripts.processes import interrupt_when_parent_dies  # noqa: E402
 
 # No test may hang the suite. Fast DDS 2.14 can deadlock while destroying entities (issue 6502; seen
 # here in a long-lived test process that had created and destroyed many probes), so the pytest
@@ -37,43 +35,15 @@ ROS_MARK = 'ros_process'
 HELPERS = Path(__file__).parent / 'helpers'
 
 
-class Processes:
-    """Start child processes in their own process group; stop them SIGINT -> SIGKILL."""
-
-    def __init__(self) -> None:
-        self.children: list[subprocess.Popen[str]] = []
-
-    def start(self, *args: str) -> subprocess.Popen[str]:
-        proc = subprocess.Popen(
-            args,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            start_new_session=True,
-            preexec_fn=interrupt_when_parent_dies,
-        )
-        self.children.append(proc)
-        return proc
-
-    def stop_all(self) -> None:
-        for proc in self.children:
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGINT)
-        for proc in self.children:
-            try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait(timeout=5)
-
-
 @pytest.fixture
-def processes() -> Iterator[Processes]:
-    procs = Processes()
+def ros_context() -> Iterator[None]:
+    """Rclpy for one test (a ``ros_process`` test: in its forked child); shut down after it."""
+    import rclpy
+    rclpy.init()
     try:
-        yield procs
+        yield
     finally:
-        procs.stop_all()
+        rclpy.try_shutdown()
 
 
 @pytest.fixture(scope='session')

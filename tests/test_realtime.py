@@ -22,11 +22,17 @@ def _run(priority):
     return eval(reason), eval(policies)
 
 
-def test_every_thread_gets_fifo_or_none_does_and_the_reason_is_given():
+def _fifo_allowed(priority):
+    """Whether this machine lets a process take SCHED_FIFO at ``priority``, asked directly (in a child)."""
+    code = (f'import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param({priority}))')
+    return subprocess.run([sys.executable, '-c', code], capture_output=True, timeout=60).returncode == 0
+
+
+def test_every_thread_gets_fifo_where_the_machine_allows_it_else_the_refusal_is_given():
     import os
     reason, policies = _run(50)
-    if reason == '':
-        assert policies == [os.SCHED_FIFO]                    # all threads, not just the main one
+    if _fifo_allowed(50):
+        assert reason == '' and policies == [os.SCHED_FIFO]     # all threads, not just the main one
     else:
         assert 'refused' in reason and policies == [os.SCHED_OTHER]
 

@@ -1,8 +1,8 @@
 """Robot files: shipped robots load, CREATOR's calibration holds, bad files name the bad key."""
 
 import copy
-import math
 
+import numpy as np
 import pytest
 import yaml
 
@@ -39,7 +39,12 @@ def test_creator_gains_follow_eq17_from_table1():
     assert ki == pytest.approx(raw['control']['gains']['ki'], rel=0.01)
     # Eq. (7) with Table 1 and the winding ratio of the 50 mm drum with 2 mm pitch
     assert actuator_inertia(42.5e-6, 6.5e-6, 8) == pytest.approx(0.0031, rel=0.02)
-    assert winding_ratio(0.05, 0.002) == pytest.approx(math.hypot(0.05, 0.002 / (2 * math.pi)))
+    # chi is the cable wound per drum radian: the length of one turn of the helix, measured as a
+    # polyline of 100,000 segments, over 2 pi
+    theta = np.linspace(0.0, 2 * np.pi, 100_001)
+    helix = np.stack([0.05 * np.cos(theta), 0.05 * np.sin(theta), 0.002 * theta / (2 * np.pi)], axis=1)
+    turn = np.sum(np.linalg.norm(np.diff(helix, axis=0), axis=1))
+    assert winding_ratio(0.05, 0.002) == pytest.approx(turn / (2 * np.pi), rel=1e-8)
 
 
 def _creator_dict():

@@ -65,14 +65,12 @@ class Probe(Node):
 
 
 @pytest.fixture
-def probe_env():
-    rclpy.init()
+def probe_env(ros_context):
     yield
     # A failed test skips its destroy_node; once, in CI, the test process then deadlocked inside Fast
     # DDS destroying a writer, so every probe is destroyed here, before the context goes.
     for probe in list(Probe.live):
         probe.destroy_node()
-    rclpy.try_shutdown()
 
 
 def _good_trajectory():
@@ -204,7 +202,9 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
     rng = np.random.default_rng(1234)
     probe = Probe('/fuzz')
     with NodeGroup() as group:
-        group.start('cdpr_controller', 'pid_controller', ros_args('/fuzz', {'use_sim_time': True}))
+        # free-run: each valid state is answered as it comes (lockstep would wait for the ticks in order)
+        ctl = {'use_sim_time': True, 'mode': 'free_run'}
+        group.start('cdpr_controller', 'pid_controller', ros_args('/fuzz', ctl))
         group.start(
             'cdpr_feedforward',
             'feedforward',
@@ -216,7 +216,10 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
         assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0)
         specials = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0]
 
-        def values(n):
+        def values(n, valid=False):
+            # valid: the right size, at any scale up to about 1e9 (beyond MAX_MAGNITUDE it is rejected too)
+            if valid:
+                return (rng.normal(0, 1, 3) * rng.choice([1.0, 100.0, 1e6, 1e9])).tolist()
             size = int(rng.choice([0, 1, 2, 3, 3, 3, 4, 8]))
             v = rng.normal(0, 100, size)
             if size and rng.random() < 0.5:
@@ -224,22 +227,24 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
             return v.tolist()
 
         for k in range(300):
-            tick = int(rng.integers(0, 50))
+            tick = k
+            valid = bool(rng.random() < 0.5)          # a whole message of valid arrays, half the time
             probe.ref_pub.publish(
                 FeedforwardReference(
                     tick=tick,
-                    q_ref=values(3),
-                    qd_ref=values(3),
-                    q_rg=values(3),
-                    qd_rg=values(3),
-                    qdd_rg=values(3),
-                    zeta_rg=values(3),
-                    zeta_f=values(3),
-                    tensions=values(3),
+                    q_ref=values(3, valid),
+                    qd_ref=values(3, valid),
+                    q_rg=values(3, valid),
+                    qd_rg=values(3, valid),
+                    qdd_rg=values(3, valid),
+                    zeta_rg=values(3, valid),
+                    zeta_f=values(3, valid),
+                    tensions=values(3, valid),
                 )
             )
             probe.state_pub.publish(
-                ActuatorState(tick=tick, position=values(3), velocity=values(3), applied_torque=values(3))
+                ActuatorState(tick=tick, position=values(3, valid), velocity=values(3, valid),
+                              applied_torque=values(3, valid))
             )
             if k % 30 == 0:
                 m = _good_trajectory()
@@ -251,7 +256,11 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
             rclpy.spin_once(probe, timeout_sec=0.0)
         probe.spin_for(2.0)
         assert group.dead() is None, group.dead().last_lines()
-        assert all(np.all(np.isfinite(c.torque)) and len(c.torque) == 3 for c in probe.cmds)
+        # much of the valid half is answered, always with finite torques within the limit
+        assert len(probe.cmds) >= 20, len(probe.cmds)
+        tmax = load_robot('creator').actuator.torque_max
+        assert all(len(c.torque) == 3 and np.all(np.isfinite(c.torque)) for c in probe.cmds)
+        assert all(np.all(np.abs(c.torque) <= tmax) for c in probe.cmds)
         assert any(s.code == 'input_rejected' for s in probe.status)
     probe.destroy_node()
 

@@ -8,6 +8,7 @@ rclpy = pytest.importorskip('rclpy')
 from conftest import HELPERS  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 
+from cdpr_bringup_scripts.processes import NodeGroup  # noqa: E402
 from cdpr_msgs import msg, srv  # noqa: E402
 
 pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
@@ -74,9 +75,9 @@ def _fields(m):
             for name, v in ((n, getattr(m, n)) for n in m.get_fields_and_field_types() if n != 'header')}
 
 
-def test_every_message_and_service_round_trips_through_another_process(processes, python):
-    echo = processes.start(python, str(HELPERS / 'echo_node.py'))
-    rclpy.init()
+def test_every_message_and_service_round_trips_through_another_process(ros_context, python):
+    group = NodeGroup()
+    echo = group.start_command([python, str(HELPERS / 'echo_node.py')], 'echo_node')
     node = rclpy.create_node('cdpr_test_client')
     try:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -91,7 +92,7 @@ def test_every_message_and_service_round_trips_through_another_process(processes
             )
         deadline = time.monotonic() + 30.0
         while len(received) < len(samples) and time.monotonic() < deadline:
-            assert echo.poll() is None, echo.stdout.read()
+            assert echo.proc.poll() is None, echo.last_lines()
             for name, m in samples.items():
                 if name not in received:
                     pubs[name].publish(m)
@@ -117,7 +118,7 @@ def test_every_message_and_service_round_trips_through_another_process(processes
         assert fut.result().success and fut.result().message == 'elasto_dynamic'
     finally:
         node.destroy_node()
-        rclpy.try_shutdown()
+        group.stop()
 
 
 def test_per_tick_inputs_are_reliable_in_lockstep_and_best_effort_in_free_run():
@@ -125,7 +126,22 @@ def test_per_tick_inputs_are_reliable_in_lockstep_and_best_effort_in_free_run():
     assert per_tick_input('lockstep') == CONTROL
     free = per_tick_input('free_run')
     assert free.reliability == ReliabilityPolicy.BEST_EFFORT and free.depth >= 1
-    # a best-effort reader matches the reliable writers, so recorders still get every tick
-    assert CONTROL.reliability == ReliabilityPolicy.RELIABLE
     with pytest.raises(ValueError, match='not a valid Mode'):
         per_tick_input('freerun')
+
+
+def test_a_free_run_reader_matches_the_reliable_per_tick_writers(ros_context):
+    # the writers stay reliable (recorders get every tick); a best-effort reader must still match them
+    from cdpr_ros.qos import CONTROL, per_tick_input
+    node = rclpy.create_node('cdpr_test_qos_match')
+    try:
+        got = []
+        node.create_subscription(msg.ActuatorState, 'qos_match', got.append, per_tick_input('free_run'))
+        pub = node.create_publisher(msg.ActuatorState, 'qos_match', CONTROL)
+        deadline = time.monotonic() + 20.0
+        while not got and time.monotonic() < deadline:
+            pub.publish(msg.ActuatorState(tick=1))
+            rclpy.spin_once(node, timeout_sec=0.05)
+        assert got and pub.get_subscription_count() == 1
+    finally:
+        node.destroy_node()

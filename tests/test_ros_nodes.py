@@ -47,13 +47,6 @@ def plant_param(name):
     return next(p.default for p in PLANT_PARAMS if p.name == name)
 
 
-@pytest.fixture
-def ros_context():
-    rclpy.init()
-    yield
-    rclpy.try_shutdown()
-
-
 class StatusWatch(Node):
     def __init__(self, namespaces):
         super().__init__('cdpr_test_status_watch')

@@ -512,3 +512,12 @@ def test_a_motion_past_a_drum_end_stop_is_rejected_naming_the_cable_and_the_boun
     robot = replace(ROBOT, cables=tuple(replace(c, length_min=shortest + 0.01) for c in ROBOT.cables))
     with pytest.raises(InfeasibleTrajectoryError, match=r'length .* outside \[length_min, length_max\]'):
         build_scenario(robot, SimSettings())
+
+
+def test_the_safe_hold_torque_is_clamped_at_torque_max_like_every_command():
+    c = controller(Mode.FREE_RUN)
+    c.on_reference(0, ref(zeta=-1e6), 0.0)                  # within MAX_MAGNITUDE, far beyond torque_max
+    c.on_states([state(0)], 0.0)
+    out = c.check(10.0)                                     # no state for 10 s: the watchdog's safe stop
+    safe = [x for x in out.commands if x.safe_stop]
+    assert safe and np.all(np.abs(safe[0].torque) <= SC.gains.torque_max) and np.all(safe[0].saturated)

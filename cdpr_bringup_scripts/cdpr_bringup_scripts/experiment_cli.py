@@ -11,12 +11,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
+from cdpr_model.elastic import CABLE_LAWS
 from cdpr_model.experiment import first_natural_frequency, monte_carlo, run_model
 from cdpr_model.feedforward import InfeasibleTrajectoryError
 from cdpr_model.plant import FRICTION_MODELS
 from cdpr_model.reference_models import REFERENCE_MODELS
 from cdpr_model.robot import RobotFileError, load_robot
 from cdpr_model.scenario import SimSettings, build_scenario
+from cdpr_model.supervision import Mode
 from cdpr_model.trajectory_file import load_trajectory_file
 
 EXIT_USAGE = 2
@@ -59,7 +61,7 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--backend', choices=('offline', 'ros'), default='offline')
     p.add_argument('--friction', choices=FRICTION_MODELS, default='literal',
                    help="plant friction: Eq. (9) as printed ('literal') or near-dry tanh(q'/0.01)")
-    p.add_argument('--law', choices=('eq13', 'linear'), default='eq13', help='cable law of plant and model')
+    p.add_argument('--law', choices=CABLE_LAWS, default='eq13', help='cable law of plant and model')
     p.add_argument('--substeps', type=int, default=10, help='RK4 sub-steps per control tick (default 10)')
     p.add_argument('--trajectory', type=Path, help='motion YAML file (default: the robot file\'s motion)')
     p.add_argument(
@@ -73,8 +75,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--namespace', default='/cdpr', help='ROS namespace of the robot (--backend ros)')
     p.add_argument(
         '--mode',
-        choices=('lockstep', 'free_run'),
-        default='lockstep',
+        choices=tuple(Mode),
+        default=Mode.LOCKSTEP.value,
         help='plant time stepping (--backend ros)',
     )
     p.add_argument('--record', type=Path, help='record each model run to the bag DIR/<model> (--backend ros)')

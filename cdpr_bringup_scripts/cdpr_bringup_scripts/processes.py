@@ -102,10 +102,13 @@ class NodeGroup:
 
     def start(self, package: str, name: str, args: Sequence[str], label: str | None = None) -> NodeProcess:
         """Start ``package``/``name`` with ``args`` in its own process group."""
-        proc = subprocess.Popen([str(executable(package, name)), *args], stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, start_new_session=True,
-                                preexec_fn=interrupt_when_parent_dies)
-        node = NodeProcess(label or f'{package}/{name}', proc)
+        return self.start_command([str(executable(package, name)), *args], label or f'{package}/{name}')
+
+    def start_command(self, argv: Sequence[str], label: str) -> NodeProcess:
+        """Start any command line in its own process group, stopped with the others."""
+        proc = subprocess.Popen(list(argv), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                start_new_session=True, preexec_fn=interrupt_when_parent_dies)
+        node = NodeProcess(label, proc)
         threading.Thread(target=self._drain, args=(node,), daemon=True).start()
         self.nodes.append(node)
         return node

@@ -17,6 +17,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.bag_io import DEFAULT_CHUNK_SIZE, BagWriter, qos_dicts
+from cdpr_model.supervision import Event
 from cdpr_msgs.msg import Status
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import Param, ParameterError, declare
@@ -76,7 +77,7 @@ class Recorder(Node):
         self.create_timer(self.p['discovery_period'], self._discover)
         self.create_timer(self.p['poll_period'], self.polled.poll)
         self.create_timer(0.25, self._progress)
-        self.status.report(Status.OK, 'ready', f'recording to {self.p["output"]}')
+        self.status.report(Status.OK, Event.READY, f'recording to {self.p["output"]}')
 
     def _in_scope(self, topic: str) -> bool:
         if self.wanted:
@@ -123,7 +124,7 @@ class Recorder(Node):
         self.polled.poll()      # counts that include everything received so far
         # Message counts per topic, so a bring-up knows when the bag holds everything before stopping it.
         counts = {t.name: t.count for t in self.bag.topics.values()}
-        self.status.report(Status.OK, 'recording', json.dumps(counts, sort_keys=True), quiet=True)
+        self.status.report(Status.OK, Event.RECORDING, json.dumps(counts, sort_keys=True), quiet=True)
 
     def _on(self, topic: str, raw: bytes, info: dict) -> None:
         now = time.time_ns()

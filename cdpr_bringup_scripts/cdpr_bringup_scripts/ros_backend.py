@@ -20,6 +20,7 @@ from cdpr_model.closed_loop import ClosedLoopLog
 from cdpr_model.experiment import ModelRun, evaluate_run
 from cdpr_model.reference_models import Reference
 from cdpr_model.scenario import Scenario
+from cdpr_model.supervision import Event, Mode
 from cdpr_msgs.msg import PlantState, Status, TorqueCommand
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
@@ -78,7 +79,7 @@ class Monitor(Node):
         growing are final; they must cover all ``ticks`` (the monitor may have seen extra repeats of
         tick 0 from before the recorder subscribed, so its own counts are no yardstick).
         """
-        reports = [s for s in self.data.status if s.code == 'recording']
+        reports = [s for s in self.data.status if s.code == Event.RECORDING]
         if len(reports) < 2:
             return False
         ns = namespace.rstrip('/')
@@ -86,7 +87,7 @@ class Monitor(Node):
         last, before = json.loads(reports[-1].message), json.loads(reports[-2].message)
         return all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
 
-    def has(self, code: str) -> Status | None:
+    def has(self, code: Event) -> Status | None:
         """The first status received with this code, if any."""
         return next((s for s in self.data.status if s.code == code), None)
 
@@ -123,7 +124,7 @@ def run_info(sc: Scenario, model: str, namespace: str, mode: str) -> dict[str, s
             **{k: str(v) for k, v in asdict(sc.settings).items()}}
 
 
-def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str = 'lockstep',
+def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str = Mode.LOCKSTEP,
                   trajectory_file: str = '', timeout: float = 300.0,
                   record: Path | None = None,
                   overrides: dict[str, dict[str, object]] | None = None) -> tuple[ModelRun, Collected]:
@@ -133,7 +134,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         sc: the scenario (the plant friction of its settings is the simulated one).
         model: reference model name.
         namespace: ROS namespace of the robot.
-        mode: plant mode, 'lockstep' or 'free_run'.
+        mode: plant and controller mode (:class:`cdpr_model.supervision.Mode`).
         trajectory_file: via-point file for the trajectory publisher ('' = robot file motion).
         timeout: wall-clock limit, s.
         record: bag directory to record the run to (None: no bag).
@@ -165,7 +166,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
             deadline = time.monotonic() + timeout
             _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
-            while monitor.has('run_complete') is None:
+            while monitor.has(Event.RUN_COMPLETE) is None:
                 monitor.spin_once()
                 dead = group.dead()
                 if dead is not None:
@@ -182,7 +183,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                                     f'{max(monitor.data.truth, default=None)}, newest command '
                                     f'{max(monitor.data.commands, default=None)}; last lines:\n{tails}')
             monitor.data.cpu_seconds = {n.label: n.cpu_seconds() for n in group.nodes}
-            complete = monitor.has('run_complete')
+            complete = monitor.has(Event.RUN_COMPLETE)
             assert complete is not None                 # the loop above ends only on it
             total = int(complete.tick) + 1
             end = time.monotonic() + 10.0

@@ -1,5 +1,5 @@
 # Default parameters of the node set for CREATOR (ros2 run ... --ros-args --params-file this-file).
-# Units: SI. Each key is documented in the README's parameter table.
+# Units: SI. Each key is documented in docs/parameters.md; tests/test_parameters.py checks this file.
 /**/elastic_plant:
   ros__parameters:
     robot: creator          # shipped robot name or robot YAML path

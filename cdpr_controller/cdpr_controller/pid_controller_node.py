@@ -27,6 +27,7 @@ from cdpr_model.supervision import (
     STATE_ARRAYS,
     ControllerSettings,
     ControllerSupervisor,
+    Event,
     Mode,
     Outcome,
     SafeBehaviour,
@@ -51,6 +52,7 @@ PARAMS = [
         True,
         'free-run: enable the wall-clock watchdog on stale data (lockstep never uses it: there '
         'time belongs to the plant)',
+        modes=(Mode.FREE_RUN,),
     ),
     Param(
         'state_timeout',
@@ -60,6 +62,7 @@ PARAMS = [
         's',
         low=0.001,
         high=60.0,
+        modes=(Mode.FREE_RUN,),
     ),
     Param(
         'reference_timeout',
@@ -68,8 +71,17 @@ PARAMS = [
         's',
         low=0.001,
         high=60.0,
+        modes=(Mode.FREE_RUN,),
     ),
-    Param('watchdog_period', 0.02, 'how often the watchdog looks', 's', low=0.001, high=10.0),
+    Param(
+        'watchdog_period',
+        0.02,
+        'how often the watchdog looks',
+        's',
+        low=0.001,
+        high=10.0,
+        modes=(Mode.FREE_RUN,),
+    ),
     Param(
         'max_error',
         2.0,
@@ -158,8 +170,8 @@ class PidControllerNode(Node):
         self.create_timer(1.0, self._check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME))
         refused = make_realtime(int(p['realtime_priority']))
         if refused:
-            self.status.report(Status.WARN, 'realtime_unavailable', refused)
-        self.status.report(Status.OK, 'ready', f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
+            self.status.report(Status.WARN, Event.REALTIME_UNAVAILABLE, refused)
+        self.status.report(Status.OK, Event.READY, f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
 
     def _emit(self, out: Outcome) -> None:
         for cmd in out.commands:

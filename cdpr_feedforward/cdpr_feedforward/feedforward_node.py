@@ -24,6 +24,7 @@ from cdpr_model.closed_loop import LoopInputs
 from cdpr_model.feedforward import InfeasibleTrajectoryError, sample_feedforward
 from cdpr_model.reference_models import REFERENCE_MODELS, reference_trajectory
 from cdpr_model.scenario import build_scenario
+from cdpr_model.supervision import Event
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros.convert import seconds, stamp, trajectory_from_msg
@@ -78,7 +79,7 @@ class FeedforwardNode(Node):
         # The listeners may become known after the trajectory and with no /clock yet (no plant): look
         # again on the wall clock (measured: a probe known 10 s late got no reference at all).
         self.create_timer(STREAM_RETRY, self._stream, clock=RosClock(clock_type=ClockType.STEADY_TIME))
-        self.status.report(Status.OK, 'ready', f'robot {self.robot.name}, model {self.model}')
+        self.status.report(Status.OK, Event.READY, f'robot {self.robot.name}, model {self.model}')
 
     def _accept(self, msg: Trajectory) -> tuple[bool, str, float]:
         try:
@@ -90,7 +91,7 @@ class FeedforwardNode(Node):
             sc = build_scenario(self.robot, self.settings, traj)
             ref = reference_trajectory(sc, self.model)
         except (InfeasibleTrajectoryError, ValueError) as exc:
-            self.status.report(Status.ERROR, 'trajectory_rejected', str(exc))
+            self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
             return False, str(exc), float('nan')
         inputs = sc.reference_samples(ref.q_ref)
         r = sc.rigid
@@ -101,7 +102,7 @@ class FeedforwardNode(Node):
         text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (
             f', {info}' if info else ''
         )
-        self.status.report(Status.OK, 'trajectory_accepted', text)
+        self.status.report(Status.OK, Event.TRAJECTORY_ACCEPTED, text)
         self._stream()
         return True, text, r.min_tension
 
@@ -122,7 +123,7 @@ class FeedforwardNode(Node):
             response.message = (
                 f'unknown reference model {request.model!r}; known: {", ".join(REFERENCE_MODELS)}'
             )
-            self.status.report(Status.WARN, 'model_rejected', response.message)
+            self.status.report(Status.WARN, Event.MODEL_REJECTED, response.message)
             return response
         self.model = request.model
         response.success = True
@@ -148,7 +149,7 @@ class FeedforwardNode(Node):
             )
         except (InfeasibleTrajectoryError, ValueError) as exc:
             self.status.report(
-                Status.WARN, 'sample_rejected', f'sample tick {msg.tick}: {exc}', int(msg.tick)
+                Status.WARN, Event.SAMPLE_REJECTED, f'sample tick {msg.tick}: {exc}', int(msg.tick)
             )
             if prev is not None:
                 held = FeedforwardReference(
@@ -210,7 +211,7 @@ class FeedforwardNode(Node):
         while self.sent < until:
             if self.sent == total:
                 self.status.report(
-                    Status.OK, 'trajectory_finished', f'holding its last sample from tick {total}', total
+                    Status.OK, Event.TRAJECTORY_FINISHED, f'holding its last sample from tick {total}', total
                 )
             # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal
             # under the PID law instead of the controller's watchdog calling the references stale.

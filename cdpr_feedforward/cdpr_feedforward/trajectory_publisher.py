@@ -11,6 +11,7 @@ from __future__ import annotations
 from rclpy.node import Node
 
 from cdpr_model.scenario import default_trajectory
+from cdpr_model.supervision import Event
 from cdpr_model.trajectory_file import load_trajectory_file
 from cdpr_msgs.msg import EndEffectorSample, Status, Trajectory
 from cdpr_ros.convert import stamp, trajectory_to_msg
@@ -48,7 +49,7 @@ class TrajectoryPublisher(Node):
         msg = trajectory_to_msg(traj, path or f'{robot.name}_default', self.p['frame_id'])
         self.create_publisher(Trajectory, 'desired_trajectory', LATCHED).publish(msg)
         self.status.report(
-            Status.OK, 'ready', f'published {len(traj)} samples ({traj.time[-1] - traj.time[0]:.3f} s)'
+            Status.OK, Event.READY, f'published {len(traj)} samples ({traj.time[-1] - traj.time[0]:.3f} s)'
         )
         self.k = 0
         if self.p['sampled']:

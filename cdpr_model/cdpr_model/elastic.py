@@ -14,6 +14,7 @@ A cable whose length is below its unstrained length is slack and carries nothing
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 from scipy import linalg, optimize
@@ -36,7 +37,14 @@ __all__ = [
     'unstrained_lengths_for',
 ]
 
-CABLE_LAWS = ('eq13', 'linear')
+class CableLaw(StrEnum):
+    """Cable laws: ``eq13`` is the paper's Eq. (13), ``linear`` Hooke's law on the unstrained length."""
+
+    EQ13 = 'eq13'
+    LINEAR = 'linear'
+
+
+CABLE_LAWS = tuple(law.value for law in CableLaw)
 
 
 def _check_law(law: str) -> None:

@@ -9,6 +9,7 @@ The reference models in :mod:`cdpr_model.reference_models` then give q_ref.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
@@ -166,7 +167,17 @@ class SampleReference:
     zeta_f: np.ndarray          # N m
 
 
-STREAMABLE_MODELS = ('rigid', 'elasto_static')
+class ReferenceModel(StrEnum):
+    """The models that give q_ref (Sec. 3.2; docs/experiment.md for the last two)."""
+
+    RIGID = 'rigid'
+    ELASTO_STATIC = 'elasto_static'
+    ELASTO_DYNAMIC = 'elasto_dynamic'
+    ELASTO_DYNAMIC_EE = 'elasto_dynamic_ee'
+    ELASTO_DYNAMIC_ITERATED = 'elasto_dynamic_iterated'
+
+
+STREAMABLE_MODELS = (ReferenceModel.RIGID.value, ReferenceModel.ELASTO_STATIC.value)
 
 
 def sample_feedforward(

@@ -17,6 +17,7 @@ tested against.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 from functools import cached_property
 from typing import NamedTuple
 
@@ -43,7 +44,14 @@ __all__ = [
     'rest_state',
 ]
 
-FRICTION_MODELS = ('literal', 'near_dry')
+class Friction(StrEnum):
+    """Actuator friction laws: ``literal`` is Eq. (9) as printed (tanh(q')), ``near_dry`` tanh(q'/eps)."""
+
+    LITERAL = 'literal'
+    NEAR_DRY = 'near_dry'
+
+
+FRICTION_MODELS = tuple(f.value for f in Friction)
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
 
 
@@ -90,7 +98,6 @@ class PlantModel:
     inertia: np.ndarray         # (3, 3), platform frame, kg m^2
     gravity: np.ndarray         # (3,), m/s^2
     law: int                    # 0: Eq. (13), 1: Hooke
-    friction: str               # 'literal' or 'near_dry'
     substeps: int               # RK4 sub-steps per control period
     q_min: np.ndarray           # (n,), rad: the drums' end stops, length_min / chi
     q_max: np.ndarray           # (n,), rad: length_max / chi (inf: none)
@@ -162,7 +169,6 @@ def make_plant_model(
         inertia=inertia,
         gravity=robot.gravity.copy(),
         law=CABLE_LAWS.index(law),
-        friction=friction,
         substeps=int(substeps),
         q_min=np.array([c.length_min for c in robot.cables]) / a.chi,
         q_max=np.array([c.length_max for c in robot.cables]) / a.chi,

@@ -28,6 +28,7 @@ from scipy import signal
 
 from cdpr_model.closed_loop import simulate_closed_loop
 from cdpr_model.elastic import CABLE_LAWS, elasto_static_elongation
+from cdpr_model.feedforward import ReferenceModel
 from cdpr_model.kinematics import cable_geometry_batch
 from cdpr_model.plant import prescribed_advance
 from cdpr_model.scenario import Scenario
@@ -35,13 +36,7 @@ from cdpr_model.trajectory import quintic_profile
 
 __all__ = ['REFERENCE_MODELS', 'IterationSettings', 'Reference', 'reference_trajectory']
 
-REFERENCE_MODELS = (
-    'rigid',
-    'elasto_static',
-    'elasto_dynamic',
-    'elasto_dynamic_ee',
-    'elasto_dynamic_iterated',
-)
+REFERENCE_MODELS = tuple(m.value for m in ReferenceModel)
 BLEND_FRACTION = 0.5   # share of the settle time over which the static correction is faded in
 
 

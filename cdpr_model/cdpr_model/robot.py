@@ -97,9 +97,8 @@ class Robot:
     cables: tuple[Cable, ...]
     actuator: Actuator
     control: Control
-    trajectory: (
-        TrajectorySpec | None
-    )  # the default experiment motion (optional: a robot file describes the robot)
+    # the default experiment motion (optional: a robot file describes the robot)
+    trajectory: TrajectorySpec | None
     source: str = ''            # path the robot was loaded from
     notes: Mapping[str, Any] = field(default_factory=dict)
     floor_z: float = -math.inf  # m, workspace.floor_z: the platform's point P rests on a floor at this height

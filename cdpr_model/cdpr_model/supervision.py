@@ -73,7 +73,7 @@ class Level(IntEnum):
 
 
 class Event(StrEnum):
-    """What a supervisor reports; each value is a ``Status.code``."""
+    """Every ``Status.code`` of the stack, each defined once: what the supervisors and the nodes report."""
 
     # plant
     COMMAND_REJECTED = 'command_rejected'
@@ -106,6 +106,17 @@ class Event(StrEnum):
     TRACKING_ERROR = 'tracking_error'
     REJOINING = 'rejoining'
     REJOINED = 'rejoined'
+    # node life cycle and inputs (reported by the nodes themselves)
+    READY = 'ready'
+    REALTIME_UNAVAILABLE = 'realtime_unavailable'
+    LOCKSTEP_BEST_EFFORT_READER = 'lockstep_best_effort_reader'
+    RUN_COMPLETE = 'run_complete'
+    TRAJECTORY_ACCEPTED = 'trajectory_accepted'
+    TRAJECTORY_REJECTED = 'trajectory_rejected'
+    TRAJECTORY_FINISHED = 'trajectory_finished'
+    SAMPLE_REJECTED = 'sample_rejected'
+    MODEL_REJECTED = 'model_rejected'
+    RECORDING = 'recording'
 
 
 @dataclass(frozen=True)
@@ -124,13 +135,19 @@ REFERENCE_ARRAYS = ('q_ref', 'qd_ref', 'q_rg', 'qd_rg', 'qdd_rg', 'zeta_rg', 'ze
 STATE_ARRAYS = ('position', 'velocity', 'applied_torque')
 
 
+# Beyond any CDPR's drum angles (rad), speeds (rad/s), tensions (N) or torques (N m): a sender this far
+# off is broken, and arithmetic on such numbers overflows (a state at 1e300 rad crashed the rejoin).
+MAX_MAGNITUDE = 1e9
+
+
 def check_arrays(kind: str, tick: int, arrays: Mapping[str, Sequence[float]], n: int) -> Report | None:
-    """None if every array has ``n`` finite numbers, else ``input_rejected`` naming the first bad one."""
+    """None if every array has ``n`` finite numbers within ``MAX_MAGNITUDE``, else ``input_rejected``."""
     for name, values in arrays.items():
         # plain Python: for 3-8 values a tenth of the cost of numpy's checks, on every message
-        if len(values) != n or not all(map(math.isfinite, values)):
+        if len(values) != n or not all(abs(v) <= MAX_MAGNITUDE for v in values):    # NaN fails too
             return Report(Event.INPUT_REJECTED, Level.ERROR,
-                          f'{kind} tick {tick}: {name} must be {n} finite numbers, got {list(values)}', tick)
+                          f'{kind} tick {tick}: {name} must be {n} finite numbers within '
+                          f'+-{MAX_MAGNITUDE:g}, got {list(values)}', tick)
     return None
 
 
@@ -146,10 +163,8 @@ class PlantSettings:
     delay: int                  # j_beta, ticks
     dt: float                   # Delta t_a, s
     command_timeout: float = 0.5  # s, free-run: no regular command for this long engages the brakes
-    wait_period: float = (
-        0.1  # s, waiting this long (lockstep, or for the first command), /clock and the state
-    )
-    # are published again
+    # s, waiting this long (lockstep, or for the first command), /clock and the state are published again
+    wait_period: float = 0.1
     wait_report: float = 1.0         # s, lockstep: waiting this long is reported (once per wait)
     torque_max: float = math.inf     # N m, the actuators' peak torque: every applied torque is clamped at it
     tension_max: tuple[float, ...] = ()   # N per cable: a tension above it is reported (empty: none)
@@ -162,9 +177,8 @@ class PlantStep:
     """What the actuators hold over [k, k + 1]."""
 
     tick: int  # k
-    torque: (
-        np.ndarray | None
-    )  # motor torques, N m (clamped at torque_max); None: the winch brakes hold the drums
+    # motor torques, N m (clamped at torque_max); None: the winch brakes hold the drums
+    torque: np.ndarray | None
     reports: list[Report]
     saturated: np.ndarray       # bool per winch: the command asked for more than torque_max
 
@@ -829,9 +843,11 @@ class ControllerSupervisor:
                 )
             )
         torque = self.hold_torque.copy() if self.s.safe_behaviour is SafeBehaviour.HOLD else np.zeros(self.n)
+        tmax = self.gains.torque_max
+        sat = np.abs(torque) > tmax                 # like every command: never beyond the actuators' limit
         if tick is None:
             tick = self.last.tick if self.last is not None else 0
-        cmd = Command(int(tick), torque, np.zeros(self.n, dtype=bool), self.saturations, safe_stop=True)
+        cmd = Command(int(tick), np.clip(torque, -tmax, tmax), sat, self.saturations, safe_stop=True)
         if event is Event.TRACKING_ERROR:
             self._send(cmd, out)                 # it answers a state: the tick is accounted for
         else:

@@ -17,6 +17,7 @@ a message naming the cable and the bound.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numba
 import numpy as np
@@ -31,7 +32,16 @@ __all__ = [
     'distribute_tensions_batch',
 ]
 
-METHODS = ('auto', 'direct', 'closed_form', 'qp')
+class TensionMethod(StrEnum):
+    """Tension distribution methods (module docstring); ``auto`` picks ``direct`` or ``closed_form``."""
+
+    AUTO = 'auto'
+    DIRECT = 'direct'
+    CLOSED_FORM = 'closed_form'
+    QP = 'qp'
+
+
+METHODS = tuple(m.value for m in TensionMethod)
 _SINGULAR_COND = 1e10
 _BOUND_TOL = 1e-9
 

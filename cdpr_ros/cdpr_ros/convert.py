@@ -20,11 +20,6 @@ def seconds(t: Time) -> float:
     return t.sec + t.nanosec * 1e-9
 
 
-def array(values: object) -> np.ndarray:
-    """A float64 numpy copy of a message array field."""
-    return np.array(values, dtype=float)
-
-
 def trajectory_to_msg(traj: SampledTrajectory, name: str, frame_id: str) -> Trajectory:
     """A Trajectory message of a sampled trajectory (message time 0 is traj.time[0])."""
     msg = Trajectory()

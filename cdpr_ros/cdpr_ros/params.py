@@ -1,12 +1,17 @@
-"""Parameter declaration with descriptors and validation, shared by every node.
+"""Parameter declarations: one :class:`Param` per parameter, from which nodes, checks and docs come.
 
-Each parameter has a type, default, unit, description and a check; a bad value raises
-:class:`ParameterError` naming the parameter, and :func:`cdpr_ros.node_main.run_node` turns that into
-a clear message and exit code 2.
+Each parameter has a type (its default's), default, unit, range or choices, description and the
+modes it acts in. A node declares its list with :func:`declare` (ROS descriptors, then
+:func:`check_value`); a bad value raises :class:`ParameterError` naming the parameter, which
+:func:`cdpr_ros.node_main.run_node` turns into a clear message and exit code 2. The same
+:func:`check_value` checks the shipped params files, and :func:`markdown_table` writes
+docs/parameters.md (``make docs``).
 """
 
 from __future__ import annotations
 
+import array
+import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -35,6 +40,75 @@ class Param:
     high: float | None = None
     choices: Sequence[str] | None = None
     check: Callable[[Any], str | None] | None = None   # returns an error text or None
+    modes: tuple[Mode, ...] = ()                         # the modes it acts in (): both
+
+    @property
+    def type_name(self) -> str:
+        """The ROS parameter type, from the default."""
+        return _type_name(self.default)
+
+
+def _type_name(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'bool'
+    if isinstance(value, int):
+        return 'integer'
+    if isinstance(value, float):
+        return 'double'
+    if isinstance(value, str):
+        return 'string'
+    if isinstance(value, list | tuple) and value:
+        return f'{_type_name(value[0])}[]'
+    raise TypeError(f'no ROS parameter type for {value!r}')
+
+
+def check_value(p: Param, value: Any) -> str | None:
+    """Why ``value`` is not a valid value of ``p`` (the message names the parameter), or None.
+
+    Args:
+        p: the parameter.
+        value: a value as ROS or a YAML params file gives it.
+    """
+    if isinstance(value, array.array):     # rclpy hands numeric arrays over as array.array
+        value = value.tolist()
+    expected = p.type_name
+    got = _type_name(value) if isinstance(value, bool | int | float | str) or (
+        isinstance(value, list | tuple) and value) else repr(value)
+    if expected == 'double' and got == 'integer':
+        got = 'double'                        # YAML and the ros2 CLI write 1 for 1.0
+    if expected == 'double[]' and got == 'integer[]':
+        got = 'double[]'
+    if got != expected:
+        return f'parameter {p.name!r} = {value!r} must be of type {expected}'
+    if isinstance(value, float) and not math.isfinite(value):
+        return f'parameter {p.name!r} must be finite, got {value}'
+    if p.choices is not None and value not in p.choices:
+        return f'parameter {p.name!r} = {value!r} is unknown; known: {", ".join(p.choices)}'
+    if p.low is not None and value < p.low or p.high is not None and value > p.high:
+        return f'parameter {p.name!r} = {value} outside [{p.low}, {p.high}] {p.unit}'
+    if p.check is not None:
+        why = p.check(value)
+        if why:
+            return f'parameter {p.name!r} = {value!r}: {why}'
+    return None
+
+
+def markdown_table(specs: Sequence[Param]) -> str:
+    """The parameters as a Markdown table: name, type, default, unit, range or choices, modes, description."""
+    rows = ['| parameter | type | default | unit | range or choices | modes | description |',
+            '|---|---|---|---|---|---|---|']
+    for p in specs:
+        if p.choices:
+            allowed = ' \\| '.join(p.choices)
+        elif p.low is not None and p.high is not None:
+            allowed = f'{p.low:g} .. {p.high:g}'
+        else:
+            allowed = ''
+        modes = ', '.join(m.value for m in p.modes) or 'both'
+        text = p.description.replace('|', '\\|')
+        cells = (f'`{p.name}`', p.type_name, f'`{json.dumps(p.default)}`', p.unit, allowed, modes, text)
+        rows.append('| ' + ' | '.join(cells) + ' |')
+    return '\n'.join(rows) + '\n'
 
 
 def _descriptor(p: Param) -> ParameterDescriptor:
@@ -73,18 +147,9 @@ def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:
             value = node.declare_parameter(p.name, p.default, _descriptor(p)).value
         except Exception as exc:   # rclpy raises several types for type and range violations
             raise ParameterError(f'parameter {p.name!r}: {exc}') from exc
-        if isinstance(value, float) and not math.isfinite(value):
-            raise ParameterError(f'parameter {p.name!r} must be finite, got {value}')
-        if p.choices is not None and value not in p.choices:
-            raise ParameterError(
-                f'parameter {p.name!r} = {value!r} is unknown; known: {", ".join(p.choices)}'
-            )
-        if p.low is not None and value < p.low or p.high is not None and value > p.high:
-            raise ParameterError(f'parameter {p.name!r} = {value} outside [{p.low}, {p.high}] {p.unit}')
-        if p.check is not None:
-            why = p.check(value)
-            if why:
-                raise ParameterError(f'parameter {p.name!r} = {value!r}: {why}')
+        why = check_value(p, value)
+        if why:
+            raise ParameterError(why)
         values[p.name] = value
     return values
 
@@ -92,7 +157,7 @@ def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:
 ROBOT = Param('robot', 'creator', 'shipped robot name or path to a robot YAML file')
 MODE = Param(
     'mode',
-    'lockstep',
+    Mode.LOCKSTEP.value,
     'time stepping: lockstep (the plant waits for every command; per-tick inputs reliable '
     'and in order) or free_run (wall-clock ticks; per-tick inputs best effort, newest wins; cdpr_ros.qos)',
     choices=tuple(m.value for m in Mode),

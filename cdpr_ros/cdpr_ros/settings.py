@@ -21,10 +21,10 @@ MODEL_PARAMS = [
 ]
 
 
-def sim_settings(values: dict, friction: str | None = None) -> SimSettings:
+def sim_settings(values: dict) -> SimSettings:
     """SimSettings from declared parameter values."""
     return SimSettings(
-        friction=friction or values['model_friction'],
+        friction=values['model_friction'],
         model_friction=values['model_friction'],
         law=values['law'],
         substeps=int(values['substeps']),

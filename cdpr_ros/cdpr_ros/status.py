@@ -6,7 +6,7 @@ from collections.abc import Iterable
 
 from rclpy.node import Node
 
-from cdpr_model.supervision import Report
+from cdpr_model.supervision import Event, Report
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS
 
@@ -18,12 +18,12 @@ class StatusReporter:
         self._node = node
         self._pub = node.create_publisher(Status, 'status', STATUS)
 
-    def report(self, level: int, code: str, message: str, tick: int = 0, quiet: bool = False) -> None:
+    def report(self, level: int, code: Event, message: str, tick: int = 0, quiet: bool = False) -> None:
         """Publish and log one event (``quiet``: publish only, for periodic progress reports)."""
         msg = Status(
             node=self._node.get_fully_qualified_name(),
             level=level,
-            code=code,
+            code=code.value,
             message=message,
             tick=int(tick),
         )
@@ -32,7 +32,7 @@ class StatusReporter:
         if quiet:
             return
         log = self._node.get_logger()
-        text = f'{code}: {message}'
+        text = f'{code.value}: {message}'
         # rclpy ties a severity to each call site, so every level needs a call of its own.
         if level == Status.OK:
             log.info(text)
@@ -46,4 +46,4 @@ class StatusReporter:
     def publish(self, reports: Iterable[Report]) -> None:
         """Report what a supervisor (:mod:`cdpr_model.supervision`) said, event by event."""
         for r in reports:
-            self.report(int(r.level), r.event.value, r.message, r.tick)
+            self.report(int(r.level), r.event, r.message, r.tick)

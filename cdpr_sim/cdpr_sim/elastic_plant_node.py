@@ -32,6 +32,7 @@ from std_msgs.msg import ColorRGBA
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
+from cdpr_model.elastic import CABLE_LAWS
 from cdpr_model.kinematics import cable_geometry
 from cdpr_model.plant import (
     FRICTION_MODELS,
@@ -42,7 +43,7 @@ from cdpr_model.plant import (
     plant_outputs,
 )
 from cdpr_model.scenario import rest_at
-from cdpr_model.supervision import ForeignCommands, Mode, PlantSettings, PlantStep, PlantSupervisor
+from cdpr_model.supervision import Event, ForeignCommands, Mode, PlantSettings, PlantStep, PlantSupervisor
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.graph import known_node_names, node_name
@@ -59,7 +60,7 @@ PARAMS = [
     REALTIME_PRIORITY,
     MODE,
     Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=FRICTION_MODELS),
-    Param('law', 'eq13', 'cable law', choices=('eq13', 'linear')),
+    Param('law', 'eq13', 'cable law', choices=CABLE_LAWS),
     Param('substeps', 10, 'RK4 sub-steps per tick', low=1, high=1000),
     Param('initial_pose', [0.0], "start pose, m (and rad); [0.0]: the robot file's trajectory start"),
     Param('end_time', 0.0, 'stop stepping at this sim time (0: never)', 's', low=0.0, high=1e9),
@@ -81,6 +82,7 @@ PARAMS = [
         's',
         low=0.001,
         high=60.0,
+        modes=(Mode.FREE_RUN,),
     ),
     Param(
         'brake_deceleration',
@@ -110,6 +112,7 @@ PARAMS = [
         's',
         low=0.001,
         high=3600.0,
+        modes=(Mode.LOCKSTEP,),
     ),
     Param(
         'controller',
@@ -212,9 +215,9 @@ class ElasticPlantNode(Node):
         self.create_timer(1.0, self._check_publishers, clock=self._wall_clock())
         refused = make_realtime(int(self.p['realtime_priority']))
         if refused:
-            self.status.report(Status.WARN, 'realtime_unavailable', refused)
+            self.status.report(Status.WARN, Event.REALTIME_UNAVAILABLE, refused)
         self.status.report(
-            Status.OK, 'ready', f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}'
+            Status.OK, Event.READY, f'robot {r.name}, mode {self.p["mode"]}, friction {self.p["friction"]}'
         )
         # Tick 0 is repeated until the first command arrives (the controller is up and has its
         # references); only then does time start to run. In lockstep a wait is repeated the same way.
@@ -297,7 +300,7 @@ class ElasticPlantNode(Node):
         if lossy:
             self.status.report(
                 Status.WARN,
-                'lockstep_best_effort_reader',
+                Event.LOCKSTEP_BEST_EFFORT_READER,
                 f'{", ".join(lossy)} read actuator_state best effort: a lost state would stall lockstep '
                 "(start a controller with mode:=lockstep)",
                 self.k,
@@ -342,7 +345,7 @@ class ElasticPlantNode(Node):
             lat = np.percentile(self.latencies, [50, 99]) * 1e6 if self.latencies else [np.nan, np.nan]
             self.status.report(
                 Status.OK,
-                'run_complete',
+                Event.RUN_COMPLETE,
                 f'{self.k} ticks in {wall:.3f} s wall '
                 f'(real-time factor {self.k * self.dt / wall:.2f}), {self.sup.late} late commands, '
                 f'state-to-command latency p50 {lat[0]:.0f} us p99 {lat[1]:.0f} us',
