@@ -7,6 +7,7 @@ import json
 import os
 import select
 import signal
+import subprocess
 import sys
 import tempfile
 import time
@@ -44,6 +45,14 @@ def ros_context() -> Iterator[None]:
         yield
     finally:
         rclpy.try_shutdown()
+
+
+def experiment_json(*args: str, timeout: float = 300.0) -> Any:
+    """Run ``cdpr-experiment ARGS --json --no-plots``; its printed results (it must exit 0)."""
+    proc = subprocess.run(['cdpr-experiment', *args, '--json', '--no-plots'], capture_output=True, text=True,
+                          timeout=timeout)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout)
 
 
 @pytest.fixture(scope='session')

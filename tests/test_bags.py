@@ -9,6 +9,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
+from conftest import experiment_json
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
@@ -25,30 +26,10 @@ def recorded(tmp_path_factory):
     motion = root / 'short.yaml'
     motion.write_text('start: [0.299, -0.047, 0.623]\nsettle: 0.5\n'
                       'segments:\n  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.5}\n')
-    proc = subprocess.run(
-        [
-            'cdpr-experiment',
-            '--backend',
-            'ros',
-            '--models',
-            'elasto_static',
-            '--trajectory',
-            str(motion),
-            '--namespace',
-            '/bagtest',
-            '--record',
-            str(root / 'rec'),
-            '--out',
-            str(root / 'out'),
-            '--json',
-            '--no-plots',
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stderr
-    return root / 'rec' / 'elasto_static', json.loads(proc.stdout), motion
+    results = experiment_json('--backend', 'ros', '--models', 'elasto_static', '--trajectory', str(motion),
+                              '--namespace', '/bagtest', '--record', str(root / 'rec'),
+                              '--out', str(root / 'out'))
+    return root / 'rec' / 'elasto_static', results, motion
 
 
 def test_bag_layout_is_rosbag2_mcap(recorded):

@@ -6,6 +6,7 @@ import subprocess
 
 import numpy as np
 import pytest
+from conftest import experiment_json
 
 from cdpr_model.experiment import first_natural_frequency, run_experiment
 from cdpr_model.robot import load_robot
@@ -48,24 +49,7 @@ def test_redundant_robots_keep_tensions_above_the_minimum(name, models):
 
 def test_experiment_cli_writes_finite_json(tmp_path):
     out = tmp_path / 'exp'
-    proc = subprocess.run(
-        [
-            'cdpr-experiment',
-            '--robot',
-            'creator',
-            '--models',
-            'rigid,elasto_static',
-            '--out',
-            str(out),
-            '--json',
-            '--no-plots',
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stderr
-    printed = json.loads(proc.stdout)
+    printed = experiment_json('--robot', 'creator', '--models', 'rigid,elasto_static', '--out', str(out))
     saved = json.loads((out / 'results.json').read_text())
     assert printed == saved
     assert saved['robot'] == 'creator' and math.isfinite(saved['f1_hz'])

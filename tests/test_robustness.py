@@ -302,21 +302,24 @@ def _failure_log(probe, truth, since, plant, controller):
     return log
 
 
+def _start_free_run(group, ns, robot='creator', **plant_params):
+    """The four nodes in free-run with the robot file's motion, the plant forever; (plant, controller)."""
+    common = {'use_sim_time': True, 'robot': robot}
+    plant_args = {'mode': 'free_run', 'end_time': 0.0, 'robot': robot, **plant_params}
+    plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, plant_args))
+    ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {**common, 'mode': 'free_run'}))
+    feedforward = {**common, 'reference_model': 'elasto_static'}
+    group.start('cdpr_feedforward', 'feedforward', ros_args(ns, feedforward))
+    group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, common))
+    return plant, ctl
+
+
 def _lose_the_controller_mid_motion(probe, group, ns, robot, truth, how):
     """Start the free-run node set, stop or crash the controller mid-motion, wait for the brakes.
 
     The controller goes 0.5 s into the motion. Returns (plant, controller, newest command tick seen).
     """
-    plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'mode': 'free_run', 'end_time': 0.0}))
-    ctl = group.start(
-        'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'})
-    )
-    group.start(
-        'cdpr_feedforward',
-        'feedforward',
-        ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}),
-    )
-    group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
+    plant, ctl = _start_free_run(group, ns)
     # 0.5 s into the 3 s motion by the plant's own clock
     assert probe.spin_for(60.0, until=lambda: probe.newest_tick > 2500)
     # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs out).
@@ -401,23 +404,14 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env):
         assert fut.result() is not None and fut.result().success
 
     with NodeGroup() as group:
-        plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {'end_time': 0.0, 'mode': 'free_run'}))
-        ctl = group.start(
-            'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'})
-        )
-        group.start(
-            'cdpr_feedforward',
-            'feedforward',
-            ros_args(ns, {'use_sim_time': True, 'reference_model': 'elasto_static'}),
-        )
-        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'use_sim_time': True}))
+        plant, ctl = _start_free_run(group, ns)
         log = _failure_log(probe, truth, 0, plant, ctl)
-        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > 2500), log()
+        assert probe.spin_for(120.0, until=lambda: probe.newest_tick > 2500), log()
         call(estop)
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'estop' for s in probe.status)), log()
         pressed = next(s.tick for s in probe.status if s.code == 'estop')
         # held for 0.8 s: the drums are at rest within v / brake_deceleration (< 0.5 s here)
-        assert probe.spin_for(120.0, until=lambda: truth and truth[-1].tick > pressed + 800), log()
+        assert probe.spin_for(120.0, until=lambda: probe.newest_tick > pressed + 800), log()
         call(reset)
 
         def after_reset(code):
@@ -450,22 +444,12 @@ def _rogue(probe, ns, robot, truth, plant_params, robot_file):
     """
     rogue = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
     with NodeGroup() as group:
-        common = {'use_sim_time': True, 'robot': robot_file}
-        plant = group.start(
-            'cdpr_sim',
-            'elastic_plant',
-            ros_args(ns, {'mode': 'free_run', 'end_time': 0.0, 'robot': robot_file, **plant_params}),
-        )
-        ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {**common, 'mode': 'free_run'}))
-        group.start(
-            'cdpr_feedforward', 'feedforward', ros_args(ns, {**common, 'reference_model': 'elasto_static'})
-        )
-        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, common))
+        plant, ctl = _start_free_run(group, ns, robot_file, **plant_params)
         log = _failure_log(probe, truth, 0, plant, ctl)
-        assert probe.spin_for(60.0, until=lambda: truth and truth[-1].tick > 2500), log()
+        assert probe.spin_for(60.0, until=lambda: probe.newest_tick > 2500), log()
         end = time.monotonic() + 1.0
-        while time.monotonic() < end:
-            rogue.publish(TorqueCommand(tick=truth[-1].tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
+        while time.monotonic() < end:        # for the plant's next ticks, by its newest one
+            rogue.publish(TorqueCommand(tick=probe.newest_tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
             probe.spin_for(0.001)
         assert probe.spin_for(90.0, until=lambda: truth and truth[-1].tick > _motion_ticks(robot) + 1500), (
             log()

@@ -8,6 +8,7 @@ The reference models in :mod:`cdpr_model.reference_models` then give q_ref.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -75,6 +76,13 @@ def _external_wrench_batch(robot: Robot, traj: SampledTrajectory) -> np.ndarray:
     return out
 
 
+def _reject_first(traj: SampledTrajectory, bad: np.ndarray, why: Callable[[int, int], str]) -> None:
+    """Raise for the first sample k (and cable i) where ``bad[k, i]``, with ``why(k, i)``."""
+    if np.any(bad):
+        k, i = (int(v[0]) for v in np.nonzero(bad))
+        raise InfeasibleTrajectoryError(k, float(traj.time[k]), why(k, i))
+
+
 def rigid_feedforward(
     robot: Robot,
     traj: SampledTrajectory,
@@ -107,15 +115,9 @@ def rigid_feedforward(
     lengths, w = cable_geometry_batch(robot, traj.pose)
     lmin = np.array([c.length_min for c in robot.cables])
     lmax = np.array([c.length_max for c in robot.cables])
-    outside = (lengths < lmin) | (lengths > lmax)
-    if np.any(outside):
-        k, i = (int(v[0]) for v in np.nonzero(outside))
-        raise InfeasibleTrajectoryError(
-            k,
-            float(traj.time[k]),
-            f'cable {i}: length {lengths[k, i]:.4g} m outside '
-            f'[length_min, length_max] = [{lmin[i]:.4g}, {lmax[i]:.4g}] m (the drum\'s end stops)',
-        )
+    _reject_first(traj, (lengths < lmin) | (lengths > lmax), lambda k, i: (
+        f'cable {i}: length {lengths[k, i]:.4g} m outside [length_min, length_max] = '
+        f'[{lmin[i]:.4g}, {lmax[i]:.4g}] m (the drum\'s end stops)'))
     chi = robot.actuator.chi
     # dl/dt = -W^T t (Eq. 3 maps the twist to the cable velocities), q' = l' / chi (Eq. 2)
     qd = -np.einsum('kmn,km->kn', w, traj.twist) / chi
@@ -132,15 +134,8 @@ def rigid_feedforward(
     zeta_f = friction_torque(qd, a.dry_friction, a.viscous_friction, friction_velocity_scale)
     # The feed-forward part of Eq. (6) alone must fit the actuators, or the motion cannot be followed.
     torque = zeta_rg + zeta_f + a.inertia * qdd
-    over = np.abs(torque) > a.torque_max
-    if np.any(over):
-        k, i = (int(v[0]) for v in np.nonzero(over))
-        raise InfeasibleTrajectoryError(
-            k,
-            float(traj.time[k]),
-            f'cable {i}: feed-forward torque {torque[k, i]:.4g} N m '
-            f'exceeds torque_max {a.torque_max:.4g} N m',
-        )
+    _reject_first(traj, np.abs(torque) > a.torque_max, lambda k, i: (
+        f'cable {i}: feed-forward torque {torque[k, i]:.4g} N m exceeds torque_max {a.torque_max:.4g} N m'))
     return RigidFeedforward(
         trajectory=traj,
         lengths=lengths,

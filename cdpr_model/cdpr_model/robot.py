@@ -215,14 +215,6 @@ def load_robot(name_or_path: str | Path) -> Robot:
         raise RobotFileError(f'robot file {path}: {exc}') from exc
 
 
-def _get(data: Mapping[str, Any], key: str, where: str) -> Any:
-    if not isinstance(data, Mapping):
-        raise RobotFileError(f'{where} must be a mapping')
-    if key not in data:
-        raise RobotFileError(f'missing key {where}.{key}' if where else f'missing key {key}')
-    return data[key]
-
-
 def _number(value: Any, key: str, *, positive: bool = False, nonneg: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise RobotFileError(f'{key} must be a number, got {value!r}')
@@ -248,6 +240,41 @@ def _vector(value: Any, key: str, size: int) -> np.ndarray:
     return arr
 
 
+_REQUIRED: Any = object()
+
+
+@dataclass(frozen=True)
+class _Section:
+    """One mapping of a robot file, read key by key; every error names the full key."""
+
+    data: Mapping[str, Any]
+    where: str = ''                     # the mapping's own key ('' at the top level)
+
+    def path(self, key: str) -> str:
+        return f'{self.where}.{key}' if self.where else key
+
+    def get(self, key: str, default: Any = _REQUIRED) -> Any:
+        if key in self.data:
+            return self.data[key]
+        if default is _REQUIRED:
+            raise RobotFileError(f'missing key {self.path(key)}')
+        return default
+
+    def section(self, key: str, optional: bool = False) -> _Section:
+        value = self.get(key, {} if optional else _REQUIRED)
+        value = {} if value is None and optional else value
+        if not isinstance(value, Mapping):
+            raise RobotFileError(f'{self.path(key)} must be a mapping')
+        return _Section(value, self.path(key))
+
+    def number(self, key: str, default: Any = _REQUIRED, *, positive: bool = False,
+               nonneg: bool = False) -> float:
+        return _number(self.get(key, default), self.path(key), positive=positive, nonneg=nonneg)
+
+    def vector(self, key: str, size: int, default: Any = _REQUIRED) -> np.ndarray:
+        return _vector(self.get(key, default), self.path(key), size)
+
+
 def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
     """Validate a parsed robot file.
 
@@ -261,18 +288,19 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
     Raises:
         RobotFileError: the message names the offending key.
     """
-    name = _get(data, 'name', '')
+    top = _Section(data)
+    name = top.get('name')
     if not isinstance(name, str) or not name:
         raise RobotFileError('name must be a non-empty string')
-    dof = _get(data, 'dof', '')
+    dof = top.get('dof')
     if dof not in (3, 6):
         raise RobotFileError(f'dof must be 3 (point mass) or 6 (rigid body), got {dof!r}')
-    gravity = _vector(_get(data, 'gravity', ''), 'gravity', 3)
+    gravity = top.vector('gravity', 3)
 
-    platform = _get(data, 'platform', '')
-    mass = _number(_get(platform, 'mass', 'platform'), 'platform.mass', positive=True)
+    platform = top.section('platform')
+    mass = platform.number('mass', positive=True)
     if dof == 6:
-        inertia = np.asarray(_get(platform, 'inertia', 'platform'), dtype=float)
+        inertia = np.asarray(platform.get('inertia'), dtype=float)
         if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
             raise RobotFileError('platform.inertia must be a finite 3x3 matrix (kg m^2)')
         if not np.allclose(inertia, inertia.T) or np.min(np.linalg.eigvalsh(inertia)) <= 0.0:
@@ -280,79 +308,66 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
     else:
         inertia = np.zeros((3, 3))
 
-    defaults = data.get('cable_defaults', {}) or {}
-    if not isinstance(defaults, Mapping):
-        raise RobotFileError('cable_defaults must be a mapping')
-    raw_cables = _get(data, 'cables', '')
+    defaults = top.section('cable_defaults', optional=True).data
+    raw_cables = top.get('cables')
     if not isinstance(raw_cables, list) or len(raw_cables) < dof:
         raise RobotFileError(f'cables must be a list of at least dof = {dof} entries')
     cables = []
     for i, raw in enumerate(raw_cables):
-        where = f'cables[{i}]'
         if not isinstance(raw, Mapping):
-            raise RobotFileError(f'{where} must be a mapping')
-        merged = {**defaults, **raw}
-        exit_point = _vector(_get(merged, 'exit_point', where), f'{where}.exit_point', 3)
-        anchor = _vector(merged.get('anchor_point', [0.0, 0.0, 0.0]), f'{where}.anchor_point', 3)
+            raise RobotFileError(f'cables[{i}] must be a mapping')
+        c = _Section({**defaults, **raw}, f'cables[{i}]')
+        exit_point = c.vector('exit_point', 3)
+        anchor = c.vector('anchor_point', 3, [0.0, 0.0, 0.0])
         if dof == 3 and np.any(anchor != 0.0):
-            raise RobotFileError(f'{where}.anchor_point must be zero for a point mass (dof 3)')
-        es = _number(_get(merged, 'axial_rigidity', where), f'{where}.axial_rigidity', positive=True)
-        tmin = _number(_get(merged, 'tension_min', where), f'{where}.tension_min', nonneg=True)
-        tmax = _number(_get(merged, 'tension_max', where), f'{where}.tension_max', positive=True)
+            raise RobotFileError(f'{c.path("anchor_point")} must be zero for a point mass (dof 3)')
+        es = c.number('axial_rigidity', positive=True)
+        tmin = c.number('tension_min', nonneg=True)
+        tmax = c.number('tension_max', positive=True)
         if tmax <= tmin:
-            raise RobotFileError(f'{where}.tension_max ({tmax}) must exceed tension_min ({tmin})')
-        lmin = _number(merged.get('length_min', 0.0), f'{where}.length_min', nonneg=True)
-        lmax = (
-            _number(merged['length_max'], f'{where}.length_max', positive=True)
-            if 'length_max' in merged
-            else math.inf
-        )
+            raise RobotFileError(f'{c.path("tension_max")} ({tmax}) must exceed tension_min ({tmin})')
+        lmin = c.number('length_min', 0.0, nonneg=True)
+        lmax = c.number('length_max', positive=True) if 'length_max' in c.data else math.inf
         if lmax <= lmin:
-            raise RobotFileError(f'{where}.length_max ({lmax}) must exceed length_min ({lmin})')
+            raise RobotFileError(f'{c.path("length_max")} ({lmax}) must exceed length_min ({lmin})')
         cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax))
 
-    winch = _get(data, 'winch', '')
-    radius = _number(_get(winch, 'drum_radius', 'winch'), 'winch.drum_radius', positive=True)
-    pitch = _number(_get(winch, 'pitch', 'winch'), 'winch.pitch', nonneg=True)
-    act = _get(data, 'actuator', '')
+    winch = top.section('winch')
+    radius = winch.number('drum_radius', positive=True)
+    pitch = winch.number('pitch', nonneg=True)
+    act = top.section('actuator')
     actuator = Actuator(
-        inertia=_number(_get(act, 'inertia', 'actuator'), 'actuator.inertia', positive=True),
-        dry_friction=_number(_get(act, 'dry_friction', 'actuator'), 'actuator.dry_friction', nonneg=True),
-        viscous_friction=_number(
-            _get(act, 'viscous_friction', 'actuator'), 'actuator.viscous_friction', nonneg=True
-        ),
-        torque_max=_number(_get(act, 'torque_max', 'actuator'), 'actuator.torque_max', positive=True),
+        inertia=act.number('inertia', positive=True),
+        dry_friction=act.number('dry_friction', nonneg=True),
+        viscous_friction=act.number('viscous_friction', nonneg=True),
+        torque_max=act.number('torque_max', positive=True),
         drum_radius=radius,
         pitch=pitch,
         chi=winding_ratio(radius, pitch),
     )
 
-    ctl = _get(data, 'control', '')
-    dt_a = _number(_get(ctl, 'dt_feedback', 'control'), 'control.dt_feedback', positive=True)
-    dt_b = _number(_get(ctl, 'dt_feedforward', 'control'), 'control.dt_feedforward', positive=True)
+    ctl = top.section('control')
+    dt_a = ctl.number('dt_feedback', positive=True)
+    dt_b = ctl.number('dt_feedforward', positive=True)
     if dt_b > dt_a * (1 + 1e-12):
         raise RobotFileError('control.dt_feedforward must be <= control.dt_feedback (Sec. 3.1)')
     ratio = dt_a / dt_b
     if abs(ratio - round(ratio)) > 1e-9:
         raise RobotFileError('control.dt_feedback must be an integer multiple of control.dt_feedforward')
-    delay = _get(ctl, 'delay_ticks', 'control')
+    delay = ctl.get('delay_ticks')
     if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
         raise RobotFileError(f'control.delay_ticks must be an integer >= 0, got {delay!r}')
-    if 'gains' in ctl:
-        gains = _get(ctl, 'gains', 'control')
-        kp = _number(_get(gains, 'kp', 'control.gains'), 'control.gains.kp', positive=True)
-        kd = _number(_get(gains, 'kd', 'control.gains'), 'control.gains.kd', positive=True)
-        ki = _number(_get(gains, 'ki', 'control.gains'), 'control.gains.ki', nonneg=True)
+    if 'gains' in ctl.data:
+        gains = ctl.section('gains')
+        kp = gains.number('kp', positive=True)
+        kd = gains.number('kd', positive=True)
+        ki = gains.number('ki', nonneg=True)
     elif 'motor' in data:
-        motor = _get(data, 'motor', '')
+        motor = top.section('motor')
         kp, kd, ki = pid_gains_from_motor(
-            torque_constant=_number(
-                _get(motor, 'torque_constant', 'motor'), 'motor.torque_constant', positive=True
-            ),
-            back_emf_constant=_number(
-                _get(motor, 'back_emf_constant', 'motor'), 'motor.back_emf_constant', positive=True
-            ),
-            resistance=_number(_get(motor, 'resistance', 'motor'), 'motor.resistance', positive=True),
+            torque_constant=motor.number('torque_constant', positive=True),
+            back_emf_constant=motor.number('back_emf_constant', positive=True),
+            resistance=motor.number('resistance', positive=True),
             inertia=actuator.inertia,
         )
     else:
@@ -361,18 +376,16 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
 
     trajectory = None
     if data.get('trajectory') is not None:
-        traj = _get(data, 'trajectory', '')
+        traj = top.section('trajectory')
         trajectory = TrajectorySpec(
-            start=_vector(_get(traj, 'start', 'trajectory'), 'trajectory.start', dof),
-            goal=_vector(_get(traj, 'goal', 'trajectory'), 'trajectory.goal', dof),
-            duration=_number(_get(traj, 'duration', 'trajectory'), 'trajectory.duration', positive=True),
-            pause=_number(traj.get('pause', 0.0), 'trajectory.pause', nonneg=True),
-            settle=_number(traj.get('settle', 2.0), 'trajectory.settle', nonneg=True),
+            start=traj.vector('start', dof),
+            goal=traj.vector('goal', dof),
+            duration=traj.number('duration', positive=True),
+            pause=traj.number('pause', 0.0, nonneg=True),
+            settle=traj.number('settle', 2.0, nonneg=True),
         )
-    workspace = data.get('workspace', {}) or {}
-    if not isinstance(workspace, Mapping):
-        raise RobotFileError('workspace must be a mapping')
-    floor_z = _number(workspace['floor_z'], 'workspace.floor_z') if 'floor_z' in workspace else -math.inf
+    workspace = top.section('workspace', optional=True)
+    floor_z = workspace.number('floor_z') if 'floor_z' in workspace.data else -math.inf
     notes = data.get('notes', {}) or {}
     return Robot(
         name=name,
