@@ -1,17 +1,23 @@
-"""The middleware's floor under the free-run loop: a bare 1 kHz round trip between two processes.
+"""The middleware's floor under the loop: bare round trips between two processes, no physics.
 
-A "plant" process publishes an ``ActuatorState`` on a wall-clock grid of 1 ms and waits for the
-``TorqueCommand`` that answers it; an "echo" process answers each state at once. No physics, no PID
-law, no other nodes: what is left is DDS and the wake-ups, served by the same hot path
-(:mod:`cdpr_ros.hot_path`), QoS (:mod:`cdpr_ros.qos`, free-run) and scheduling
-(:mod:`cdpr_ros.realtime`) as the node set. Compare its percentiles with the free-run
-state-to-command latency of ``bench_ros_loop.py``: the loop cannot beat this floor.
+A "plant" process publishes an ``ActuatorState`` (and, with ``--lockstep``, the tick's ``PlantState``,
+as the plant does) and waits for the ``TorqueCommand`` that answers it; an "echo" process answers each
+state at once. No physics, no PID law, no other nodes: what is left is DDS and the wake-ups, served by
+the same hot path (:mod:`cdpr_ros.hot_path`), QoS (:mod:`cdpr_ros.qos`) and scheduling
+(:mod:`cdpr_ros.realtime`) as the node set.
 
-Run: ``python benchmarks/bench_dds_floor.py [round_trips] [realtime_priority]`` (defaults 8000, 50).
+- free-run (default): states on a wall-clock grid of 1 ms; compare the round-trip percentiles with the
+  free-run state-to-command latency of ``bench_ros_loop.py``.
+- ``--lockstep``: the next state as soon as the answer is in, reliable both ways; its ticks per second
+  over 1000 is the lockstep floor's real-time factor, which ``bench_ros_loop.py`` divides the loop's by.
+
+Run: ``python benchmarks/bench_dds_floor.py [round_trips] [realtime_priority] [--lockstep]``
+(defaults 8000, 50).
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import subprocess
 import sys
@@ -26,7 +32,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  #
 from rclpy.node import Node  # noqa: E402
 
 from cdpr_model.supervision import Mode  # noqa: E402
-from cdpr_msgs.msg import ActuatorState, TorqueCommand  # noqa: E402
+from cdpr_msgs.msg import ActuatorState, PlantState, TorqueCommand  # noqa: E402
 from cdpr_ros.hot_path import HotPath, each  # noqa: E402
 from cdpr_ros.qos import CONTROL, per_tick_input  # noqa: E402
 from cdpr_ros.realtime import make_realtime  # noqa: E402
@@ -37,12 +43,11 @@ PERIOD = 0.001   # s
 class Echo(Node):
     """Answers every state with a command of the same tick."""
 
-    def __init__(self) -> None:
+    def __init__(self, mode: Mode) -> None:
         super().__init__('floor_echo')
         self.pub = self.create_publisher(TorqueCommand, 'floor/torque_command', CONTROL)
-        sub = self.create_subscription(
-            ActuatorState, 'floor/actuator_state', self._on_state, per_tick_input(Mode.FREE_RUN)
-        )
+        sub = self.create_subscription(ActuatorState, 'floor/actuator_state', self._on_state,
+                                       per_tick_input(mode))
         self.hot_path = HotPath(self, [(sub, each(self._on_state))])
 
     def _on_state(self, msg: ActuatorState) -> None:
@@ -52,17 +57,19 @@ class Echo(Node):
 class Pinger(Node):
     """Publishes states on a 1 ms grid and times each answer."""
 
-    def __init__(self, count: int) -> None:
+    def __init__(self, count: int, mode: Mode) -> None:
         super().__init__('floor_pinger')
         self.count = count
+        self.mode = mode
         self.k = 0
         self.sent: dict[int, float] = {}
         self.rtt: list[float] = []
         self.pub = self.create_publisher(ActuatorState, 'floor/actuator_state', CONTROL)
-        sub = self.create_subscription(
-            TorqueCommand, 'floor/torque_command', self._on_command, per_tick_input(Mode.FREE_RUN)
-        )
-        self.hot_path = HotPath(self, [(sub, each(self._on_command))], PERIOD, self._tick)
+        self.truth_pub = self.create_publisher(PlantState, 'floor/plant_state', CONTROL)
+        sub = self.create_subscription(TorqueCommand, 'floor/torque_command', self._on_command,
+                                       per_tick_input(mode))
+        grid = (PERIOD, self._tick) if mode is Mode.FREE_RUN else (None, None)
+        self.hot_path = HotPath(self, [(sub, each(self._on_command))], *grid)
 
     def _tick(self) -> None:
         if self.k >= self.count:
@@ -70,12 +77,21 @@ class Pinger(Node):
         msg = ActuatorState(tick=self.k, position=[40.0] * 3, velocity=[0.0] * 3, applied_torque=[-0.2] * 3)
         self.sent[self.k] = time.monotonic()
         self.pub.publish(msg)
+        if self.mode is Mode.LOCKSTEP:            # the plant's ground truth of the tick, same size
+            self.truth_pub.publish(PlantState(tick=self.k, joint_position=[40.0] * 3,
+                                              joint_velocity=[0.0] * 3,
+                                              pose=[0.3, 0.0, 0.6], twist=[0.0] * 3, tensions=[3.0] * 3,
+                                              elongations=[0.004] * 3, unstrained_lengths=[2.3] * 3,
+                                              applied_torque=[-0.2] * 3, slack=[False] * 3,
+                                              saturated=[False] * 3))
         self.k += 1
 
     def _on_command(self, msg: TorqueCommand) -> None:
         sent = self.sent.pop(int(msg.tick), None)
         if sent is not None:
             self.rtt.append(time.monotonic() - sent)
+        if self.mode is Mode.LOCKSTEP and int(msg.tick) == self.k - 1:
+            self._tick()                          # back to back: the next state once this one is answered
 
 
 def _spin(node: Echo | Pinger) -> None:
@@ -86,37 +102,54 @@ def _spin(node: Echo | Pinger) -> None:
 
 def main() -> None:
     """Run the benchmark and print its table."""
-    count = int(sys.argv[1]) if len(sys.argv) > 1 else 8000
-    priority = int(sys.argv[2]) if len(sys.argv) > 2 else 50
-    if len(sys.argv) > 3 and sys.argv[3] == '--echo':
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('count', type=int, nargs='?', default=8000, help='round trips')
+    parser.add_argument('priority', type=int, nargs='?', default=50, help='SCHED_FIFO priority (0: none)')
+    parser.add_argument('--lockstep', action='store_true', help='back to back, reliable, with PlantState')
+    parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    count, priority = args.count, args.priority
+    mode = Mode.LOCKSTEP if args.lockstep else Mode.FREE_RUN
+    if args.echo:
         rclpy.init()
         refused = make_realtime(priority)
         if refused:
             print(f'echo: {refused}', file=sys.stderr)
         try:
-            _spin(Echo())
+            _spin(Echo(mode))
         except (KeyboardInterrupt, ExternalShutdownException):   # the pinger's SIGINT at the end
             pass
         rclpy.try_shutdown()
         return
-    echo = subprocess.Popen([sys.executable, __file__, str(count), str(priority), '--echo'])
+    echo = subprocess.Popen([sys.executable, __file__, str(count), str(priority), '--echo',
+                             *(['--lockstep'] if args.lockstep else [])])
     try:
         rclpy.init()
         refused = make_realtime(priority)
-        node = Pinger(count)
+        node = Pinger(count, mode)
         while node.pub.get_subscription_count() == 0 or node.count_publishers('floor/torque_command') == 0:
             rclpy.spin_once(node, timeout_sec=0.05)
         time.sleep(1.0)                               # let the match settle both ways
-        node.hot_path.start_periodic()
+        t0 = time.monotonic()
+        if mode is Mode.FREE_RUN:
+            node.hot_path.start_periodic()
+        else:
+            node._tick()
         try:
             _spin(node)
         except SystemExit:
             pass
+        wall = time.monotonic() - t0
         time.sleep(0.05)
         lost = len(node.sent)
         rtt = np.array(node.rtt) * 1e6
         p50, p90, p99, p999 = np.percentile(rtt, [50, 90, 99, 99.9])
         sched = f'SCHED_FIFO {priority}' if priority and not refused else 'normal scheduling'
+        if mode is Mode.LOCKSTEP:
+            print(f'bare lockstep round trips, 2 processes, {os.cpu_count()} cores, {sched}: {rtt.size} in '
+                  f'{wall:.2f} s, real-time factor {rtt.size * PERIOD / wall:.2f}, '
+                  f'round trip p50 {p50:.0f} us, p99 {p99:.0f} us')
+            return
         print(
             f'bare 1 kHz round trip, 2 processes, {os.cpu_count()} cores, {sched}: {count} states, '
             f'{rtt.size} answered, '

@@ -6,7 +6,10 @@ each), for the plant and controller on their hot path (cdpr_ros.hot_path) and on
 SingleThreadedExecutor alone. Medians over repeated runs, all in one process, one after the other.
 
 The plant measures its own wall time from the first command to the last tick and the latency from
-publishing state k to receiving command k; both come back in its run_complete status.
+publishing state k to receiving command k; both come back in its run_complete status. Before the
+loop runs, ``bench_dds_floor.py --lockstep`` measures the middleware's lockstep floor (two bare
+processes exchanging the loop's per-tick messages back to back); every lockstep real-time factor is
+also given as a ratio to that floor, measured in the same run.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ from __future__ import annotations
 import os
 import re
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -42,6 +47,19 @@ EXECUTORS = {
 }
 
 
+FLOOR = re.compile(r'real-time factor ([\d.]+)')
+
+
+def lockstep_floor(priority: int, ticks: int = 8000) -> tuple[float, str]:
+    """The lockstep floor's real-time factor, with bench_dds_floor.py's line."""
+    script = Path(__file__).with_name('bench_dds_floor.py')
+    out = subprocess.run([sys.executable, str(script), str(ticks), str(priority), '--lockstep'],
+                         capture_output=True, text=True, timeout=300, check=True).stdout.strip()
+    m = FLOOR.search(out)
+    assert m is not None, out
+    return float(m.group(1)), out
+
+
 def main() -> None:
     """Run the benchmark and print its table."""
     sc = build_scenario(load_robot('creator'), SimSettings())
@@ -49,6 +67,10 @@ def main() -> None:
         f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} '
         'cores'
     )
+    floors = {}
+    for priority in (50, 0):
+        floors[priority], line = lockstep_floor(priority)
+        print(f'  floor: {line}')
     for mode, repeats, executor in [
         (m, r, e) for m, r in (('lockstep', 3), ('free_run', 2)) for e in EXECUTORS
     ]:
@@ -79,11 +101,12 @@ def main() -> None:
             continue
         med = [statistics.median(r[i] for r in rows) for i in range(6)]
         sim_s = med[0] * sc.robot.control.dt_feedback
+        floor = floors[50 if executor == 'hot_path+fifo' else 0]
+        ratio = f' = {med[2] / floor:.2f} x the floor' if mode == 'lockstep' else ''
         print(
             f'  {mode:<9} {executor:<15}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, '
-            'real-time factor '
-            f'{med[2]:.2f}, late {int(med[3])}, latency p50 {med[4]:.0f} us, p99 {med[5]:.0f} us '
-            f'(median of {len(rows)}' + (f', {failed} failed)' if failed else ')')
+            f'real-time factor {med[2]:.2f}{ratio}, late {int(med[3])}, latency p50 {med[4]:.0f} us, '
+            f'p99 {med[5]:.0f} us (median of {len(rows)}' + (f', {failed} failed)' if failed else ')')
         )
         print(
             '             CPU s per node: '
