@@ -37,6 +37,7 @@ __all__ = [
     'unstrained_lengths_for',
 ]
 
+
 class CableLaw(StrEnum):
     """Cable laws: ``eq13`` is the paper's Eq. (13), ``linear`` Hooke's law on the unstrained length."""
 

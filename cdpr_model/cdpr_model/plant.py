@@ -44,6 +44,7 @@ __all__ = [
     'rest_state',
 ]
 
+
 class Friction(StrEnum):
     """Actuator friction laws: ``literal`` is Eq. (9) as printed (tanh(q')), ``near_dry`` tanh(q'/eps)."""
 

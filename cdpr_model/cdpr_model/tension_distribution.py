@@ -32,6 +32,7 @@ __all__ = [
     'distribute_tensions_batch',
 ]
 
+
 class TensionMethod(StrEnum):
     """Tension distribution methods (module docstring); ``auto`` picks ``direct`` or ``closed_form``."""
 
