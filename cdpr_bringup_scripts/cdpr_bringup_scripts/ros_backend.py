@@ -218,10 +218,22 @@ def _start_when_matched(
     """Call the plant's 'start' once every listener (monitor, recorder) subscribes: no tick is missed."""
     ns = namespace.rstrip('/')
     client = monitor.create_client(Trigger, f'{ns}/start')
+
+    def heard_tick_0() -> bool:
+        # The plant publishes tick 0 again every wait_period until it starts: a listener that has it is
+        # matched to the writer (a subscription the graph shows may not be yet: one run lost tick 0).
+        if 0 not in monitor.data.truth:
+            return False
+        if listeners < 2:
+            return True
+        reports = [s for s in monitor.data.status if s.code == Event.RECORDING]
+        return bool(reports) and json.loads(reports[-1].message).get(f'{ns}/plant_state', 0) >= 1
+
     while not (monitor.count_subscribers(f'{ns}/plant_state') >= listeners
                and monitor.count_subscribers(f'{ns}/torque_command') >= listeners + 1
                and monitor.count_subscribers(f'{ns}/feedforward_reference') >= listeners
-               and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()):
+               and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()
+               and heard_tick_0()):
         monitor.spin_once()
         dead = group.dead()
         if dead is not None:
@@ -230,7 +242,6 @@ def _start_when_matched(
             )
         if time.monotonic() > deadline:
             raise RunFailed('the plant never offered its start service')
-    time.sleep(0.2)    # discovery of a publisher precedes matching by a little
     future = client.call_async(Trigger.Request())
     rclpy.spin_until_future_complete(monitor, future, timeout_sec=10.0)
     if future.result() is None or not future.result().success:
