@@ -398,23 +398,37 @@ def test_free_run_lost_commands_are_late_ticks_and_tracking_stays_close():
     assert np.max(np.abs(log.states[:, off:off + 3] - clean.states[:, off:off + 3])) < 1e-4    # m
 
 
-def test_a_dead_controller_the_brakes_stop_every_drum_within_v_over_a_and_hold_it():
-    lost_at, a = 2.6, 20.0
-    log = run(Mode.FREE_RUN, Faults(lost_at=lost_at), ticks=6000, brake_deceleration=a)
+# The brakes engage at a moment the scheduler picks (a process test cannot choose it): wherever in the
+# 3 s motion (2 s to 5 s) they engage, 0.5 s to 2.5 s into it, they stop every drum within v / a and no
+# cable slackens. (A dead controller's brakes engage command_timeout = 0.5 s after it went.)
+@pytest.mark.parametrize(('fault', 'at'), [('estop', 2.5), ('estop', 3.5), ('estop', 4.5),
+                                           ('dead_controller', 2.4), ('dead_controller', 3.2),
+                                           ('dead_controller', 4.0)])
+def test_braking_anywhere_in_the_motion_stops_every_drum_within_v_over_a_holds_it_and_slackens_nothing(
+    fault, at
+):
+    a = 20.0                                                          # rad/s^2, brake_deceleration
+    if fault == 'estop':
+        faults, first_expected = Faults(estop=(at, math.inf)), round(at / DT)
+    else:
+        faults, first_expected = Faults(lost_at=at), round((at + 0.5) / DT) + 1   # command_timeout 0.5 s
+    ticks = first_expected + 700
+    log = run(Mode.FREE_RUN, faults, ticks=ticks, brake_deceleration=a)
     braked = np.flatnonzero(log.braked)
     first = braked[0]
-    assert (
-        first == round((lost_at + 0.5) / DT) + 1 and braked.size == 6000 - first
-    )  # 0.5 s after the loss, for good
+    # (to a tick: the simulated wall time is a sum of ticks)
+    assert abs(first - first_expected) <= 1 and braked.size == ticks - first     # for good
     speeds = np.abs(log.states[:, N:2 * N])
     v = speeds[first].max()
-    assert v > 1.0                                                    # rad/s: it was moving
+    assert v > 0.5                                                    # rad/s: it was moving
     stopped = first + math.ceil(v / a / DT)
     assert np.all(speeds[stopped:] < 1e-12) and speeds[stopped - 2].max() > 1e-3
     assert np.all(np.diff(speeds[first:stopped + 1].max(axis=1)) <= a * DT + 1e-9)       # never faster than a
     q = log.states[stopped:, :N]
     assert np.max(np.abs(q - q[0])) < 1e-12                           # held
-    assert log.slack_ticks.size == 0 and events([r for _, r in log.reports]).count(Event.COMMAND_TIMEOUT) == 1
+    assert log.slack_ticks.size == 0 and log.tensions.min() > 0.5
+    event = Event.ESTOP if fault == 'estop' else Event.COMMAND_TIMEOUT
+    assert len(log.events(event)) == 1
 
 
 @pytest.mark.parametrize('outage', [0.3, 0.7, 1.5])

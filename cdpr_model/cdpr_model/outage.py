@@ -131,10 +131,13 @@ def simulate_supervised(
     published = -1
 
     recent: dict[int, tuple[dict[str, list[float]], bool]] = {}    # the newest states, to publish again
+    tensions_now = np.zeros(n)                                      # at the newest published tick
 
     def publish(k: int) -> None:
+        nonlocal tensions_now
         if k not in recent:
             out = plant_outputs(plant, y)
+            tensions_now = out.tensions
             reports.extend(
                 ('plant', r) for r in ps.observe(k, out.slack, out.tensions, out.end_stop, out.on_floor)
             )
@@ -214,7 +217,7 @@ def simulate_supervised(
         reports.extend(('plant', r) for r in step.reports)
         log_time.append(now)
         states.append(y)
-        tensions.append(plant_outputs(plant, y).tensions)
+        tensions.append(tensions_now)                 # published: y is the state of tick ps.k
         y, held = actuate(plant, y, step.torque, brake_deceleration, dt)
         applied.append(held)
         braked.append(step.torque is None)

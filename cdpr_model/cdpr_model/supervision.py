@@ -138,13 +138,14 @@ STATE_ARRAYS = ('position', 'velocity', 'applied_torque')
 # Beyond any CDPR's drum angles (rad), speeds (rad/s), tensions (N) or torques (N m): a sender this far
 # off is broken, and arithmetic on such numbers overflows (a state at 1e300 rad crashed the rejoin).
 MAX_MAGNITUDE = 1e9
+_WITHIN = float(MAX_MAGNITUDE)          # a float: its __ge__ compares with any float (NaN: False)
 
 
 def check_arrays(kind: str, tick: int, arrays: Mapping[str, Sequence[float]], n: int) -> Report | None:
     """None if every array has ``n`` finite numbers within ``MAX_MAGNITUDE``, else ``input_rejected``."""
     for name, values in arrays.items():
         # plain Python: for 3-8 values a tenth of the cost of numpy's checks, on every message
-        if len(values) != n or not all(abs(v) <= MAX_MAGNITUDE for v in values):    # NaN fails too
+        if len(values) != n or not all(map(_WITHIN.__ge__, map(abs, values))):    # NaN fails too
             return Report(Event.INPUT_REJECTED, Level.ERROR,
                           f'{kind} tick {tick}: {name} must be {n} finite numbers within '
                           f'+-{MAX_MAGNITUDE:g}, got {list(values)}', tick)
