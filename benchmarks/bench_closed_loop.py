@@ -9,10 +9,10 @@ import dataclasses
 import statistics
 import time
 
-from cdpr_model.closed_loop import simulate_closed_loop
-from cdpr_model.plant import plant_advance, plant_derivative_numpy
-from cdpr_model.robot import load_robot
-from cdpr_model.scenario import build_scenario, default_trajectory
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.simulation.closed_loop import simulate_closed_loop
+from cdpr_model.simulation.plant import plant_advance, plant_derivative_numpy
+from cdpr_model.study.scenario import build_scenario, default_trajectory
 
 
 def _numpy_tick(robot, model, y, zeta, dt):

@@ -28,8 +28,8 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from cdpr_bringup_scripts.bag_io import mcap_file, read_messages  # noqa: E402
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros  # noqa: E402
-from cdpr_model.robot import load_robot  # noqa: E402
-from cdpr_model.scenario import SimSettings, build_scenario  # noqa: E402
+from cdpr_model.mechanics.robot import load_robot  # noqa: E402
+from cdpr_model.study.scenario import SimSettings, build_scenario  # noqa: E402
 
 PATTERN = re.compile(r'(\d+) ticks in ([\d.]+) s wall \(real-time factor ([\d.]+)\), (\d+) late commands, '
                      r'state-to-command latency p50 (\d+) us p99 (\d+) us')

@@ -11,10 +11,10 @@ from functools import partial
 
 import numpy as np
 
-from cdpr_model.dynamics import gravity_wrench
-from cdpr_model.kinematics import cable_geometry
-from cdpr_model.robot import load_robot
-from cdpr_model.tension_distribution import (
+from cdpr_model.mechanics.dynamics import gravity_wrench
+from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.mechanics.tension_distribution import (
     available_qp_solvers,
     distribute_tensions,
     distribute_tensions_batch,

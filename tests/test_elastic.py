@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cdpr_model.elastic import (
+from cdpr_model.mechanics.elastic import (
     cable_stiffness,
     cable_tensions,
     elastic_wrench,
@@ -14,8 +14,8 @@ from cdpr_model.elastic import (
     stiffness_matrix,
     unstrained_lengths_for,
 )
-from cdpr_model.robot import Cable, load_robot
-from cdpr_model.statics import rest_tensions
+from cdpr_model.mechanics.robot import Cable, load_robot
+from cdpr_model.mechanics.statics import rest_tensions
 
 
 def test_single_vertical_cable_frequencies():

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from conftest import experiment_json
 
-from cdpr_model.experiment import first_natural_frequency, run_experiment
-from cdpr_model.robot import load_robot
-from cdpr_model.scenario import SimSettings, build_scenario
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.study.experiment import first_natural_frequency, run_experiment
+from cdpr_model.study.scenario import SimSettings, build_scenario
 
 MODELS = ['rigid', 'elasto_static', 'elasto_dynamic', 'elasto_dynamic_iterated']
 
@@ -103,8 +103,8 @@ def test_robot_info_cli_json_and_bad_pose():
 
 
 def test_monte_carlo_reports_median_and_90_percent_range():
-    from cdpr_model.experiment import monte_carlo
-    from cdpr_model.scenario import build_scenario
+    from cdpr_model.study.experiment import monte_carlo
+    from cdpr_model.study.scenario import build_scenario
     sc = build_scenario(load_robot('creator'))
     out = monte_carlo(sc, ['rigid', 'elasto_static'], percent=10.0, samples=3, seed=1)
     for model in ('rigid', 'elasto_static'):
@@ -195,7 +195,7 @@ def test_a_robot_file_without_a_motion_describes_the_robot_and_the_experiment_as
     (50, 0.002, "sample_period 0.002 s must equal the robot's control.dt_feedforward, 0.001 s"),
 ])
 def test_short_or_mis_sampled_trajectories_get_a_message_naming_the_rule(samples, period, expected):
-    from cdpr_model.trajectory import SampledTrajectory, point_to_point
+    from cdpr_model.mechanics.trajectory import SampledTrajectory, point_to_point
     robot = load_robot('creator')
     dt = period or robot.control.dt_feedforward
     full = point_to_point(robot.trajectory.start, robot.trajectory.goal, 0.05, 0.0, dt, 0.0)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from cdpr_model.dynamics import coriolis_matrix, mass_matrix
-from cdpr_model.kinematics import (
+from cdpr_model.mechanics.dynamics import coriolis_matrix, mass_matrix
+from cdpr_model.mechanics.kinematics import (
     angular_velocity_map,
     cable_geometry,
     cable_lengths,
@@ -12,7 +12,7 @@ from cdpr_model.kinematics import (
     rotation_matrix,
     rotation_vector_matrix,
 )
-from cdpr_model.robot import load_robot
+from cdpr_model.mechanics.robot import load_robot
 
 
 def test_rotation_is_orthonormal_and_xyz():

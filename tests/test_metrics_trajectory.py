@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from cdpr_model.metrics import error_at, peak_to_peak, residual_vibration
-from cdpr_model.trajectory import Segment, point_to_point, quintic_profile, sample_segments
+from cdpr_model.mechanics.trajectory import Segment, point_to_point, quintic_profile, sample_segments
+from cdpr_model.study.metrics import error_at, peak_to_peak, residual_vibration
 
 
 def test_peak_to_peak_of_a_decaying_sine():

@@ -7,10 +7,10 @@ import yaml
 
 from cdpr_bringup_scripts.parameters import NODES, check_params, check_params_file, node_params, render
 from cdpr_bringup_scripts.ros_backend import NODES as RUN_NODES, node_params as run_node_params
-from cdpr_model.reference_models import REFERENCE_MODELS
-from cdpr_model.robot import load_robot
-from cdpr_model.scenario import SimSettings, build_scenario
-from cdpr_model.supervision import Mode
+from cdpr_model.control.supervision import Mode
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.study.reference_models import REFERENCE_MODELS
+from cdpr_model.study.scenario import SimSettings, build_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

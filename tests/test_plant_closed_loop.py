@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from cdpr_model.closed_loop import simulate_closed_loop
-from cdpr_model.controller import PidState, pid_torque
-from cdpr_model.experiment import run_model
-from cdpr_model.kinematics import cable_lengths
-from cdpr_model.plant import (
+from cdpr_model.control.controller import PidState, pid_torque
+from cdpr_model.control.supervision import Event
+from cdpr_model.mechanics.kinematics import cable_lengths
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.simulation.closed_loop import simulate_closed_loop
+from cdpr_model.simulation.plant import (
     _derivative,
     make_plant_model,
     plant_advance,
@@ -15,9 +16,8 @@ from cdpr_model.plant import (
     plant_outputs,
     rest_state,
 )
-from cdpr_model.robot import load_robot
-from cdpr_model.scenario import SimSettings, build_scenario
-from cdpr_model.supervision import Event
+from cdpr_model.study.experiment import run_model
+from cdpr_model.study.scenario import SimSettings, build_scenario
 
 
 @pytest.mark.parametrize('name', ['creator', 'suspended4', 'spatial8'])
@@ -53,7 +53,7 @@ def test_pid_holds_rest_and_counts_saturation():
     k = 0
     r = sc.rigid
     inputs = sc.loop_inputs(r.q_rg)
-    from cdpr_model.closed_loop import initial_controller_state
+    from cdpr_model.control.controller import initial_controller_state
     state = PidState(initial_controller_state(sc.zeta0, inputs.zeta_rg[k], inputs.zeta_f[k], sc.gains))
     n = sc.plant.n
     zeta, sat = pid_torque(sc.gains, state, sc.y0[:n], sc.y0[n:2 * n], inputs.q_ref[k], inputs.qd_ref[k],
@@ -90,7 +90,7 @@ def test_metrics_converge_when_the_step_is_halved(friction):
 
 
 def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_within_the_speed():
-    from cdpr_model.rejoin import plan_rejoin, rejoin_inputs
+    from cdpr_model.control.rejoin import plan_rejoin, rejoin_inputs
     dt, speed = 1e-3, 0.5
     q = np.array([1.0, -0.2, 0.3])
     q_ref = np.array([0.8, -0.2, 0.35])
@@ -131,8 +131,8 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
     assert np.allclose(np.diff(qds, axis=0) / dt, (qdds[1:] + qdds[:-1]) / 2, atol=1e-3)
     # engaging on winches at rest is bumpless, with a ramp and without one: the first command is the held
     # torque
-    from cdpr_model.controller import PidGains, PidState, pid_torque
-    from cdpr_model.rejoin import engage
+    from cdpr_model.control.controller import PidGains, PidState, pid_torque
+    from cdpr_model.control.rejoin import engage
     gains = PidGains(1125.8, 58.12, 7269.6, 1e-3, 10.0, dt)
     for at in (q, q_ref + 1e-4):
         ramp, integral = engage(at, q_ref, held, zeta_rg, zeta_f, gains, speed, 1e-3)
@@ -165,8 +165,8 @@ def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_withi
 
 
 def test_rejoin_on_turning_drums_starts_on_their_motion_and_brings_it_to_rest_at_the_deceleration():
-    from cdpr_model.controller import PidGains, PidState, pid_torque
-    from cdpr_model.rejoin import engage, rejoin_inputs
+    from cdpr_model.control.controller import PidGains, PidState, pid_torque
+    from cdpr_model.control.rejoin import engage, rejoin_inputs
     dt, speed, decel = 1e-3, 2.0, 5.0
     gains = PidGains(1125.8, 58.12, 7269.6, 1e-3, 10.0, dt)
     q, qd = np.array([1.0, -0.2, 0.3]), np.array([-4.0, 0.0, 2.5])          # drums still turning
@@ -198,7 +198,7 @@ def test_rejoin_on_turning_drums_starts_on_their_motion_and_brings_it_to_rest_at
 
 
 def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_holds_it():
-    from cdpr_model.plant import brake_advance, plant_advance, plant_outputs
+    from cdpr_model.simulation.plant import brake_advance, plant_advance, plant_outputs
     robot = load_robot('creator')
     sc = build_scenario(robot, SimSettings())
     plant, dt = sc.true_plant(), robot.control.dt_feedback
@@ -228,10 +228,10 @@ def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_ho
 
 
 def _outage(lost, back):
-    """The restart scenario of tests/test_robustness.py without middleware (cdpr_model.outage)."""
-    from cdpr_model.outage import Faults, simulate_supervised
-    from cdpr_model.reference_models import reference_trajectory
-    from cdpr_model.supervision import ControllerSettings, Mode, PlantSettings
+    """The restart scenario of tests/test_robustness.py without middleware (cdpr_model.study.outage)."""
+    from cdpr_model.control.supervision import ControllerSettings, Mode, PlantSettings
+    from cdpr_model.study.outage import Faults, simulate_supervised
+    from cdpr_model.study.reference_models import reference_trajectory
     robot = load_robot('creator')
     sc = build_scenario(robot, SimSettings())
     inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
@@ -253,7 +253,7 @@ def _outage(lost, back):
 def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_cable_taut(lost):
     # The plant holds the last command for command_timeout, brakes, and a new controller engages 1 or
     # 1.5 s after the loss. The earlier rejoin (q_ref blended alone, bumpless through the integrator)
-    # slackened a cable in 5 of these 8 (cdpr_model.rejoin).
+    # slackened a cable in 5 of these 8 (cdpr_model.control.rejoin).
     robot = load_robot('creator')
     n = robot.n_cables
     for outage in (1.0, 1.5):
@@ -278,7 +278,7 @@ def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_ca
 def test_a_controller_back_while_the_drums_still_turn_rejoins_with_every_cable_taut(lost):
     # Back 0.2-0.4 s after the loss (the plant still holds the last command) or 0.6-0.8 s (its brakes
     # are still stopping the drums): the rejoin starts on the drums' motion. Starting it at rest
-    # slackened a cable in 11 of these 25 cases (cdpr_model.rejoin).
+    # slackened a cable in 11 of these 25 cases (cdpr_model.control.rejoin).
     robot = load_robot('creator')
     n = robot.n_cables
     for outage in (0.2, 0.4, 0.6, 0.7, 0.8):

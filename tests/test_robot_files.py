@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import yaml
 
-from cdpr_model.actuation import actuator_inertia, pid_gains_from_motor, winding_ratio
-from cdpr_model.elastic import natural_frequencies, unstrained_lengths_for
-from cdpr_model.robot import RobotFileError, list_robots, load_robot, robot_from_dict
-from cdpr_model.statics import rest_tensions
+from cdpr_model.mechanics.actuation import actuator_inertia, pid_gains_from_motor, winding_ratio
+from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
+from cdpr_model.mechanics.robot import RobotFileError, list_robots, load_robot, robot_from_dict
+from cdpr_model.mechanics.statics import rest_tensions
 
 
 def test_shipped_robots_are_listed_and_load():

@@ -15,9 +15,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.bag_io import read_messages
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
-from cdpr_model.robot import load_robot
-from cdpr_model.scenario import default_trajectory
-from cdpr_model.supervision import Event
+from cdpr_model.control.supervision import Event
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.study.scenario import default_trajectory
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
 from cdpr_msgs.srv import LoadTrajectory
 from cdpr_ros.convert import trajectory_to_msg

@@ -5,12 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from cdpr_model.closed_loop import simulate_closed_loop
-from cdpr_model.outage import Faults, simulate_supervised
-from cdpr_model.reference_models import reference_trajectory
-from cdpr_model.robot import load_robot
-from cdpr_model.scenario import SimSettings, build_scenario
-from cdpr_model.supervision import (
+from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     ControllerSettings,
     ControllerSupervisor,
@@ -22,6 +17,11 @@ from cdpr_model.supervision import (
     PlantSupervisor,
     SafeBehaviour,
 )
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.simulation.closed_loop import simulate_closed_loop
+from cdpr_model.study.outage import Faults, simulate_supervised
+from cdpr_model.study.reference_models import reference_trajectory
+from cdpr_model.study.scenario import SimSettings, build_scenario
 
 ROBOT = load_robot('creator')
 SC = build_scenario(ROBOT, SimSettings())
@@ -468,7 +468,7 @@ def _limited_robot(floor_z=-math.inf, length_max=math.inf):
 
 def _drive(robot, torque, ticks, source='/rogue', controller=''):
     """The plant alone under one command per tick from ``source``: (states, steps, reports)."""
-    from cdpr_model.plant import actuate, make_plant_model, plant_outputs
+    from cdpr_model.simulation.plant import actuate, make_plant_model, plant_outputs
     model = make_plant_model(robot)
     settings = PlantSettings(Mode.FREE_RUN, N, DELAY, DT, torque_max=robot.actuator.torque_max,
                              tension_max=tuple(robot.tension_max), controller=controller)
@@ -521,7 +521,7 @@ def test_commands_of_a_rogue_source_are_never_applied_with_arbitration_on():
 def test_a_motion_past_a_drum_end_stop_is_rejected_naming_the_cable_and_the_bound():
     from dataclasses import replace
 
-    from cdpr_model.feedforward import InfeasibleTrajectoryError
+    from cdpr_model.control.feedforward import InfeasibleTrajectoryError
     shortest = float(SC.rigid.lengths.min())                             # the motion winds a cable in to this
     robot = replace(ROBOT, cables=tuple(replace(c, length_min=shortest + 0.01) for c in ROBOT.cables))
     with pytest.raises(InfeasibleTrajectoryError, match=r'length .* outside \[length_min, length_max\]'):

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from cdpr_model.dynamics import gravity_wrench
-from cdpr_model.kinematics import cable_geometry
-from cdpr_model.robot import load_robot
-from cdpr_model.statics import rest_tensions
-from cdpr_model.tension_distribution import distribute_tensions, distribute_tensions_batch
+from cdpr_model.mechanics.dynamics import gravity_wrench
+from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.mechanics.statics import rest_tensions
+from cdpr_model.mechanics.tension_distribution import distribute_tensions, distribute_tensions_batch
 
 
 @pytest.mark.parametrize('name', ['creator', 'suspended4', 'spatial8'])

@@ -22,9 +22,9 @@ import numpy as np
 from cdpr_bringup_scripts.bag_io import custom_data, read_messages
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures
 from cdpr_bringup_scripts.ros_backend import Collected, RunFailed, evaluate_messages
-from cdpr_model.experiment import ModelRun, first_natural_frequency
-from cdpr_model.robot import RobotFileError, load_robot
-from cdpr_model.scenario import SimSettings, build_scenario
+from cdpr_model.mechanics.robot import RobotFileError, load_robot
+from cdpr_model.study.experiment import ModelRun, first_natural_frequency
+from cdpr_model.study.scenario import SimSettings, build_scenario
 from cdpr_ros.convert import trajectory_from_msg
 
 SETTINGS_KEYS = ('friction', 'model_friction', 'law', 'substeps', 'tension_method')

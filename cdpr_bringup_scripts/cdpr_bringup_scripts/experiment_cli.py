@@ -11,15 +11,15 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
-from cdpr_model.elastic import CABLE_LAWS
-from cdpr_model.experiment import first_natural_frequency, monte_carlo, run_model
-from cdpr_model.feedforward import InfeasibleTrajectoryError
-from cdpr_model.plant import FRICTION_MODELS
-from cdpr_model.reference_models import REFERENCE_MODELS
-from cdpr_model.robot import RobotFileError, load_robot
-from cdpr_model.scenario import SimSettings, build_scenario
-from cdpr_model.supervision import Mode
-from cdpr_model.trajectory_file import load_trajectory_file
+from cdpr_model.control.feedforward import InfeasibleTrajectoryError
+from cdpr_model.control.supervision import Mode
+from cdpr_model.mechanics.elastic import CABLE_LAWS
+from cdpr_model.mechanics.robot import RobotFileError, load_robot
+from cdpr_model.mechanics.trajectory_file import load_trajectory_file
+from cdpr_model.simulation.plant import FRICTION_MODELS
+from cdpr_model.study.experiment import first_natural_frequency, monte_carlo, run_model
+from cdpr_model.study.reference_models import REFERENCE_MODELS
+from cdpr_model.study.scenario import SimSettings, build_scenario
 
 EXIT_USAGE = 2
 

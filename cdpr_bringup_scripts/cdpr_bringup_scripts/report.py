@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from cdpr_model.experiment import PAPER, ModelRun
+from cdpr_model.study.experiment import PAPER, ModelRun
 
 JSON_KEYS = ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'p2p_fifth_mm', 'p2p_dz_first_mm',
              'decrement', 'min_tension_n', 'max_torque_nm')

@@ -16,11 +16,11 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
-from cdpr_model.closed_loop import ClosedLoopLog
-from cdpr_model.experiment import ModelRun, evaluate_run
-from cdpr_model.reference_models import Reference
-from cdpr_model.scenario import Scenario
-from cdpr_model.supervision import Event, Mode
+from cdpr_model.control.supervision import Event, Mode
+from cdpr_model.simulation.closed_loop import ClosedLoopLog
+from cdpr_model.study.experiment import ModelRun, evaluate_run
+from cdpr_model.study.reference_models import Reference
+from cdpr_model.study.scenario import Scenario
 from cdpr_msgs.msg import PlantState, Status, TorqueCommand
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
@@ -134,7 +134,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         sc: the scenario (the plant friction of its settings is the simulated one).
         model: reference model name.
         namespace: ROS namespace of the robot.
-        mode: plant and controller mode (:class:`cdpr_model.supervision.Mode`).
+        mode: plant and controller mode (:class:`cdpr_model.control.supervision.Mode`).
         trajectory_file: via-point file for the trajectory publisher ('' = robot file motion).
         timeout: wall-clock limit, s.
         record: bag directory to record the run to (None: no bag).

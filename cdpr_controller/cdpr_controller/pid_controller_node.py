@@ -4,7 +4,7 @@ On each ``actuator_state`` (tick beta) it takes the feed-forward reference of th
 ``feedforward_reference`` (held per tick, Sec. 3.1.3) and publishes a ``TorqueCommand`` for tick
 beta; the plant applies it j_beta ticks later. What to command, and every fault rule (bad input,
 stale data in free-run, state gaps, tracking errors, braked drums, rejoin ramps), is
-:class:`cdpr_model.supervision.ControllerSupervisor`'s; this node converts messages, calls it,
+:class:`cdpr_model.control.supervision.ControllerSupervisor`'s; this node converts messages, calls it,
 publishes its commands and its events on ``status``.
 
 ``mode`` sets how actuator states are read: reliably and in order in lockstep (every tick is
@@ -21,8 +21,8 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from cdpr_model.controller import PidGains, PidState, pid_torque
-from cdpr_model.supervision import (
+from cdpr_model.control.controller import PidGains, PidState, pid_torque
+from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     STATE_ARRAYS,
     ControllerSettings,

@@ -20,11 +20,11 @@ from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from cdpr_model.closed_loop import LoopInputs
-from cdpr_model.feedforward import InfeasibleTrajectoryError, sample_feedforward
-from cdpr_model.reference_models import REFERENCE_MODELS, reference_trajectory
-from cdpr_model.scenario import build_scenario
-from cdpr_model.supervision import Event
+from cdpr_model.control.feedforward import InfeasibleTrajectoryError, sample_feedforward
+from cdpr_model.control.supervision import Event
+from cdpr_model.simulation.closed_loop import LoopInputs
+from cdpr_model.study.reference_models import REFERENCE_MODELS, reference_trajectory
+from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros.convert import seconds, stamp, trajectory_from_msg

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from builtin_interfaces.msg import Time
 
-from cdpr_model.trajectory import SampledTrajectory
+from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_msgs.msg import Trajectory
 
 
@@ -38,8 +38,9 @@ def trajectory_to_msg(traj: SampledTrajectory, name: str, frame_id: str) -> Traj
 def trajectory_from_msg(msg: Trajectory) -> SampledTrajectory:
     """A sampled trajectory from a Trajectory message, on the axis where the motion starts at 0.
 
-    Times are rebuilt as (k - k_start) * dt, exactly as :func:`cdpr_model.trajectory.sample_segments`
-    makes them, so a trajectory that went through a message gives bit-identical feed-forward.
+    Times are rebuilt as (k - k_start) * dt, exactly as
+    :func:`cdpr_model.mechanics.trajectory.sample_segments` makes them, so a trajectory that went
+    through a message gives bit-identical feed-forward.
 
     Args:
         msg: the message.

@@ -20,8 +20,8 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
-from cdpr_model.robot import Robot, RobotFileError, load_robot
-from cdpr_model.supervision import Mode
+from cdpr_model.control.supervision import Mode
+from cdpr_model.mechanics.robot import Robot, RobotFileError, load_robot
 
 
 class ParameterError(ValueError):

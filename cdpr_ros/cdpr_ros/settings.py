@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from cdpr_model.elastic import CABLE_LAWS
-from cdpr_model.plant import FRICTION_MODELS
-from cdpr_model.scenario import SimSettings
-from cdpr_model.tension_distribution import METHODS
+from cdpr_model.mechanics.elastic import CABLE_LAWS
+from cdpr_model.mechanics.tension_distribution import METHODS
+from cdpr_model.simulation.plant import FRICTION_MODELS
+from cdpr_model.study.scenario import SimSettings
 from cdpr_ros.params import Param
 
 MODEL_PARAMS = [

@@ -6,7 +6,7 @@ from collections.abc import Iterable
 
 from rclpy.node import Node
 
-from cdpr_model.supervision import Event, Report
+from cdpr_model.control.supervision import Event, Report
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS
 
@@ -44,6 +44,6 @@ class StatusReporter:
             log.fatal(text)
 
     def publish(self, reports: Iterable[Report]) -> None:
-        """Report what a supervisor (:mod:`cdpr_model.supervision`) said, event by event."""
+        """Report what a supervisor (:mod:`cdpr_model.control.supervision`) said, event by event."""
         for r in reports:
             self.report(int(r.level), r.event, r.message, r.tick)

@@ -1,17 +1,17 @@
 """``ros2 run cdpr_sim elastic_plant``: the elastic CDPR plant; owns simulated time.
 
-Integrates actuators + elastic cables + end-effector (:func:`cdpr_model.plant.plant_advance`) under
+Integrates actuators + elastic cables + end-effector (:func:`cdpr_model.simulation.plant.plant_advance`) under
 the motor torques of ``torque_command``, with the delay j_beta and zero-order hold of Sec. 3.1.2: over
 [k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
 one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every
 ``clock_every`` ticks), ``actuator_state`` (encoders), ``plant_state`` (ground truth), ``markers``
 and ``status``.
 
-Fault handling is :class:`cdpr_model.supervision.PlantSupervisor`'s: in ``lockstep`` a tick advances
+Fault handling is :class:`cdpr_model.control.supervision.PlantSupervisor`'s: in ``lockstep`` a tick advances
 only once its command has arrived, and a wait longer than ``wait_period`` publishes ``/clock`` and the
 state again (``waiting_for_command`` after ``wait_report``); in ``free_run`` ticks follow the wall
 clock, late commands are counted, too-old ones dropped, and ``command_timeout`` without a command
-engages the brakes (:func:`cdpr_model.plant.brake_advance`). Services ``estop`` / ``estop_reset``
+engages the brakes (:func:`cdpr_model.simulation.plant.brake_advance`). Services ``estop`` / ``estop_reset``
 (``std_srvs/Trigger``) engage and release the brakes in either mode.
 
 In both modes tick 0 is re-published every ``wait_period`` until the first command arrives; time starts then.
@@ -32,9 +32,17 @@ from std_msgs.msg import ColorRGBA
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from cdpr_model.elastic import CABLE_LAWS
-from cdpr_model.kinematics import cable_geometry
-from cdpr_model.plant import (
+from cdpr_model.control.supervision import (
+    Event,
+    ForeignCommands,
+    Mode,
+    PlantSettings,
+    PlantStep,
+    PlantSupervisor,
+)
+from cdpr_model.mechanics.elastic import CABLE_LAWS
+from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.simulation.plant import (
     FRICTION_MODELS,
     actuate,
     brake_advance,
@@ -42,8 +50,7 @@ from cdpr_model.plant import (
     plant_advance,
     plant_outputs,
 )
-from cdpr_model.scenario import rest_at
-from cdpr_model.supervision import Event, ForeignCommands, Mode, PlantSettings, PlantStep, PlantSupervisor
+from cdpr_model.study.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import stamp
 from cdpr_ros.graph import known_node_names, node_name

@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from cdpr_model.elastic import natural_frequencies, unstrained_lengths_for
-from cdpr_model.kinematics import cable_geometry
-from cdpr_model.robot import RobotFileError, load_robot
-from cdpr_model.statics import rest_tensions, static_deflection
+from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
+from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.mechanics.robot import RobotFileError, load_robot
+from cdpr_model.mechanics.statics import rest_tensions, static_deflection
 
 EXIT_BAD_POSE = 2
 

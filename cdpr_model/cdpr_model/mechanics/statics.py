@@ -6,11 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdpr_model.dynamics import gravity_wrench
-from cdpr_model.elastic import static_equilibrium, unstrained_lengths_for
-from cdpr_model.kinematics import cable_geometry
-from cdpr_model.robot import Robot
-from cdpr_model.tension_distribution import TensionResult, distribute_tensions
+from cdpr_model.mechanics.dynamics import gravity_wrench
+from cdpr_model.mechanics.elastic import static_equilibrium, unstrained_lengths_for
+from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.mechanics.robot import Robot
+from cdpr_model.mechanics.tension_distribution import TensionResult, distribute_tensions
 
 __all__ = ['RestAnalysis', 'rest_tensions', 'static_deflection']
 

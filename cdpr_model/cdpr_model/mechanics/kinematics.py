@@ -12,7 +12,7 @@ import numba
 import numpy as np
 from scipy import optimize
 
-from cdpr_model.robot import Robot
+from cdpr_model.mechanics.robot import Robot
 
 __all__ = [
     'CableGeometry',

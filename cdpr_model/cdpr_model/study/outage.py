@@ -1,6 +1,6 @@
 """Offline: the node set's loop with injected faults, through the nodes' supervisors, in simulated time.
 
-Not in the paper. The plant and the controller are the :mod:`cdpr_model.supervision` objects of
+Not in the paper. The plant and the controller are the :mod:`cdpr_model.control.supervision` objects of
 ``cdpr_sim`` and ``cdpr_controller`` with the same physics and PID kernels; only the middleware is
 replaced by a perfect one that can be told to lose a message, to hold the controller process up, to
 kill it and start a new one, or to press the operator's e-stop. Time is simulated: ``now`` advances
@@ -13,10 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cdpr_model.closed_loop import LoopInputs
-from cdpr_model.plant import PlantModel, actuate, plant_outputs
-from cdpr_model.scenario import Scenario
-from cdpr_model.supervision import (
+from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     ControllerSettings,
     ControllerSupervisor,
@@ -26,6 +23,9 @@ from cdpr_model.supervision import (
     PlantSupervisor,
     Report,
 )
+from cdpr_model.simulation.closed_loop import LoopInputs
+from cdpr_model.simulation.plant import PlantModel, actuate, plant_outputs
+from cdpr_model.study.scenario import Scenario
 
 __all__ = ['Faults', 'SupervisedLog', 'simulate_supervised']
 

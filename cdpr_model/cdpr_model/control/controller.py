@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ['PidGains', 'PidState', 'applied_command_tick', 'pid_torque']
+__all__ = ['PidGains', 'PidState', 'applied_command_tick', 'initial_controller_state', 'pid_torque']
 
 
 @dataclass(frozen=True)
@@ -94,6 +94,26 @@ def pid_torque(
         gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt, out, saturated,
     )
     return out, saturated
+
+
+def initial_controller_state(
+    zeta_hold: np.ndarray, zeta_rg0: np.ndarray, zeta_f0: np.ndarray, gains: PidGains
+) -> np.ndarray:
+    """Integrator value that makes the first PID output equal the holding torque (bumpless start).
+
+    Args:
+        zeta_hold: torque that holds the plant at rest, N m.
+        zeta_rg0: first torque set-point, N m.
+        zeta_f0: first friction compensation, N m.
+        gains: PID gains.
+
+    Returns:
+        The initial int e dt, rad s.
+    """
+    if gains.ki == 0.0:
+        return np.zeros_like(zeta_hold)
+    integral: np.ndarray = (zeta_hold - zeta_rg0 - zeta_f0) / (gains.inertia * gains.ki)
+    return integral
 
 
 def applied_command_tick(tick: int, delay_ticks: int) -> int:

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cdpr_model.kinematics import rotation_matrix
-from cdpr_model.robot import Robot
+from cdpr_model.mechanics.kinematics import rotation_matrix
+from cdpr_model.mechanics.robot import Robot
 
 __all__ = ['coriolis_matrix', 'external_wrench', 'gravity_wrench', 'mass_matrix']
 

@@ -12,13 +12,13 @@ from typing import Any
 
 import numpy as np
 
-from cdpr_model.closed_loop import ClosedLoopLog, simulate_closed_loop
-from cdpr_model.elastic import CABLE_LAWS, natural_frequencies, unstrained_lengths_for
-from cdpr_model.metrics import error_at, residual_vibration
-from cdpr_model.plant import PlantModel, make_plant_model
-from cdpr_model.reference_models import IterationSettings, Reference, reference_trajectory
-from cdpr_model.robot import Robot
-from cdpr_model.scenario import Scenario, SimSettings, build_scenario
+from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
+from cdpr_model.mechanics.robot import Robot
+from cdpr_model.simulation.closed_loop import ClosedLoopLog, simulate_closed_loop
+from cdpr_model.simulation.plant import PlantModel, make_plant_model
+from cdpr_model.study.metrics import error_at, residual_vibration
+from cdpr_model.study.reference_models import IterationSettings, Reference, reference_trajectory
+from cdpr_model.study.scenario import Scenario, SimSettings, build_scenario
 
 __all__ = [
     'PAPER',
@@ -56,7 +56,7 @@ class ModelRun:
 def first_natural_frequency(sc: Scenario) -> float:
     """f1 at the start pose with the rigid tension distribution (ref. [38] method), Hz."""
     x0 = sc.trajectory.pose[0]
-    l0 = unstrained_lengths_for(sc.robot, x0, sc.rigid.tensions[0], CABLE_LAWS[sc.plant.law])
+    l0 = unstrained_lengths_for(sc.robot, x0, sc.rigid.tensions[0], sc.plant.law)
     return float(natural_frequencies(sc.robot, x0, l0).frequencies_hz[0])
 
 

@@ -3,8 +3,8 @@
 Feed-forward samples -> PID (Eq. 6-8) -> delay j_beta and zero-order hold -> elastic plant.
 
 :func:`simulate_closed_loop` runs the loop in one compiled kernel that calls the same PID and plant
-kernels the ROS nodes call per tick (:func:`cdpr_model.controller.pid_torque`,
-:func:`cdpr_model.plant.plant_advance`), so the offline and the lockstep ROS runs agree to
+kernels the ROS nodes call per tick (:func:`cdpr_model.control.controller.pid_torque`,
+:func:`cdpr_model.simulation.plant.plant_advance`), so the offline and the lockstep ROS runs agree to
 numerical precision.
 """
 
@@ -15,10 +15,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from cdpr_model.controller import PidGains, _pid
-from cdpr_model.plant import PlantModel, _advance, plant_outputs
+from cdpr_model.control.controller import PidGains, _pid, initial_controller_state
+from cdpr_model.simulation.plant import PlantModel, _advance, plant_outputs
 
-__all__ = ['ClosedLoopLog', 'LoopInputs', 'initial_controller_state', 'simulate_closed_loop']
+__all__ = ['ClosedLoopLog', 'LoopInputs', 'simulate_closed_loop']
 
 
 @dataclass(frozen=True)
@@ -51,26 +51,6 @@ class ClosedLoopLog:
     def tensions(self, model: PlantModel) -> np.ndarray:
         """Cable tensions (K, n), N."""
         return np.array([plant_outputs(model, y).tensions for y in self.states])
-
-
-def initial_controller_state(
-    zeta_hold: np.ndarray, zeta_rg0: np.ndarray, zeta_f0: np.ndarray, gains: PidGains
-) -> np.ndarray:
-    """Integrator value that makes the first PID output equal the holding torque (bumpless start).
-
-    Args:
-        zeta_hold: torque that holds the plant at rest, N m.
-        zeta_rg0: first torque set-point, N m.
-        zeta_f0: first friction compensation, N m.
-        gains: PID gains.
-
-    Returns:
-        The initial int e dt, rad s.
-    """
-    if gains.ki == 0.0:
-        return np.zeros_like(zeta_hold)
-    integral: np.ndarray = (zeta_hold - zeta_rg0 - zeta_f0) / (gains.inertia * gains.ki)
-    return integral
 
 
 @numba.njit(cache=True)

@@ -19,9 +19,9 @@ from enum import StrEnum
 import numpy as np
 from scipy import linalg, optimize
 
-from cdpr_model.dynamics import gravity_wrench, mass_matrix
-from cdpr_model.kinematics import cable_geometry, rotation_matrix, rotation_vector_matrix
-from cdpr_model.robot import Robot
+from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
+from cdpr_model.mechanics.kinematics import cable_geometry, rotation_matrix, rotation_vector_matrix
+from cdpr_model.mechanics.robot import Robot
 
 __all__ = [
     'CABLE_LAWS',

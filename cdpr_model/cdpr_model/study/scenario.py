@@ -10,14 +10,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdpr_model.closed_loop import LoopInputs
-from cdpr_model.controller import PidGains
-from cdpr_model.elastic import CABLE_LAWS, cable_tensions
-from cdpr_model.feedforward import RigidFeedforward, rigid_feedforward
-from cdpr_model.kinematics import cable_geometry
-from cdpr_model.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, rest_state
-from cdpr_model.robot import Robot
-from cdpr_model.trajectory import SampledTrajectory, point_to_point
+from cdpr_model.control.controller import PidGains
+from cdpr_model.control.feedforward import RigidFeedforward, rigid_feedforward
+from cdpr_model.mechanics.elastic import cable_tensions
+from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.mechanics.robot import Robot
+from cdpr_model.mechanics.trajectory import SampledTrajectory, point_to_point
+from cdpr_model.simulation.closed_loop import LoopInputs
+from cdpr_model.simulation.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, rest_state
 
 __all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory', 'rest_at']
 
@@ -124,7 +124,7 @@ def rest_at(robot: Robot, plant: PlantModel, pose: np.ndarray) -> tuple[np.ndarr
     q0 = cable_geometry(robot, pose).lengths / plant.chi
     y0 = rest_state(robot, plant, q0, pose)
     geom = cable_geometry(robot, y0[2 * plant.n:2 * plant.n + plant.dof])
-    tau = cable_tensions(geom.lengths, plant.chi * y0[:plant.n], plant.es, CABLE_LAWS[plant.law])
+    tau = cable_tensions(geom.lengths, plant.chi * y0[:plant.n], plant.es, plant.law)
     return y0, -plant.chi * tau
 
 

@@ -4,7 +4,7 @@ Not in the paper, whose loop never loses a message or a process. :class:`PlantSu
 tick by tick, what the actuators of the simulated robot hold (a command, a watchdog's safe torque,
 or the brakes); :class:`ControllerSupervisor` turns actuator states and feed-forward references into
 PID commands (Eq. 6-8), safe torques or rejoin ramps. The ``cdpr_sim`` and ``cdpr_controller`` nodes
-only convert messages, call these and publish; :mod:`cdpr_model.outage` drives the same objects in
+only convert messages, call these and publish; :mod:`cdpr_model.study.outage` drives the same objects in
 simulated time. Every call returns what to do and a list of :class:`Report`; each report's
 :class:`Event` value is the ``code`` of the ``cdpr_msgs/Status`` the node publishes.
 """
@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from cdpr_model.controller import PidGains, PidState, applied_command_tick, pid_torque
-from cdpr_model.rejoin import RejoinRamp, engage, rejoin_inputs
+from cdpr_model.control.controller import PidGains, PidState, applied_command_tick, pid_torque
+from cdpr_model.control.rejoin import RejoinRamp, engage, rejoin_inputs
 
 __all__ = [
     'Command',
@@ -622,7 +622,7 @@ class ControllerSupervisor:
     rejected by name. States queued while the process was held up: only the newest j_beta + 1 are
     answered. Engaging (the first state, the first after a stall or a stop of the watchdog, the first
     after the brakes held the drums) away from the reference starts a rejoin ramp
-    (:mod:`cdpr_model.rejoin`); while the brakes hold the drums the command is the torque they apply,
+    (:mod:`cdpr_model.control.rejoin`); while the brakes hold the drums the command is the torque they apply,
     so that releasing them is bumpless. Free-run only, the watchdog (:meth:`check`): no state for
     ``state_timeout`` or a state waiting ``reference_timeout`` for its reference gives the safe torque.
     A joint error above ``max_error`` gives it too, until the error is back under.

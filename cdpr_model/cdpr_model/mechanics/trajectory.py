@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdpr_model.kinematics import angular_velocity_map
+from cdpr_model.mechanics.kinematics import angular_velocity_map
 
 __all__ = ['SampledTrajectory', 'Segment', 'quintic_profile', 'sample_segments', 'point_to_point']
 

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from cdpr_model.actuation import pid_gains_from_motor, winding_ratio
+from cdpr_model.mechanics.actuation import pid_gains_from_motor, winding_ratio
 
 __all__ = [
     'Actuator',

@@ -26,13 +26,13 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from cdpr_model.closed_loop import simulate_closed_loop
-from cdpr_model.elastic import CABLE_LAWS, elasto_static_elongation
-from cdpr_model.feedforward import ReferenceModel
-from cdpr_model.kinematics import cable_geometry_batch
-from cdpr_model.plant import prescribed_advance
-from cdpr_model.scenario import Scenario
-from cdpr_model.trajectory import quintic_profile
+from cdpr_model.control.feedforward import ReferenceModel
+from cdpr_model.mechanics.elastic import elasto_static_elongation
+from cdpr_model.mechanics.kinematics import cable_geometry_batch
+from cdpr_model.mechanics.trajectory import quintic_profile
+from cdpr_model.simulation.closed_loop import simulate_closed_loop
+from cdpr_model.simulation.plant import prescribed_advance
+from cdpr_model.study.scenario import Scenario
 
 __all__ = ['REFERENCE_MODELS', 'IterationSettings', 'Reference', 'reference_trajectory']
 
@@ -124,7 +124,7 @@ def reference_trajectory(sc: Scenario, model: str, iteration: IterationSettings 
     blend = _blend(sc)[:, None]
     if model == 'rigid':
         return Reference(model, r.q_rg.copy())                                        # Eq. (11)
-    dl_es = elasto_static_elongation(r.lengths, r.tensions, sc.robot.axial_rigidity, CABLE_LAWS[sc.plant.law])
+    dl_es = elasto_static_elongation(r.lengths, r.tensions, sc.robot.axial_rigidity, sc.plant.law)
     q_es = r.q_rg - blend * dl_es / chi                                               # Eq. (12)
     if model == 'elasto_static':
         return Reference(model, q_es)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import yaml
 
-from cdpr_model.trajectory import SampledTrajectory, Segment, sample_segments
+from cdpr_model.mechanics.trajectory import SampledTrajectory, Segment, sample_segments
 
 
 def load_trajectory_file(path: str | Path, dt: float) -> SampledTrajectory:

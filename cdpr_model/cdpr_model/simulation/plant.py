@@ -1,7 +1,7 @@
 """The elastic plant: actuators + elastic cables + end-effector (Sec. 3.1.1 and Sec. 5).
 
 State y = [q (n), q' (n), pose (m), twist (m)]. Equations (pay-out positive q and torques, see
-:mod:`cdpr_model.actuation`):
+:mod:`cdpr_model.mechanics.actuation`):
 
 * actuators: I q'' = zeta_m + chi tau - zeta_d tanh(q' / eps) - zeta_v q'   (Eq. 7, Eq. 9)
 * cables: tau = ES dl / (dl + l0), dl = l(x) - chi q, zero when slack        (Eq. 13)
@@ -24,10 +24,10 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from cdpr_model.dynamics import gravity_wrench, mass_matrix
-from cdpr_model.elastic import CABLE_LAWS, cable_tensions, static_equilibrium
-from cdpr_model.kinematics import angular_velocity_map, cable_geometry, euler_rotation
-from cdpr_model.robot import Robot
+from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
+from cdpr_model.mechanics.elastic import CABLE_LAWS, CableLaw, cable_tensions, static_equilibrium
+from cdpr_model.mechanics.kinematics import angular_velocity_map, cable_geometry, euler_rotation
+from cdpr_model.mechanics.robot import Robot
 
 __all__ = [
     'FRICTION_MODELS',
@@ -98,7 +98,7 @@ class PlantModel:
     inertia_inv: np.ndarray     # (3, 3), platform frame, 1/(kg m^2) (zeros for a point mass)
     inertia: np.ndarray         # (3, 3), platform frame, kg m^2
     gravity: np.ndarray         # (3,), m/s^2
-    law: int                    # 0: Eq. (13), 1: Hooke
+    law: CableLaw               # the cable law (the kernels take its index in CABLE_LAWS)
     substeps: int               # RK4 sub-steps per control period
     q_min: np.ndarray           # (n,), rad: the drums' end stops, length_min / chi
     q_max: np.ndarray           # (n,), rad: length_max / chi (inf: none)
@@ -114,8 +114,8 @@ class PlantModel:
         """The parameters packed for the compiled kernels."""
         return KernelParams(self.n, self.dof, self.exit_points, self.anchor_points, self.es, self.chi,
                             self.inertia_act, self.dry, self.viscous, self.eps, self.mass, self.inertia_inv,
-                            self.inertia, self.gravity, self.law, self.substeps, self.q_min, self.q_max,
-                            self.floor_z)
+                            self.inertia, self.gravity, CABLE_LAWS.index(self.law), self.substeps, self.q_min,
+                            self.q_max, self.floor_z)
 
     @cached_property
     def prescribed_kernel(self) -> KernelParams:
@@ -169,7 +169,7 @@ def make_plant_model(
         inertia_inv=inv,
         inertia=inertia,
         gravity=robot.gravity.copy(),
-        law=CABLE_LAWS.index(law),
+        law=CableLaw(law),
         substeps=int(substeps),
         q_min=np.array([c.length_min for c in robot.cables]) / a.chi,
         q_max=np.array([c.length_max for c in robot.cables]) / a.chi,
@@ -480,7 +480,7 @@ def plant_derivative_numpy(robot: Robot, model: PlantModel, y: np.ndarray, zeta:
     n, m = model.n, model.dof
     q, qd, x, t = y[:n], y[n:2 * n], y[2 * n:2 * n + m], y[2 * n + m:]
     g = cable_geometry(robot, x)
-    tau = cable_tensions(g.lengths, model.chi * q, model.es, CABLE_LAWS[model.law])
+    tau = cable_tensions(g.lengths, model.chi * q, model.es, model.law)
     qdd = (
         zeta + model.chi * tau - model.dry * np.tanh(qd / model.eps) - model.viscous * qd
     ) / model.inertia_act
@@ -507,5 +507,5 @@ def rest_state(robot: Robot, model: PlantModel, q: np.ndarray, guess: np.ndarray
     Returns:
         The state [q, 0, pose_eq, 0].
     """
-    eq = static_equilibrium(robot, model.chi * np.asarray(q, dtype=float), guess, CABLE_LAWS[model.law])
+    eq = static_equilibrium(robot, model.chi * np.asarray(q, dtype=float), guess, model.law)
     return np.concatenate([q, np.zeros(model.n), eq.pose, np.zeros(model.dof)])

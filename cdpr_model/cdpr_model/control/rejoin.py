@@ -1,13 +1,10 @@
 """Bumpless re-engagement of the feedback loop when the reference has moved away from the robot.
 
-Not in the paper, whose loop starts at rest on its reference. A controller that (re)starts in the
-middle of a motion (a restarted process, data back after a watchdog stop with the brakes on) finds
-the joint error e = q_ref - q large: Eq. (6) would answer with a saturated torque step and yank the
-platform. Instead every input of the PID law, Eq. (6)-(8), starts on what the winches are doing and is
-blended into the feed-forward one by a quintic p (no step in position, velocity or acceleration at
-either end). What the winches are doing is the hold h: from the measured angles q_0 and speeds v_0
-(drums still turning, say, while brakes stop them) each joint brought to rest at the deceleration a,
-under the torque zeta_0 they are applying (I: actuator inertia, Eq. (7)):
+Not in the paper, whose loop starts at rest on its reference. A controller that (re)starts mid-motion
+finds e = q_ref - q large, and Eq. (6) would answer with a saturated torque step. Instead every input
+of the PID law, Eq. (6)-(8), starts on what the winches are doing, the hold h (measured q_0, v_0, each
+joint brought to rest at deceleration a under the applied torque zeta_0; I: actuator inertia), and is
+blended into the feed-forward one by a quintic p:
 
     h = q_0 + v_0 t - sgn(v_0) a t^2 / 2  for t < |v_0| / a,  then at rest
     q_ref'   = h + p d,                                  d = q_ref - h
@@ -16,27 +13,10 @@ under the torque zeta_0 they are applying (I: actuator inertia, Eq. (7)):
     zeta_rg' = z_0 + p (zeta_rg - z_0),   zeta_f' = p zeta_f,   z_0 = zeta_0 - I h''(0)
     p(u) = 10 u^3 - 15 u^4 + 6 u^5,  u = (k - k_0) / K,  K = ceil(1.875 D / (v dt))
 
-with D the largest distance between the reference at engagement and the hold, at its start or at
-rest. A hold at rest where the winches were moving made the first PID outputs fight their speed with
-the whole derivative gain: offline, a controller back 0.6-0.8 s after a loss (the brakes still
-stopping drums turning at 2-8 rad/s) slackened a CREATOR cable in 8 of 12 cases; with the hold and
-a = 5 rad/s^2 (the controller's default) in none, and in 1 of 132 cases lost at 11 ticks of the motion
-and back 0.2-3 s later (26 with the hold at rest; a = 10 and 20 rad/s^2, closer to the brakes' own
-rate, left 1 and 3 of the 12).
-
-(k_0: the tick engaged at.) The ramp runs on the ticks of the states, not on the number of commands
-computed, so it follows the plant's time: a controller that skips queued states (it was not scheduled
-for a while, as a freshly restarted one often is) neither stretches it nor falls behind the reference.
-
-(1.875 = max dp/du.) With the reference and the winches at rest no joint moves faster than v; a
-moving reference, or winches still turning, add their own speed. The first output is the applied
-torque with an empty integrator. An earlier
-version blended q_ref alone and made the start bumpless through the integrator instead, which then
-carried the difference between the held torque and the reference's set-point through the whole
-ramp: offline (:mod:`cdpr_model.outage`, CREATOR, controller lost at 4 ticks of the
-motion and back 1 or 1.5 s later), a cable went slack in 5 of those 8 cases, in 4 with the brakes'
-torque reported instead of the last command, and in none with every input blended
-(``tests/test_plant_closed_loop.py``).
+(k_0: the tick engaged at; D: the largest distance between the reference and the hold, at its start or
+at rest; 1.875 = max dp/du, so no joint moves faster than v beyond the reference's and the winches' own
+speed.) The ramp runs on the ticks of the states, so a controller that skips queued states neither
+stretches it nor falls behind. Why this form, and the offline figures behind it: docs/design.md.
 """
 
 from __future__ import annotations
@@ -46,8 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdpr_model.closed_loop import initial_controller_state
-from cdpr_model.controller import PidGains
+from cdpr_model.control.controller import PidGains, initial_controller_state
 
 __all__ = ['BlendedInputs', 'RejoinRamp', 'engage', 'plan_rejoin', 'rejoin_inputs']
 
@@ -148,7 +127,7 @@ def engage(q: np.ndarray, q_ref: np.ndarray, applied: np.ndarray, zeta_rg: np.nd
 
     With a ramp the blended set-point starts at the applied torque and the friction term at zero, so
     the integrator starts empty; without one it is loaded so that the first output is the applied
-    torque (:func:`cdpr_model.closed_loop.initial_controller_state`). Either way the start is bumpless.
+    torque (:func:`cdpr_model.control.controller.initial_controller_state`). Either way the start is bumpless.
 
     Args:
         q: measured winch angles, rad.

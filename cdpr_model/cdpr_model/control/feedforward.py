@@ -3,7 +3,7 @@
 From the desired pose, twist and acceleration it computes: the tension distribution tau_rg (Eq. 5),
 the torque set-point zeta_rg = -chi tau_rg (pay-out positive torques), the rigid joint motion
 q_rg = l(x_rg) / chi (Eq. 2) with its derivatives, and the friction compensation zeta_f (Eq. 9).
-The reference models in :mod:`cdpr_model.reference_models` then give q_ref.
+The reference models in :mod:`cdpr_model.study.reference_models` then give q_ref.
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ from enum import StrEnum
 
 import numpy as np
 
-from cdpr_model.actuation import friction_torque
-from cdpr_model.dynamics import external_wrench, gravity_wrench
-from cdpr_model.elastic import elasto_static_elongation
-from cdpr_model.kinematics import cable_geometry, cable_geometry_batch, rotation_matrix
-from cdpr_model.robot import Robot
-from cdpr_model.tension_distribution import distribute_tensions, distribute_tensions_batch
-from cdpr_model.trajectory import SampledTrajectory
+from cdpr_model.mechanics.actuation import friction_torque
+from cdpr_model.mechanics.dynamics import external_wrench, gravity_wrench
+from cdpr_model.mechanics.elastic import elasto_static_elongation
+from cdpr_model.mechanics.kinematics import cable_geometry, cable_geometry_batch, rotation_matrix
+from cdpr_model.mechanics.robot import Robot
+from cdpr_model.mechanics.tension_distribution import distribute_tensions, distribute_tensions_batch
+from cdpr_model.mechanics.trajectory import SampledTrajectory
 
 __all__ = [
     'STREAMABLE_MODELS',
@@ -95,7 +95,7 @@ def rigid_feedforward(
     Args:
         robot: the robot.
         traj: desired motion sampled at Delta t_b.
-        method: tension distribution method (see :mod:`cdpr_model.tension_distribution`).
+        method: tension distribution method (see :mod:`cdpr_model.mechanics.tension_distribution`).
         solver: QP backend for method 'qp'.
         friction_velocity_scale: eps of Eq. (9)'s tanh(q' / eps) used for zeta_f (1: as printed).
 

@@ -1,0 +1,4 @@
+"""The paper's experiment: scenarios, reference models, runs with faults, metrics.
+
+May import every other layer.
+"""
