@@ -14,11 +14,7 @@ import numpy as np
 from cdpr_model.mechanics.dynamics import gravity_wrench
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import load_robot
-from cdpr_model.mechanics.tension_distribution import (
-    available_qp_solvers,
-    distribute_tensions,
-    distribute_tensions_batch,
-)
+from cdpr_model.mechanics.tension_distribution import TensionDistribution, available_qp_solvers
 
 QP_BACKENDS = [s for s in ('quadprog', 'daqp', 'proxqp', 'clarabel', 'osqp') if s in available_qp_solvers()]
 
@@ -51,16 +47,12 @@ def main() -> None:
         )
         for m in methods:
             method, _, solver = m.partition(':')
-            single = _median_us(partial(distribute_tensions, w, wex, tmin, tmax, method, solver or None))
+            distribution = TensionDistribution(tmin, tmax, method, solver or None)
+            single = _median_us(partial(distribution.solve, w, wex))
             if method == 'qp':
                 batch = float('nan')
             else:
-                batch = (
-                    _median_us(
-                        partial(distribute_tensions_batch, wb, wexb, tmin, tmax, method), repeats=5, number=3
-                    )
-                    / 1000
-                )
+                batch = _median_us(partial(distribution.solve_batch, wb, wexb), repeats=5, number=3) / 1000
             print(f'{name:<12} {robot.n_cables:>2} {m:<18} {single:9.1f} {batch:26.2f}')
 
 

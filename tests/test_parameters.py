@@ -5,11 +5,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from cdpr_bringup_scripts.parameters import NODES, check_params, check_params_file, node_params, render
-from cdpr_bringup_scripts.ros_backend import NODES as RUN_NODES, node_params as run_node_params
+from cdpr_bringup_scripts.parameters import NODES, STACK, check_params, check_params_file, node_params, render
+from cdpr_bringup_scripts.ros_backend import node_params as run_node_params
+from cdpr_model.control.feedforward import ReferenceModel
 from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.robot import load_robot
-from cdpr_model.study.reference_models import REFERENCE_MODELS
 from cdpr_model.study.scenario import SimSettings, build_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,7 +31,7 @@ def test_every_declaration_is_documented_with_a_description_and_a_valid_default(
 def test_the_shipped_params_file_names_only_known_parameters_with_valid_values():
     data = yaml.safe_load((ROOT / 'cdpr_bringup_scripts' / 'config' / 'creator.yaml').read_text())
     assert check_params_file(data) == []
-    assert {k.rsplit('/', 1)[-1] for k in data} == {n for _, n in RUN_NODES}
+    assert {k.rsplit('/', 1)[-1] for k in data} == {n for _, n in STACK}
 
 
 @pytest.mark.parametrize('values, expected', [
@@ -54,6 +54,6 @@ def test_a_params_file_section_for_an_unknown_node_is_named():
 def test_the_experiment_passes_only_declared_parameters(mode):
     robot = load_robot('creator')
     sc = build_scenario(robot, SimSettings())
-    for package, name in RUN_NODES:
-        for model in REFERENCE_MODELS:
+    for package, name in STACK:
+        for model in ReferenceModel:
             assert check_params(name, run_node_params(sc, model, mode, package, name)) == [], (name, model)

@@ -14,6 +14,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.bag_io import read_messages
+from cdpr_bringup_scripts.parameters import NODES
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.robot import load_robot
@@ -79,6 +80,11 @@ def probe_env(ros_context):
         probe.destroy_node()
 
 
+def _start(group, name, ns, params):
+    """One node of the stack (``parameters.NODES`` names its package) in namespace ``ns``."""
+    return group.start(NODES[name][0], name, ros_args(ns, params))
+
+
 def _good_trajectory():
     return trajectory_to_msg(default_trajectory(load_robot('creator')), 'test', 'cdpr_base')
 
@@ -110,14 +116,8 @@ def _mutations():
 def test_feedforward_rejects_bad_trajectories_and_streams_nothing(probe_env):
     probe = Probe('/robust_ff')
     with NodeGroup() as group:
-        group.start(
-            'cdpr_feedforward',
-            'feedforward',
-            ros_args(
-                '/robust_ff',
-                {'use_sim_time': True, 'reference_model': 'elasto_static', 'wait_for': ['cdpr_test_probe']},
-            ),
-        )
+        _start(group, 'feedforward', '/robust_ff',
+               {'use_sim_time': True, 'reference_model': 'elasto_static', 'wait_for': ['cdpr_test_probe']})
         assert probe.load.wait_for_service(timeout_sec=30.0)
         for name, mutate, expected in _mutations():
             msg = _good_trajectory()
@@ -166,11 +166,8 @@ def test_controller_drops_non_finite_input_and_watchdog_holds_then_resumes(probe
     probe = Probe('/robust_ctl')
     with NodeGroup() as group:
         # the watchdog is a free-run rule (in lockstep time belongs to the plant)
-        group.start(
-            'cdpr_controller',
-            'pid_controller',
-            ros_args('/robust_ctl', {'use_sim_time': True, 'state_timeout': 0.2, 'mode': 'free_run'}),
-        )
+        controller = {'use_sim_time': True, 'state_timeout': 0.2, 'mode': 'free_run'}
+        _start(group, 'pid_controller', '/robust_ctl', controller)
         assert probe.spin_for(
             30.0,
             until=lambda: probe.state_pub.get_subscription_count() and probe.ref_pub.get_subscription_count(),
@@ -210,14 +207,9 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
     with NodeGroup() as group:
         # free-run: each valid state is answered as it comes (lockstep would wait for the ticks in order)
         ctl = {'use_sim_time': True, 'mode': 'free_run'}
-        group.start('cdpr_controller', 'pid_controller', ros_args('/fuzz', ctl))
-        group.start(
-            'cdpr_feedforward',
-            'feedforward',
-            ros_args(
-                '/fuzz', {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}
-            ),
-        )
+        _start(group, 'pid_controller', '/fuzz', ctl)
+        feedforward = {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}
+        _start(group, 'feedforward', '/fuzz', feedforward)
         assert probe.load.wait_for_service(timeout_sec=30.0)
         assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0)
         specials = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0]
@@ -326,7 +318,7 @@ def _recording(probe, since=0):
 
 def _start_recorder(group, ns, bag, topics=RECORDED):
     params = {'output': str(bag), 'topics': [f'{ns}/{t}' for t in topics]}
-    return group.start('cdpr_bringup_scripts', 'recorder', ros_args(ns, params))
+    return _start(group, 'recorder', ns, params)
 
 
 def _finish(probe, group, recorder, bag):
@@ -384,11 +376,11 @@ def _start_free_run(group, ns, bag, robot='creator', **plant_params):
     recorder = _start_recorder(group, ns, bag, (*RECORDED, 'feedforward_reference'))
     common = {'use_sim_time': True, 'robot': robot}
     plant_args = {'mode': 'free_run', 'end_time': 0.0, 'robot': robot, **plant_params}
-    plant = group.start('cdpr_sim', 'elastic_plant', ros_args(ns, plant_args))
-    ctl = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {**common, 'mode': 'free_run'}))
+    plant = _start(group, 'elastic_plant', ns, plant_args)
+    ctl = _start(group, 'pid_controller', ns, {**common, 'mode': 'free_run'})
     feedforward = {**common, 'reference_model': 'elasto_static', 'wait_for': ['pid_controller', 'recorder']}
-    group.start('cdpr_feedforward', 'feedforward', ros_args(ns, feedforward))
-    group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, common))
+    _start(group, 'feedforward', ns, feedforward)
+    _start(group, 'trajectory_publisher', ns, common)
     return plant, ctl, recorder
 
 
@@ -574,11 +566,7 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
 
     with NodeGroup() as group:
         recorder = _start_recorder(group, ns, bag)
-        plant = group.start(
-            'cdpr_sim',
-            'elastic_plant',
-            ros_args(ns, {'mode': 'free_run', 'robot': str(path), 'controller': ''}),
-        )
+        plant = _start(group, 'elastic_plant', ns, {'mode': 'free_run', 'robot': str(path), 'controller': ''})
         # the rogue goes once the plant has matched this process and the recorder has the plant's states
         assert probe.spin_for(60.0, until=lambda: probe.heard and any(
             c.get(f'{ns}/plant_state', 0) > 0 for c in _recording(probe))), recorder.last_lines()
@@ -631,9 +619,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         # the loop oscillate and slacken cables (docs/known-issues.md).
         assert probe.spin_for(40.0, until=controller_gone), 'the stopped controller never left the graph'
         seen_before = len(probe.status)
-        restarted = group.start(
-            'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'mode': 'free_run'})
-        )
+        restarted = _start(group, 'pid_controller', ns, {'use_sim_time': True, 'mode': 'free_run'})
         # the new controller finds the platform braked away from the reference and joins it gently
         log = _failure_log(probe, plant, restarted)
 
@@ -672,11 +658,7 @@ def test_streamed_samples_are_checked_and_a_bad_one_holds_the_last_good(probe_en
     probe = Probe('/stream')
     pub = probe.create_publisher(EndEffectorSample, '/stream/desired_sample', CONTROL)
     with NodeGroup() as group:
-        group.start(
-            'cdpr_feedforward',
-            'feedforward',
-            ros_args('/stream', {'use_sim_time': True, 'reference_model': 'elasto_static'}),
-        )
+        _start(group, 'feedforward', '/stream', {'use_sim_time': True, 'reference_model': 'elasto_static'})
         assert probe.spin_for(30.0, until=lambda: pub.get_subscription_count() > 0)
         probe.spin_for(0.5)
         good = [0.299, -0.047, 0.623]
@@ -720,17 +702,10 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         return [s for s in probe.status if s.code == code]
 
     with NodeGroup() as group:
-        group.start(
-            'cdpr_feedforward',
-            'feedforward',
-            ros_args(ns, {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}),
-        )
-        group.start(
-            'cdpr_controller', 'pid_controller', ros_args(ns, {'use_sim_time': True, 'watchdog': False})
-        )
-        group.start(
-            'cdpr_sim', 'elastic_plant', ros_args(ns, {'autostart': False, 'controller': ''})
-        )  # the probe commands too
+        feedforward = {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}
+        _start(group, 'feedforward', ns, feedforward)
+        _start(group, 'pid_controller', ns, {'use_sim_time': True, 'watchdog': False})
+        _start(group, 'elastic_plant', ns, {'autostart': False, 'controller': ''})  # the probe commands too
         assert probe.load.wait_for_service(timeout_sec=30.0)
         assert probe.spin_for(
             30.0,

@@ -7,7 +7,7 @@ from cdpr_model.mechanics.dynamics import gravity_wrench
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.mechanics.statics import rest_tensions
-from cdpr_model.mechanics.tension_distribution import distribute_tensions, distribute_tensions_batch
+from cdpr_model.mechanics.tension_distribution import TensionDistribution
 
 
 @pytest.mark.parametrize('name', ['creator', 'suspended4', 'spatial8'])
@@ -72,7 +72,7 @@ def test_both_methods_flag_an_infeasible_pose_and_do_not_clip():
 
 def test_singular_wrench_matrix_is_reported():
     w = np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 1.0, 1.0]])
-    res = distribute_tensions(w, np.array([0.0, 0.0, -1.0]), np.zeros(3), np.full(3, 10.0), 'direct')
+    res = TensionDistribution(np.zeros(3), np.full(3, 10.0), 'direct').solve(w, np.array([0.0, 0.0, -1.0]))
     assert not res.feasible and 'singular' in res.message
 
 
@@ -82,7 +82,7 @@ def test_batch_equals_single_pose():
     geoms = [cable_geometry(robot, x) for x in poses]
     w = np.array([g.wrench_matrix for g in geoms])
     wex = np.tile(gravity_wrench(robot), (len(poses), 1))
-    batch = distribute_tensions_batch(w, wex, robot.tension_min, robot.tension_max, 'closed_form')
+    batch = TensionDistribution(robot.tension_min, robot.tension_max, 'closed_form').solve_batch(w, wex)
     for k, x in enumerate(poses):
         single = rest_tensions(robot, x, 'closed_form')
         assert batch.feasible[k] == single.feasible
@@ -92,8 +92,8 @@ def test_batch_equals_single_pose():
 
 def test_bad_inputs_raise_clear_errors():
     with pytest.raises(ValueError, match='unknown tension distribution method'):
-        distribute_tensions(np.eye(3), np.zeros(3), np.zeros(3), np.ones(3), 'magic')
+        TensionDistribution(np.zeros(3), np.ones(3), 'magic')
     with pytest.raises(ValueError, match='finite'):
-        distribute_tensions(np.eye(3), np.array([0.0, np.nan, 0.0]), np.zeros(3), np.ones(3))
+        TensionDistribution(np.zeros(3), np.ones(3)).solve(np.eye(3), np.array([0.0, np.nan, 0.0]))
     with pytest.raises(ValueError, match='inconsistent sizes'):
-        distribute_tensions(np.eye(3), np.zeros(2), np.zeros(3), np.ones(3))
+        TensionDistribution(np.zeros(3), np.ones(3)).solve(np.eye(3), np.zeros(2))

@@ -18,12 +18,10 @@ import rclpy
 from ament_index_python.packages import get_package_share_directory
 from rclpy.node import Node
 
+from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS_MONITOR
-
-NODES = (('cdpr_sim', 'elastic_plant'), ('cdpr_controller', 'pid_controller'),
-         ('cdpr_feedforward', 'feedforward'), ('cdpr_feedforward', 'trajectory_publisher'))
 
 
 def params_file() -> str:
@@ -39,7 +37,7 @@ def one_run(namespace: str, timeout: float, extra: list[str]) -> tuple[bool, flo
     t0 = time.monotonic()
     try:
         with NodeGroup() as group:
-            for package, name in NODES:
+            for package, name in STACK:
                 group.start(
                     package,
                     name,

@@ -11,14 +11,13 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
-from cdpr_model.control.feedforward import InfeasibleTrajectoryError
+from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel
 from cdpr_model.control.supervision import Mode
-from cdpr_model.mechanics.elastic import CABLE_LAWS
+from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
-from cdpr_model.simulation.plant import FRICTION_MODELS
+from cdpr_model.simulation.plant import Friction
 from cdpr_model.study.experiment import first_natural_frequency, monte_carlo, run_model
-from cdpr_model.study.reference_models import REFERENCE_MODELS
 from cdpr_model.study.scenario import SimSettings, build_scenario
 
 EXIT_USAGE = 2
@@ -52,16 +51,16 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument(
         '--models',
         default='rigid,elasto_static,elasto_dynamic,elasto_dynamic_ee,elasto_dynamic_iterated',
-        help=f'comma-separated reference models, from: {", ".join(REFERENCE_MODELS)}',
+        help=f'comma-separated reference models, from: {", ".join(ReferenceModel)}',
     )
     p.add_argument(
         '--out', type=Path, default=Path('out/experiment'), help='output folder for results.json and PNGs'
     )
     p.add_argument('--json', action='store_true', help='print results.json to stdout instead of the table')
     p.add_argument('--backend', choices=('offline', 'ros'), default='offline')
-    p.add_argument('--friction', choices=FRICTION_MODELS, default='literal',
+    p.add_argument('--friction', choices=tuple(Friction), default='literal',
                    help="plant friction: Eq. (9) as printed ('literal') or near-dry tanh(q'/0.01)")
-    p.add_argument('--law', choices=CABLE_LAWS, default='eq13', help='cable law of plant and model')
+    p.add_argument('--law', choices=tuple(CableLaw), default='eq13', help='cable law of plant and model')
     p.add_argument('--substeps', type=int, default=10, help='RK4 sub-steps per control tick (default 10)')
     p.add_argument('--trajectory', type=Path, help='motion YAML file (default: the robot file\'s motion)')
     p.add_argument(
@@ -87,10 +86,10 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Run the experiment described by parsed arguments; returns the exit code."""
     models = [m.strip() for m in args.models.split(',') if m.strip()]
-    unknown = [m for m in models if m not in REFERENCE_MODELS]
+    unknown = [m for m in models if m not in tuple(ReferenceModel)]
     if unknown or not models:
         print(
-            f'error: unknown reference model(s) {unknown}; known: {", ".join(REFERENCE_MODELS)}',
+            f'error: unknown reference model(s) {unknown}; known: {", ".join(ReferenceModel)}',
             file=sys.stderr,
         )
         return EXIT_USAGE

@@ -24,6 +24,10 @@ NODES: dict[str, tuple[str, str, str]] = {
                              'the desired motion'),
     'recorder': ('cdpr_bringup_scripts', 'cdpr_bringup_scripts.recorder', 'the MCAP recorder'),
 }
+# the four nodes of a run as (package, executable), in the order a bring-up starts them
+STACK = tuple(
+    (NODES[n][0], n) for n in ('elastic_plant', 'pid_controller', 'feedforward', 'trajectory_publisher')
+)
 
 # rclpy's own parameters, which every node has besides its declared ones
 BUILTIN = ('use_sim_time',)

@@ -15,6 +15,7 @@ import rclpy
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
+from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.control.supervision import Event, Mode
 from cdpr_model.simulation.closed_loop import ClosedLoopLog
@@ -24,9 +25,6 @@ from cdpr_model.study.scenario import Scenario
 from cdpr_msgs.msg import PlantState, Status, TorqueCommand
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
-
-NODES = (('cdpr_sim', 'elastic_plant'), ('cdpr_controller', 'pid_controller'),
-         ('cdpr_feedforward', 'feedforward'), ('cdpr_feedforward', 'trajectory_publisher'))
 
 
 class RunFailed(RuntimeError):
@@ -157,7 +155,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 recorder = group.start('cdpr_bringup_scripts', 'recorder', ros_args(namespace, {
                     'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}),
                     label=f'{namespace}/recorder')
-            for package, name in NODES:
+            for package, name in STACK:
                 params = {**node_params(sc, model, mode, package, name), **(overrides or {}).get(name, {})}
                 if name == 'trajectory_publisher' and trajectory_file:
                     params['trajectory_file'] = trajectory_file

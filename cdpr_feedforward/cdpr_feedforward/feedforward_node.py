@@ -20,10 +20,10 @@ from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from cdpr_model.control.feedforward import InfeasibleTrajectoryError, sample_feedforward
+from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
 from cdpr_model.control.supervision import Event
 from cdpr_model.simulation.closed_loop import LoopInputs
-from cdpr_model.study.reference_models import REFERENCE_MODELS, reference_trajectory
+from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
@@ -42,7 +42,7 @@ PARAMS = [
         'reference_model',
         'elasto_dynamic',
         'reference model giving q_ref (Sec. 3.2)',
-        choices=REFERENCE_MODELS,
+        choices=tuple(ReferenceModel),
     ),
     Param('wait_for', ['pid_controller'], 'node names that must subscribe before references are streamed'),
     Param(
@@ -118,10 +118,10 @@ class FeedforwardNode(Node):
     def _on_set_model(
         self, request: SetReferenceModel.Request, response: SetReferenceModel.Response
     ) -> SetReferenceModel.Response:
-        if request.model not in REFERENCE_MODELS:
+        if request.model not in tuple(ReferenceModel):
             response.success = False
             response.message = (
-                f'unknown reference model {request.model!r}; known: {", ".join(REFERENCE_MODELS)}'
+                f'unknown reference model {request.model!r}; known: {", ".join(ReferenceModel)}'
             )
             self.status.report(Status.WARN, Event.MODEL_REJECTED, response.message)
             return response

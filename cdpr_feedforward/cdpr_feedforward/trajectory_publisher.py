@@ -16,7 +16,7 @@ from cdpr_model.study.scenario import default_trajectory
 from cdpr_msgs.msg import EndEffectorSample, Status, Trajectory
 from cdpr_ros.convert import stamp, trajectory_to_msg
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ROBOT, Param, ParameterError, declare, load_robot_param
+from cdpr_ros.params import FRAME_ID, ROBOT, Param, ParameterError, declare, load_robot_param
 from cdpr_ros.qos import CONTROL, LATCHED
 from cdpr_ros.status import StatusReporter
 
@@ -24,7 +24,7 @@ PARAMS = [
     ROBOT,
     Param('trajectory_file', '', "via-point YAML file (empty: the robot file's motion)"),
     Param('sampled', False, 'also stream each sample on desired_sample at dt_feedforward'),
-    Param('frame_id', 'cdpr_base', 'base frame name in headers'),
+    FRAME_ID,
 ]
 
 

@@ -155,6 +155,7 @@ def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:
 
 
 ROBOT = Param('robot', 'creator', 'shipped robot name or path to a robot YAML file')
+FRAME_ID = Param('frame_id', 'cdpr_base', "the robot's base frame (REP-103: z up) in headers and markers")
 MODE = Param(
     'mode',
     Mode.LOCKSTEP.value,

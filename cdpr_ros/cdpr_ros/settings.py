@@ -2,21 +2,21 @@
 
 from __future__ import annotations
 
-from cdpr_model.mechanics.elastic import CABLE_LAWS
-from cdpr_model.mechanics.tension_distribution import METHODS
-from cdpr_model.simulation.plant import FRICTION_MODELS
+from cdpr_model.mechanics.elastic import CableLaw
+from cdpr_model.mechanics.tension_distribution import TensionMethod
+from cdpr_model.simulation.plant import Friction
 from cdpr_model.study.scenario import SimSettings
 from cdpr_ros.params import Param
 
 MODEL_PARAMS = [
-    Param('law', 'eq13', 'cable law of the elastic model', choices=CABLE_LAWS),
+    Param('law', 'eq13', 'cable law of the elastic model', choices=tuple(CableLaw)),
     Param('substeps', 10, 'RK4 sub-steps per feedback tick', low=1, high=1000),
-    Param('tension_method', 'auto', 'tension distribution method (Eq. 5)', choices=METHODS),
+    Param('tension_method', 'auto', 'tension distribution method (Eq. 5)', choices=tuple(TensionMethod)),
     Param(
         'model_friction',
         'literal',
         "friction law the controller's model assumes (Eq. 9)",
-        choices=FRICTION_MODELS,
+        choices=tuple(Friction),
     ),
 ]
 

@@ -40,10 +40,10 @@ from cdpr_model.control.supervision import (
     PlantStep,
     PlantSupervisor,
 )
-from cdpr_model.mechanics.elastic import CABLE_LAWS
+from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.simulation.plant import (
-    FRICTION_MODELS,
+    Friction,
     actuate,
     brake_advance,
     make_plant_model,
@@ -56,7 +56,7 @@ from cdpr_ros.convert import stamp
 from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, ParameterError, declare, load_robot_param
+from cdpr_ros.params import FRAME_ID, HOT_PATH, MODE, ROBOT, Param, ParameterError, declare, load_robot_param
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
@@ -66,8 +66,8 @@ PARAMS = [
     HOT_PATH,
     REALTIME_PRIORITY,
     MODE,
-    Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=FRICTION_MODELS),
-    Param('law', 'eq13', 'cable law', choices=CABLE_LAWS),
+    Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=tuple(Friction)),
+    Param('law', 'eq13', 'cable law', choices=tuple(CableLaw)),
     Param('substeps', 10, 'RK4 sub-steps per tick', low=1, high=1000),
     Param('initial_pose', [0.0], "start pose, m (and rad); [0.0]: the robot file's trajectory start"),
     Param('end_time', 0.0, 'stop stepping at this sim time (0: never)', 's', low=0.0, high=1e9),
@@ -80,7 +80,7 @@ PARAMS = [
         high=100000,
     ),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
-    Param('frame_id', 'cdpr_base', 'base frame name in headers and markers'),
+    FRAME_ID,
     Param(
         'command_timeout',
         0.5,

@@ -19,7 +19,7 @@ from cdpr_model.mechanics.dynamics import external_wrench, gravity_wrench
 from cdpr_model.mechanics.elastic import elasto_static_elongation
 from cdpr_model.mechanics.kinematics import cable_geometry, cable_geometry_batch, rotation_matrix
 from cdpr_model.mechanics.robot import Robot
-from cdpr_model.mechanics.tension_distribution import distribute_tensions, distribute_tensions_batch
+from cdpr_model.mechanics.tension_distribution import TensionDistribution
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 
 __all__ = [
@@ -122,9 +122,8 @@ def rigid_feedforward(
     # dl/dt = -W^T t (Eq. 3 maps the twist to the cable velocities), q' = l' / chi (Eq. 2)
     qd = -np.einsum('kmn,km->kn', w, traj.twist) / chi
     qdd = np.gradient(qd, traj.dt, axis=0, edge_order=2)
-    batch = distribute_tensions_batch(
-        w, _external_wrench_batch(robot, traj), robot.tension_min, robot.tension_max, method, solver
-    )
+    distribution = TensionDistribution(robot.tension_min, robot.tension_max, method, solver)
+    batch = distribution.solve_batch(w, _external_wrench_batch(robot, traj))
     failure = batch.first_failure()
     if failure is not None:
         k, why = failure
@@ -221,8 +220,8 @@ def sample_feedforward(
     x, t, td = (np.asarray(v, dtype=float) for v in arrays.values())
     g = cable_geometry(robot, x)
     chi = robot.actuator.chi
-    res = distribute_tensions(
-        g.wrench_matrix, external_wrench(robot, x, t, td), robot.tension_min, robot.tension_max
+    res = TensionDistribution(robot.tension_min, robot.tension_max).solve(
+        g.wrench_matrix, external_wrench(robot, x, t, td)
     )
     if not res.feasible:
         raise InfeasibleTrajectoryError(0, 0.0, res.message)

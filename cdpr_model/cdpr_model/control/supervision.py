@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
 from typing import Any
@@ -191,6 +191,23 @@ class WaitCheck:
     republish: bool  # publish /clock and the states of ``ticks`` again (a message may have been missed)
     reports: list[Report]
     ticks: tuple[int, ...] = ()     # the states the missing command may answer: k - j_beta .. k
+
+
+# The plant's conditions reported when they start (WARN) and end (OK), in this order: the attribute of
+# PlantSupervisor holding it, start event, its message from (the set or flag, the tensions), end event,
+# its message.
+_PLANT_CONDITIONS: tuple[tuple[str, Event, Callable[[Any, Any], str], Event, str], ...] = (
+    ('stops', Event.DRUM_END_STOP,
+     lambda s, _: f'winches {list(s)} at their end stop (cable length_min or length_max): held there',
+     Event.DRUMS_OFF_END_STOPS, 'every drum off its end stops'),
+    ('on_floor', Event.FLOOR_CONTACT, lambda s, _: 'the platform rests on the floor (workspace.floor_z)',
+     Event.OFF_THE_FLOOR, 'the platform left the floor'),
+    ('slack', Event.CABLE_SLACK, lambda s, _: f'cables {list(s)} slack',
+     Event.CABLES_TAUT, 'every cable carries tension again'),
+    ('over', Event.TENSION_LIMIT,
+     lambda s, t: f'cables {list(s)} above tension_max: {[round(float(t[i]), 3) for i in s]} N',
+     Event.TENSIONS_WITHIN_LIMIT, 'every tension within tension_max again'),
+)
 
 
 class PlantSupervisor:
@@ -497,63 +514,21 @@ class PlantSupervisor:
         The sets are the slack cables, the cables above ``tension_max`` and the drums at an end stop; the
         platform lands on the floor or leaves it.
         """
-        reports = []
-        stops = tuple(i for i, v in enumerate(end_stop) if v)
-        if stops != self.stops:
-            self.stops = stops
-            if stops:
-                reports.append(
-                    Report(
-                        Event.DRUM_END_STOP,
-                        Level.WARN,
-                        f'winches {list(stops)} at their end stop '
-                        '(cable length_min or length_max): held there',
-                        tick,
-                    )
-                )
-            else:
-                reports.append(
-                    Report(Event.DRUMS_OFF_END_STOPS, Level.OK, 'every drum off its end stops', tick)
-                )
-        if on_floor != self.on_floor:
-            self.on_floor = on_floor
-            reports.append(
-                Report(
-                    Event.FLOOR_CONTACT,
-                    Level.WARN,
-                    'the platform rests on the floor (workspace.floor_z)',
-                    tick,
-                )
-                if on_floor
-                else Report(Event.OFF_THE_FLOOR, Level.OK, 'the platform left the floor', tick)
-            )
-        now_slack = tuple(i for i, v in enumerate(slack) if v)
-        if now_slack != self.slack:
-            self.slack = now_slack
-            if now_slack:
-                reports.append(Report(Event.CABLE_SLACK, Level.WARN, f'cables {list(now_slack)} slack', tick))
-            else:
-                reports.append(Report(Event.CABLES_TAUT, Level.OK, 'every cable carries tension again', tick))
         limit = self.s.tension_max
-        over = tuple(i for i, t in enumerate(tensions) if limit and t > limit[i])
-        if over != self.over:
-            self.over = over
-            if over:
-                reports.append(
-                    Report(
-                        Event.TENSION_LIMIT,
-                        Level.WARN,
-                        f'cables {list(over)} above tension_max: '
-                        f'{[round(float(tensions[i]), 3) for i in over]} N',
-                        tick,
-                    )
-                )
-            else:
-                reports.append(
-                    Report(
-                        Event.TENSIONS_WITHIN_LIMIT, Level.OK, 'every tension within tension_max again', tick
-                    )
-                )
+        now = {
+            'stops': tuple(i for i, v in enumerate(end_stop) if v),
+            'on_floor': on_floor,
+            'slack': tuple(i for i, v in enumerate(slack) if v),
+            'over': tuple(i for i, t in enumerate(tensions) if limit and t > limit[i]),
+        }
+        reports = []
+        for attr, started, start_text, ended, end_text in _PLANT_CONDITIONS:
+            if now[attr] != getattr(self, attr):
+                setattr(self, attr, now[attr])
+                if now[attr]:
+                    reports.append(Report(started, Level.WARN, start_text(now[attr], tensions), tick))
+                else:
+                    reports.append(Report(ended, Level.OK, end_text, tick))
         return reports
 
 

@@ -19,12 +19,12 @@ from enum import StrEnum
 import numpy as np
 from scipy import linalg, optimize
 
+from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
 from cdpr_model.mechanics.kinematics import cable_geometry, rotation_matrix, rotation_vector_matrix
 from cdpr_model.mechanics.robot import Robot
 
 __all__ = [
-    'CABLE_LAWS',
     'Equilibrium',
     'Modes',
     'cable_stiffness',
@@ -45,12 +45,8 @@ class CableLaw(StrEnum):
     LINEAR = 'linear'
 
 
-CABLE_LAWS = tuple(law.value for law in CableLaw)
-
-
 def _check_law(law: str) -> None:
-    if law not in CABLE_LAWS:
-        raise ValueError(f'unknown cable law {law!r}; known: {", ".join(CABLE_LAWS)}')
+    parse_choice(CableLaw, law, 'cable law')
 
 
 def cable_tensions(

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 import yaml
@@ -85,6 +85,26 @@ class TrajectorySpec:
     settle: float               # s before t = 0 for the smooth static-deflection compensation
 
 
+class _PerCable:
+    """A read-only attribute of :class:`Robot`: one field of every cable, stacked into an array."""
+
+    def __init__(self, key: str, doc: str) -> None:
+        self.key = key
+        self.__doc__ = doc
+
+    @overload
+    def __get__(self, robot: None, owner: type) -> _PerCable: ...
+
+    @overload
+    def __get__(self, robot: Robot, owner: type | None = None) -> np.ndarray: ...
+
+    def __get__(self, robot: Robot | None, owner: type | None = None) -> np.ndarray | _PerCable:
+        """The array of ``robot`` (this descriptor itself on the class, as ``property`` does)."""
+        if robot is None:
+            return self
+        return np.array([getattr(c, self.key) for c in robot.cables])
+
+
 @dataclass(frozen=True)
 class Robot:
     """A validated CDPR description."""
@@ -108,30 +128,11 @@ class Robot:
         """Number of cables n."""
         return len(self.cables)
 
-    @property
-    def exit_points(self) -> np.ndarray:
-        """b_i as an (n, 3) array, base frame, m."""
-        return np.array([c.exit_point for c in self.cables])
-
-    @property
-    def anchor_points(self) -> np.ndarray:
-        """a_i as an (n, 3) array, platform frame, m."""
-        return np.array([c.anchor_point for c in self.cables])
-
-    @property
-    def axial_rigidity(self) -> np.ndarray:
-        """E*S per cable, N."""
-        return np.array([c.axial_rigidity for c in self.cables])
-
-    @property
-    def tension_min(self) -> np.ndarray:
-        """Lower tension bound per cable, N."""
-        return np.array([c.tension_min for c in self.cables])
-
-    @property
-    def tension_max(self) -> np.ndarray:
-        """Upper tension bound per cable, N."""
-        return np.array([c.tension_max for c in self.cables])
+    exit_points = _PerCable('exit_point', 'b_i as an (n, 3) array, base frame, m.')
+    anchor_points = _PerCable('anchor_point', 'a_i as an (n, 3) array, platform frame, m.')
+    axial_rigidity = _PerCable('axial_rigidity', 'E*S per cable, N.')
+    tension_min = _PerCable('tension_min', 'Lower tension bound per cable, N.')
+    tension_max = _PerCable('tension_max', 'Upper tension bound per cable, N.')
 
     def with_changes(
         self,

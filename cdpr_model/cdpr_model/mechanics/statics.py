@@ -10,7 +10,7 @@ from cdpr_model.mechanics.dynamics import gravity_wrench
 from cdpr_model.mechanics.elastic import static_equilibrium, unstrained_lengths_for
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import Robot
-from cdpr_model.mechanics.tension_distribution import TensionResult, distribute_tensions
+from cdpr_model.mechanics.tension_distribution import TensionDistribution, TensionResult
 
 __all__ = ['RestAnalysis', 'rest_tensions', 'static_deflection']
 
@@ -30,9 +30,8 @@ def rest_tensions(
         The tension distribution result.
     """
     g = cable_geometry(robot, x)
-    return distribute_tensions(
-        g.wrench_matrix, gravity_wrench(robot), robot.tension_min, robot.tension_max, method, solver
-    )
+    distribution = TensionDistribution(robot.tension_min, robot.tension_max, method, solver)
+    return distribution.solve(g.wrench_matrix, gravity_wrench(robot))
 
 
 @dataclass(frozen=True)

@@ -23,13 +23,14 @@ import numba
 import numpy as np
 import qpsolvers
 
+from cdpr_model.mechanics.choices import parse_choice
+
 __all__ = [
-    'METHODS',
     'TensionBatch',
+    'TensionDistribution',
+    'TensionMethod',
     'TensionResult',
     'available_qp_solvers',
-    'distribute_tensions',
-    'distribute_tensions_batch',
 ]
 
 
@@ -42,7 +43,6 @@ class TensionMethod(StrEnum):
     QP = 'qp'
 
 
-METHODS = tuple(m.value for m in TensionMethod)
 _SINGULAR_COND = 1e10
 _BOUND_TOL = 1e-9
 
@@ -217,8 +217,6 @@ def _default_qp_solver() -> str:
 
 def _resolve_method(method: str, m: int, n: int) -> str:
     """Validate a method name for an (m, n) problem and resolve 'auto'."""
-    if method not in METHODS:
-        raise ValueError(f'unknown tension distribution method {method!r}; known: {", ".join(METHODS)}')
     if n < m:
         raise ValueError(f'{n} cables cannot balance a {m}-DOF wrench')
     if method == 'auto':
@@ -228,108 +226,106 @@ def _resolve_method(method: str, m: int, n: int) -> str:
     return method
 
 
-def distribute_tensions(
-    w: np.ndarray,
-    w_ex: np.ndarray,
-    tension_min: np.ndarray,
-    tension_max: np.ndarray,
-    method: str = 'auto',
-    solver: str | None = None,
-) -> TensionResult:
-    """Solve Eq. (5) for one pose.
+@dataclass(frozen=True)
+class TensionDistribution:
+    """Eq. (5) with its bounds and method, for one pose (:meth:`solve`) or N at once (:meth:`solve_batch`).
 
-    Args:
-        w: wrench matrix W, (m, n).
-        w_ex: external wrench, (m,).
-        tension_min: lower bounds, (n,), N.
-        tension_max: upper bounds, (n,), N.
-        method: 'auto' (direct if n = m, else closed form), 'direct', 'closed_form' or 'qp'.
-        solver: qpsolvers backend for 'qp' (default: daqp, measured fastest here, see benchmarks/).
-
-    Returns:
-        The tensions with their feasibility, residual and method.
-
-    Raises:
-        ValueError: unknown method, inconsistent sizes or non-finite input.
+    ``method``: 'auto' (direct if n = m, else closed form), 'direct', 'closed_form' or 'qp'; ``solver``:
+    the qpsolvers backend for 'qp' (default: daqp, measured fastest here, see benchmarks/).
     """
-    w = np.asarray(w, dtype=float)
-    w_ex = np.asarray(w_ex, dtype=float)
-    tmin = np.asarray(tension_min, dtype=float)
-    tmax = np.asarray(tension_max, dtype=float)
-    _check_inputs(w, w_ex, tmin, tmax)
-    method = _resolve_method(method, *w.shape)
-    if method == 'direct':
-        return _direct(w, w_ex, tmin, tmax)
-    if method == 'closed_form':
-        return _closed_form(w, w_ex, tmin, tmax)
-    return _qp(w, w_ex, tmin, tmax, solver)
 
+    tension_min: np.ndarray         # (n,), N
+    tension_max: np.ndarray         # (n,), N
+    method: str = TensionMethod.AUTO
+    solver: str | None = None
 
-def distribute_tensions_batch(
-    w: np.ndarray,
-    w_ex: np.ndarray,
-    tension_min: np.ndarray,
-    tension_max: np.ndarray,
-    method: str = 'auto',
-    solver: str | None = None,
-) -> TensionBatch:
-    """Solve Eq. (5) for N samples at once.
+    def __post_init__(self) -> None:
+        """Check the method and take the bounds as float arrays."""
+        parse_choice(TensionMethod, self.method, 'tension distribution method')
+        object.__setattr__(self, 'tension_min', np.asarray(self.tension_min, dtype=float))
+        object.__setattr__(self, 'tension_max', np.asarray(self.tension_max, dtype=float))
 
-    The direct and closed-form methods are vectorised (one batched linear solve); samples where the
-    closed form hits a bound fall back to the per-sample iteration. The QP runs per sample.
+    def solve(self, w: np.ndarray, w_ex: np.ndarray) -> TensionResult:
+        """Solve Eq. (5) for one pose.
 
-    Args:
-        w: (N, m, n) wrench matrices.
-        w_ex: (N, m) external wrenches.
-        tension_min: (n,) lower bounds, N.
-        tension_max: (n,) upper bounds, N.
-        method: as :func:`distribute_tensions`.
-        solver: QP backend for 'qp'.
+        Args:
+            w: wrench matrix W, (m, n).
+            w_ex: external wrench, (m,).
 
-    Returns:
-        The batch result.
-    """
-    w = np.asarray(w, dtype=float)
-    w_ex = np.asarray(w_ex, dtype=float)
-    tmin = np.asarray(tension_min, dtype=float)
-    tmax = np.asarray(tension_max, dtype=float)
-    if w.ndim != 3 or w_ex.shape != w.shape[:2]:
-        raise ValueError(f'inconsistent batch sizes: W {w.shape}, w_ex {w_ex.shape}')
-    if not (np.all(np.isfinite(w)) and np.all(np.isfinite(w_ex))):
-        raise ValueError('W and w_ex must be finite')
-    count, m, n = w.shape
-    method = _resolve_method(method, m, n)
-    if method == 'qp' or count == 0:
-        results = [distribute_tensions(w[k], w_ex[k], tmin, tmax, 'qp', solver) for k in range(count)]
-        return _stack(results, method if not results else results[0].method, n)
-    if method == 'direct':
-        cond = np.linalg.cond(w)
-        good = np.isfinite(cond) & (cond < _SINGULAR_COND)
-        tau = np.full((count, n), np.nan)
-        if np.any(good):
-            tau[good] = np.linalg.solve(w[good], -w_ex[good][..., None])[..., 0]
-    else:
-        tm = 0.5 * (tmin + tmax)
-        rhs = w_ex + w @ tm
-        gram = w @ np.swapaxes(w, 1, 2)
-        lam = np.linalg.solve(gram, rhs[..., None])
-        tau = tm - (np.swapaxes(w, 1, 2) @ lam)[..., 0]
-        good = np.ones(count, dtype=bool)
-    inside = good & np.all(tau >= tmin - _BOUND_TOL, axis=1) & np.all(tau <= tmax + _BOUND_TOL, axis=1)
-    residual = np.linalg.norm(np.einsum('kij,kj->ki', w, np.nan_to_num(tau)) + w_ex, axis=1)
-    residual[~good] = np.inf
-    feasible = inside.copy()
-    messages = [''] * count
-    tau = tau.copy()
-    for k in np.flatnonzero(~inside):
+        Returns:
+            The tensions with their feasibility, residual and method.
+
+        Raises:
+            ValueError: inconsistent sizes, non-finite input, or a method the sizes do not allow.
+        """
+        w = np.asarray(w, dtype=float)
+        w_ex = np.asarray(w_ex, dtype=float)
+        tmin, tmax = self.tension_min, self.tension_max
+        _check_inputs(w, w_ex, tmin, tmax)
+        method = _resolve_method(self.method, *w.shape)
+        if method == 'direct':
+            return _direct(w, w_ex, tmin, tmax)
         if method == 'closed_form':
-            r = _closed_form(w[k], w_ex[k], tmin, tmax)
-            tau[k], feasible[k], residual[k], messages[k] = r.tensions, r.feasible, r.residual, r.message
-        elif not good[k]:
-            messages[k] = f'singular wrench matrix (cond {np.linalg.cond(w[k]):.3g})'
+            return _closed_form(w, w_ex, tmin, tmax)
+        return _qp(w, w_ex, tmin, tmax, self.solver)
+
+    def solve_batch(self, w: np.ndarray, w_ex: np.ndarray) -> TensionBatch:
+        """Solve Eq. (5) for N samples at once.
+
+        The direct and closed-form methods are vectorised (one batched linear solve); samples where the
+        closed form hits a bound fall back to the per-sample iteration. The QP runs per sample.
+
+        Args:
+            w: (N, m, n) wrench matrices.
+            w_ex: (N, m) external wrenches.
+
+        Returns:
+            The batch result.
+
+        Raises:
+            ValueError: as :meth:`solve`.
+        """
+        w = np.asarray(w, dtype=float)
+        w_ex = np.asarray(w_ex, dtype=float)
+        tmin, tmax = self.tension_min, self.tension_max
+        if w.ndim != 3 or w_ex.shape != w.shape[:2] or not tmin.shape == tmax.shape == w.shape[2:]:
+            raise ValueError(f'inconsistent batch sizes: W {w.shape}, w_ex {w_ex.shape}, '
+                             f'tension_min {tmin.shape}, tension_max {tmax.shape}')
+        if not (np.all(np.isfinite(w)) and np.all(np.isfinite(w_ex))):
+            raise ValueError('W and w_ex must be finite')
+        count, m, n = w.shape
+        method = _resolve_method(self.method, m, n)
+        if method == 'qp' or count == 0:
+            results = [_qp(w[k], w_ex[k], tmin, tmax, self.solver) for k in range(count)]
+            return _stack(results, method if not results else results[0].method, n)
+        if method == 'direct':
+            cond = np.linalg.cond(w)
+            good = np.isfinite(cond) & (cond < _SINGULAR_COND)
+            tau = np.full((count, n), np.nan)
+            if np.any(good):
+                tau[good] = np.linalg.solve(w[good], -w_ex[good][..., None])[..., 0]
         else:
-            messages[k] = _bound_message(tau[k], tmin, tmax)
-    return TensionBatch(tau, feasible, residual, method, tuple(messages))
+            tm = 0.5 * (tmin + tmax)
+            rhs = w_ex + w @ tm
+            gram = w @ np.swapaxes(w, 1, 2)
+            lam = np.linalg.solve(gram, rhs[..., None])
+            tau = tm - (np.swapaxes(w, 1, 2) @ lam)[..., 0]
+            good = np.ones(count, dtype=bool)
+        inside = good & np.all(tau >= tmin - _BOUND_TOL, axis=1) & np.all(tau <= tmax + _BOUND_TOL, axis=1)
+        residual = np.linalg.norm(np.einsum('kij,kj->ki', w, np.nan_to_num(tau)) + w_ex, axis=1)
+        residual[~good] = np.inf
+        feasible = inside.copy()
+        messages = [''] * count
+        tau = tau.copy()
+        for k in np.flatnonzero(~inside):
+            if method == 'closed_form':
+                r = _closed_form(w[k], w_ex[k], tmin, tmax)
+                tau[k], feasible[k], residual[k], messages[k] = r.tensions, r.feasible, r.residual, r.message
+            elif not good[k]:
+                messages[k] = f'singular wrench matrix (cond {np.linalg.cond(w[k]):.3g})'
+            else:
+                messages[k] = _bound_message(tau[k], tmin, tmax)
+        return TensionBatch(tau, feasible, residual, method, tuple(messages))
 
 
 def _stack(results: list[TensionResult], method: str, n: int) -> TensionBatch:

@@ -24,13 +24,13 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
-from cdpr_model.mechanics.elastic import CABLE_LAWS, CableLaw, cable_tensions, static_equilibrium
+from cdpr_model.mechanics.elastic import CableLaw, cable_tensions, static_equilibrium
 from cdpr_model.mechanics.kinematics import angular_velocity_map, cable_geometry, euler_rotation
 from cdpr_model.mechanics.robot import Robot
 
 __all__ = [
-    'FRICTION_MODELS',
     'BrakeStep',
     'actuate',
     'brake_advance',
@@ -52,7 +52,6 @@ class Friction(StrEnum):
     NEAR_DRY = 'near_dry'
 
 
-FRICTION_MODELS = tuple(f.value for f in Friction)
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
 
 
@@ -98,7 +97,7 @@ class PlantModel:
     inertia_inv: np.ndarray     # (3, 3), platform frame, 1/(kg m^2) (zeros for a point mass)
     inertia: np.ndarray         # (3, 3), platform frame, kg m^2
     gravity: np.ndarray         # (3,), m/s^2
-    law: CableLaw               # the cable law (the kernels take its index in CABLE_LAWS)
+    law: CableLaw               # the cable law (the kernels take 0 for Eq. (13), 1 for Hooke)
     substeps: int               # RK4 sub-steps per control period
     q_min: np.ndarray           # (n,), rad: the drums' end stops, length_min / chi
     q_max: np.ndarray           # (n,), rad: length_max / chi (inf: none)
@@ -114,8 +113,8 @@ class PlantModel:
         """The parameters packed for the compiled kernels."""
         return KernelParams(self.n, self.dof, self.exit_points, self.anchor_points, self.es, self.chi,
                             self.inertia_act, self.dry, self.viscous, self.eps, self.mass, self.inertia_inv,
-                            self.inertia, self.gravity, CABLE_LAWS.index(self.law), self.substeps, self.q_min,
-                            self.q_max, self.floor_z)
+                            self.inertia, self.gravity, int(self.law is CableLaw.LINEAR), self.substeps,
+                            self.q_min, self.q_max, self.floor_z)
 
     @cached_property
     def prescribed_kernel(self) -> KernelParams:
@@ -145,10 +144,8 @@ def make_plant_model(
     Raises:
         ValueError: unknown friction model or cable law, or substeps < 1.
     """
-    if friction not in FRICTION_MODELS:
-        raise ValueError(f'unknown friction model {friction!r}; known: {", ".join(FRICTION_MODELS)}')
-    if law not in CABLE_LAWS:
-        raise ValueError(f'unknown cable law {law!r}; known: {", ".join(CABLE_LAWS)}')
+    friction_law = parse_choice(Friction, friction, 'friction model')
+    cable_law = parse_choice(CableLaw, law, 'cable law')
     if substeps < 1:
         raise ValueError(f'substeps must be >= 1, got {substeps}')
     inertia = np.array(robot.inertia, dtype=float)
@@ -164,12 +161,12 @@ def make_plant_model(
         inertia_act=a.inertia,
         dry=a.dry_friction,
         viscous=a.viscous_friction,
-        eps=1.0 if friction == 'literal' else near_dry_velocity,
+        eps=1.0 if friction_law is Friction.LITERAL else near_dry_velocity,
         mass=robot.mass,
         inertia_inv=inv,
         inertia=inertia,
         gravity=robot.gravity.copy(),
-        law=CableLaw(law),
+        law=cable_law,
         substeps=int(substeps),
         q_min=np.array([c.length_min for c in robot.cables]) / a.chi,
         q_max=np.array([c.length_max for c in robot.cables]) / a.chi,

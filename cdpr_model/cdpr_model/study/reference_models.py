@@ -27,6 +27,7 @@ import numpy as np
 from scipy import signal
 
 from cdpr_model.control.feedforward import ReferenceModel
+from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.elastic import elasto_static_elongation
 from cdpr_model.mechanics.kinematics import cable_geometry_batch
 from cdpr_model.mechanics.trajectory import quintic_profile
@@ -34,9 +35,7 @@ from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.simulation.plant import prescribed_advance
 from cdpr_model.study.scenario import Scenario
 
-__all__ = ['REFERENCE_MODELS', 'IterationSettings', 'Reference', 'reference_trajectory']
-
-REFERENCE_MODELS = tuple(m.value for m in ReferenceModel)
+__all__ = ['IterationSettings', 'Reference', 'reference_trajectory']
 BLEND_FRACTION = 0.5   # share of the settle time over which the static correction is faded in
 
 
@@ -108,7 +107,7 @@ def reference_trajectory(sc: Scenario, model: str, iteration: IterationSettings 
 
     Args:
         sc: the scenario (nominal robot model, desired motion, gains).
-        model: one of :data:`REFERENCE_MODELS`.
+        model: a :class:`~cdpr_model.control.feedforward.ReferenceModel` name.
         iteration: settings of ``elasto_dynamic_iterated``.
 
     Returns:
@@ -117,8 +116,7 @@ def reference_trajectory(sc: Scenario, model: str, iteration: IterationSettings 
     Raises:
         ValueError: unknown model name.
     """
-    if model not in REFERENCE_MODELS:
-        raise ValueError(f'unknown reference model {model!r}; known: {", ".join(REFERENCE_MODELS)}')
+    parse_choice(ReferenceModel, model, 'reference model')
     r = sc.rigid
     chi = sc.robot.actuator.chi
     blend = _blend(sc)[:, None]
