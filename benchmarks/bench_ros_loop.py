@@ -39,11 +39,13 @@ def _both(**params: object) -> dict[str, dict[str, object]]:
     return {'elastic_plant': dict(params), 'pid_controller': dict(params)}
 
 
-# The shipped defaults first, then without real-time scheduling, then without the hot path either.
-EXECUTORS = {
-    'hot_path+fifo': {},
-    'hot_path': _both(realtime_priority=0),
-    'single_threaded': _both(realtime_priority=0, hot_path=False),
+# The shipped defaults first, then without real-time scheduling, then without the hot path either;
+# last the four nodes composed in one process (defaults). Name -> (parameter overrides, composed).
+EXECUTORS: dict[str, tuple[dict[str, dict[str, object]], bool]] = {
+    'hot_path+fifo': ({}, False),
+    'hot_path': (_both(realtime_priority=0), False),
+    'single_threaded': (_both(realtime_priority=0, hot_path=False), False),
+    'composed+fifo': ({}, True),
 }
 
 
@@ -85,7 +87,8 @@ def main() -> None:
                     namespace=f'/bench_{executor.replace("+", "_")}_{mode}_{k}',
                     mode=mode,
                     timeout=120,
-                    overrides=EXECUTORS[executor],
+                    overrides=EXECUTORS[executor][0],
+                    composed=EXECUTORS[executor][1],
                 )
             except RunFailed as exc:         # a stalled run is a result too: count it, show why, go on
                 failed += 1
@@ -101,7 +104,7 @@ def main() -> None:
             continue
         med = [statistics.median(r[i] for r in rows) for i in range(6)]
         sim_s = med[0] * sc.robot.control.dt_feedback
-        floor = floors[50 if executor == 'hot_path+fifo' else 0]
+        floor = floors[50 if executor.endswith('fifo') else 0]
         ratio = f' = {med[2] / floor:.2f} x the floor' if mode == 'lockstep' else ''
         print(
             f'  {mode:<9} {executor:<15}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, '

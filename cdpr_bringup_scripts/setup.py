@@ -24,6 +24,7 @@ setup(
             'cdpr-experiment = cdpr_bringup_scripts.experiment_cli:main',
             'cdpr-demo = cdpr_bringup_scripts.experiment_cli:demo',
             'recorder = cdpr_bringup_scripts.recorder:main',
+            'composed = cdpr_bringup_scripts.composed:main',
             'replay = cdpr_bringup_scripts.replay:main',
             'cdpr-analyze = cdpr_bringup_scripts.analyze_cli:main',
             'cdpr-bag-repair = cdpr_bringup_scripts.bag_repair_cli:main',

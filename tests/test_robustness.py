@@ -82,7 +82,7 @@ def probe_env(ros_context):
 
 def _start(group, name, ns, params):
     """One node of the stack (``parameters.NODES`` names its package) in namespace ``ns``."""
-    return group.start(NODES[name][0], name, ros_args(ns, params))
+    return group.start(NODES[name].package, name, ros_args(ns, params))
 
 
 def _good_trajectory():

@@ -12,6 +12,7 @@ import pytest
 import rclpy
 from rclpy.node import Node
 
+from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
 from cdpr_model.mechanics.robot import load_robot
@@ -84,8 +85,10 @@ def test_every_node_executable_is_found_like_ros2_run_and_starts(ros_context):
     watch.destroy_node()
 
 
-@pytest.mark.parametrize('robot, model', [('creator', 'elasto_dynamic'), ('suspended4', 'elasto_static')])
-def test_lockstep_run_equals_the_offline_loop(robot, model, short_motion):
+# one node per process, and the four composed in one process (cdpr_bringup_scripts composed)
+@pytest.mark.parametrize('robot, model, composed', [('creator', 'elasto_dynamic', False),
+                                                     ('suspended4', 'elasto_static', True)])
+def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_motion):
     r = load_robot(robot)
     if robot == 'creator':
         sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
@@ -93,7 +96,10 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, short_motion):
     else:
         sc = build_scenario(r, SimSettings())
         motion = ''
-    run, data = run_model_ros(sc, model, namespace=f'/eq_{robot}', trajectory_file=motion, timeout=240)
+    run, data = run_model_ros(sc, model, namespace=f'/eq_{robot}', trajectory_file=motion, timeout=240,
+                              composed=composed)
+    processes = [label.rsplit('/', 1)[1] for label in data.cpu_seconds]
+    assert processes == (['composed'] if composed else [name for _, name in STACK])
     offline = run_model(sc, model)
     assert run.log.states.shape == offline.log.states.shape
     assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6  # m

@@ -79,6 +79,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
         help='plant time stepping (--backend ros)',
     )
     p.add_argument('--record', type=Path, help='record each model run to the bag DIR/<model> (--backend ros)')
+    p.add_argument('--composed', action='store_true',
+                   help='the four nodes in one process, one executor (--backend ros; ROS composition)')
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     return p
 
@@ -125,7 +127,8 @@ def run(args: argparse.Namespace) -> int:
             try:
                 runs.append(run_model_ros(sc, m, namespace=args.namespace, mode=args.mode,
                                           trajectory_file=str(args.trajectory or ''),
-                                          record=args.record / m if args.record else None)[0])
+                                          record=args.record / m if args.record else None,
+                                          composed=args.composed)[0])
             except RunFailed as exc:
                 bar.close()
                 print(f'error: model {m}: {exc}', file=sys.stderr)

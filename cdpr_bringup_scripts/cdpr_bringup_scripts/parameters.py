@@ -11,22 +11,36 @@ import importlib
 import sys
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from cdpr_ros.params import Param, check_value, markdown_table
 
-# node name -> (package, module holding its PARAMS list, what the node does)
-NODES: dict[str, tuple[str, str, str]] = {
-    'elastic_plant': ('cdpr_sim', 'cdpr_sim.elastic_plant_node', 'the elastic plant; owns `/clock`'),
-    'pid_controller': ('cdpr_controller', 'cdpr_controller.pid_controller_node', 'the PID torque loop'),
-    'feedforward': ('cdpr_feedforward', 'cdpr_feedforward.feedforward_node', 'the model-based feed-forward'),
-    'trajectory_publisher': ('cdpr_feedforward', 'cdpr_feedforward.trajectory_publisher',
-                             'the desired motion'),
-    'recorder': ('cdpr_bringup_scripts', 'cdpr_bringup_scripts.recorder', 'the MCAP recorder'),
+
+class NodeInfo(NamedTuple):
+    """Where a node of the stack lives."""
+
+    package: str        # its ament package (``ros2 run PACKAGE NAME``)
+    module: str         # the module holding its ``PARAMS`` list and its class
+    cls: str            # the rclpy Node class, built without arguments
+    what: str           # what it does, for the docs
+
+
+# node name (= executable name) -> where it lives
+NODES: dict[str, NodeInfo] = {
+    'elastic_plant': NodeInfo('cdpr_sim', 'cdpr_sim.elastic_plant_node', 'ElasticPlantNode',
+                              'the elastic plant; owns `/clock`'),
+    'pid_controller': NodeInfo('cdpr_controller', 'cdpr_controller.pid_controller_node', 'PidControllerNode',
+                               'the PID torque loop'),
+    'feedforward': NodeInfo('cdpr_feedforward', 'cdpr_feedforward.feedforward_node', 'FeedforwardNode',
+                            'the model-based feed-forward'),
+    'trajectory_publisher': NodeInfo('cdpr_feedforward', 'cdpr_feedforward.trajectory_publisher',
+                                     'TrajectoryPublisher', 'the desired motion'),
+    'recorder': NodeInfo('cdpr_bringup_scripts', 'cdpr_bringup_scripts.recorder', 'Recorder',
+                         'the MCAP recorder'),
 }
 # the four nodes of a run as (package, executable), in the order a bring-up starts them
 STACK = tuple(
-    (NODES[n][0], n) for n in ('elastic_plant', 'pid_controller', 'feedforward', 'trajectory_publisher')
+    (NODES[n].package, n) for n in ('elastic_plant', 'pid_controller', 'feedforward', 'trajectory_publisher')
 )
 
 # rclpy's own parameters, which every node has besides its declared ones
@@ -41,7 +55,7 @@ def node_params(node: str) -> list[Param]:
     """
     if node not in NODES:
         raise KeyError(f'unknown node {node!r}; known: {", ".join(NODES)}')
-    return list(importlib.import_module(NODES[node][1]).PARAMS)
+    return list(importlib.import_module(NODES[node].module).PARAMS)
 
 
 def check_params(node: str, values: Mapping[str, Any]) -> list[str]:
@@ -83,8 +97,8 @@ def render() -> str:
              'takes rclpy\'s `use_sim_time`. Units are SI; "modes" says in which plant/controller mode a',
              'parameter acts. The shipped `cdpr_bringup_scripts/config/creator.yaml` is checked against',
              'them.\n']
-    for node, (package, _, what) in NODES.items():
-        parts.append(f'## {node} (`ros2 run {package} {node}`): {what}\n')
+    for node, info in NODES.items():
+        parts.append(f'## {node} (`ros2 run {info.package} {node}`): {info.what}\n')
         parts.append(markdown_table(node_params(node)))
     return '\n'.join(parts)
 

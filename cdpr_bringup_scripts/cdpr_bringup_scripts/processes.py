@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 
@@ -55,6 +56,24 @@ def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: st
             text = str(value)
         args += ['-p', f'{key}:={text}']
     return args
+
+
+def params_file(namespace: str, params: dict[str, dict[str, Any]]) -> str:
+    """A ``--params-file`` document giving each named node of ``namespace`` its parameters.
+
+    Numbers in lists become floats, as in :func:`ros_args` (a ROS parameter's type is fixed); enum
+    members their values.
+    """
+    def value(v: Any) -> Any:
+        if isinstance(v, (list, tuple)) and not all(isinstance(x, str) for x in v):
+            return [float(x) for x in v]
+        if isinstance(v, str):
+            return str(v)                   # a StrEnum member as its plain value
+        return [str(x) for x in v] if isinstance(v, (list, tuple)) else v
+    ns = namespace.rstrip('/')
+    doc = {f'{ns}/{name}': {'ros__parameters': {k: value(v) for k, v in p.items()}}
+           for name, p in params.items()}
+    return yaml.safe_dump(doc, sort_keys=False)
 
 
 PR_SET_PDEATHSIG = 1             # <linux/prctl.h>

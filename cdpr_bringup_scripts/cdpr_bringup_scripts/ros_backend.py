@@ -6,6 +6,7 @@ Metrics come from the messages they exchanged (the same functions as the offline
 from __future__ import annotations
 
 import json
+import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -16,7 +17,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from cdpr_bringup_scripts.parameters import STACK
-from cdpr_bringup_scripts.processes import NodeGroup, ros_args
+from cdpr_bringup_scripts.processes import NodeGroup, params_file, ros_args
 from cdpr_model.control.supervision import Event, Mode
 from cdpr_model.simulation.closed_loop import ClosedLoopLog
 from cdpr_model.study.experiment import ModelRun, evaluate_run
@@ -125,7 +126,8 @@ def run_info(sc: Scenario, model: str, namespace: str, mode: str) -> dict[str, s
 def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str = Mode.LOCKSTEP,
                   trajectory_file: str = '', timeout: float = 300.0,
                   record: Path | None = None,
-                  overrides: dict[str, dict[str, object]] | None = None) -> tuple[ModelRun, Collected]:
+                  overrides: dict[str, dict[str, object]] | None = None,
+                  composed: bool = False) -> tuple[ModelRun, Collected]:
     """Run one reference model through the node processes and evaluate it.
 
     Args:
@@ -137,6 +139,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         timeout: wall-clock limit, s.
         record: bag directory to record the run to (None: no bag).
         overrides: extra parameters per node name, e.g. ``{'pid_controller': {'hot_path': False}}``.
+        composed: the four nodes in one process (``composed`` executable) instead of one each.
 
     Returns:
         (run, collected messages).
@@ -149,19 +152,28 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         rclpy.init()
     monitor = Monitor(namespace)
     try:
-        with NodeGroup() as group:
+        with NodeGroup() as group, tempfile.TemporaryDirectory(prefix='cdpr_run_') as tmp:
+            scratch = Path(tmp)
             recorder = None
             if record is not None:
                 recorder = group.start('cdpr_bringup_scripts', 'recorder', ros_args(namespace, {
                     'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}),
                     label=f'{namespace}/recorder')
+            stack = {}
             for package, name in STACK:
                 params = {**node_params(sc, model, mode, package, name), **(overrides or {}).get(name, {})}
                 if name == 'trajectory_publisher' and trajectory_file:
                     params['trajectory_file'] = trajectory_file
                 if name == 'feedforward' and record is not None:
                     params['wait_for'] = ['pid_controller', 'recorder']
-                group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
+                stack[name] = params
+                if not composed:
+                    group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
+            if composed:
+                params_path = scratch / 'params.yaml'
+                params_path.write_text(params_file(namespace, stack))
+                args = [*stack, '--ros-args', '-r', f'__ns:={namespace}', '--params-file', str(params_path)]
+                group.start('cdpr_bringup_scripts', 'composed', args, label=f'{namespace}/composed')
             deadline = time.monotonic() + timeout
             _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
             while monitor.has(Event.RUN_COMPLETE) is None:

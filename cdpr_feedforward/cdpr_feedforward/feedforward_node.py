@@ -28,8 +28,9 @@ from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros.convert import seconds, stamp, trajectory_from_msg
+from cdpr_ros.hot_path import HotPath
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
+from cdpr_ros.params import HOT_PATH, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.qos import CLOCK, CONTROL, LATCHED
 from cdpr_ros.settings import MODEL_PARAMS, sim_settings
 from cdpr_ros.status import StatusReporter
@@ -38,6 +39,7 @@ STREAM_RETRY = 0.1              # s of wall time between looks for the listeners
 
 PARAMS = [
     ROBOT,
+    HOT_PATH,
     Param(
         'reference_model',
         'elasto_dynamic',
@@ -64,7 +66,9 @@ class FeedforwardNode(Node):
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
-        self.create_subscription(Clock, '/clock', self._on_clock, CLOCK)
+        clock_sub = self.create_subscription(Clock, '/clock', self._on_clock, CLOCK)
+        # /clock paces the stream: served by the lean wait loop (only the newest of a batch matters)
+        self.hot_path = HotPath(self, [(clock_sub, self._on_clocks)]) if self.p['hot_path'] else None
         self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
         self.last_good: FeedforwardReference | None = None
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
@@ -178,6 +182,9 @@ class FeedforwardNode(Node):
         m.header.stamp = msg.header.stamp
         self.pub.publish(m)
         self.last_good = m
+
+    def _on_clocks(self, batch: list[Clock]) -> None:
+        self._on_clock(batch[-1])
 
     def _on_clock(self, msg: Clock) -> None:
         self.newest_tick = max(

@@ -37,6 +37,18 @@ def each(callback: Callable[[object], None]) -> Callable[[list], None]:
     return run
 
 
+def _housekeeping(executor: Executor) -> None:
+    # Everything ready now, one callback at a time, as the executor would do it.
+    while True:
+        try:
+            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+        except TimeoutException:
+            return
+        handler()
+        if handler.exception() is not None:
+            raise handler.exception()
+
+
 class HotPath:
     """Serve ``subscriptions`` with a dedicated wait set; optionally run ``periodic`` on a wall-clock grid.
 
@@ -63,51 +75,49 @@ class HotPath:
             raise ValueError('no periodic callback configured')
         self._next_tick = time.monotonic() + self.period
 
-    def _housekeeping(self, executor: Executor) -> None:
-        # Everything ready now, one callback at a time, as the executor would do it.
-        while True:
-            try:
-                handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
-            except TimeoutException:
-                return
-            handler()
-            if handler.exception() is not None:
-                raise handler.exception()
-
     def spin(self, executor: Executor) -> None:
         """Run until the context shuts down (then raise ExternalShutdownException, as executor.spin does).
 
         Args:
             executor: the executor the node was added to; it serves everything but the hot path.
         """
-        context = self.node.context
-        wait_set = _rclpy.WaitSet(len(self.subscriptions), 0, 0, 0, 0, 0, context.handle)
-        next_housekeeping = 0.0
-        while context.ok():
-            now = time.monotonic()
-            if now >= next_housekeeping:
-                self._housekeeping(executor)
-                next_housekeeping = now + HOUSEKEEPING_PERIOD
-            if self._next_tick is not None and now >= self._next_tick:
-                assert self.period is not None and self.periodic is not None     # start() checked both
-                self._next_tick += self.period
-                if self._next_tick < now:               # fell more than a period behind: skip, do not burst
-                    self._next_tick = now + self.period
-                self.periodic()
-                continue
-            deadline = (
-                next_housekeeping if self._next_tick is None else min(next_housekeeping, self._next_tick)
-            )
-            with ExitStack() as stack:
-                for sub, _ in self.subscriptions:
-                    stack.enter_context(sub.handle)
-                stack.enter_context(context.handle)  # type: ignore[arg-type]  # rclpy types it Optional; ok() said it is up
-                wait_set.clear_entities()
-                for sub, _ in self.subscriptions:
-                    wait_set.add_subscription(sub.handle)
-                wait_set.wait(max(0, int((deadline - time.monotonic()) * 1e9)))
-            for sub, callback in self.subscriptions:
-                batch = [msg for msg, _ in take_waiting(sub)]
-                if batch:
-                    callback(batch)
-        raise ExternalShutdownException()
+        spin_together([self], executor)
+
+
+def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
+    """Serve the hot paths of several nodes in one process with one wait set (composition).
+
+    Every node is in ``executor``, which serves the rest of them as :meth:`HotPath.spin` does; each
+    path's ``periodic`` keeps its own grid. Runs until the context shuts down.
+    """
+    context = paths[0].node.context
+    subscriptions = [pair for path in paths for pair in path.subscriptions]
+    wait_set = _rclpy.WaitSet(len(subscriptions), 0, 0, 0, 0, 0, context.handle)
+    next_housekeeping = 0.0
+    while context.ok():
+        now = time.monotonic()
+        if now >= next_housekeeping:
+            _housekeeping(executor)
+            next_housekeeping = now + HOUSEKEEPING_PERIOD
+        due = next((p for p in paths if p._next_tick is not None and now >= p._next_tick), None)
+        if due is not None:
+            assert due.period is not None and due.periodic is not None     # start_periodic() checked both
+            due._next_tick = (due._next_tick or now) + due.period
+            if due._next_tick < now:               # fell more than a period behind: skip, do not burst
+                due._next_tick = now + due.period
+            due.periodic()
+            continue
+        deadline = min([next_housekeeping] + [p._next_tick for p in paths if p._next_tick is not None])
+        with ExitStack() as stack:
+            for sub, _ in subscriptions:
+                stack.enter_context(sub.handle)
+            stack.enter_context(context.handle)  # type: ignore[arg-type]  # rclpy types it Optional; ok() said it is up
+            wait_set.clear_entities()
+            for sub, _ in subscriptions:
+                wait_set.add_subscription(sub.handle)
+            wait_set.wait(max(0, int((deadline - time.monotonic()) * 1e9)))
+        for sub, callback in subscriptions:
+            batch = [msg for msg, _ in take_waiting(sub)]
+            if batch:
+                callback(batch)
+    raise ExternalShutdownException()

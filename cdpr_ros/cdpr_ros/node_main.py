@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from cdpr_ros.hot_path import spin_together
 from cdpr_ros.params import ParameterError
 
 EXIT_BAD_PARAMETER = 2
@@ -24,15 +25,31 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     Returns:
         The process exit code: 0, or 2 for a bad parameter or robot file (message on stderr).
     """
+    return run_nodes([factory], args)
+
+
+def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = None) -> int:
+    """Create nodes in one process, one executor for all, spin them until shutdown, and clean up.
+
+    The nodes' hot paths (:mod:`cdpr_ros.hot_path`) share one wait set; with none, the executor spins.
+
+    Args:
+        factories: build the nodes (after rclpy.init), in this order.
+        args: command-line arguments (ROS arguments included).
+
+    Returns:
+        As :func:`run_node`.
+    """
     rclpy.init(args=args)
-    node = None
+    nodes: list[Node] = []
     try:
-        node = factory()
         executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        hot_path = getattr(node, 'hot_path', None)
-        if hot_path is not None:
-            hot_path.spin(executor)
+        for factory in factories:
+            nodes.append(factory())
+            executor.add_node(nodes[-1])
+        hot_paths = [p for p in (getattr(n, 'hot_path', None) for n in nodes) if p is not None]
+        if hot_paths:
+            spin_together(hot_paths, executor)
         else:
             executor.spin()
     except ParameterError as exc:
@@ -41,7 +58,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
