@@ -41,7 +41,7 @@ docs: build
 	$(ENV) python -m cdpr_bringup_scripts.parameters docs/parameters.md
 
 test: lint
-	$(ENV) python -m pytest tests
+	$(ENV) python -m pytest tests --durations=12
 
 demo: build
 	$(ENV) cdpr-demo
