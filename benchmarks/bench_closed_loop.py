@@ -1,6 +1,8 @@
 """Closed-loop speed: a 6 s CREATOR run, the plant step, and a numpy baseline, in one run.
 
-The run is 6,000 ticks at 1 kHz with 10 RK4 sub-steps each; the baseline steps the same plant tick by tick.
+The run is 6,000 ticks at 1 kHz, with the default RK4 sub-steps per tick and with 5 (where the
+step-convergence table's metrics still agree to 10 nm) side by side; the baseline steps the same plant
+tick by tick.
 """
 
 from __future__ import annotations
@@ -11,8 +13,8 @@ import time
 
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
-from cdpr_model.simulation.plant import plant_advance, plant_derivative_numpy
-from cdpr_model.study.scenario import build_scenario, default_trajectory
+from cdpr_model.simulation.plant import SUBSTEPS, plant_advance, plant_derivative_numpy
+from cdpr_model.study.scenario import SimSettings, build_scenario, default_trajectory
 
 
 def _numpy_tick(robot, model, y, zeta, dt):
@@ -31,17 +33,20 @@ def main() -> None:
     robot = load_robot('creator')
     assert robot.trajectory is not None
     robot = dataclasses.replace(robot, trajectory=dataclasses.replace(robot.trajectory, settle=0.0))
-    sc = build_scenario(robot, trajectory=default_trajectory(robot))
-    inputs = sc.loop_inputs(sc.rigid.q_rg)
-    ticks = inputs.time.size
-    simulate_closed_loop(sc.plant, sc.gains, inputs, sc.y0, sc.zeta0, 1)        # compile / load cache
-    runs = []
-    for _ in range(7):
-        t0 = time.perf_counter()
-        simulate_closed_loop(sc.plant, sc.gains, inputs, sc.y0, sc.zeta0, 1)
-        runs.append(time.perf_counter() - t0)
-    run_s = statistics.median(runs)
+    run_ms = {}
+    for substeps in (SUBSTEPS, 5):
+        sc = build_scenario(robot, SimSettings(substeps=substeps), trajectory=default_trajectory(robot))
+        inputs = sc.loop_inputs(sc.rigid.q_rg)
+        ticks = inputs.time.size
+        simulate_closed_loop(sc.plant, sc.gains, inputs, sc.y0, sc.zeta0, 1)        # compile / load cache
+        runs = []
+        for _ in range(7):
+            t0 = time.perf_counter()
+            simulate_closed_loop(sc.plant, sc.gains, inputs, sc.y0, sc.zeta0, 1)
+            runs.append(time.perf_counter() - t0)
+        run_ms[substeps] = statistics.median(runs) * 1e3
     sim_s = inputs.time[-1] - inputs.time[0]
+    sc = build_scenario(robot, trajectory=default_trajectory(robot))       # the default sub-steps
 
     zeta = sc.zeta0
     y = sc.y0
@@ -63,12 +68,16 @@ def main() -> None:
         base_runs.append((time.perf_counter() - t0) / 50 * 1e6)
     base_us = statistics.median(base_runs)
 
-    print('closed loop, CREATOR, 1 kHz control, 10 RK4 sub-steps per tick (medians)')
-    print(f'  one {sim_s:.1f} s run ({ticks} ticks): {run_s * 1e3:.1f} ms  -> {sim_s / run_s:.0f}x real time')
+    print(f'closed loop, CREATOR, 1 kHz control, {SUBSTEPS} RK4 sub-steps per tick unless said (medians)')
+    for substeps, ms in run_ms.items():
+        print(f'  one {sim_s:.1f} s run ({ticks} ticks), {substeps} sub-steps: {ms:.1f} ms  -> '
+              f'{sim_s / ms * 1e3:.0f}x real time')
+    print(f'  ratio {SUBSTEPS} / 5 sub-steps: {run_ms[SUBSTEPS] / run_ms[5]:.2f}')
     print(f'  plant step per 1 ms tick (compiled, called from Python): {step_us:.1f} us')
     print(f'  plant step per 1 ms tick (numpy step-by-step baseline):  {base_us:.0f} us')
     print(f'  ratio baseline / compiled step: {base_us / step_us:.0f}x; baseline run would take '
-          f'{base_us * ticks / 1e6:.1f} s ({base_us * ticks / 1e6 / run_s:.0f}x the compiled loop)')
+          f'{base_us * ticks / 1e6:.1f} s ({base_us * ticks / run_ms[SUBSTEPS] / 1e3:.0f}x the compiled '
+          'loop)')
 
 
 if __name__ == '__main__':

@@ -27,12 +27,9 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from cdpr_bringup_scripts.bag_io import mcap_file, read_messages  # noqa: E402
-from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros  # noqa: E402
+from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timing  # noqa: E402
 from cdpr_model.mechanics.robot import load_robot  # noqa: E402
 from cdpr_model.study.scenario import SimSettings, build_scenario  # noqa: E402
-
-PATTERN = re.compile(r'(\d+) ticks in ([\d.]+) s wall \(real-time factor ([\d.]+)\), (\d+) late commands, '
-                     r'state-to-command latency p50 (\d+) us p99 (\d+) us')
 
 
 def _both(**params: object) -> dict[str, dict[str, object]]:
@@ -94,10 +91,9 @@ def main() -> None:
                 failed += 1
                 print(f'  {mode:<9} {executor:<15}: run {k} FAILED: {str(exc)[:2000]}')
                 continue
-            done = next(s for s in data.status if s.code == 'run_complete')
-            m = PATTERN.search(done.message)
-            assert m is not None, done.message
-            rows.append([float(x) for x in m.groups()])
+            t = run_timing(data)
+            rows.append([t['ticks'], t['wall_s'], t['real_time_factor'], t['late_ticks'], t['latency_p50_us'],
+                         t['latency_p99_us']])
             for label, sec in (data.cpu_seconds or {}).items():
                 cpu.setdefault(label.rsplit('/', 1)[1], []).append(sec)
         if not rows:
@@ -120,10 +116,8 @@ def main() -> None:
         bag = Path(tmp) / 'bench_bag'
         t0 = time.monotonic()
         _, data = run_model_ros(sc, 'rigid', namespace='/bench_rec', record=bag, timeout=300)
-        done = next(s for s in data.status if s.code == 'run_complete')
-        m = PATTERN.search(done.message)
-        assert m is not None, done.message
-        ticks, wall = int(m.group(1)), float(m.group(2))
+        t = run_timing(data)
+        ticks, wall = t['ticks'], t['wall_s']
         counts: dict[str, set[int]] = {}
         total = 0
         for topic, _, _, msg in read_messages(bag):
@@ -136,7 +130,7 @@ def main() -> None:
                     'feedforward_reference': len(sc.trajectory)}
         drops = {k: len(set(range(expected[k])) - counts.get(k, set())) for k in expected}
         print(
-            f'  recording: real-time factor {float(m.group(3)):.2f} with the recorder; distinct ticks '
+            f'  recording: real-time factor {t["real_time_factor"]:.2f} with the recorder; distinct ticks '
             'missing per '
             f'topic {drops}; {total} messages, {size / 1e6:.2f} MB for {sim_s:.1f} s of run '
             f'({size / sim_s / 1e3:.0f} kB per second of run); {total / wall:.0f} messages/s written '

@@ -89,6 +89,13 @@ def test_metrics_from_the_bag_equal_the_live_run(recorded, tmp_path):
     assert proc.returncode == 0, proc.stderr
     from_bag = json.loads(proc.stdout)['models']['elasto_static']
     assert from_bag == live['models']['elasto_static']
+    # the live run's results.json also says how fast it ran: ticks 1 .. its count after tick 0
+    timing = live['timing']['elasto_static']
+    ticks = {m.tick for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'})}
+    assert ticks == set(range(timing['ticks'] + 1))
+    assert timing['real_time_factor'] > 0 and timing['wall_s'] > 0 and timing['latency_p99_us'] > 0
+    assert set(timing['cpu_s']) == {'recorder', 'elastic_plant', 'pid_controller', 'feedforward',
+                                    'trajectory_publisher'}
     table = (tmp_path / 'csv' / 'bagtest__plant_state.csv').read_text().splitlines()
     assert (
         len(table) == 1 + sum(1 for _ in read_messages(bag, {'/bagtest/plant_state'}))

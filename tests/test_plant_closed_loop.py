@@ -9,6 +9,7 @@ from cdpr_model.mechanics.kinematics import cable_lengths
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.simulation.plant import (
+    SUBSTEPS,
     _derivative,
     make_plant_model,
     plant_advance,
@@ -79,11 +80,9 @@ def test_closed_loop_at_rest_stays_at_rest():
 @pytest.mark.parametrize('friction', ['literal', 'near_dry'])
 def test_metrics_converge_when_the_step_is_halved(friction):
     robot = load_robot('creator')
-    coarse = run_model(
-        build_scenario(robot, SimSettings(friction=friction, substeps=10)), 'elasto_static'
-    ).metrics
+    coarse = run_model(build_scenario(robot, SimSettings(friction=friction)), 'elasto_static').metrics
     fine = run_model(
-        build_scenario(robot, SimSettings(friction=friction, substeps=20)), 'elasto_static'
+        build_scenario(robot, SimSettings(friction=friction, substeps=2 * SUBSTEPS)), 'elasto_static'
     ).metrics
     for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm'):
         assert abs(coarse[key] - fine[key]) < 1e-3, key     # mm: 1 um

@@ -116,8 +116,9 @@ def _mutations():
 def test_feedforward_rejects_bad_trajectories_and_streams_nothing(probe_env):
     probe = Probe('/robust_ff')
     with NodeGroup() as group:
+        # no simulator here: wall time, and the stream starts without a /clock
         _start(group, 'feedforward', '/robust_ff',
-               {'use_sim_time': True, 'reference_model': 'elasto_static', 'wait_for': ['cdpr_test_probe']})
+               {'use_sim_time': False, 'reference_model': 'elasto_static', 'wait_for': ['cdpr_test_probe']})
         assert probe.load.wait_for_service(timeout_sec=30.0)
         for name, mutate, expected in _mutations():
             msg = _good_trajectory()

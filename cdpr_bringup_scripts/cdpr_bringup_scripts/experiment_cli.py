@@ -16,7 +16,7 @@ from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
-from cdpr_model.simulation.plant import Friction
+from cdpr_model.simulation.plant import SUBSTEPS, Friction
 from cdpr_model.study.experiment import first_natural_frequency, monte_carlo, run_model
 from cdpr_model.study.scenario import SimSettings, build_scenario
 
@@ -61,7 +61,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--friction', choices=tuple(Friction), default='literal',
                    help="plant friction: Eq. (9) as printed ('literal') or near-dry tanh(q'/0.01)")
     p.add_argument('--law', choices=tuple(CableLaw), default='eq13', help='cable law of plant and model')
-    p.add_argument('--substeps', type=int, default=10, help='RK4 sub-steps per control tick (default 10)')
+    p.add_argument('--substeps', type=int, default=SUBSTEPS,
+                   help=f'RK4 sub-steps per control tick (default {SUBSTEPS})')
     p.add_argument('--trajectory', type=Path, help='motion YAML file (default: the robot file\'s motion)')
     p.add_argument(
         '--uncertainty',
@@ -120,15 +121,18 @@ def run(args: argparse.Namespace) -> int:
     steps = len(models) + (args.samples if args.uncertainty > 0 else 0)
     bar = _Progress(steps, f'{robot.name}')
     runs = []
+    timing = {}
     for m in models:
         bar.step(m)
         if args.backend == 'ros':
-            from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
+            from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timing
             try:
-                runs.append(run_model_ros(sc, m, namespace=args.namespace, mode=args.mode,
+                run, data = run_model_ros(sc, m, namespace=args.namespace, mode=args.mode,
                                           trajectory_file=str(args.trajectory or ''),
                                           record=args.record / m if args.record else None,
-                                          composed=args.composed)[0])
+                                          composed=args.composed)
+                runs.append(run)
+                timing[m] = run_timing(data)
             except RunFailed as exc:
                 bar.close()
                 print(f'error: model {m}: {exc}', file=sys.stderr)
@@ -153,6 +157,8 @@ def run(args: argparse.Namespace) -> int:
         },
         mc,
     )
+    if timing:
+        results['timing'] = timing          # per model: the plant's speed figures, CPU s per process
     write_results(args.out, results)
     if not args.no_plots:
         write_figures(args.out, runs, sc.trajectory.motion_end)

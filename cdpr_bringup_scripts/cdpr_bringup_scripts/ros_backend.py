@@ -6,10 +6,12 @@ Metrics come from the messages they exchanged (the same functions as the offline
 from __future__ import annotations
 
 import json
+import re
 import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import rclpy
@@ -256,6 +258,27 @@ def _start_when_matched(
     rclpy.spin_until_future_complete(monitor, future, timeout_sec=10.0)
     if future.result() is None or not future.result().success:
         raise RunFailed('the plant refused to start')
+
+
+# the plant's run_complete report (cdpr_sim.elastic_plant_node); p50/p99 are 'nan' with no latency
+RUN_COMPLETE = re.compile(r'(\d+) ticks in ([\d.]+) s wall \(real-time factor ([\d.]+)\), (\d+) late '
+                          r'commands, state-to-command latency p50 (\S+) us p99 (\S+) us')
+
+
+def run_timing(data: Collected) -> dict[str, Any]:
+    """A run's speed: the plant's run_complete figures and the CPU seconds of each process.
+
+    Raises:
+        RunFailed: no run_complete report, or one this function cannot read.
+    """
+    done = next((s for s in data.status if s.code == Event.RUN_COMPLETE), None)
+    m = RUN_COMPLETE.search(done.message) if done is not None else None
+    if m is None:
+        raise RunFailed(f'no readable run_complete report: {done.message if done else None!r}')
+    ticks, wall, rtf, late, p50, p99 = m.groups()
+    return {'ticks': int(ticks), 'wall_s': float(wall), 'real_time_factor': float(rtf),
+            'late_ticks': int(late), 'latency_p50_us': float(p50), 'latency_p99_us': float(p99),
+            'cpu_s': {label.rsplit('/', 1)[-1]: sec for label, sec in (data.cpu_seconds or {}).items()}}
 
 
 def evaluate_messages(sc: Scenario, model: str, data: Collected) -> ModelRun:

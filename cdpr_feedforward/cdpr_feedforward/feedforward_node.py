@@ -28,9 +28,8 @@ from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros.convert import seconds, stamp, trajectory_from_msg
-from cdpr_ros.hot_path import HotPath
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import HOT_PATH, ROBOT, Param, declare, load_robot_param
+from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
 from cdpr_ros.qos import CLOCK, CONTROL, LATCHED
 from cdpr_ros.settings import MODEL_PARAMS, sim_settings
 from cdpr_ros.status import StatusReporter
@@ -39,7 +38,6 @@ STREAM_RETRY = 0.1              # s of wall time between looks for the listeners
 
 PARAMS = [
     ROBOT,
-    HOT_PATH,
     Param(
         'reference_model',
         'elasto_dynamic',
@@ -66,9 +64,7 @@ class FeedforwardNode(Node):
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
-        clock_sub = self.create_subscription(Clock, '/clock', self._on_clock, CLOCK)
-        # /clock paces the stream: served by the lean wait loop (only the newest of a batch matters)
-        self.hot_path = HotPath(self, [(clock_sub, self._on_clocks)]) if self.p['hot_path'] else None
+        self.create_subscription(Clock, '/clock', self._on_clock, CLOCK)
         self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
         self.last_good: FeedforwardReference | None = None
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
@@ -76,6 +72,10 @@ class FeedforwardNode(Node):
         self.samples: tuple[LoopInputs, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.held: FeedforwardReference | None = None      # the last sample, built once (see _stream)
         self.ready = False
+        # On simulated time the stream waits for the simulator's clock (the waiting plant repeats it):
+        # references streamed before this node's /clock reader matched ran out after `lookahead` ticks
+        # of a free-running plant (reference_stale).
+        self.heard_clock = not self.get_parameter('use_sim_time').value
         self.subscribers = 0
         self.sent = 0
         self.newest_tick = 0
@@ -183,10 +183,8 @@ class FeedforwardNode(Node):
         self.pub.publish(m)
         self.last_good = m
 
-    def _on_clocks(self, batch: list[Clock]) -> None:
-        self._on_clock(batch[-1])
-
     def _on_clock(self, msg: Clock) -> None:
+        self.heard_clock = True
         self.newest_tick = max(
             self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback))
         )
@@ -209,7 +207,7 @@ class FeedforwardNode(Node):
     def _stream(self) -> None:
         # References are volatile: stream only once the controller (and a recorder, if asked) subscribes,
         # or the first ones are lost to it.
-        if self.samples is None or not self._listeners_ready():
+        if self.samples is None or not self.heard_clock or not self._listeners_ready():
             return
         inputs, q_rg, qd_rg, tensions = self.samples
         total = inputs.time.size

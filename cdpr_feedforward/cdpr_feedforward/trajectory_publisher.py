@@ -59,13 +59,12 @@ class TrajectoryPublisher(Node):
     def _tick(self) -> None:
         if self.k >= len(self.traj):
             return
-        k = self.k
+        k, self.k = self.k, self.k + 1          # one sample per tick of the wall-clock timer
         m = EndEffectorSample(tick=k, pose=self.traj.pose[k].tolist(), twist=self.traj.twist[k].tolist(),
                               acceleration=self.traj.acceleration[k].tolist())
         m.header.stamp = stamp(k * self.traj.dt)
         m.header.frame_id = self.p['frame_id']
         self.sample_pub.publish(m)
-        self.k += 1
 
 
 def main(args: list[str] | None = None) -> int:

@@ -52,6 +52,8 @@ class Friction(StrEnum):
     NEAR_DRY = 'near_dry'
 
 
+# RK4 sub-steps per feedback tick: from 5 to 40 the metrics agree to 10 nm (docs/experiment.md)
+SUBSTEPS = 10
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
 
 
@@ -126,7 +128,7 @@ def make_plant_model(
     robot: Robot,
     friction: str = 'literal',
     law: str = 'eq13',
-    substeps: int = 10,
+    substeps: int = SUBSTEPS,
     near_dry_velocity: float = NEAR_DRY_VELOCITY,
 ) -> PlantModel:
     """Pack a robot into plant parameters.
