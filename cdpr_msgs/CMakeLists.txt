@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActuatorState.msg"
   "msg/PlantState.msg"
   "msg/Status.msg"
+  "msg/ReferenceRequest.msg"
   "srv/LoadTrajectory.srv"
   "srv/SetReferenceModel.srv"
   DEPENDENCIES std_msgs builtin_interfaces

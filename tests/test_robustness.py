@@ -19,11 +19,11 @@ from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.study.scenario import default_trajectory
-from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
+from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommand
 from cdpr_msgs.srv import LoadTrajectory
 from cdpr_ros.convert import trajectory_to_msg
 from cdpr_ros.polling import PolledSubscriptions
-from cdpr_ros.qos import CONTROL, STATUS_MONITOR
+from cdpr_ros.qos import CONTROL, REQUEST, STATUS_MONITOR
 
 NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -138,7 +138,19 @@ def test_feedforward_rejects_bad_trajectories_and_streams_nothing(probe_env):
         assert len(rejected) == len(_mutations()) and all(s.level == Status.ERROR for s in rejected)
         res = probe.call_load(_good_trajectory())                # and a good one is still accepted
         assert res.accepted and res.min_tension > 0
-        assert probe.spin_for(10.0, until=lambda: len(probe.refs) >= 200)
+        # the probe plays the controller: at tick 100, holding the references up to 150, it asks (best
+        # effort, so again until answered) and gets what it lacks up to the lookahead (200)
+        ask = probe.create_publisher(ReferenceRequest, '/robust_ff/reference_request', REQUEST)
+
+        def asked(present, needed, expected):
+            ask.publish(ReferenceRequest(present=present, needed=needed))
+            return {r.tick for r in probe.refs} >= expected
+        assert probe.spin_for(10.0, until=lambda: asked(100, 150, set(range(150, 300))))
+        probe.spin_for(0.3)
+        assert {r.tick for r in probe.refs} == set(range(150, 300))
+        assert probe.call_load(_good_trajectory()).accepted      # a new trajectory: all it holds is old
+        probe.refs.clear()
+        assert probe.spin_for(10.0, until=lambda: asked(100, 150, set(range(100, 300))))
         assert group.dead() is None
     probe.destroy_node()
 

@@ -1,10 +1,12 @@
 """Every cdpr_msgs message and service crosses a real process boundary over real topics."""
 
 import time
+from pathlib import Path
 
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
+from ament_index_python.packages import get_package_share_directory  # noqa: E402
 from conftest import HELPERS  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 
@@ -55,6 +57,7 @@ def _samples():
             unstrained_lengths=[2.3, 2.4, 2.1],
             slack=[False] * 3,
         ),
+        'ReferenceRequest': msg.ReferenceRequest(present=40, needed=57),
         'Status': msg.Status(
             node='/cdpr/feedforward',
             level=msg.Status.ERROR,
@@ -82,6 +85,8 @@ def test_every_message_and_service_round_trips_through_another_process(ros_conte
     try:
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         samples = _samples()
+        share = Path(get_package_share_directory('cdpr_msgs')) / 'msg'
+        assert set(samples) == {p.stem for p in share.glob('*.msg')}      # every message, none left out
         received = {}
         pubs = {}
         for name, m in samples.items():

@@ -301,9 +301,9 @@ def test_lockstep_plant_names_a_best_effort_state_reader(ros_context):
 def test_the_readme_by_hand_recipe_reaches_the_end_of_the_motion(extra):
     """The four executables with the shipped params (tools/run_by_hand.py), as ``ros2 run`` starts them.
 
-    With ``clock_every`` that large the plant publishes /clock on its own only at tick 0: the
-    feed-forward streams its 200 samples of lookahead and learns the plant's progress only from the
-    /clock the lockstep plant publishes again while it waits (before that, this stalled at tick 201).
+    With ``clock_every`` that large the plant publishes /clock on its own only at tick 0 (and while it
+    waits): the run must not depend on it. (When the feed-forward followed /clock, this stalled at tick
+    201; it now sends what the controller asks for.)
     """
     script = Path(__file__).resolve().parent.parent / 'tools' / 'run_by_hand.py'
     proc = subprocess.run(

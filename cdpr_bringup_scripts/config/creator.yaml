@@ -16,7 +16,7 @@
     robot: creator
     use_sim_time: true
     reference_model: elasto_dynamic   # rigid | elasto_static | elasto_dynamic | elasto_dynamic_ee | elasto_dynamic_iterated
-    lookahead: 200          # samples streamed ahead of /clock
+    lookahead: 200          # samples sent ahead of the controller's present tick
     law: eq13
     substeps: 10
     tension_method: auto    # auto | direct | closed_form | qp

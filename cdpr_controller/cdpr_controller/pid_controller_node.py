@@ -1,7 +1,8 @@
 """``ros2 run cdpr_controller pid_controller``: the PID torque loop of Eq. (6)-(8) at Delta t_a.
 
 On each ``actuator_state`` (tick beta) it takes the feed-forward reference of that tick from
-``feedforward_reference`` (held per tick, Sec. 3.1.3) and publishes a ``TorqueCommand`` for tick
+``feedforward_reference`` (held per tick, Sec. 3.1.3; asked for ahead on ``reference_request``,
+:mod:`cdpr_model.control.streaming`) and publishes a ``TorqueCommand`` for tick
 beta; the plant applies it j_beta ticks later. What to command, and every fault rule (bad input,
 stale data in free-run, state gaps, tracking errors, braked drums, rejoin ramps), is
 :class:`cdpr_model.control.supervision.ControllerSupervisor`'s; this node converts messages, calls it,
@@ -32,13 +33,13 @@ from cdpr_model.control.supervision import (
     Outcome,
     SafeBehaviour,
 )
-from cdpr_msgs.msg import ActuatorState, FeedforwardReference, Status, TorqueCommand
+from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommand
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.polling import take_waiting
-from cdpr_ros.qos import CONTROL, per_tick_input
+from cdpr_ros.qos import CONTROL, REQUEST, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
 
@@ -155,6 +156,7 @@ class PidControllerNode(Node):
         self.source_name = self.get_fully_qualified_name()  # the plant applies commands from this source only
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
+        self.request_pub = self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
         self.state_sub = self.create_subscription(
             ActuatorState, 'actuator_state', self._on_state, per_tick_input(settings.mode)
         )
@@ -187,6 +189,13 @@ class PidControllerNode(Node):
             self.pub.publish(msg)
         self.status.publish(out.reports)
 
+    def _request(self) -> None:
+        req = self.sup.reference_request(time.monotonic())
+        if req is not None:
+            msg = ReferenceRequest(present=req.present, needed=req.needed)
+            msg.header.stamp = self.get_clock().now().to_msg()
+            self.request_pub.publish(msg)
+
     def _on_reference(self, msg: FeedforwardReference) -> None:
         self._store_reference(msg)
         # References come in bursts ahead of time: take the rest of the burst now, not one wake-up each.
@@ -208,6 +217,7 @@ class PidControllerNode(Node):
             (int(m.tick), {f: getattr(m, f) for f in STATE_ARRAYS}, m.braked, m.header.stamp) for m in batch
         ]
         self._emit(self.sup.on_states(states, time.monotonic()))
+        self._request()
 
     def _on_state(self, msg: ActuatorState) -> None:
         self._on_states([msg])
@@ -223,6 +233,7 @@ class PidControllerNode(Node):
         if states:
             self._on_states(states)
         self._emit(self.sup.check(time.monotonic()))
+        self._request()
 
 
 def main(args: list[str] | None = None) -> int:

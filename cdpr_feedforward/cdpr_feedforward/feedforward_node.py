@@ -4,8 +4,9 @@ Takes a whole desired trajectory (topic ``desired_trajectory``, latched, or serv
 ``load_trajectory``), checks it (finite, sizes, tensions feasible along all of it), computes the
 tension distribution, zeta_rg, zeta_f, q_rg and its derivatives, and the pre-compensated q_ref of the
 selected reference model (all by cdpr_model), then streams one ``FeedforwardReference`` per Delta t_b
-sample on ``feedforward_reference``, ``lookahead`` samples ahead of the simulator's ``/clock``; past
-its end the last sample is held (streamed on with advancing ticks) until the next trajectory.
+sample on ``feedforward_reference``, as the controller asks for them on ``reference_request``: up to
+``lookahead`` samples ahead of its present tick (:mod:`cdpr_model.control.streaming`; no clock is
+involved). Past its end the last sample is held (sent on for later ticks) until the next trajectory.
 A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
 
 Set-points may also be streamed one by one on ``desired_sample`` (rigid and elasto-static models
@@ -16,25 +17,22 @@ dropped with a ``sample_rejected`` status and the last good reference is publish
 from __future__ import annotations
 
 import numpy as np
-from rclpy.clock import Clock as RosClock, ClockType
 from rclpy.node import Node
-from rosgraph_msgs.msg import Clock
 
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
+from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, samples_to_send
 from cdpr_model.control.supervision import Event
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import build_scenario
-from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status, Trajectory
+from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequest, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
-from cdpr_ros.convert import seconds, stamp, trajectory_from_msg
+from cdpr_ros.convert import stamp, trajectory_from_msg
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
-from cdpr_ros.qos import CLOCK, CONTROL, LATCHED
+from cdpr_ros.qos import CONTROL, LATCHED, REQUEST
 from cdpr_ros.settings import MODEL_PARAMS, sim_settings
 from cdpr_ros.status import StatusReporter
-
-STREAM_RETRY = 0.1              # s of wall time between looks for the listeners and the clock
 
 PARAMS = [
     ROBOT,
@@ -44,9 +42,14 @@ PARAMS = [
         'reference model giving q_ref (Sec. 3.2)',
         choices=tuple(ReferenceModel),
     ),
-    Param('wait_for', ['pid_controller'], 'node names that must subscribe before references are streamed'),
+    Param('wait_for', ['pid_controller'], 'node names that must subscribe before references are sent'),
     Param(
-        'lookahead', 200, 'references published ahead of the simulator clock', 'samples', low=1, high=100000
+        'lookahead',
+        LOOKAHEAD,
+        "references sent ahead of the controller's present tick",
+        'samples',
+        low=1,
+        high=100000,
     ),
     *MODEL_PARAMS,
 ]
@@ -64,25 +67,17 @@ class FeedforwardNode(Node):
         self.status = StatusReporter(self)
         self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
-        self.create_subscription(Clock, '/clock', self._on_clock, CLOCK)
+        self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST)
         self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
         self.last_good: FeedforwardReference | None = None
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.samples: tuple[LoopInputs, np.ndarray, np.ndarray, np.ndarray] | None = None
-        self.held: FeedforwardReference | None = None      # the last sample, built once (see _stream)
+        self.held: FeedforwardReference | None = None      # the last sample, built once (see _send)
         self.ready = False
-        # On simulated time the stream waits for the simulator's clock (the waiting plant repeats it):
-        # references streamed before this node's /clock reader matched ran out after `lookahead` ticks
-        # of a free-running plant (reference_stale).
-        self.heard_clock = not self.get_parameter('use_sim_time').value
-        self.subscribers = 0
-        self.sent = 0
-        self.newest_tick = 0
-        self.ratio = int(round(self.robot.control.dt_feedback / self.robot.control.dt_feedforward))
-        # The listeners may become known after the trajectory and with no /clock yet (no plant): look
-        # again on the wall clock (measured: a probe known 10 s late got no reference at all).
-        self.create_timer(STREAM_RETRY, self._stream, clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        self.finished = False        # trajectory_finished reported for the present trajectory
+        self.streamed = False        # references of the present trajectory were sent
+        self.replaced = False        # the controller holds references of an earlier trajectory
         self.status.report(Status.OK, Event.READY, f'robot {self.robot.name}, model {self.model}')
 
     def _accept(self, msg: Trajectory) -> tuple[bool, str, float]:
@@ -100,14 +95,15 @@ class FeedforwardNode(Node):
         inputs = sc.reference_samples(ref.q_ref)
         r = sc.rigid
         self.samples = (inputs, r.q_rg, r.qd_rg, r.tensions)
+        self.replaced = self.streamed
+        self.streamed = False
         self.held = None
-        self.sent = 0
+        self.finished = False
         info = ', '.join(f'{k} {v}' for k, v in ref.info.items() if isinstance(v, (int, float)))
         text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (
             f', {info}' if info else ''
         )
         self.status.report(Status.OK, Event.TRAJECTORY_ACCEPTED, text)
-        self._stream()
         return True, text, r.min_tension
 
     def _on_trajectory(self, msg: Trajectory) -> None:
@@ -183,17 +179,8 @@ class FeedforwardNode(Node):
         self.pub.publish(m)
         self.last_good = m
 
-    def _on_clock(self, msg: Clock) -> None:
-        self.heard_clock = True
-        self.newest_tick = max(
-            self.newest_tick, int(round(seconds(msg.clock) / self.robot.control.dt_feedback))
-        )
-        count = self.pub.get_subscription_count()
-        if count > self.subscribers:
-            # A (re)started controller needs the references of the present, not those sent before it came.
-            self.sent = min(self.sent, self.newest_tick * self.ratio)
-        self.subscribers = count
-        self._stream()
+    def _on_request(self, msg: ReferenceRequest) -> None:
+        self._send(Request(int(msg.present), int(msg.needed)))
 
     def _listeners_ready(self) -> bool:
         if self.ready:
@@ -204,26 +191,28 @@ class FeedforwardNode(Node):
         self.ready = set(self.p['wait_for']) <= names
         return self.ready
 
-    def _stream(self) -> None:
-        # References are volatile: stream only once the controller (and a recorder, if asked) subscribes,
-        # or the first ones are lost to it.
-        if self.samples is None or not self.heard_clock or not self._listeners_ready():
+    def _send(self, request: Request) -> None:
+        # References are volatile: send only once the controller (and a recorder, if asked) subscribes,
+        # or the first ones are lost to it; the controller asks again until it holds them.
+        if self.samples is None or not self._listeners_ready():
             return
         inputs, q_rg, qd_rg, tensions = self.samples
         total = inputs.time.size
-        until = self.newest_tick * self.ratio + self.p['lookahead']
         dt = self.robot.control.dt_feedforward
-        while self.sent < until:
-            if self.sent == total:
+        ticks = samples_to_send(request, self.p['lookahead'], resend=self.replaced)
+        self.replaced = False
+        for tick in ticks:
+            if tick >= total and not self.finished:
+                self.finished = True
                 self.status.report(
                     Status.OK, Event.TRAJECTORY_FINISHED, f'holding its last sample from tick {total}', total
                 )
             # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal
             # under the PID law instead of the controller's watchdog calling the references stale.
-            k = min(self.sent, total - 1)
+            k = min(tick, total - 1)
             m = self.held if k == total - 1 and self.held is not None else FeedforwardReference()
-            m.header.stamp = stamp(self.sent * dt)
-            m.tick = self.sent
+            m.header.stamp = stamp(tick * dt)
+            m.tick = tick
             if m is not self.held:
                 m.reference_model = self.model
                 m.q_ref = inputs.q_ref[k].tolist()
@@ -241,7 +230,7 @@ class FeedforwardNode(Node):
                     # over a restart test run with it built once)
                     self.held = m
             self.pub.publish(m)
-            self.sent += 1
+            self.streamed = True
 
 
 def main(args: list[str] | None = None) -> int:

@@ -31,6 +31,13 @@ def per_tick_input(mode: Mode) -> QoSProfile:
     return CONTROL if Mode(mode) is Mode.LOCKSTEP else STREAM
 
 
+# The controller's reference requests (cdpr_model.control.streaming): best effort, newest only. A lost
+# one is asked again within REQUEST_EVERY ticks or REQUEST_PERIOD s, and a reliable reader that missed one
+# would hold the newer ones until a heartbeat repaired the gap.
+REQUEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                     durability=DurabilityPolicy.VOLATILE)
+
+
 # A whole desired trajectory: latched (transient local), so a feed-forward started later still gets it.
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

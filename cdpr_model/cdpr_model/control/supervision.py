@@ -22,6 +22,7 @@ import numpy as np
 
 from cdpr_model.control.controller import PidGains, PidState, applied_command_tick, pid_torque
 from cdpr_model.control.rejoin import RejoinRamp, engage, rejoin_inputs
+from cdpr_model.control.streaming import ReferenceRequest, RequestPacer
 
 __all__ = [
     'Command',
@@ -641,6 +642,8 @@ class ControllerSupervisor:
         self.skipped_first = 0               # the first of them
         self.skipped_last = 0                # the newest of them
         self.skip_reported: int | None = None   # tick of the last states_skipped report
+        self.pacer = RequestPacer()
+        self.ref_floor = 0                   # references before this tick were used or are too old
 
     # -- inputs
 
@@ -757,6 +760,29 @@ class ControllerSupervisor:
                 0,
             )
         ]
+
+    def reference_request(self, now: float) -> ReferenceRequest | None:
+        """The references to ask the feed-forward for, when a request is due (:mod:`.streaming`).
+
+        The present tick is the next state to answer: in lockstep the one after the last answered, in
+        free-run the oldest waiting for its reference, else the one after the newest. The request names
+        the first reference from there on that this controller does not hold.
+        """
+        if self.newest_state < 0:
+            return None                 # which tick is present is known from the first state on
+        answered = -1 if self.last is None else self.last.tick
+        if self.s.mode is Mode.LOCKSTEP and self.last is not None:
+            present = answered + 1
+        elif self.pending:
+            present = min(self.pending)
+        else:
+            present = max(self.newest_state, answered) + 1
+        if not self.pacer.due(present, now):
+            return None
+        needed = present * self.ratio
+        while needed in self.refs:
+            needed += 1
+        return ReferenceRequest(present * self.ratio, needed)
 
     @property
     def saturations(self) -> int:
@@ -935,6 +961,8 @@ class ControllerSupervisor:
         assert self.pid is not None
         zeta, sat = pid_torque(g, self.pid, st.q, st.qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
         self._send(Command(st.tick, zeta, sat, self.pid.saturations, stamp=st.stamp), out)
-        base = st.tick * self.ratio             # the samples of this tick are never needed again
-        for k in range(base, base + self.ratio):
+        # the samples of this tick and of every older one (skipped in free-run) are never needed again
+        base = st.tick * self.ratio
+        for k in range(min(self.ref_floor, base), base + self.ratio):
             self.refs.pop(k, None)
+        self.ref_floor = base + self.ratio

@@ -2,8 +2,10 @@
 
 Not in the paper. The plant and the controller are the :mod:`cdpr_model.control.supervision` objects of
 ``cdpr_sim`` and ``cdpr_controller`` with the same physics and PID kernels; only the middleware is
-replaced by a perfect one that can be told to lose a message, to hold the controller process up, to
-kill it and start a new one, or to press the operator's e-stop. Time is simulated: ``now`` advances
+replaced by a perfect one that can be told to lose a message, to hold the controller or the
+feed-forward process up, to kill the controller and start a new one, or to press the operator's e-stop.
+References travel as the nodes send them: asked for by the controller, answered by
+:func:`cdpr_model.control.streaming.samples_to_send`. Time is simulated: ``now`` advances
 by dt_a per plant tick in free-run, and by dt_a per tick or per wait in lockstep.
 """
 
@@ -13,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, samples_to_send
 from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     ControllerSettings,
@@ -38,6 +41,9 @@ class Faults:
 
     lost_commands: frozenset[int] = frozenset()   # ticks whose command is lost the first time it is sent
     lost_states: frozenset[int] = frozenset()     # ticks whose state is lost the first time it is published
+    lost_references: frozenset[int] = frozenset() # references lost the first time they are sent
+    lost_requests: frozenset[int] = frozenset()   # the controller's requests lost (0: its first)
+    feedforward_stall: tuple[float, float] | None = None  # (from, for): the feed-forward is not scheduled
     stall: tuple[float, float] | None = None      # (from, for): the controller process is not scheduled
     lost_at: float | None = None                  # the controller process dies
     back_at: float | None = None                  # a new controller process starts
@@ -86,6 +92,7 @@ def simulate_supervised(
     brake_deceleration: float = 20.0,
     ticks: int = 0,
     time_limit: float = 0.0,
+    lookahead: int = LOOKAHEAD,
 ) -> SupervisedLog:
     """Run the supervised loop over the inputs (held at their last sample past the end).
 
@@ -101,6 +108,7 @@ def simulate_supervised(
         brake_deceleration: the plant's brakes, rad/s^2.
         ticks: plant ticks to simulate (0: the inputs, extended to SETTLE s past a restart or a rejoin).
         time_limit: stop at this simulated wall time even if ticks remain (0: 10 x the ticks' time + 60 s).
+        lookahead: the feed-forward's, samples.
 
     Returns:
         The log (shorter than ``ticks`` if the time limit stopped a lockstep plant that waited).
@@ -120,8 +128,10 @@ def simulate_supervised(
     ctl: ControllerSupervisor | None = new_controller()
     reports: list[tuple[str, Report]] = []
     queue: list[tuple[int, dict[str, list[float]], bool]] = []  # states published, not yet taken
-    refs_sent = 0  # references are streamed to the controller
     lost_c, lost_s = set(faults.lost_commands), set(faults.lost_states)
+    lost_r, lost_q = set(faults.lost_references), set(faults.lost_requests)
+    asked: ReferenceRequest | None = None        # the newest request the feed-forward has not served
+    requests = 0
     y = np.asarray(y0, dtype=float).copy()
     applied_before = np.asarray(zeta0, dtype=float).copy()        # over the interval that ended at tick k
     braked_before = False
@@ -157,7 +167,11 @@ def simulate_supervised(
         return faults.stall is None or not faults.stall[0] <= t < faults.stall[0] + faults.stall[1]
 
     def deliver(outcome: Outcome, t: float) -> None:
+        nonlocal total
         reports.extend(('controller', r) for r in outcome.reports)
+        for r in outcome.reports:
+            if r.event is Event.REJOINING and not ticks and ctl is not None and ctl.ramp is not None:
+                total = max(total, r.tick + ctl.ramp.ticks + settle)
         for cmd in outcome.commands:
             if not cmd.safe_stop:
                 commands.setdefault(cmd.tick, cmd.torque)
@@ -168,16 +182,31 @@ def simulate_supervised(
                 ('plant', r) for r in ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t)
             )
 
+    def stream(t: float) -> None:
+        nonlocal asked, requests
+        assert ctl is not None
+        req = ctl.reference_request(t)
+        if req is not None:
+            if requests not in lost_q:
+                asked = req                          # depth 1: a newer request replaces an unserved one
+            requests += 1
+        stall = faults.feedforward_stall
+        if asked is None or stall is not None and stall[0] <= t < stall[0] + stall[1]:
+            return
+        for tick in samples_to_send(asked, lookahead):
+            if tick in lost_r:
+                lost_r.discard(tick)
+                continue
+            deliver(ctl.on_reference(tick, _reference_arrays(inputs, min(tick, last)), t), t)
+        asked = None
+
     started = False
     while ps.k < total and now <= limit:
         if faults.lost_at is not None and ctl is not None and now >= faults.lost_at and \
                 (faults.back_at is None or now < faults.back_at):
-            ctl, queue = None, []
+            ctl, queue, asked = None, [], None
         if faults.back_at is not None and ctl is None and now >= faults.back_at:
-            ctl, refs_sent = (
-                new_controller(),
-                ps.k,
-            )  # the feed-forward streams from the present to a new reader
+            ctl = new_controller()
             if not ticks:
                 total = max(total, ps.k + settle)
         if faults.estop is not None:
@@ -190,18 +219,11 @@ def simulate_supervised(
             published = ps.k
         if running(now):
             assert ctl is not None
-            while refs_sent <= ps.k + 1:  # references run ahead of the states
-                deliver(
-                    ctl.on_reference(refs_sent, _reference_arrays(inputs, min(refs_sent, last)), now), now
-                )
-                refs_sent += 1
+            stream(now)
             batch, queue = queue, []
             if batch:
-                out = ctl.on_states([(k, a, b, None) for k, a, b in batch], now)
-                deliver(out, now)
-                for r in out.reports:
-                    if r.event is Event.REJOINING and not ticks and ctl.ramp is not None:
-                        total = max(total, r.tick + ctl.ramp.ticks + settle)
+                deliver(ctl.on_states([(k, a, b, None) for k, a, b in batch], now), now)
+            stream(now)
             deliver(ctl.check(now), now)
         if not started and ps.has_command:
             ps.start(now)
