@@ -11,14 +11,17 @@ the same hot path (:mod:`cdpr_ros.hot_path`), QoS (:mod:`cdpr_ros.qos`) and sche
 - ``--lockstep``: the next state as soon as the answer is in, reliable both ways; its ticks per second
   over 1000 is the lockstep floor's real-time factor, which ``bench_ros_loop.py`` divides the loop's by.
 
-Run: ``python benchmarks/bench_dds_floor.py [round_trips] [realtime_priority] [--lockstep]``
-(defaults 8000, 50).
+Run: ``python benchmarks/bench_dds_floor.py [round_trips] [realtime_priority] [--lockstep] [--json]``
+(defaults 8000, 50); ``--json`` prints one object with the figures ``bench_ros_loop.py --json`` reports
+for the loop (``late_ticks``: round trips over 1 ms or unanswered).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -106,6 +109,7 @@ def main() -> None:
     parser.add_argument('count', type=int, nargs='?', default=8000, help='round trips')
     parser.add_argument('priority', type=int, nargs='?', default=50, help='SCHED_FIFO priority (0: none)')
     parser.add_argument('--lockstep', action='store_true', help='back to back, reliable, with PlantState')
+    parser.add_argument('--json', action='store_true', help='print one JSON object of the figures')
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()
     count, priority = args.count, args.priority
@@ -145,6 +149,19 @@ def main() -> None:
         rtt = np.array(node.rtt) * 1e6
         p50, p90, p99, p999 = np.percentile(rtt, [50, 90, 99, 99.9])
         sched = f'SCHED_FIFO {priority}' if priority and not refused else 'normal scheduling'
+        if args.json:
+            echo.send_signal(2)
+            echo.wait(timeout=10)
+            late = 0 if mode is Mode.LOCKSTEP else int(np.sum(rtt > PERIOD * 1e6)) + lost
+            print(json.dumps({
+                'ticks': int(rtt.size), 'wall_s': round(wall, 3),
+                'real_time_factor': round(rtt.size * PERIOD / wall, 3), 'late_ticks': late,
+                'latency_p50_us': round(float(p50), 1), 'latency_p99_us': round(float(p99), 1),
+                'cpu_s': {'pinger': round(time.process_time(), 2),
+                          'echo': round(sum(resource.getrusage(resource.RUSAGE_CHILDREN)[:2]), 2)},
+                'scheduling': sched,
+            }))
+            return
         if mode is Mode.LOCKSTEP:
             print(f'bare lockstep round trips, 2 processes, {os.cpu_count()} cores, {sched}: {rtt.size} in '
                   f'{wall:.2f} s, real-time factor {rtt.size * PERIOD / wall:.2f}, '
@@ -158,8 +175,9 @@ def main() -> None:
             f'over 1 ms: {int(np.sum(rtt > 1000))}'
         )
     finally:
-        echo.send_signal(2)
-        echo.wait(timeout=10)
+        if echo.poll() is None:
+            echo.send_signal(2)
+            echo.wait(timeout=10)
         rclpy.try_shutdown()
 
 

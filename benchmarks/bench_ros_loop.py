@@ -1,35 +1,34 @@
-"""The node set at 1 kHz: real-time factor, latency and CPU per node, lockstep and free-run.
+"""The node set at 1 kHz beside the middleware's floor: real-time factor, latency, CPU per node.
 
-Lockstep real-time factor (process start excluded), state-to-command
-latency percentiles in lockstep and free-run, CPU seconds per node (start-up included, about 1 s
-each), for the plant and controller on their hot path (cdpr_ros.hot_path) and on the
-SingleThreadedExecutor alone. Medians over repeated runs, all in one process, one after the other.
-
-The plant measures its own wall time from the first command to the last tick and the latency from
-publishing state k to receiving command k; both come back in its run_complete status. Before the
-loop runs, ``bench_dds_floor.py --lockstep`` measures the middleware's lockstep floor (two bare
-processes exchanging the loop's per-tick messages back to back); every lockstep real-time factor is
-also given as a ratio to that floor, measured in the same run.
+Measured side by side in one run, medians: the bare floors (``bench_dds_floor.py``, lockstep and
+free-run), the lockstep loop with separate processes and composed in one process, the free-run loop with
+the recorder on (and how many ticks its bag lacks); ``--all`` adds the other executors. The plant
+measures its own wall time from the first command to the last tick and the latency from publishing
+state k to receiving command k (its run_complete status). Issue 15's targets are printed as met or
+missed (a miss does not fail ``make bench``). ``--json`` prints one object keyed ``lockstep``,
+``composed``, ``free_run``, ``lockstep_floor``, ``free_run_floor``, each with ``ticks``, ``wall_s``,
+``real_time_factor``, ``late_ticks``, ``latency_p50_us``, ``latency_p99_us`` and ``cpu_s``.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
-import re
 import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+from typing import Any
 
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
-from cdpr_bringup_scripts.bag_io import mcap_file, read_messages  # noqa: E402
+from cdpr_bringup_scripts.bag_io import read_messages  # noqa: E402
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timing  # noqa: E402
 from cdpr_model.mechanics.robot import load_robot  # noqa: E402
-from cdpr_model.study.scenario import SimSettings, build_scenario  # noqa: E402
+from cdpr_model.study.scenario import Scenario, SimSettings, build_scenario  # noqa: E402
 
 
 def _both(**params: object) -> dict[str, dict[str, object]]:
@@ -46,96 +45,115 @@ EXECUTORS: dict[str, tuple[dict[str, dict[str, object]], bool]] = {
 }
 
 
-FLOOR = re.compile(r'real-time factor ([\d.]+)')
-
-
-def lockstep_floor(priority: int, ticks: int = 8000) -> tuple[float, str]:
-    """The lockstep floor's real-time factor, with bench_dds_floor.py's line."""
+def floor(priority: int, lockstep: bool, ticks: int = 8000) -> dict[str, Any]:
+    """bench_dds_floor.py's figures (JSON), measured now."""
     script = Path(__file__).with_name('bench_dds_floor.py')
-    out = subprocess.run([sys.executable, str(script), str(ticks), str(priority), '--lockstep'],
-                         capture_output=True, text=True, timeout=300, check=True).stdout.strip()
-    m = FLOOR.search(out)
-    assert m is not None, out
-    return float(m.group(1)), out
+    out = subprocess.run(
+        [sys.executable, str(script), str(ticks), str(priority), '--json', *(['--lockstep'] * lockstep)],
+        capture_output=True, text=True, timeout=300, check=True,
+    ).stdout.strip()
+    return dict(json.loads(out.splitlines()[-1]))
+
+
+def measure(sc: Scenario, mode: str, executor: str, repeats: int, record: bool = False) -> dict[str, Any]:
+    """Median figures of ``repeats`` runs of the rigid model (run_timing's keys, plus runs and failed)."""
+    rows, failed = [], []
+    for k in range(repeats):
+        ns = f'/bench_{executor.replace("+", "_")}_{mode}_{k}{"_rec" if record else ""}'
+        with tempfile.TemporaryDirectory() as tmp:
+            try:
+                _, data = run_model_ros(
+                    sc, 'rigid', namespace=ns, mode=mode, timeout=120, overrides=EXECUTORS[executor][0],
+                    composed=EXECUTORS[executor][1], record=Path(tmp) / 'bag' if record else None,
+                )
+            except RunFailed as exc:         # a stalled run is a result too: count it, show why, go on
+                failed.append(str(exc)[:2000])
+                continue
+            rows.append(run_timing(data))
+            if record:
+                rows[-1]['bag_missing'] = _missing(sc, Path(tmp) / 'bag', rows[-1]['ticks'])
+    out: dict[str, Any] = {'runs': len(rows), 'failed': failed}
+    if record and rows:
+        out['bag_missing'] = rows[-1]['bag_missing']
+    if rows:
+        for key in ('ticks', 'wall_s', 'real_time_factor', 'late_ticks', 'latency_p50_us', 'latency_p99_us'):
+            out[key] = statistics.median(r[key] for r in rows)
+        names = sorted({n for r in rows for n in r['cpu_s']})
+        out['cpu_s'] = {n: statistics.median(r['cpu_s'][n] for r in rows if n in r['cpu_s']) for n in names}
+    return out
+
+
+def _missing(sc: Scenario, bag: Path, ticks: int) -> dict[str, int]:
+    """Distinct ticks of a run missing from its bag, per per-tick topic."""
+    counts: dict[str, set[int]] = {}
+    for topic, _, _, msg in read_messages(bag):
+        if hasattr(msg, 'tick'):
+            counts.setdefault(topic.rsplit('/', 1)[1], set()).add(int(msg.tick))
+    expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
+                'feedforward_reference': len(sc.trajectory)}
+    return {k: len(set(range(n)) - counts.get(k, set())) for k, n in expected.items()}
+
+
+def line(label: str, f: dict[str, Any], floor_rtf: float | None = None) -> str:
+    """One row of the table."""
+    if not f.get('runs', 1):
+        return f'  {label:<26}: every run failed: {f["failed"]}'
+    ratio = f' = {f["real_time_factor"] / floor_rtf:.2f} x the floor' if floor_rtf else ''
+    cpu = ', '.join(f'{k} {v:.2f}' for k, v in sorted(f['cpu_s'].items()))
+    failed = f', {len(f["failed"])} failed: {f["failed"]}' if f.get('failed') else ''
+    if 'bag_missing' in f:
+        failed += f'; ticks missing from the bag {f["bag_missing"]}'
+    return (f'  {label:<26}: {int(f["ticks"])} ticks in {f["wall_s"]:.2f} s, real-time factor '
+            f'{f["real_time_factor"]:.2f}{ratio}, late {int(f["late_ticks"])}, latency p50 '
+            f'{f["latency_p50_us"]:.0f} us, p99 {f["latency_p99_us"]:.0f} us; CPU s {cpu}{failed}')
+
+
+def targets(r: dict[str, dict[str, Any]]) -> list[str]:
+    """Issue 15's targets against the figures of this run (printed; a miss does not fail the bench)."""
+    def rtf(key: str) -> float:
+        return float(r[key].get('real_time_factor', 0.0))
+    checks = [
+        ('lockstep >= 0.8 x its floor', rtf('lockstep') / rtf('lockstep_floor'), 0.8),
+        ('lockstep >= 1 x real time', rtf('lockstep'), 1.0),
+        ('composed >= 2 x lockstep', rtf('composed') / max(rtf('lockstep'), 1e-9), 2.0),
+        ('composed >= 3 x real time', rtf('composed'), 3.0),
+        ('free-run late <= 1.5 x floor late (recorder on)',
+         1.5 * r['free_run_floor']['late_ticks'] / max(r['free_run'].get('late_ticks', 1e9), 1), 1.0),
+    ]
+    return [f'  target {name}: {value:.2f} vs {bound:g} -> {"met" if value >= bound else "MISSED"}'
+            for name, value, bound in checks]
 
 
 def main() -> None:
-    """Run the benchmark and print its table."""
+    """Run the benchmark and print its table (or, with --json, one JSON object)."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--json', action='store_true', help='print only one JSON object of the figures')
+    parser.add_argument('--all', action='store_true', help='every executor, not only the defaults')
+    args = parser.parse_args()
     sc = build_scenario(load_robot('creator'), SimSettings())
-    print(
-        f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} '
-        'cores'
-    )
-    floors = {}
-    for priority in (50, 0):
-        floors[priority], line = lockstep_floor(priority)
-        print(f'  floor: {line}')
-    for mode, repeats, executor in [
-        (m, r, e) for m, r in (('lockstep', 3), ('free_run', 2)) for e in EXECUTORS
-    ]:
-        rows = []
-        cpu: dict[str, list[float]] = {}
-        failed = 0
-        for k in range(repeats):
-            try:
-                _, data = run_model_ros(
-                    sc,
-                    'rigid',
-                    namespace=f'/bench_{executor.replace("+", "_")}_{mode}_{k}',
-                    mode=mode,
-                    timeout=120,
-                    overrides=EXECUTORS[executor][0],
-                    composed=EXECUTORS[executor][1],
-                )
-            except RunFailed as exc:         # a stalled run is a result too: count it, show why, go on
-                failed += 1
-                print(f'  {mode:<9} {executor:<15}: run {k} FAILED: {str(exc)[:2000]}')
-                continue
-            t = run_timing(data)
-            rows.append([t['ticks'], t['wall_s'], t['real_time_factor'], t['late_ticks'], t['latency_p50_us'],
-                         t['latency_p99_us']])
-            for label, sec in (data.cpu_seconds or {}).items():
-                cpu.setdefault(label.rsplit('/', 1)[1], []).append(sec)
-        if not rows:
-            continue
-        med = [statistics.median(r[i] for r in rows) for i in range(6)]
-        sim_s = med[0] * sc.robot.control.dt_feedback
-        floor = floors[50 if executor.endswith('fifo') else 0]
-        ratio = f' = {med[2] / floor:.2f} x the floor' if mode == 'lockstep' else ''
-        print(
-            f'  {mode:<9} {executor:<15}: {int(med[0])} ticks ({sim_s:.1f} s sim) in {med[1]:.2f} s wall, '
-            f'real-time factor {med[2]:.2f}{ratio}, late {int(med[3])}, latency p50 {med[4]:.0f} us, '
-            f'p99 {med[5]:.0f} us (median of {len(rows)}' + (f', {failed} failed)' if failed else ')')
-        )
-        print(
-            '             CPU s per node: '
-            + ', '.join(f'{k} {statistics.median(v):.2f}' for k, v in sorted(cpu.items()))
-        )
-
-    with tempfile.TemporaryDirectory() as tmp:
-        bag = Path(tmp) / 'bench_bag'
-        t0 = time.monotonic()
-        _, data = run_model_ros(sc, 'rigid', namespace='/bench_rec', record=bag, timeout=300)
-        t = run_timing(data)
-        ticks, wall = t['ticks'], t['wall_s']
-        counts: dict[str, set[int]] = {}
-        total = 0
-        for topic, _, _, msg in read_messages(bag):
-            total += 1
-            if hasattr(msg, 'tick'):
-                counts.setdefault(topic.rsplit('/', 1)[1], set()).add(int(msg.tick))
-        size = mcap_file(bag).stat().st_size
-        sim_s = ticks * sc.robot.control.dt_feedback
-        expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
-                    'feedforward_reference': len(sc.trajectory)}
-        drops = {k: len(set(range(expected[k])) - counts.get(k, set())) for k in expected}
-        print(
-            f'  recording: real-time factor {t["real_time_factor"]:.2f} with the recorder; distinct ticks '
-            'missing per '
-            f'topic {drops}; {total} messages, {size / 1e6:.2f} MB for {sim_s:.1f} s of run '
-            f'({size / sim_s / 1e3:.0f} kB per second of run); {total / wall:.0f} messages/s written '
-            f'(whole run {time.monotonic() - t0:.1f} s with start-up)'
-        )
+    say = (lambda text: print(text, file=sys.stderr)) if args.json else print
+    say(f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} '
+        'cores; medians; figures side by side in one run')
+    r: dict[str, dict[str, Any]] = {
+        'lockstep_floor': floor(50, True),
+        'free_run_floor': floor(50, False),
+    }
+    say(line('lockstep floor (bare)', r['lockstep_floor']))
+    say(line('free-run floor (bare)', r['free_run_floor']))
+    r['lockstep'] = measure(sc, 'lockstep', 'hot_path+fifo', 3)
+    say(line('lockstep', r['lockstep'], r['lockstep_floor']['real_time_factor']))
+    r['composed'] = measure(sc, 'lockstep', 'composed+fifo', 3)
+    say(line('lockstep composed', r['composed'], r['lockstep_floor']['real_time_factor']))
+    r['free_run'] = measure(sc, 'free_run', 'hot_path+fifo', 2, record=True)
+    say(line('free-run, recorder on', r['free_run']))
+    if args.all:
+        for executor in ('hot_path', 'single_threaded'):
+            for mode in ('lockstep', 'free_run'):
+                say(line(f'{mode} {executor}', measure(sc, mode, executor, 2)))
+    for text in targets(r):
+        say(text)
+    if args.json:
+        print(json.dumps(r, indent=1))
 
 
 if __name__ == '__main__':

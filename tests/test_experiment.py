@@ -31,6 +31,24 @@ def test_creator_reproduces_the_papers_ordering(creator_runs):
         assert m['elasto_dynamic_iterated']['max_error_mm'] <= 0.01 * m['rigid']['max_error_mm']
 
 
+def test_elasto_static_weight_differs_from_elasto_static_while_accelerating_and_equals_it_at_rest():
+    from cdpr_model.study.reference_models import reference_trajectory
+    sc = build_scenario(load_robot('creator'), SimSettings())
+    dynamic = reference_trajectory(sc, 'elasto_static').q_ref
+    weight = reference_trajectory(sc, 'elasto_static_weight').q_ref
+    acc = np.linalg.norm(sc.trajectory.acceleration, axis=1)
+    assert np.array_equal(dynamic[acc == 0.0], weight[acc == 0.0]) and np.sum(acc == 0.0) > 1000
+    # accelerating upwards the cables carry more than the weight: the dynamic reading stretches more
+    assert np.max(np.abs(dynamic - weight)[acc > 0.5 * acc.max()]) > 1e-3          # rad
+
+
+def test_the_controllers_friction_model_is_set_from_the_cli(tmp_path):
+    printed = experiment_json('--models', 'rigid', '--friction', 'near_dry', '--model-friction', 'near_dry',
+                              '--out', str(tmp_path), '--no-plots')
+    settings = printed['settings']
+    assert settings['friction'] == 'near_dry' and settings['model_friction'] == 'near_dry'
+
+
 @pytest.mark.parametrize('name, models', [('suspended4', ['rigid', 'elasto_static']),
                                           ('spatial8', ['elasto_static', 'elasto_dynamic'])])
 def test_redundant_robots_keep_tensions_above_the_minimum(name, models):

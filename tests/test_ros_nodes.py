@@ -295,19 +295,15 @@ def test_lockstep_plant_names_a_best_effort_state_reader(ros_context):
     watch.destroy_node()
 
 
-@pytest.mark.parametrize(
-    'extra', [[], ['-p', 'clock_every:=100000']], ids=['shipped', 'clock_only_at_tick_0']
-)
-def test_the_readme_by_hand_recipe_reaches_the_end_of_the_motion(extra):
+def test_the_readme_by_hand_recipe_reaches_the_end_of_the_motion():
     """The four executables with the shipped params (tools/run_by_hand.py), as ``ros2 run`` starts them.
 
-    With ``clock_every`` that large the plant publishes /clock on its own only at tick 0 (and while it
-    waits): the run must not depend on it. (When the feed-forward followed /clock, this stalled at tick
-    201; it now sends what the controller asks for.)
+    (This once stalled at tick 201, lookahead + 1, while the feed-forward followed /clock; it now
+    sends what the controller asks for: tests/test_streaming.py.)
     """
     script = Path(__file__).resolve().parent.parent / 'tools' / 'run_by_hand.py'
     proc = subprocess.run(
-        [os.sys.executable, str(script), '--runs', '1', '--timeout', '150', *extra],
+        [os.sys.executable, str(script), '--runs', '1', '--timeout', '150'],
         capture_output=True,
         text=True,
         timeout=240,

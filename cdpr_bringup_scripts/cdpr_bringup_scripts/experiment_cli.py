@@ -60,6 +60,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--backend', choices=('offline', 'ros'), default='offline')
     p.add_argument('--friction', choices=tuple(Friction), default='literal',
                    help="plant friction: Eq. (9) as printed ('literal') or near-dry tanh(q'/0.01)")
+    p.add_argument('--model-friction', choices=tuple(Friction), default='literal',
+                   help="the controller's friction model (zeta_f and the reference models), as --friction")
     p.add_argument('--law', choices=tuple(CableLaw), default='eq13', help='cable law of plant and model')
     p.add_argument('--substeps', type=int, default=SUBSTEPS,
                    help=f'RK4 sub-steps per control tick (default {SUBSTEPS})')
@@ -110,7 +112,9 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     try:
         robot = load_robot(args.robot)
-        settings = SimSettings(friction=args.friction, law=args.law, substeps=args.substeps)
+        settings = SimSettings(
+            friction=args.friction, model_friction=args.model_friction, law=args.law, substeps=args.substeps
+        )
         traj = (
             load_trajectory_file(args.trajectory, robot.control.dt_feedforward) if args.trajectory else None
         )

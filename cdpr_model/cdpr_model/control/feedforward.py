@@ -148,6 +148,34 @@ def rigid_feedforward(
     )
 
 
+def static_tensions(robot: Robot, traj: SampledTrajectory, method: str = 'auto', solver: str | None = None
+                    ) -> np.ndarray:
+    """Tension distribution of the static wrench (the weight alone, Eq. 5 at rest) at each desired pose.
+
+    The other reading of Sec. 3.2.2's elasto-static model: its tau_rg without the inertial terms.
+
+    Args:
+        robot: the robot.
+        traj: desired motion sampled at Delta t_b (its poses only are used).
+        method: tension distribution method.
+        solver: QP backend for method 'qp'.
+
+    Returns:
+        (N, n) tensions, N.
+
+    Raises:
+        InfeasibleTrajectoryError: a pose needs tensions outside the bounds even at rest.
+    """
+    _, w = cable_geometry_batch(robot, traj.pose)
+    w_ex = np.broadcast_to(gravity_wrench(robot), (len(traj), w.shape[1]))
+    batch = TensionDistribution(robot.tension_min, robot.tension_max, method, solver).solve_batch(w, w_ex)
+    failure = batch.first_failure()
+    if failure is not None:
+        k, why = failure
+        raise InfeasibleTrajectoryError(k, float(traj.time[k]), f'at rest: {why}')
+    return batch.tensions
+
+
 @dataclass(frozen=True)
 class SampleReference:
     """Feed-forward of one streamed desired sample (rigid or elasto-static reference only)."""
@@ -166,6 +194,7 @@ class ReferenceModel(StrEnum):
 
     RIGID = 'rigid'
     ELASTO_STATIC = 'elasto_static'
+    ELASTO_STATIC_WEIGHT = 'elasto_static_weight'
     ELASTO_DYNAMIC = 'elasto_dynamic'
     ELASTO_DYNAMIC_EE = 'elasto_dynamic_ee'
     ELASTO_DYNAMIC_ITERATED = 'elasto_dynamic_iterated'

@@ -3,6 +3,8 @@
 * ``rigid``: q_ref = q_rg (Eq. 11).
 * ``elasto_static``: dq = dl_es / chi with dl_es the elongation of each isolated cable under tau_rg
   (Eq. 12, Sec. 3.2.2).
+* ``elasto_static_weight``: Eq. (12) with the tensions of the static wrench (the weight alone) at each
+  desired pose, the other reading of Sec. 3.2.2; equal to ``elasto_static`` at rest.
 * ``elasto_dynamic``: Eq. (13)-(14) with the reference model of Fig. 2: the closed loop (actuators,
   PID, elastic cables, end-effector) simulated with the elasto-static reference q_es; the cable-space
   error it leaves, dl_ed = l(x_ed) - l_rg, is subtracted as well: q_ref = q_es - dl_ed / chi.
@@ -26,7 +28,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from cdpr_model.control.feedforward import ReferenceModel
+from cdpr_model.control.feedforward import ReferenceModel, static_tensions
 from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.elastic import elasto_static_elongation
 from cdpr_model.mechanics.kinematics import cable_geometry_batch
@@ -126,6 +128,10 @@ def reference_trajectory(sc: Scenario, model: str, iteration: IterationSettings 
     q_es = r.q_rg - blend * dl_es / chi                                               # Eq. (12)
     if model == 'elasto_static':
         return Reference(model, q_es)
+    if model == 'elasto_static_weight':
+        t_static = static_tensions(sc.robot, sc.trajectory, sc.settings.tension_method)
+        dl_w = elasto_static_elongation(r.lengths, t_static, sc.robot.axial_rigidity, sc.plant.law)
+        return Reference(model, r.q_rg - blend * dl_w / chi)                          # Eq. (12)
     if model == 'elasto_dynamic_ee':
         return Reference(model, r.q_rg - blend * _ee_only_length_error(sc) / chi)     # Eq. (14)
     # Fig. 2 reading: the reference model is the closed loop itself, fed with the elasto-statically
