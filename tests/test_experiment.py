@@ -42,6 +42,16 @@ def test_elasto_static_weight_differs_from_elasto_static_while_accelerating_and_
     assert np.max(np.abs(dynamic - weight)[acc > 0.5 * acc.max()]) > 1e-3          # rad
 
 
+@pytest.mark.parametrize('friction', ['literal', 'near_dry'])
+def test_the_consistent_set_point_beats_elasto_static_by_ten_percent_with_model_equal_to_plant(friction):
+    models = ['elasto_static', 'elasto_static_consistent']
+    settings = SimSettings(friction=friction, model_friction=friction)
+    _, runs = run_experiment(load_robot('creator'), models, settings)
+    static, consistent = (r.metrics for r in runs)
+    for key in ('max_error_mm', 'p2p_first_mm', 'p2p_dz_first_mm'):
+        assert consistent[key] <= 0.9 * static[key], (key, consistent[key], static[key])
+
+
 def test_the_controllers_friction_model_is_set_from_the_cli(tmp_path):
     printed = experiment_json('--models', 'rigid', '--friction', 'near_dry', '--model-friction', 'near_dry',
                               '--out', str(tmp_path), '--no-plots')

@@ -50,7 +50,7 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     )
     p.add_argument(
         '--models',
-        default='rigid,elasto_static,elasto_dynamic,elasto_dynamic_ee,elasto_dynamic_iterated',
+        default=','.join(ReferenceModel),
         help=f'comma-separated reference models, from: {", ".join(ReferenceModel)}',
     )
     p.add_argument(

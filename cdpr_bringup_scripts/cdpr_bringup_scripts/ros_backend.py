@@ -73,20 +73,22 @@ class Monitor(Node):
     def _on_command(self, m: TorqueCommand) -> None:
         self.data.commands[m.tick] = m
 
-    def recorder_caught_up(self, namespace: str, ticks: int) -> bool:
+    def recorder_caught_up(self, namespace: str, ticks: int, every_command: bool = True) -> bool:
         """True once the recorder's last two progress reports agree and hold every tick.
 
         After run_complete nothing more is published on the per-tick topics, so counts that stopped
         growing are final; they must cover all ``ticks`` (the monitor may have seen extra repeats of
-        tick 0 from before the recorder subscribed, so its own counts are no yardstick).
+        tick 0 from before the recorder subscribed, so its own counts are no yardstick). In free-run
+        the controller may skip states, so only the plant's states must cover every tick.
         """
         reports = [s for s in self.data.status if s.code == Event.RECORDING]
         if len(reports) < 2:
             return False
         ns = namespace.rstrip('/')
-        keys = [f'{ns}/plant_state', f'{ns}/torque_command']
         last, before = json.loads(reports[-1].message), json.loads(reports[-2].message)
-        return all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
+        keys = [f'{ns}/plant_state', f'{ns}/torque_command']
+        stable = all(last.get(k, 0) == before.get(k, 0) for k in keys)
+        return stable and all(last.get(k, 0) >= ticks for k in keys[: 2 if every_command else 1])
 
     def has(self, code: Event) -> Status | None:
         """The first status received with this code, if any."""
@@ -205,7 +207,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 monitor.spin_once()
             if recorder is not None:
                 end = time.monotonic() + 60.0
-                while not monitor.recorder_caught_up(namespace, total):
+                while not monitor.recorder_caught_up(namespace, total, Mode(mode) is Mode.LOCKSTEP):
                     monitor.spin_once()
                     if time.monotonic() > end:
                         raise RunFailed(

@@ -92,7 +92,7 @@ class FeedforwardNode(Node):
         except (InfeasibleTrajectoryError, ValueError) as exc:
             self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
             return False, str(exc), float('nan')
-        inputs = sc.reference_samples(ref.q_ref)
+        inputs = sc.reference_samples(ref.q_ref, ref.setpoints)
         r = sc.rigid
         self.samples = (inputs, r.q_rg, r.qd_rg, r.tensions)
         self.replaced = self.streamed

@@ -11,8 +11,11 @@ float64[] q_ref          # rad, pre-compensated joint reference, Eq. (10)-(14)
 float64[] qd_ref         # rad/s, time derivative of q_ref (for e' in Eq. 8)
 float64[] q_rg           # rad, rigid joint angles from the desired pose, Eq. (2)
 float64[] qd_rg          # rad/s, time derivative of q_rg
-float64[] qdd_rg         # rad/s^2, second time derivative of q_rg (used in h(t), Eq. 8)
-float64[] zeta_rg        # N m, torque set-point -chi * tau_rg balancing the tensions (Sec. 3)
-float64[] zeta_f         # N m, friction compensation torque, Eq. (9)
+float64[] qdd_rg         # rad/s^2, the acceleration fed forward in h(t), Eq. 8: q''_rg (model
+                         # elasto_static_consistent: q''_ref, advanced by j_beta + 1/2 ticks)
+float64[] zeta_rg        # N m, torque set-point -chi * tau_rg balancing the tensions (Sec. 3; advanced
+                         # by j_beta + 1/2 ticks with elasto_static_consistent)
+float64[] zeta_f         # N m, friction compensation torque, Eq. (9) at q'_rg (elasto_static_consistent:
+                         # at q'_ref, advanced by j_beta + 1/2 ticks)
 float64[] tensions       # N, tension distribution tau_rg, Eq. (5)
 bool feasible            # false if tau_rg violates [tension_min, tension_max] or W tau + w != 0

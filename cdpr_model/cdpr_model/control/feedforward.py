@@ -177,6 +177,53 @@ def static_tensions(robot: Robot, traj: SampledTrajectory, method: str = 'auto',
 
 
 @dataclass(frozen=True)
+class TorqueSetpoints:
+    """The feed-forward terms of Eq. (6) and (8) along a motion, when they are not the rigid ones."""
+
+    qdd: np.ndarray             # (N, n), rad/s^2, the acceleration in h(t) (Eq. 8; q''_rg by default)
+    zeta_rg: np.ndarray         # (N, n), N m, tension torque set-point
+    zeta_f: np.ndarray          # (N, n), N m, friction compensation (Eq. 9)
+
+
+def consistent_setpoints(
+    robot: Robot,
+    time: np.ndarray,
+    q_ref: np.ndarray,
+    zeta_rg: np.ndarray,
+    friction_velocity_scale: float = 1.0,
+) -> TorqueSetpoints:
+    """Beyond the paper: the torque set-point of Eq. (6) made consistent with the reference q_ref.
+
+    Eq. (8) feeds I q''_rg forward and Eq. (9) compensates friction at q'_rg, while the loop tracks
+    q_ref: the set-point then drives the winches along q_rg and the PID terms fight the difference. Here
+    they follow q_ref, I q''_ref + zeta_f(q'_ref) + zeta_rg, so that e = 0 solves the loop when the model
+    holds; and every term is advanced by j_beta + 1/2 feedback ticks, the middle of the interval the
+    command computed now is held over (zero-order hold after the delay, Sec. 3.1.2).
+
+    Args:
+        robot: the robot (actuator inertia and friction, control periods and delay).
+        time: (N,) sample times at Delta t_b, s.
+        q_ref: (N, n) reference, rad.
+        zeta_rg: (N, n) tension torque set-point -chi tau, N m.
+        friction_velocity_scale: eps of the friction model, rad/s.
+
+    Returns:
+        The set-points, sampled at ``time`` (held at their last value past the end).
+    """
+    dt = float(time[1] - time[0])
+    qd = np.gradient(q_ref, dt, axis=0, edge_order=2)
+    qdd = np.gradient(qd, dt, axis=0, edge_order=2)
+    a = robot.actuator
+    zeta_f = friction_torque(qd, a.dry_friction, a.viscous_friction, friction_velocity_scale)
+    ahead = time + (robot.control.delay_ticks + 0.5) * robot.control.dt_feedback
+
+    def advanced(x: np.ndarray) -> np.ndarray:
+        return np.stack([np.interp(ahead, time, x[:, i]) for i in range(x.shape[1])], axis=1)
+
+    return TorqueSetpoints(advanced(qdd), advanced(zeta_rg), advanced(zeta_f))
+
+
+@dataclass(frozen=True)
 class SampleReference:
     """Feed-forward of one streamed desired sample (rigid or elasto-static reference only)."""
 
@@ -195,6 +242,7 @@ class ReferenceModel(StrEnum):
     RIGID = 'rigid'
     ELASTO_STATIC = 'elasto_static'
     ELASTO_STATIC_WEIGHT = 'elasto_static_weight'
+    ELASTO_STATIC_CONSISTENT = 'elasto_static_consistent'
     ELASTO_DYNAMIC = 'elasto_dynamic'
     ELASTO_DYNAMIC_EE = 'elasto_dynamic_ee'
     ELASTO_DYNAMIC_ITERATED = 'elasto_dynamic_iterated'

@@ -126,7 +126,7 @@ def run_model(
     plant = plant or sc.true_plant()
     y0, zeta0 = (sc.y0, sc.zeta0) if plant is sc.plant else sc.rest_of(plant)
     log = simulate_closed_loop(
-        plant, sc.gains, sc.loop_inputs(ref.q_ref), y0, zeta0, sc.robot.control.delay_ticks
+        plant, sc.gains, sc.loop_inputs(ref.q_ref, ref.setpoints), y0, zeta0, sc.robot.control.delay_ticks
     )
     metrics, series = evaluate_run(sc, plant, log)
     for key, value in ref.info.items():

@@ -5,6 +5,8 @@
   (Eq. 12, Sec. 3.2.2).
 * ``elasto_static_weight``: Eq. (12) with the tensions of the static wrench (the weight alone) at each
   desired pose, the other reading of Sec. 3.2.2; equal to ``elasto_static`` at rest.
+* ``elasto_static_consistent`` (beyond the paper): the ``elasto_static`` q_ref with the torque
+  set-point of Eq. (6) made consistent with it (:func:`~cdpr_model.control.feedforward.consistent_setpoints`).
 * ``elasto_dynamic``: Eq. (13)-(14) with the reference model of Fig. 2: the closed loop (actuators,
   PID, elastic cables, end-effector) simulated with the elasto-static reference q_es; the cable-space
   error it leaves, dl_ed = l(x_ed) - l_rg, is subtracted as well: q_ref = q_es - dl_ed / chi.
@@ -28,7 +30,12 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from cdpr_model.control.feedforward import ReferenceModel, static_tensions
+from cdpr_model.control.feedforward import (
+    ReferenceModel,
+    TorqueSetpoints,
+    consistent_setpoints,
+    static_tensions,
+)
 from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.elastic import elasto_static_elongation
 from cdpr_model.mechanics.kinematics import cable_geometry_batch
@@ -59,6 +66,7 @@ class Reference:
     model: str
     q_ref: np.ndarray           # (N, n), rad, sampled at Delta t_b
     info: dict[str, Any] = field(default_factory=dict)
+    setpoints: TorqueSetpoints | None = None    # the torque set-point terms, if not the rigid ones
 
 
 def _blend(sc: Scenario) -> np.ndarray:
@@ -128,6 +136,10 @@ def reference_trajectory(sc: Scenario, model: str, iteration: IterationSettings 
     q_es = r.q_rg - blend * dl_es / chi                                               # Eq. (12)
     if model == 'elasto_static':
         return Reference(model, q_es)
+    if model == 'elasto_static_consistent':
+        t = sc.trajectory.time
+        setpoints = consistent_setpoints(sc.robot, t, q_es, r.zeta_rg, sc.settings.model_friction_scale)
+        return Reference(model, q_es, setpoints=setpoints)
     if model == 'elasto_static_weight':
         t_static = static_tensions(sc.robot, sc.trajectory, sc.settings.tension_method)
         dl_w = elasto_static_elongation(r.lengths, t_static, sc.robot.axial_rigidity, sc.plant.law)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cdpr_model.control.controller import PidGains
-from cdpr_model.control.feedforward import RigidFeedforward, rigid_feedforward
+from cdpr_model.control.feedforward import RigidFeedforward, TorqueSetpoints, rigid_feedforward
 from cdpr_model.mechanics.elastic import cable_tensions
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import Robot
@@ -69,29 +69,34 @@ class Scenario:
         """Times of the feedback ticks, s."""
         return self.trajectory.time[:: self.ratio]
 
-    def reference_samples(self, q_ref: np.ndarray) -> LoopInputs:
+    def reference_samples(self, q_ref: np.ndarray, setpoints: TorqueSetpoints | None = None) -> LoopInputs:
         """Everything the feedback loop reads, at every Delta t_b sample (as the feed-forward node publishes).
 
         Args:
             q_ref: (N, n) reference, rad.
+            setpoints: the torque set-point terms, if not the rigid ones (Eq. 6, 8, 9).
 
         Returns:
             Per-sample inputs; q'_ref is the second-order finite difference of q_ref.
         """
         r = self.rigid
         qd_ref = np.gradient(q_ref, self.trajectory.dt, axis=0, edge_order=2)
+        if setpoints is not None:
+            return LoopInputs(self.trajectory.time.copy(), q_ref, qd_ref, setpoints.qdd, setpoints.zeta_rg,
+                              setpoints.zeta_f)
         return LoopInputs(self.trajectory.time.copy(), q_ref, qd_ref, r.qdd_rg, r.zeta_rg, r.zeta_f)
 
-    def loop_inputs(self, q_ref: np.ndarray) -> LoopInputs:
+    def loop_inputs(self, q_ref: np.ndarray, setpoints: TorqueSetpoints | None = None) -> LoopInputs:
         """Per-tick loop inputs: the samples of :meth:`reference_samples` held per feedback tick (Sec. 3.1.3).
 
         Args:
             q_ref: (N, n) reference, rad.
+            setpoints: as for :meth:`reference_samples`.
 
         Returns:
             The inputs at the Delta t_a ticks.
         """
-        full = self.reference_samples(q_ref)
+        full = self.reference_samples(q_ref, setpoints)
         s = slice(None, None, self.ratio)
         return LoopInputs(*(np.ascontiguousarray(getattr(full, f)[s]) for f in
                             ('time', 'q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')))
