@@ -156,7 +156,7 @@ def test_experiment_cli_writes_the_figures_and_takes_a_trajectory_file(tmp_path)
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
-    for name in ('tracking_error.png', 'torques.png', 'peak_to_peak.png'):
+    for name in ('tracking_error.png', 'torques.png', 'peak_to_peak.png', 'error_split.png'):
         assert (out / name).stat().st_size > 10_000
     assert 'rigid' in proc.stdout and 'paper' in proc.stdout
 
@@ -237,3 +237,37 @@ def test_short_or_mis_sampled_trajectories_get_a_message_naming_the_rule(samples
     )
     with pytest.raises(ValueError, match=expected.replace('(', r'\(').replace(')', r'\)')):
         build_scenario(robot, SimSettings(), traj)
+
+
+def test_the_two_parts_of_the_error_add_up_to_it_within_the_linearisation_bound():
+    from cdpr_model.mechanics.kinematics import cable_geometry_batch
+    from cdpr_model.study.error_split import split_error
+    robot = load_robot('creator')
+    chi = robot.actuator.chi
+    # A known case: the platform 5.4 mm off x_d, every cable stretched exactly as the reference expected:
+    # all of the error is the actuators', and the linear split misses only the second-order remainder.
+    desired = np.array([[0.299, -0.047, 1.0]])
+    dx = np.array([[3e-3, -2e-3, 4e-3]])
+    l_d, _ = cable_geometry_batch(robot, desired)
+    l_x, _ = cable_geometry_batch(robot, desired + dx)
+    dl_ref = np.full((1, 3), 2e-3)                                     # m, anticipated elongations
+    q_rg, q_ref = l_d / chi, (l_d - dl_ref) / chi
+    q = (l_x - dl_ref) / chi
+    split = split_error(robot, desired + dx, desired, q, q_ref, q_rg, l_x - chi * q)
+    assert np.allclose(split.cable, 0.0, rtol=0.0, atol=1e-15)
+    miss = np.linalg.norm(split.tracking - dx)
+    assert 0.0 < miss <= split.bound[0] < 1e-2 * np.linalg.norm(dx)    # m: second order, and bounded
+    # A run: the rigid reference leaves 12 mm, nearly all of it the cables'; the bound holds every tick
+    sc, runs = run_experiment(robot, ['rigid'], SimSettings())
+    run = runs[0]
+    n = robot.n_cables
+    poses = run.log.poses(sc.plant)
+    q = run.log.states[:, :n]
+    lengths, _ = cable_geometry_batch(robot, poses)
+    q_rg = sc.rigid.q_rg[:: sc.ratio]
+    split = split_error(robot, poses, sc.trajectory.pose[:: sc.ratio], q, q_rg, q_rg, lengths - chi * q)
+    assert np.all(np.linalg.norm(split.residual, axis=1) <= split.bound)
+    m = run.metrics
+    assert m['split_residual_max_mm'] < 0.01 * m['max_error_mm']
+    assert m['cable_part_max_mm'] > 0.95 * m['max_error_mm']
+    assert m['tracking_part_max_mm'] < 0.01 * m['max_error_mm']

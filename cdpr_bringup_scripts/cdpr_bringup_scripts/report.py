@@ -90,7 +90,7 @@ def format_table(results: dict[str, Any]) -> str:
 
 
 def write_figures(out_dir: Path, runs: Sequence[ModelRun], t_f: float) -> list[Path]:
-    """PNG figures: dz(t) and |dp|(t) (Fig. 9), torque set-points (Fig. 11), p2p bars (Fig. 13/15).
+    """PNG figures: dz(t) and |dp|(t) (Fig. 9), torque set-points (Fig. 11), p2p bars (Fig. 13/15), split.
 
     Args:
         out_dir: output folder.
@@ -154,6 +154,29 @@ def write_figures(out_dir: Path, runs: Sequence[ModelRun], t_f: float) -> list[P
     files.append(out_dir / 'peak_to_peak.png')
     fig.savefig(files[-1], dpi=110)
     plt.close(fig)
+
+    split = [r for r in runs if 'dp_tracking' in r.series]
+    if split:
+        fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+        for r in split:
+            t = r.series['time']
+            keep = t >= 0.0
+            for a, key in zip(ax, ('dp_tracking', 'dp_cable'), strict=True):
+                part = 1e3 * np.linalg.norm(r.series[key][keep], axis=1)
+                a.plot(t[keep], np.maximum(part, 1e-6), label=r.model)
+        ax[0].set_ylabel("|actuators' tracking part| (mm)")
+        ax[1].set_ylabel("|cables' part| (mm)")
+        ax[1].set_xlabel('time (s)')
+        for a in ax:
+            a.axvline(t_f, color='k', lw=0.5)
+            a.set_yscale('log')
+            a.set_ylim(bottom=1e-5)
+            a.grid(True, alpha=0.3)
+        ax[0].legend(fontsize=8)
+        fig.suptitle('Where the end-effector error comes from (cdpr_model.study.error_split)')
+        files.append(out_dir / 'error_split.png')
+        fig.savefig(files[-1], dpi=110)
+        plt.close(fig)
     return files
 
 

@@ -23,7 +23,7 @@ from cdpr_bringup_scripts.processes import NodeGroup, params_file, ros_args
 from cdpr_model.control.supervision import Event, Mode
 from cdpr_model.simulation.closed_loop import ClosedLoopLog
 from cdpr_model.study.experiment import ModelRun, evaluate_run
-from cdpr_model.study.reference_models import Reference
+from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import Scenario
 from cdpr_msgs.msg import PlantState, Status, TorqueCommand
 from cdpr_ros.polling import PolledSubscriptions
@@ -303,5 +303,7 @@ def evaluate_messages(sc: Scenario, model: str, data: Collected) -> ModelRun:
     time_axis = sc.tick_time[: len(ticks)]
     log = ClosedLoopLog(time_axis, states, torques, applied, sat)
     plant = sc.true_plant()
-    metrics, series = evaluate_run(sc, plant, log)
-    return ModelRun(model, Reference(model, np.zeros((0, n))), log, metrics, series)
+    # the feed-forward node computed the same reference (one code path): the error's split uses it
+    ref = reference_trajectory(sc, model)
+    metrics, series = evaluate_run(sc, plant, log, sc.loop_inputs(ref.q_ref, ref.setpoints).q_ref)
+    return ModelRun(model, ref, log, metrics, series)

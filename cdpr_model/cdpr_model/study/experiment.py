@@ -13,9 +13,11 @@ from typing import Any
 import numpy as np
 
 from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
+from cdpr_model.mechanics.kinematics import cable_geometry_batch
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.simulation.closed_loop import ClosedLoopLog, simulate_closed_loop
 from cdpr_model.simulation.plant import PlantModel, make_plant_model
+from cdpr_model.study.error_split import split_error
 from cdpr_model.study.metrics import error_at, residual_vibration
 from cdpr_model.study.reference_models import IterationSettings, Reference, reference_trajectory
 from cdpr_model.study.scenario import Scenario, SimSettings, build_scenario
@@ -61,7 +63,7 @@ def first_natural_frequency(sc: Scenario) -> float:
 
 
 def evaluate_run(
-    sc: Scenario, plant: PlantModel, log: ClosedLoopLog
+    sc: Scenario, plant: PlantModel, log: ClosedLoopLog, q_ref: np.ndarray | None = None
 ) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """Metrics of a closed-loop run against the desired motion (Sec. 5: dp = p - p_rg).
 
@@ -69,6 +71,8 @@ def evaluate_run(
         sc: the scenario.
         plant: the plant that was run.
         log: its log.
+        q_ref: (K, n) the reference it tracked, per tick: adds the error's split into the actuators'
+            tracking and the cables' part (:mod:`cdpr_model.study.error_split`).
 
     Returns:
         (metrics, time series): metrics in mm, N and N m as their names say; tensions and slack are
@@ -100,6 +104,23 @@ def evaluate_run(
         'slack_ticks': float(np.sum(tensions[after] <= 0.0)),
     }
     series = {'time': t, 'dp': dp, 'dp_norm': norm, 'torque': log.torques, 'tensions': tensions}
+    if q_ref is not None:
+        n = plant.n
+        q = log.states[:, :n]
+        lengths, _ = cable_geometry_batch(sc.robot, poses)
+        q_rg = sc.rigid.q_rg[:: sc.ratio][: len(t)]
+        dl = lengths - sc.robot.actuator.chi * q
+        split = split_error(sc.robot, poses, desired, q, q_ref[: len(t)], q_rg, dl)
+        tracking = np.linalg.norm(split.tracking[:, :3], axis=1)
+        cable = np.linalg.norm(split.cable[:, :3], axis=1)
+        metrics.update({
+            'tracking_part_max_mm': 1e3 * float(np.max(tracking[after])),
+            'cable_part_max_mm': 1e3 * float(np.max(cable[after])),
+            'tracking_part_at_tf_mm': 1e3 * error_at(t, tracking, t_f),
+            'cable_part_at_tf_mm': 1e3 * error_at(t, cable, t_f),
+            'split_residual_max_mm': 1e3 * float(np.max(np.linalg.norm(split.residual[after, :3], axis=1))),
+        })
+        series.update(dp_tracking=split.tracking[:, :3], dp_cable=split.cable[:, :3])
     return metrics, series
 
 
@@ -125,10 +146,9 @@ def run_model(
     ref = reference or reference_trajectory(sc, model, iteration)
     plant = plant or sc.true_plant()
     y0, zeta0 = (sc.y0, sc.zeta0) if plant is sc.plant else sc.rest_of(plant)
-    log = simulate_closed_loop(
-        plant, sc.gains, sc.loop_inputs(ref.q_ref, ref.setpoints), y0, zeta0, sc.robot.control.delay_ticks
-    )
-    metrics, series = evaluate_run(sc, plant, log)
+    inputs = sc.loop_inputs(ref.q_ref, ref.setpoints)
+    log = simulate_closed_loop(plant, sc.gains, inputs, y0, zeta0, sc.robot.control.delay_ticks)
+    metrics, series = evaluate_run(sc, plant, log, inputs.q_ref)
     for key, value in ref.info.items():
         if isinstance(value, (int, float)):
             metrics[f'iter_{key}'] = float(value)
