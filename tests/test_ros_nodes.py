@@ -87,7 +87,7 @@ def test_every_node_executable_is_found_like_ros2_run_and_starts(ros_context):
 
 # one node per process, and the four composed in one process (cdpr_bringup_scripts composed)
 @pytest.mark.parametrize('robot, model, composed', [('creator', 'elasto_dynamic', False),
-                                                     ('suspended4', 'elasto_static', True)])
+                                                     ('suspended4', 'elasto_static_consistent', True)])
 def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_motion):
     r = load_robot(robot)
     if robot == 'creator':
@@ -103,7 +103,7 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_moti
     offline = run_model(sc, model)
     assert run.log.states.shape == offline.log.states.shape
     assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6  # m
-    for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'min_tension_n'):
+    for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'min_tension_n', 'tracking_part_max_mm'):
         assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key  # 1e-6 m
 
 
