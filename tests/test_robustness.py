@@ -363,8 +363,9 @@ def _finish(probe, group, recorder, bag):
 
 
 def _motion_ticks(robot):
+    """Plant ticks from the start to the end of the motion (t_f; the pause after it is not waited for)."""
     motion = default_trajectory(robot)
-    return round((motion.time[-1] - motion.time[0]) / robot.control.dt_feedback)
+    return round((motion.motion_end - motion.time[0]) / robot.control.dt_feedback)
 
 
 def _failure_log(probe, plant, controller):
@@ -495,11 +496,12 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, 
         # held for 0.8 s: the drums are at rest within v / brake_deceleration (< 0.5 s here)
         assert probe.spin_for(120.0, until=lambda: probe.newest_tick > pressed + 800), log()
         call(reset)
-        # A rejoin ramp is needed only if the reference moved on while braked (on a slow machine the
-        # press may come only after the motion ended): then it must finish.
-        assert probe.spin_for(120.0, until=lambda: after_press('estop_reset') and (
-            not after_press('rejoining') or after_press('rejoined'))), log()
-        joined = max(after_press('rejoined') or after_press('estop_reset'))
+        # Tracking is back once the controller says 'rejoined' (after its ramp if the reference moved on
+        # while braked, at once if not). Waiting for the plant's estop_reset and 'no rejoining heard yet'
+        # instead judged the platform mid-ramp when the controller's status came after the plant's.
+        back = probe.spin_for(120.0, until=lambda: after_press('estop_reset') and after_press('rejoined'))
+        assert back, log()
+        joined = max(after_press('rejoined'))
         until = max(end_tick, joined) + 1500
         assert probe.spin_for(120.0, until=lambda: probe.newest_tick > until), log()
         assert group.dead() is None, group.dead().last_lines()

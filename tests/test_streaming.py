@@ -9,21 +9,26 @@ from cdpr_model.control.streaming import (
     REQUEST_EVERY,
     REQUEST_PERIOD,
     ReferenceRequest,
+    ReferenceStream,
     RequestPacer,
-    samples_to_send,
 )
 from cdpr_model.control.supervision import Event, Mode
 from cdpr_model.study.outage import Faults
 
 
-def test_the_feed_forward_sends_what_the_controller_lacks_up_to_the_lookahead():
-    assert samples_to_send(ReferenceRequest(0, 0), 200) == range(0, 200)           # a fresh controller
-    assert samples_to_send(ReferenceRequest(40, 200), 200) == range(200, 240)       # holds 40..199
-    assert samples_to_send(ReferenceRequest(40, 260), 200) == range(260, 240)       # holds enough
-    assert len(samples_to_send(ReferenceRequest(40, 260), 200)) == 0
-    assert samples_to_send(ReferenceRequest(5000, 0), 200) == range(5000, 5200)     # restarted mid-motion
-    # a new trajectory: what it holds is of the old one
-    assert samples_to_send(ReferenceRequest(40, 200), 200, resend=True) == range(40, 240)
+def test_the_feed_forward_sends_what_the_controller_lacks_up_to_the_lookahead_and_nothing_twice():
+    s = ReferenceStream(200, resend_after=0.2)
+    assert s.on_request(ReferenceRequest(0, 0), 0.0) == range(0, 200)              # a fresh controller
+    # asked again before the first batch arrived: it is on its way, only the new end is sent
+    assert s.on_request(ReferenceRequest(0, 0), 0.05) == range(200, 200)
+    assert s.on_request(ReferenceRequest(40, 200), 0.06) == range(200, 240)         # holds 40..199
+    assert len(s.on_request(ReferenceRequest(40, 240), 0.07)) == 0                  # holds enough
+    # 150..199 went missing: asked for still 0.2 s after they were sent, they are sent again
+    assert s.on_request(ReferenceRequest(60, 150), 0.1) == range(240, 260)
+    assert s.on_request(ReferenceRequest(80, 150), 0.25) == range(150, 280)
+    assert s.on_request(ReferenceRequest(5000, 0), 0.3) == range(5000, 5200)        # restarted mid-motion
+    s.restart()                                                  # a new trajectory: all it holds is old
+    assert s.on_request(ReferenceRequest(5020, 5200), 0.31) == range(5020, 5220)
 
 
 def test_the_controller_asks_every_few_ticks_of_progress_and_again_while_nothing_moves():

@@ -360,6 +360,18 @@ def test_braked_drums_get_the_brakes_torque_and_the_first_free_tick_engages_afre
     assert events(out.reports) == [Event.REJOINING] and np.allclose(out.commands[0].torque, [-0.7] * N)
 
 
+def test_a_release_on_the_reference_reports_rejoined_at_once_without_a_ramp():
+    # e.g. an e-stop pressed after the motion ended: every disengagement ends in one 'rejoined'
+    c = controller(Mode.FREE_RUN)
+    c.on_reference(0, ref(), 0.0)
+    assert events(c.on_states([state(0)], 0.0).reports) == []            # the first engagement: silent
+    c.on_reference(1, ref(), 0.0)
+    c.on_states([state(1, braked=True)], DT)
+    c.on_reference(2, ref(), 0.0)
+    out = c.on_states([state(2)], 2 * DT)
+    assert events(out.reports) == [Event.REJOINED] and c.ramp is None
+
+
 # ------------------------------------------------------------------------------- the supervised loop
 
 def run(mode, faults=None, **kw):

@@ -16,11 +16,13 @@ dropped with a ``sample_rejected`` status and the last good reference is publish
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from rclpy.node import Node
 
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
-from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, samples_to_send
+from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, ReferenceStream
 from cdpr_model.control.supervision import Event
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.study.reference_models import reference_trajectory
@@ -76,8 +78,7 @@ class FeedforwardNode(Node):
         self.held: FeedforwardReference | None = None      # the last sample, built once (see _send)
         self.ready = False
         self.finished = False        # trajectory_finished reported for the present trajectory
-        self.streamed = False        # references of the present trajectory were sent
-        self.replaced = False        # the controller holds references of an earlier trajectory
+        self.stream = ReferenceStream(self.p['lookahead'])
         self.status.report(Status.OK, Event.READY, f'robot {self.robot.name}, model {self.model}')
 
     def _accept(self, msg: Trajectory) -> tuple[bool, str, float]:
@@ -95,8 +96,7 @@ class FeedforwardNode(Node):
         inputs = sc.reference_samples(ref.q_ref, ref.setpoints)
         r = sc.rigid
         self.samples = (inputs, r.q_rg, r.qd_rg, r.tensions)
-        self.replaced = self.streamed
-        self.streamed = False
+        self.stream.restart()
         self.held = None
         self.finished = False
         info = ', '.join(f'{k} {v}' for k, v in ref.info.items() if isinstance(v, (int, float)))
@@ -199,9 +199,7 @@ class FeedforwardNode(Node):
         inputs, q_rg, qd_rg, tensions = self.samples
         total = inputs.time.size
         dt = self.robot.control.dt_feedforward
-        ticks = samples_to_send(request, self.p['lookahead'], resend=self.replaced)
-        self.replaced = False
-        for tick in ticks:
+        for tick in self.stream.on_request(request, time.monotonic()):
             if tick >= total and not self.finished:
                 self.finished = True
                 self.status.report(
@@ -230,7 +228,6 @@ class FeedforwardNode(Node):
                     # over a restart test run with it built once)
                     self.held = m
             self.pub.publish(m)
-            self.streamed = True
 
 
 def main(args: list[str] | None = None) -> int:

@@ -4,9 +4,11 @@ Not in the paper, whose feed-forward unit hands the feedback loop each sample in
 topics the references must arrive ahead of the ticks that use them, whatever the loop's speed. The
 controller, which consumes them, sends a :class:`ReferenceRequest` (its present tick and the first one
 it lacks) every :data:`REQUEST_EVERY` ticks of progress and every :data:`REQUEST_PERIOD` s of wall time;
-the feed-forward answers with :func:`samples_to_send`. No clock is involved: the stream follows the
+the feed-forward answers through a :class:`ReferenceStream`. No clock is involved: the stream follows the
 controller in lockstep, free-run, on a plant's ``/clock`` or on hardware with no clock at all; a lost
-request, a lost reference or a restarted node is repaired by the next request.
+request, a lost reference or a restarted node is repaired by the next request. :class:`ReferenceStream`
+keeps the feed-forward from sending again what is still on its way (sent less than
+:data:`RESEND_AFTER` ago): every reference then travels once unless it was lost.
 """
 
 from __future__ import annotations
@@ -17,14 +19,16 @@ __all__ = [
     'LOOKAHEAD',
     'REQUEST_EVERY',
     'REQUEST_PERIOD',
+    'RESEND_AFTER',
     'ReferenceRequest',
+    'ReferenceStream',
     'RequestPacer',
-    'samples_to_send',
 ]
 
 LOOKAHEAD = 200             # feed-forward samples the controller is sent ahead of its present tick
 REQUEST_EVERY = 20          # feedback ticks of progress between two requests
 REQUEST_PERIOD = 0.1        # s of wall time between two requests while there is no progress
+RESEND_AFTER = 0.2          # s: a reference the controller still lacks this long after it was sent is lost
 
 
 @dataclass(frozen=True)
@@ -35,20 +39,51 @@ class ReferenceRequest:
     needed: int             # first feed-forward tick at or after ``present`` it has no reference for
 
 
-def samples_to_send(request: ReferenceRequest, lookahead: int, resend: bool = False) -> range:
-    """The feed-forward ticks to send for ``request``: what it lacks, up to ``lookahead`` ahead.
+class ReferenceStream:
+    """The feed-forward's side: what to send for each request, without sending twice what is in flight."""
 
-    Args:
-        request: the controller's request.
-        lookahead: samples the controller should hold ahead of its present tick.
-        resend: the references it holds are obsolete (a new trajectory): send all from its present on.
+    def __init__(self, lookahead: int = LOOKAHEAD, resend_after: float = RESEND_AFTER) -> None:
+        """Nothing sent yet.
 
-    Returns:
-        The ticks, oldest first (empty when it holds enough). References in flight when the
-        controller asked are sent again; they are the same samples, stored twice.
-    """
-    first = request.present if resend else max(request.present, request.needed)
-    return range(first, request.present + lookahead)
+        Args:
+            lookahead: samples the controller should hold ahead of its present tick.
+            resend_after: s after which a reference the controller still lacks counts as lost.
+        """
+        self.lookahead = lookahead
+        self.resend_after = resend_after
+        self.sent: dict[int, float] = {}      # first tick of each batch sent -> when; batches are contiguous
+        self.until = 0                        # one past the newest tick sent
+        self.replaced = False                 # the controller holds references of an earlier trajectory
+
+    def restart(self) -> None:
+        """A new trajectory: what the controller holds is obsolete; the next request gets all again."""
+        self.sent.clear()
+        self.until = 0
+        self.replaced = True
+
+    def on_request(self, request: ReferenceRequest, now: float) -> range:
+        """The ticks to send now (oldest first) for ``request`` at wall time ``now`` (s).
+
+        What the controller lacks from its present tick up to ``lookahead`` ahead, but for what was
+        sent less than ``resend_after`` ago (on its way); after :meth:`restart`, everything from its
+        present tick.
+        """
+        first = request.present if self.replaced else max(request.present, request.needed)
+        self.replaced = False
+        if first < self.until:
+            starts = [t for t in self.sent if t <= first]
+            batch_time = self.sent[max(starts)] if starts else -float('inf')
+            if now - batch_time < self.resend_after:
+                first = self.until                  # on its way: not again
+        for t in [t for t in self.sent if t < request.present - self.lookahead]:
+            del self.sent[t]                        # long past: forget
+        out = range(first, request.present + self.lookahead)
+        if len(out):
+            for t in [t for t in self.sent if first < t < out.stop]:
+                del self.sent[t]                    # sent again as one batch
+            self.sent[first] = now
+            self.until = out.stop
+        return out
 
 
 class RequestPacer:

@@ -923,8 +923,20 @@ class ControllerSupervisor:
             or self.was_braked
             or self.stale in (Event.STATE_STALE, Event.REFERENCE_STALE)
         ):
+            again = self.pid is not None                 # not the first engagement of this process
             self.was_braked = False
             self._engage(st, ref, out)
+            if again and self.ramp is None:
+                # on the reference already: tracking again at once (each disengagement ends in one
+                # 'rejoined', with or without a ramp, so a monitor knows when tracking is back)
+                out.reports.append(
+                    Report(
+                        Event.REJOINED,
+                        Level.OK,
+                        f'tracking the feed-forward reference from tick {st.tick} (within rejoin_tolerance)',
+                        st.tick,
+                    )
+                )
         q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = ref.q_ref, ref.qd_ref, ref.qdd_rg, ref.zeta_rg, ref.zeta_f
         if self.ramp is not None:
             b = rejoin_inputs(self.ramp, st.tick, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, g.dt)

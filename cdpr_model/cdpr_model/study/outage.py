@@ -5,7 +5,7 @@ Not in the paper. The plant and the controller are the :mod:`cdpr_model.control.
 replaced by a perfect one that can be told to lose a message, to hold the controller or the
 feed-forward process up, to kill the controller and start a new one, or to press the operator's e-stop.
 References travel as the nodes send them: asked for by the controller, answered by
-:func:`cdpr_model.control.streaming.samples_to_send`. Time is simulated: ``now`` advances
+:class:`cdpr_model.control.streaming.ReferenceStream`. Time is simulated: ``now`` advances
 by dt_a per plant tick in free-run, and by dt_a per tick or per wait in lockstep.
 """
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, samples_to_send
+from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, ReferenceStream
 from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     ControllerSettings,
@@ -131,6 +131,7 @@ def simulate_supervised(
     lost_c, lost_s = set(faults.lost_commands), set(faults.lost_states)
     lost_r, lost_q = set(faults.lost_references), set(faults.lost_requests)
     asked: ReferenceRequest | None = None        # the newest request the feed-forward has not served
+    sender = ReferenceStream(lookahead)
     requests = 0
     y = np.asarray(y0, dtype=float).copy()
     applied_before = np.asarray(zeta0, dtype=float).copy()        # over the interval that ended at tick k
@@ -193,7 +194,7 @@ def simulate_supervised(
         stall = faults.feedforward_stall
         if asked is None or stall is not None and stall[0] <= t < stall[0] + stall[1]:
             return
-        for tick in samples_to_send(asked, lookahead):
+        for tick in sender.on_request(asked, t):
             if tick in lost_r:
                 lost_r.discard(tick)
                 continue
