@@ -80,3 +80,14 @@ def test_mass_and_coriolis_conserve_kinetic_energy_rate():
     h = 1e-6
     dT = (energy_after(h) - energy_after(-h)) / (2 * h)
     assert dT == pytest.approx(t @ w, rel=1e-6)
+
+
+def test_the_batch_geometry_of_a_rigid_body_equals_the_pose_by_pose_one():
+    from cdpr_model.mechanics.kinematics import cable_geometry, cable_geometry_batch
+    robot = load_robot('spatial8')
+    rng = np.random.default_rng(3)
+    poses = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]) + rng.normal(0.0, 0.2, (200, 6))
+    lengths, w = cable_geometry_batch(robot, poses)
+    one = [cable_geometry(robot, x) for x in poses]
+    assert np.allclose(lengths, [g.lengths for g in one], rtol=0.0, atol=1e-12)
+    assert np.allclose(w, [g.wrench_matrix for g in one], rtol=0.0, atol=1e-12)

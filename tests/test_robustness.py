@@ -209,7 +209,8 @@ def test_controller_drops_non_finite_input_and_watchdog_holds_then_resumes(probe
         probe.ref_pub.publish(_ref(1))
         probe.state_pub.publish(_state(1))
         assert probe.spin_for(5.0, until=lambda: any(c.tick == 1 and not c.safe_stop for c in probe.cmds))
-        assert any(s.code == 'resumed' for s in probe.status)
+        # (its status follows the command: the node publishes commands first)
+        assert probe.spin_for(5.0, until=lambda: any(s.code == 'resumed' for s in probe.status))
         assert group.dead() is None
     probe.destroy_node()
 

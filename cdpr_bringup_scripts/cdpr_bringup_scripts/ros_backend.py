@@ -201,10 +201,19 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
             assert complete is not None                 # the loop above ends only on it
             total = int(complete.tick) + 1
             end = time.monotonic() + 10.0
-            while (
-                len(monitor.data.truth) < total or len(monitor.data.commands) < total
-            ) and time.monotonic() < end:
+            # every tick's state and (lockstep) command is on its way; a free-run controller may have
+            # skipped states, so there the commands are complete once their count stops growing
+            every_command = Mode(mode) is Mode.LOCKSTEP
+            count, still = -1, time.monotonic()
+            while time.monotonic() < end:
+                if len(monitor.data.truth) >= total and (
+                    len(monitor.data.commands) >= total
+                    or not every_command and time.monotonic() - still > 0.3
+                ):
+                    break
                 monitor.spin_once()
+                if len(monitor.data.commands) != count:
+                    count, still = len(monitor.data.commands), time.monotonic()
             if recorder is not None:
                 end = time.monotonic() + 60.0
                 while not monitor.recorder_caught_up(namespace, total, Mode(mode) is Mode.LOCKSTEP):

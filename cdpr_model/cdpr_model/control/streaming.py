@@ -57,9 +57,9 @@ class ReferenceStream:
 
     def restart(self) -> None:
         """A new trajectory: what the controller holds is obsolete; the next request gets all again."""
+        self.replaced = self.replaced or self.until > 0        # anything sent before is obsolete
         self.sent.clear()
         self.until = 0
-        self.replaced = True
 
     def on_request(self, request: ReferenceRequest, now: float) -> range:
         """The ticks to send now (oldest first) for ``request`` at wall time ``now`` (s).

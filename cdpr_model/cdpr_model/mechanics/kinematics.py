@@ -248,5 +248,12 @@ def cable_geometry_batch(robot: Robot, poses: np.ndarray) -> tuple[np.ndarray, n
         vec = robot.exit_points[None, :, :] - poses[:, None, :]
         lengths = np.linalg.norm(vec, axis=2)
         return lengths, np.swapaxes(vec / lengths[..., None], 1, 2)
-    geoms = [cable_geometry(robot, x) for x in poses]
-    return np.array([g.lengths for g in geoms]), np.array([g.wrench_matrix for g in geoms])
+    rot = np.array([rotation_matrix(o) for o in poses[:, 3:]])                   # (N, 3, 3)
+    a_base = np.einsum('kij,nj->kni', rot, robot.anchor_points)                  # bR_p a_i
+    vec = robot.exit_points[None, :, :] - poses[:, None, :3] - a_base
+    lengths = np.linalg.norm(vec, axis=2)
+    if np.any(lengths < 1e-9):
+        bad = int(np.flatnonzero(np.any(lengths < 1e-9, axis=1))[0])
+        raise ValueError(f'cable of zero length at pose {poses[bad].tolist()}')
+    d = vec / lengths[..., None]
+    return lengths, np.concatenate([np.swapaxes(d, 1, 2), np.swapaxes(np.cross(a_base, d), 1, 2)], axis=1)
