@@ -79,16 +79,16 @@ class Monitor(Node):
         After run_complete nothing more is published on the per-tick topics, so counts that stopped
         growing are final; they must cover all ``ticks`` (the monitor may have seen extra repeats of
         tick 0 from before the recorder subscribed, so its own counts are no yardstick). In free-run
-        the controller may skip states, so only the plant's states must cover every tick.
+        the controller may skip states, so only the plant's states count.
         """
         reports = [s for s in self.data.status if s.code == Event.RECORDING]
         if len(reports) < 2:
             return False
         ns = namespace.rstrip('/')
         last, before = json.loads(reports[-1].message), json.loads(reports[-2].message)
-        keys = [f'{ns}/plant_state', f'{ns}/torque_command']
-        stable = all(last.get(k, 0) == before.get(k, 0) for k in keys)
-        return stable and all(last.get(k, 0) >= ticks for k in keys[: 2 if every_command else 1])
+        # (a free-run controller answers the stopped plant's repeated state again and again)
+        keys = [f'{ns}/plant_state', f'{ns}/torque_command'][: 2 if every_command else 1]
+        return all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
 
     def has(self, code: Event) -> Status | None:
         """The first status received with this code, if any."""
