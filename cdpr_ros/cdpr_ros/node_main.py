@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -13,6 +15,11 @@ from cdpr_ros.hot_path import spin_together
 from cdpr_ros.params import ParameterError
 
 EXIT_BAD_PARAMETER = 2
+EXIT_SHUTDOWN_HUNG = 3
+# s a node may take to clean up once it stops; past it the process ends anyway. Once in 5 fresh-clone
+# suite runs a node SIGINTed by its dying bring-up was still alive 15 s later (sleeping, cause not
+# found; destroying DDS entities is where Fast DDS was seen to deadlock, docs/known-issues.md).
+SHUTDOWN_GRACE = 10.0
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
@@ -58,7 +65,17 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        guard = threading.Timer(SHUTDOWN_GRACE, _hung_shutdown)
+        guard.daemon = True
+        guard.start()
         for node in reversed(nodes):
             node.destroy_node()
         rclpy.try_shutdown()
+        guard.cancel()
     return 0
+
+
+def _hung_shutdown() -> None:
+    print(f'[FATAL] cleanup did not finish within {SHUTDOWN_GRACE} s: exiting without it', file=sys.stderr,
+          flush=True)
+    os._exit(EXIT_SHUTDOWN_HUNG)
