@@ -17,6 +17,8 @@ from typing import Any
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
+from cdpr_ros.node_main import STOP_WITH_PARENT
+
 
 def executable(package: str, name: str) -> Path:
     """Path of a node executable: ``<prefix of package>/lib/<package>/<name>``, as ``ros2 run`` resolves it.
@@ -125,8 +127,10 @@ class NodeGroup:
 
     def start_command(self, argv: Sequence[str], label: str) -> NodeProcess:
         """Start any command line in its own process group, stopped with the others."""
+        # STOP_WITH_PARENT: the node also watches for itself that its bring-up is alive (cdpr_ros.node_main)
+        env = {**os.environ, STOP_WITH_PARENT: str(os.getpid())}
         proc = subprocess.Popen(list(argv), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                start_new_session=True, preexec_fn=interrupt_when_parent_dies)
+                                start_new_session=True, preexec_fn=interrupt_when_parent_dies, env=env)
         node = NodeProcess(label, proc)
         threading.Thread(target=self._drain, args=(node,), daemon=True).start()
         self.nodes.append(node)

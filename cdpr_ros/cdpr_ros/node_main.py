@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import os
+import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -20,6 +22,11 @@ EXIT_SHUTDOWN_HUNG = 3
 # suite runs a node SIGINTed by its dying bring-up was still alive 15 s later (sleeping, cause not
 # found; destroying DDS entities is where Fast DDS was seen to deadlock, docs/known-issues.md).
 SHUTDOWN_GRACE = 10.0
+# Set by the project's bring-up (cdpr_bringup_scripts.processes) to its pid: a node it started stops
+# (SIGINT to itself) when that process is gone, besides the kernel's parent-death signal, which that
+# same run showed not delivered (the orphan spun on for 8 minutes, and stopped at once on a SIGINT).
+STOP_WITH_PARENT = 'CDPR_STOP_WITH_PARENT'
+PARENT_CHECK = 0.5              # s between two looks at the parent
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
@@ -48,6 +55,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
         As :func:`run_node`.
     """
     rclpy.init(args=args)
+    _stop_with_parent(os.environ.get(STOP_WITH_PARENT, ''))
     nodes: list[Node] = []
     try:
         executor = SingleThreadedExecutor()
@@ -79,3 +87,16 @@ def _hung_shutdown() -> None:
     print(f'[FATAL] cleanup did not finish within {SHUTDOWN_GRACE} s: exiting without it', file=sys.stderr,
           flush=True)
     os._exit(EXIT_SHUTDOWN_HUNG)
+
+
+def _stop_with_parent(parent: str) -> None:
+    """If ``parent`` is a pid: SIGINT this process once it is no longer this process's parent."""
+    if not parent.isdigit():
+        return
+
+    def watch() -> None:
+        while os.getppid() == int(parent):
+            time.sleep(PARENT_CHECK)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=watch, name='stop_with_parent', daemon=True).start()
