@@ -18,9 +18,9 @@ from cdpr_ros.params import ParameterError
 
 EXIT_BAD_PARAMETER = 2
 EXIT_SHUTDOWN_HUNG = 3
-# s a node may take to clean up once it stops; past it the process ends anyway. Once in 5 fresh-clone
-# suite runs a node SIGINTed by its dying bring-up was still alive 15 s later (sleeping, cause not
-# found; destroying DDS entities is where Fast DDS was seen to deadlock, docs/known-issues.md).
+# s a node may take to clean up once it stops; past it the process ends anyway. A guard only: Fast DDS
+# was seen to deadlock while destroying entities (docs/known-issues.md). An orphan outliving its
+# bring-up is a different failure (its stop signal never came) that the parent watch handles.
 SHUTDOWN_GRACE = 10.0
 # Set by the project's bring-up (cdpr_bringup_scripts.processes) to its pid: a node it started stops
 # (SIGINT to itself) when that process is gone, besides the kernel's parent-death signal, which that
