@@ -338,13 +338,14 @@ def _start_recorder(group, ns, bag, topics=RECORDED):
 def _finish(probe, group, recorder, bag):
     """End the run and return what the recorder kept of it, up to the newest tick heard.
 
-    The other nodes stop in the reverse order of their start (the plant last, so no tick goes
-    uncommanded before the cut); the recorder takes what is on its way, then stops.
+    The plant stops first (no tick after the cut, so no status from a plant whose controller went
+    before it), then the other nodes together; the recorder takes what is on its way, then stops.
     """
     cut = probe.newest_tick
-    for node in reversed(group.nodes):
-        if node is not recorder:
-            group.stop_one(node)
+    plant = [n for n in group.nodes if n.label.endswith('/elastic_plant') and n.proc.poll() is None]
+    for node in plant:
+        group.stop_one(node)
+    group.stop(10.0, [n for n in group.nodes if n is not recorder and n not in plant])
     mark = len(probe.status)
 
     def settled():
@@ -438,7 +439,8 @@ def _assert_nothing_ran_away(robot, truth, status, since, context):
     assert low < poses[zmin, 2] and poses[zmax, 2] < high, (
         truth[zmin].tick, poses[zmin], truth[zmax].tick, poses[zmax], context(),
     )
-    unasked = [s for s in status if s.code in OUTAGES and s.tick < since]
+    # (not the stop at the end: the recorded run ends at truth[-1])
+    unasked = [s for s in status if s.code in OUTAGES and s.tick < min(since, truth[-1].tick)]
     if not unasked:
         assert not any(any(m.slack) for m in truth), context()  # every cable stayed taut, braking included
 

@@ -156,16 +156,17 @@ class NodeGroup:
             os.killpg(node.proc.pid, signal.SIGKILL)
             node.proc.wait(timeout=5.0)
 
-    def stop(self, timeout: float = 5.0) -> None:
-        """Stop every process: SIGINT, wait up to ``timeout``, then SIGKILL the group."""
-        for n in self.nodes:
+    def stop(self, timeout: float = 5.0, nodes: Sequence[NodeProcess] | None = None) -> None:
+        """Stop every process (or ``nodes``) at once: SIGINT, wait up to ``timeout``, then SIGKILL."""
+        nodes = self.nodes if nodes is None else nodes
+        for n in nodes:
             if n.proc.poll() is None:
                 try:
                     os.killpg(n.proc.pid, signal.SIGINT)
                 except ProcessLookupError:
                     pass
         deadline = time.monotonic() + timeout
-        for n in self.nodes:
+        for n in nodes:
             try:
                 n.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:

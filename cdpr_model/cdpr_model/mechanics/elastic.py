@@ -17,7 +17,6 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 import numpy as np
-from scipy import linalg, optimize
 
 from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
@@ -227,6 +226,8 @@ def natural_frequencies(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law
     k = stiffness_matrix(robot, x, unstrained, law)
     k = 0.5 * (k + k.T)
     m = mass_matrix(robot, x)
+    from scipy import linalg  # here: a node that never needs the modes does not import it
+
     w2, shapes = linalg.eigh(k, m)
     if np.min(w2) <= 0.0:
         raise ValueError(
@@ -270,6 +271,8 @@ def static_equilibrium(
     def residual(x: np.ndarray) -> np.ndarray:
         r: np.ndarray = elastic_wrench(robot, x, unstrained, law) + wg
         return r
+
+    from scipy import optimize
 
     sol = optimize.root(residual, np.asarray(guess, dtype=float), method='hybr', tol=tol)
     res = float(np.linalg.norm(residual(sol.x)))

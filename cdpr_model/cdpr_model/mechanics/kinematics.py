@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-from scipy import optimize
 
 from cdpr_model.mechanics.robot import Robot
 
@@ -215,6 +214,8 @@ def forward_kinematics(
             jt = jt.copy()
             jt[:, 3:] = jt[:, 3:] @ angular_velocity_map(x[3:])
         return jt
+
+    from scipy import optimize  # here: most callers never solve the forward kinematics
 
     sol = optimize.least_squares(
         residual, np.asarray(guess, dtype=float), jac=jac, xtol=tol, ftol=tol, gtol=tol

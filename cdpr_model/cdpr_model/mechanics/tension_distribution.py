@@ -21,7 +21,6 @@ from enum import StrEnum
 
 import numba
 import numpy as np
-import qpsolvers
 
 from cdpr_model.mechanics.choices import parse_choice
 
@@ -81,6 +80,8 @@ class TensionBatch:
 
 def available_qp_solvers() -> list[str]:
     """QP backends that qpsolvers found installed (dense solvers first)."""
+    import qpsolvers  # here: a node that never solves a QP does not pay its import
+
     return list(qpsolvers.available_solvers)
 
 
@@ -187,6 +188,8 @@ def _closed_form(w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.nda
 def _qp(
     w: np.ndarray, w_ex: np.ndarray, tmin: np.ndarray, tmax: np.ndarray, solver: str | None
 ) -> TensionResult:
+    import qpsolvers
+
     n = w.shape[1]
     solver = solver or _default_qp_solver()
     tm = 0.5 * (tmin + tmax)
@@ -209,6 +212,8 @@ def _qp(
 
 
 def _default_qp_solver() -> str:
+    import qpsolvers
+
     for name in ('daqp', 'quadprog', 'proxqp', 'clarabel', 'osqp'):
         if name in qpsolvers.available_solvers:
             return name

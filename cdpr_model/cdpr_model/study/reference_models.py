@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 from cdpr_model.control.feedforward import (
     ReferenceModel,
@@ -163,6 +162,8 @@ def _iterate(
     chi = sc.robot.actuator.chi
     t = sc.trajectory.time
     fs = 1.0 / sc.trajectory.dt
+    from scipy import signal  # here: 0.8 s to import, for this model alone
+
     b, a = signal.butter(2, it.cutoff_hz, fs=fs)
     history = [first_residual]
     best_q, best_res = q_ref, np.inf
