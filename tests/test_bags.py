@@ -152,7 +152,15 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(tmp_pa
                 {'output': str(bag), 'chunk_size': 65536, 'run_info': json.dumps({'purpose': 'kill test'})},
             ),
         )
-        time.sleep(12.0)
+        # killed once several chunks are on disk (their size, not a fixed time: the start takes longer
+        # on a loaded machine)
+        def written():
+            files = list(bag.glob('*.mcap')) if bag.is_dir() else []
+            return files[0].stat().st_size if files else 0
+        deadline = time.monotonic() + 120.0
+        while written() < 4 * 65536:
+            assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
+            time.sleep(0.05)
         os.killpg(rec.proc.pid, signal.SIGKILL)
         rec.proc.wait(timeout=5)
     assert not (bag / 'metadata.yaml').exists()          # the recorder had no chance to finish

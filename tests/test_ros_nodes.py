@@ -167,9 +167,13 @@ def test_killing_a_node_stops_the_bring_up_and_names_it(short_motion):
     r = load_robot('creator')
     sc = build_scenario(r, SimSettings())
 
-    def kill_controller():
-        time.sleep(6.0)
-        subprocess.run(['pkill', '-KILL', '-f', 'pid_controller --ros-args -r __ns:=/killtest'], check=False)
+    def kill_controller():     # as soon as it runs (a fixed delay could come after a fast run's end)
+        pattern = 'pid_controller --ros-args -r __ns:=/killtest'
+        end = time.monotonic() + 60.0
+        while time.monotonic() < end:
+            if subprocess.run(['pkill', '-KILL', '-f', pattern], check=False).returncode == 0:
+                return
+            time.sleep(0.05)
 
     threading.Thread(target=kill_controller, daemon=True).start()
     with pytest.raises(RunFailed, match='/killtest/pid_controller'):
