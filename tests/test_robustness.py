@@ -10,6 +10,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -449,6 +450,9 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp
     robot = load_robot('creator')
     ns = '/crash_hold'
     probe = _watch(ns)
+    diagnostics = []         # (wall time, DiagnosticStatus) of this namespace's nodes
+    probe.create_subscription(DiagnosticArray, '/diagnostics', lambda m: diagnostics.extend(
+        (time.monotonic(), st) for st in m.status if st.name.startswith(f'{ns}/')), 100)
     with NodeGroup() as group:
         bag = tmp_path / 'bag'
         plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(probe, group, ns, bag, 'crash')
@@ -465,6 +469,17 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp
     _assert_nothing_ran_away(robot, rec.truth, probe.status, killed_at, log)
     held = [m for m in rec.truth if m.tick > braked + 2000]
     assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), log()
+    # /diagnostics: one status per node, each about once a second, the plant's WARN while braked
+    names = {st.name for _, st in diagnostics}
+    assert names == {f'{ns}/{n}' for n in ('elastic_plant', 'pid_controller', 'feedforward',
+                                          'trajectory_publisher', 'recorder')}, names
+    plant_diag = [(t, st) for t, st in diagnostics if st.name == f'{ns}/elastic_plant']
+    assert all(st.hardware_id == 'creator' for _, st in plant_diag)
+    assert 0.5 < float(np.median(np.diff([t for t, _ in plant_diag]))) < 2.0, [t for t, _ in plant_diag]
+    assert plant_diag[0][1].level == DiagnosticStatus.OK
+    warned = [st for _, st in plant_diag if st.level == DiagnosticStatus.WARN]
+    assert warned and warned[-1].message.startswith('command_timeout'), [st.message for _, st in plant_diag]
+    assert {kv.key: kv.value for kv in warned[-1].values}['braked'] == 'True'
     probe.destroy_node()
 
 

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from cdpr_model.control.health import HOLD as HEALTH_HOLD, Health
 from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     ControllerSettings,
@@ -470,6 +471,17 @@ def test_estop_mid_motion_holds_the_platform_and_the_reset_rejoins(mode):
     assert log.events(Event.REJOINING) and log.events(Event.REJOINED) and log.slack_ticks.size == 0
     final = log.states[-1][2 * N:2 * N + 3]
     assert np.max(np.abs(final - ROBOT.trajectory.goal)) < 1e-3
+    # the nodes' /diagnostics (cdpr_model.control.health): the plant's shows the e-stop while it holds,
+    # and every condition has ended by the end of the run
+    health = {'plant': Health(), 'controller': Health()}
+    levels = {}
+    for source, report in log.reports:                # each at the simulated time of its tick
+        now = float(log.time[min(report.tick, len(log.time) - 1)])
+        health[source].note(report, now)
+        levels[(source, report.event)] = health[source].status(now)[0]
+    assert levels[('plant', Event.ESTOP)] is Level.WARN and levels[('plant', Event.ESTOP_RESET)] is Level.OK
+    end = float(log.time[-1]) + HEALTH_HOLD
+    assert {s: h.status(end) for s, h in health.items()} == {s: (Level.OK, 'ok') for s in health}
 
 
 def _limited_robot(floor_z=-math.inf, length_max=math.inf):

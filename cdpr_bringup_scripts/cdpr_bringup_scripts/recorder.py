@@ -71,7 +71,8 @@ class Recorder(Node):
         self.wanted = [t for t in self.p['topics'] if t]
         self.subs: dict[str, object] = {}
         self.received = 0
-        self.status = StatusReporter(self)
+        self.status = StatusReporter(self, values=lambda: {
+            'output': self.p['output'], 'topics': len(self.subs), 'messages': self.received})
         self.polled = PolledSubscriptions(self)
         self._discover()
         self.create_timer(self.p['discovery_period'], self._discover)

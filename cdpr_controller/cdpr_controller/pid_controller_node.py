@@ -154,7 +154,7 @@ class PidControllerNode(Node):
             settings, gains, self.n, c.delay_ticks, int(round(c.dt_feedback / c.dt_feedforward))
         )
         self.source_name = self.get_fully_qualified_name()  # the plant applies commands from this source only
-        self.status = StatusReporter(self)
+        self.status = StatusReporter(self, robot.name, lambda: self.sup.diagnostic_values(time.monotonic()))
         self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
         self.request_pub = self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
         self.state_sub = self.create_subscription(

@@ -66,7 +66,8 @@ class FeedforwardNode(Node):
         self.robot = load_robot_param(self.p['robot'])
         self.settings = sim_settings(self.p)
         self.model = self.p['reference_model']
-        self.status = StatusReporter(self)
+        self.min_tension = float('nan')     # N, along the present trajectory
+        self.status = StatusReporter(self, self.robot.name, self._diagnostic_values)
         self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
         self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST)
@@ -96,6 +97,7 @@ class FeedforwardNode(Node):
         inputs = sc.reference_samples(ref.q_ref, ref.setpoints)
         r = sc.rigid
         self.samples = (inputs, r.q_rg, r.qd_rg, r.tensions)
+        self.min_tension = r.min_tension
         self.stream.restart()
         self.held = None
         self.finished = False
@@ -105,6 +107,11 @@ class FeedforwardNode(Node):
         )
         self.status.report(Status.OK, Event.TRAJECTORY_ACCEPTED, text)
         return True, text, r.min_tension
+
+    def _diagnostic_values(self) -> dict[str, object]:
+        return {'reference model': self.model, 'trajectory samples': 0 if self.samples is None
+                else len(self.samples[0].time), 'minimum tension (N)': self.min_tension,
+                'finished': self.finished}
 
     def _on_trajectory(self, msg: Trajectory) -> None:
         self._accept(msg)

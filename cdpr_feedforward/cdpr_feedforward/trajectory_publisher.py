@@ -45,13 +45,14 @@ class TrajectoryPublisher(Node):
         except ValueError as exc:
             raise ParameterError(f"parameter 'trajectory_file': {exc}") from exc
         self.traj = traj
-        self.status = StatusReporter(self)
+        self.k = 0
+        self.status = StatusReporter(self, robot.name, lambda: {
+            'samples': len(traj), 'sampled': self.p['sampled'], 'next sample': self.k})
         msg = trajectory_to_msg(traj, path or f'{robot.name}_default', self.p['frame_id'])
         self.create_publisher(Trajectory, 'desired_trajectory', LATCHED).publish(msg)
         self.status.report(
             Status.OK, Event.READY, f'published {len(traj)} samples ({traj.time[-1] - traj.time[0]:.3f} s)'
         )
-        self.k = 0
         if self.p['sampled']:
             self.sample_pub = self.create_publisher(EndEffectorSample, 'desired_sample', CONTROL)
             self.create_timer(traj.dt, self._tick)

@@ -54,6 +54,10 @@ STATUS_MONITOR = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
+# /diagnostics: reliable, a short volatile queue, as diagnostic_updater publishes it (1 Hz, newest matters).
+DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.VOLATILE)
+
 # Visualisation markers: best effort, only the latest matters to RViz and Foxglove.
 MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.VOLATILE)

@@ -1,25 +1,45 @@
-"""Status reporting: every event goes to the ``status`` topic and to the node's log."""
+"""Status reporting: every event goes to ``status``, to the node's log and into its ``/diagnostics``."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import time
+from collections.abc import Callable, Iterable, Mapping
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from cdpr_model.control.supervision import Event, Report
+from cdpr_model.control.health import Health
+from cdpr_model.control.supervision import Event, Level, Report
 from cdpr_msgs.msg import Status
-from cdpr_ros.qos import STATUS
+from cdpr_ros.qos import DIAGNOSTICS, STATUS
+
+DIAGNOSTICS_PERIOD = 1.0       # s of wall time between /diagnostics messages (diagnostic_updater's rate)
 
 
 class StatusReporter:
-    """Publishes :class:`cdpr_msgs.msg.Status` and logs the same text."""
+    """Publishes :class:`cdpr_msgs.msg.Status`, logs the same text, and the node's health at 1 Hz.
 
-    def __init__(self, node: Node) -> None:
+    The health (:class:`cdpr_model.control.health.Health`) goes to ``/diagnostics`` as one
+    ``diagnostic_msgs/DiagnosticStatus`` named after the node, ``hardware_id`` the robot's name, with
+    ``values()`` and the count of each event reported as key values. Its timer runs on wall time, also
+    under sim time: a stopped simulation is exactly when a monitor wants to know why.
+    """
+
+    def __init__(
+        self, node: Node, hardware_id: str = '', values: Callable[[], Mapping[str, object]] | None = None
+    ) -> None:
         self._node = node
         self._pub = node.create_publisher(Status, 'status', STATUS)
+        self.health = Health()
+        self._hardware_id = hardware_id
+        self._values = values
+        self._diag_pub = node.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
+        node.create_timer(DIAGNOSTICS_PERIOD, self._diagnose, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def report(self, level: int, code: Event, message: str, tick: int = 0, quiet: bool = False) -> None:
         """Publish and log one event (``quiet``: publish only, for periodic progress reports)."""
+        self.health.note(Report(code, Level(min(level, Level.ERROR)), message, int(tick)), time.monotonic())
         msg = Status(
             node=self._node.get_fully_qualified_name(),
             level=level,
@@ -47,3 +67,24 @@ class StatusReporter:
         """Report what a supervisor (:mod:`cdpr_model.control.supervision`) said, event by event."""
         for r in reports:
             self.report(int(r.level), r.event, r.message, r.tick)
+
+    def _diagnose(self) -> None:
+        level, message = self.health.status(time.monotonic())
+        values = {**(self._values() if self._values is not None else {}),
+                  **{f'events {code}': n for code, n in sorted(self.health.counts.items())}}
+        status = DiagnosticStatus(
+            level=bytes([int(level)]),
+            name=self._node.get_fully_qualified_name(),
+            message=message,
+            hardware_id=self._hardware_id,
+            values=[KeyValue(key=k, value=_text(v)) for k, v in values.items()],
+        )
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._diag_pub.publish(msg)
+
+
+def _text(value: object) -> str:
+    if isinstance(value, float):
+        return f'{value:.6g}'
+    return str(value)

@@ -202,7 +202,7 @@ class ElasticPlantNode(Node):
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
         self.latencies: list[float] = []        # state k published -> command k received, s
         self.marker_every = max(1, int(round(self.p['marker_period'] / self.dt)))
-        self.status = StatusReporter(self)
+        self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
         self.clock_pub = self.create_publisher(Clock, '/clock', CLOCK)
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)

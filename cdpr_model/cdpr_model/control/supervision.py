@@ -23,6 +23,7 @@ import numpy as np
 from cdpr_model.control.controller import PidGains, PidState, applied_command_tick, pid_torque
 from cdpr_model.control.rejoin import RejoinRamp, engage, rejoin_inputs
 from cdpr_model.control.streaming import ReferenceRequest, RequestPacer
+from cdpr_model.control.tick_rate import TickRate
 
 __all__ = [
     'Command',
@@ -253,6 +254,9 @@ class PlantSupervisor:
         self.over: tuple[int, ...] = ()         # cables above tension_max
         self.stops: tuple[int, ...] = ()        # drums at an end stop
         self.on_floor = False
+        self.slack_ticks = 0                    # ticks with a slack cable
+        self.min_tension = math.inf             # N, the lowest cable tension since the last diagnostics
+        self.rate = TickRate()
 
     @property
     def has_command(self) -> bool:
@@ -497,6 +501,19 @@ class PlantSupervisor:
         self.last_command = now                  # the controller gets a full command_timeout to answer
         return [Report(Event.ESTOP_RESET, Level.OK, f'e-stop released at tick {self.k}', self.k)]
 
+    def diagnostic_values(self, now: float) -> dict[str, object]:
+        """The plant's key values for ``/diagnostics`` at wall time ``now`` (s); restarts the minimum."""
+        values: dict[str, object] = {
+            'mode': self.s.mode.value, 'tick': self.k, 'tick rate (1/s)': self.rate.update(self.k, now),
+            'running': self.started, 'braked': self.braking, 'estop': self.estopped,
+            'late commands': self.late, 'commands too old': self.too_old, 'foreign commands': self.foreign,
+            'saturated winch-ticks': self.saturated_ticks, 'slack ticks': self.slack_ticks,
+            'slack cables': list(self.slack), 'minimum tension (N)': self.min_tension,
+            'on floor': self.on_floor,
+        }
+        self.min_tension = math.inf
+        return values
+
     @property
     def braking(self) -> bool:
         """The brakes hold the drums over the next interval (free-run timeout or e-stop)."""
@@ -516,12 +533,16 @@ class PlantSupervisor:
         platform lands on the floor or leaves it.
         """
         limit = self.s.tension_max
+        if len(tensions):
+            self.min_tension = min(self.min_tension, *tensions)
         now = {
             'stops': tuple(i for i, v in enumerate(end_stop) if v),
             'on_floor': on_floor,
             'slack': tuple(i for i, v in enumerate(slack) if v),
             'over': tuple(i for i, t in enumerate(tensions) if limit and t > limit[i]),
         }
+        if now['slack']:
+            self.slack_ticks += 1
         reports = []
         for attr, started, start_text, ended, end_text in _PLANT_CONDITIONS:
             if now[attr] != getattr(self, attr):
@@ -644,6 +665,7 @@ class ControllerSupervisor:
         self.skip_reported: int | None = None   # tick of the last states_skipped report
         self.pacer = RequestPacer()
         self.ref_floor = 0                   # references before this tick were used or are too old
+        self.rate = TickRate()
 
     # -- inputs
 
@@ -760,6 +782,17 @@ class ControllerSupervisor:
                 0,
             )
         ]
+
+    def diagnostic_values(self, now: float) -> dict[str, object]:
+        """The controller's key values for ``/diagnostics`` at wall time ``now`` (s)."""
+        return {
+            'mode': self.s.mode.value, 'newest state tick': self.newest_state,
+            'tick rate (1/s)': self.rate.update(self.newest_state, now),
+            'tracking': self.pid is not None and self.stale is None and self.ramp is None,
+            'outage': self.stale.value if self.stale is not None else '', 'rejoining': self.ramp is not None,
+            'references held': len(self.refs),
+            'saturation count': int(self.last.saturation_count) if self.last is not None else 0,
+        }
 
     def reference_request(self, now: float) -> ReferenceRequest | None:
         """The references to ask the feed-forward for, when a request is due (:mod:`.streaming`).
