@@ -9,6 +9,7 @@ from cdpr_model.mechanics.kinematics import (
     cable_geometry,
     cable_lengths,
     forward_kinematics,
+    orientation_quaternion,
     rotation_matrix,
     rotation_vector_matrix,
 )
@@ -23,6 +24,17 @@ def test_rotation_is_orthonormal_and_xyz():
     ry = rotation_vector_matrix(np.array([0, o[1], 0]))
     rz = rotation_vector_matrix(np.array([0, 0, o[2]]))
     assert np.allclose(r, rx @ ry @ rz, atol=1e-14)
+
+
+def test_the_orientation_quaternion_rotates_as_the_rotation_matrix():
+    rng = np.random.default_rng(7)
+    for o in [np.zeros(3), np.array([np.pi, 0.0, 0.0]), *rng.uniform(-3.0, 3.0, (200, 3))]:
+        x, y, z, w = orientation_quaternion(o)
+        assert abs(x * x + y * y + z * z + w * w - 1.0) < 1e-14 and w >= 0.0
+        r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        assert np.allclose(r, rotation_matrix(o), atol=1e-13), o
 
 
 def test_angular_velocity_map_matches_rotation_derivative():

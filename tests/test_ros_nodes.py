@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
@@ -135,7 +136,12 @@ def test_free_run_completes_and_its_plant_replays_the_offline_physics_exactly(sh
 
 
 def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):
+    from geometry_msgs.msg import PoseStamped, TwistStamped
     watch = StatusWatch(['/left', '/right'])
+    poses, twists = [], []                      # the platform's, in standard messages (pose_rate 100 Hz)
+    deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    watch.create_subscription(PoseStamped, '/left/platform_pose', poses.append, deep)
+    watch.create_subscription(TwistStamped, '/left/platform_twist', twists.append, deep)
     with NodeGroup() as group:
         for ns, robot, motion in (('/left', 'creator', str(short_motion)), ('/right', 'suspended4', '')):
             for package, name in NODE_EXECUTABLES:
@@ -160,6 +166,14 @@ def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):
         }
         assert 'creator' in robots['/left/elastic_plant'] and 'suspended4' in robots['/right/elastic_plant']
         assert not [s for s in watch.seen if s.level >= Status.ERROR]
+        watch.wait_for(lambda _: any(p.header.stamp.sec == 2 for p in poses), 10.0)   # the last one, t = 2 s
+    # every 10 ticks of sim time, in the base frame; a point mass has the identity orientation
+    ms = sorted({p.header.stamp.sec * 1000 + p.header.stamp.nanosec // 1_000_000 for p in poses})
+    assert ms and all(m % 10 == 0 for m in ms) and min(np.diff(ms)) == 10 and ms[-1] == 2000, ms
+    assert all(p.header.frame_id == 'cdpr_base' and p.pose.orientation.w == 1.0 for p in poses)
+    last = max(poses, key=lambda p: p.header.stamp.sec * 10**9 + p.header.stamp.nanosec)
+    assert abs(last.pose.position.z - 0.923) < 5e-3 and abs(last.pose.position.x - 0.299) < 5e-3
+    assert twists and max(abs(t.twist.linear.z) for t in twists) > 0.2       # m/s: it moved up
     watch.destroy_node()
 
 

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, TwistStamped
 
+from cdpr_model.mechanics.kinematics import orientation_quaternion
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_msgs.msg import Trajectory
 
@@ -18,6 +20,30 @@ def stamp(seconds: float) -> Time:
 def seconds(t: Time) -> float:
     """Seconds of a builtin_interfaces/Time."""
     return t.sec + t.nanosec * 1e-9
+
+
+def pose_stamped(pose: np.ndarray, t: Time, frame_id: str) -> PoseStamped:
+    """A platform pose (m; and XYZ Euler angles, rad, for 6 DOF) as ``geometry_msgs/PoseStamped``.
+
+    A point mass (3 DOF) has no orientation: the identity quaternion.
+    """
+    msg = PoseStamped()
+    msg.header.stamp, msg.header.frame_id = t, frame_id
+    p, o = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z = float(pose[0]), float(pose[1]), float(pose[2])
+    o.x, o.y, o.z, o.w = orientation_quaternion(pose[3:6]) if len(pose) == 6 else (0.0, 0.0, 0.0, 1.0)
+    return msg
+
+
+def twist_stamped(twist: np.ndarray, t: Time, frame_id: str) -> TwistStamped:
+    """A platform twist (m/s; and the angular velocity in the base frame, rad/s) as ``TwistStamped``."""
+    msg = TwistStamped()
+    msg.header.stamp, msg.header.frame_id = t, frame_id
+    v, w = msg.twist.linear, msg.twist.angular
+    v.x, v.y, v.z = float(twist[0]), float(twist[1]), float(twist[2])
+    if len(twist) == 6:
+        w.x, w.y, w.z = float(twist[3]), float(twist[4]), float(twist[5])
+    return msg
 
 
 def trajectory_to_msg(traj: SampledTrajectory, name: str, frame_id: str) -> Trajectory:

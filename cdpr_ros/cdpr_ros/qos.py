@@ -58,6 +58,10 @@ STATUS_MONITOR = QoSProfile(
 DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
+# platform_pose / platform_twist: reliable, newest few, volatile (RViz, Foxglove, best-effort readers match).
+POSE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                  durability=DurabilityPolicy.VOLATILE)
+
 # Visualisation markers: best effort, only the latest matters to RViz and Foxglove.
 MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.VOLATILE)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, PoseStamped, TwistStamped
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
@@ -53,12 +53,12 @@ from cdpr_model.simulation.plant import (
 )
 from cdpr_model.study.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
-from cdpr_ros.convert import stamp
+from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import FRAME_ID, HOT_PATH, MODE, ROBOT, Param, ParameterError, declare, load_robot_param
-from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, per_tick_input
+from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, POSE, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
 
@@ -81,6 +81,8 @@ PARAMS = [
         high=100000,
     ),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
+    Param('pose_rate', 100.0, 'rate of platform_pose and platform_twist in sim time (0: not published)', 'Hz',
+          low=0.0, high=1000.0),
     FRAME_ID,
     Param(
         'command_timeout',
@@ -202,11 +204,15 @@ class ElasticPlantNode(Node):
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
         self.latencies: list[float] = []        # state k published -> command k received, s
         self.marker_every = max(1, int(round(self.p['marker_period'] / self.dt)))
+        rate = self.p['pose_rate']
+        self.pose_every = max(1, int(round(1.0 / (rate * self.dt)))) if rate > 0.0 else 0
         self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
         self.clock_pub = self.create_publisher(Clock, '/clock', CLOCK)
         self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
+        self.pose_pub = self.create_publisher(PoseStamped, 'platform_pose', POSE)
+        self.twist_pub = self.create_publisher(TwistStamped, 'platform_twist', POSE)
         commands = self.create_subscription(
             TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.mode)
         )
@@ -398,6 +404,9 @@ class ElasticPlantNode(Node):
         self.status.publish(self.sup.observe(self.k, out.slack, out.tensions, out.end_stop, out.on_floor))
         if self.k % self.marker_every == 0:
             self.marker_pub.publish(self._markers(out, t))
+        if self.pose_every and self.k % self.pose_every == 0:
+            self.pose_pub.publish(pose_stamped(out.pose, t, self.p['frame_id']))
+            self.twist_pub.publish(twist_stamped(out.twist, t, self.p['frame_id']))
 
     def _markers(self, out, t) -> MarkerArray:
         frame = self.p['frame_id']

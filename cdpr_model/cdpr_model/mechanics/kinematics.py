@@ -59,6 +59,26 @@ def rotation_matrix(o: np.ndarray) -> np.ndarray:
     return r
 
 
+def orientation_quaternion(o: np.ndarray) -> tuple[float, float, float, float]:
+    """The unit quaternion (x, y, z, w) of :func:`rotation_matrix` (``geometry_msgs/Quaternion`` order).
+
+    Args:
+        o: Euler angles [phi, theta, psi], rad (R = Rx(phi) Ry(theta) Rz(psi)).
+
+    Returns:
+        x, y, z, w with w >= 0.
+    """
+    half = 0.5 * np.asarray(o, dtype=float)
+    c, s = np.cos(half), np.sin(half)
+    # q = qx(phi) * qy(theta) * qz(psi), the product of the elementary rotations in the order of R
+    w = c[0] * c[1] * c[2] - s[0] * s[1] * s[2]
+    x = s[0] * c[1] * c[2] + c[0] * s[1] * s[2]
+    y = c[0] * s[1] * c[2] - s[0] * c[1] * s[2]
+    z = c[0] * c[1] * s[2] + s[0] * s[1] * c[2]
+    sign = -1.0 if w < 0.0 else 1.0
+    return float(sign * x), float(sign * y), float(sign * z), float(sign * w)
+
+
 def angular_velocity_map(o: np.ndarray) -> np.ndarray:
     """E(o) with omega = E(o) do/dt for the XYZ Euler angles of :func:`rotation_matrix`.
 
