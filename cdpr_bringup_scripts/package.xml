@@ -12,6 +12,10 @@
   <exec_depend>cdpr_model</exec_depend>
   <exec_depend>cdpr_ros</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>ros2launch</exec_depend>
+  <exec_depend>cdpr_sim</exec_depend>
+  <exec_depend>cdpr_controller</exec_depend>
+  <exec_depend>cdpr_feedforward</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

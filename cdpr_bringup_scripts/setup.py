@@ -12,6 +12,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -23,6 +24,7 @@ setup(
         'console_scripts': [
             'cdpr-experiment = cdpr_bringup_scripts.experiment_cli:main',
             'cdpr-demo = cdpr_bringup_scripts.experiment_cli:demo',
+            'cdpr-launch = cdpr_bringup_scripts.launcher:main',
             'recorder = cdpr_bringup_scripts.recorder:main',
             'composed = cdpr_bringup_scripts.composed:main',
             'replay = cdpr_bringup_scripts.replay:main',

@@ -119,6 +119,9 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None) -> 
     item.ihook.pytest_runtest_logstart(nodeid=item.nodeid, location=item.location)
     for report in run_forked(item, nextitem):
         item.ihook.pytest_runtest_logreport(report=report)
+    # What this process set up for earlier tests (a module's fixtures) and the next one does not need is
+    # torn down here, as the child's teardown did for its own copy.
+    item.session._setupstate.teardown_exact(nextitem)
     item.ihook.pytest_runtest_logfinish(nodeid=item.nodeid, location=item.location)
     return True
 

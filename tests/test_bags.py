@@ -129,8 +129,15 @@ def test_replay_republishes_into_a_subscriber(recorded):
     assert list(got[-1].pose) == list(last.pose)
 
 
-def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(tmp_path):
+@pytest.mark.ros_process
+def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_context, tmp_path):
+    from cdpr_msgs.msg import Status
+    from cdpr_ros.qos import STATUS_MONITOR
     bag = tmp_path / 'killed'
+    watch = rclpy.create_node('cdpr_test_killbag_watch')
+    progress = []         # the recorder's counts per topic (its 'recording' reports)
+    watch.create_subscription(Status, '/killbag/status', lambda s: progress.append(json.loads(s.message))
+                              if s.code == 'recording' else None, STATUS_MONITOR)
     with NodeGroup() as group:
         group.start('cdpr_sim', 'elastic_plant', ros_args('/killbag', {'end_time': 0.0, 'mode': 'free_run'}))
         group.start(
@@ -152,15 +159,13 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(tmp_pa
                 {'output': str(bag), 'chunk_size': 65536, 'run_info': json.dumps({'purpose': 'kill test'})},
             ),
         )
-        # killed once several chunks are on disk (their size, not a fixed time: the start takes longer
-        # on a loaded machine)
-        def written():
-            files = list(bag.glob('*.mcap')) if bag.is_dir() else []
-            return files[0].stat().st_size if files else 0
+        # killed once 3 s of the loop are recorded (by its counts, not a fixed time: the start takes
+        # longer on a loaded machine; the latched trajectory alone is 4 chunks)
         deadline = time.monotonic() + 120.0
-        while written() < 4 * 65536:
+        while not progress or progress[-1].get('/killbag/plant_state', 0) < 3000:
             assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
-            time.sleep(0.05)
+            rclpy.spin_once(watch, timeout_sec=0.05)
+        watch.destroy_node()
         os.killpg(rec.proc.pid, signal.SIGKILL)
         rec.proc.wait(timeout=5)
     assert not (bag / 'metadata.yaml').exists()          # the recorder had no chance to finish

@@ -101,6 +101,7 @@ class NodeProcess:
     label: str
     proc: subprocess.Popen[str]
     tail: collections.deque[str] = field(default_factory=lambda: collections.deque(maxlen=40))
+    reader: threading.Thread | None = None      # drains its output
 
     def last_lines(self) -> str:
         """The newest lines the process wrote, for an error message."""
@@ -118,8 +119,9 @@ class NodeProcess:
 class NodeGroup:
     """Processes started together and stopped together: SIGINT, then a timeout, then SIGKILL."""
 
-    def __init__(self) -> None:
+    def __init__(self, echo: bool = False) -> None:
         self.nodes: list[NodeProcess] = []
+        self.echo = echo            # also print each process's output, prefixed with its label
 
     def start(self, package: str, name: str, args: Sequence[str], label: str | None = None) -> NodeProcess:
         """Start ``package``/``name`` with ``args`` in its own process group."""
@@ -132,15 +134,18 @@ class NodeGroup:
         proc = subprocess.Popen(list(argv), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 start_new_session=True, preexec_fn=interrupt_when_parent_dies, env=env)
         node = NodeProcess(label, proc)
-        threading.Thread(target=self._drain, args=(node,), daemon=True).start()
+        node.reader = threading.Thread(target=self._drain, args=(node, self.echo), daemon=True)
+        node.reader.start()
         self.nodes.append(node)
         return node
 
     @staticmethod
-    def _drain(node: NodeProcess) -> None:
+    def _drain(node: NodeProcess, echo: bool) -> None:
         assert node.proc.stdout is not None
         for line in node.proc.stdout:
             node.tail.append(line)
+            if echo:
+                print(f'[{node.label}] {line}', end='', flush=True)
 
     def dead(self) -> NodeProcess | None:
         """The first node that has exited, if any."""
@@ -175,6 +180,11 @@ class NodeGroup:
                 except ProcessLookupError:
                     pass
                 n.proc.wait(timeout=5.0)
+        for n in nodes:
+            # its last lines read (and echoed) before this process goes on: a daemon thread still printing
+            # at interpreter exit can abort it
+            if n.reader is not None:
+                n.reader.join(timeout=2.0)
 
     def __enter__(self) -> NodeGroup:
         return self

@@ -18,6 +18,7 @@ import rclpy
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
+from cdpr_bringup_scripts.launcher import read_launch, shipped_launch_file, start_launch
 from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, params_file, ros_args
 from cdpr_model.control.supervision import Event, Mode
@@ -171,11 +172,14 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 if name == 'feedforward' and record is not None:
                     params['wait_for'] = ['pid_controller', 'recorder']
                 stack[name] = params
-                if not composed:
-                    group.start(package, name, ros_args(namespace, params), label=f'{namespace}/{name}')
-            if composed:
-                params_path = scratch / 'params.yaml'
-                params_path.write_text(params_file(namespace, stack))
+            params_path = scratch / 'params.yaml'
+            params_path.write_text(params_file(namespace, stack))
+            if not composed:
+                # the shipped launch file with this run's parameters: what `ros2 launch` would start
+                launch_args = {'namespace': namespace, 'params_file': str(params_path), 'mode': str(mode),
+                               'robot': str(stack['elastic_plant']['robot']), 'reference_model': model}
+                start_launch(group, read_launch(shipped_launch_file(), launch_args), scratch)
+            else:
                 args = [*stack, '--ros-args', '-r', f'__ns:={namespace}', '--params-file', str(params_path)]
                 group.start('cdpr_bringup_scripts', 'composed', args, label=f'{namespace}/composed')
             deadline = time.monotonic() + timeout

@@ -1,0 +1,56 @@
+# The CDPR node set for one robot: plant, PID controller, feed-forward, trajectory publisher.
+#   ros2 launch cdpr_bringup_scripts cdpr.launch.yaml [name:=value ...]   (a native Jazzy install)
+#   cdpr-launch [cdpr.launch.yaml] [name:=value ...]                      (this project's reader)
+# cdpr-experiment --backend ros and make demo start the nodes from this file too. Units: SI.
+launch:
+- arg:
+    name: namespace
+    default: ''
+    description: ROS namespace of this robot's nodes and topics ('' the root)
+- arg:
+    name: robot
+    default: creator
+    description: shipped robot name or robot YAML path
+- arg:
+    name: params_file
+    default: $(find-pkg-share cdpr_bringup_scripts)/config/creator.yaml
+    description: parameters of the four nodes (docs/parameters.md); the arguments below override it
+- arg:
+    name: mode
+    default: lockstep
+    description: lockstep (the plant waits for each command) | free_run (the wall clock)
+- arg:
+    name: reference_model
+    default: elasto_dynamic
+    description: the feed-forward's model of Sec. 3.2 (rigid, elasto_static, elasto_dynamic, ...)
+- node:
+    pkg: cdpr_sim
+    exec: elastic_plant
+    namespace: $(var namespace)
+    param:
+    - from: $(var params_file)
+    - {name: robot, value: $(var robot)}
+    - {name: mode, value: $(var mode)}
+- node:
+    pkg: cdpr_controller
+    exec: pid_controller
+    namespace: $(var namespace)
+    param:
+    - from: $(var params_file)
+    - {name: robot, value: $(var robot)}
+    - {name: mode, value: $(var mode)}
+- node:
+    pkg: cdpr_feedforward
+    exec: feedforward
+    namespace: $(var namespace)
+    param:
+    - from: $(var params_file)
+    - {name: robot, value: $(var robot)}
+    - {name: reference_model, value: $(var reference_model)}
+- node:
+    pkg: cdpr_feedforward
+    exec: trajectory_publisher
+    namespace: $(var namespace)
+    param:
+    - from: $(var params_file)
+    - {name: robot, value: $(var robot)}

@@ -1,0 +1,106 @@
+"""The shipped launch file, read by the project's launcher (cdpr_bringup_scripts.launcher)."""
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+import rclpy
+import yaml
+from ament_index_python.packages import get_package_share_directory
+
+from cdpr_bringup_scripts.launcher import (
+    LaunchFileError,
+    declared_args,
+    node_arguments,
+    read_launch,
+    shipped_launch_file,
+)
+from cdpr_bringup_scripts.parameters import STACK
+
+SHARE = get_package_share_directory('cdpr_bringup_scripts')
+
+
+def test_the_shipped_file_starts_the_four_nodes_with_the_arguments_after_the_params_file(tmp_path):
+    assert [a.name for a in declared_args(shipped_launch_file())] == [
+        'namespace', 'robot', 'params_file', 'mode', 'reference_model']
+    nodes = read_launch(shipped_launch_file(), {'namespace': '/r1', 'mode': 'free_run'})
+    assert [(n.package, n.executable) for n in nodes] == list(STACK)
+    assert all(n.namespace == '/r1' and n.params[0] == f'{SHARE}/config/creator.yaml' for n in nodes)
+    plant, _, feedforward, _ = nodes
+    assert plant.params[1:] == [{'robot': 'creator'}, {'mode': 'free_run'}]
+    assert feedforward.params[1:] == [{'robot': 'creator'}, {'reference_model': 'elasto_dynamic'}]
+    args = node_arguments(plant, tmp_path)
+    files = [args[i + 1] for i, a in enumerate(args) if a == '--params-file']
+    assert args[:3] == ['--ros-args', '-r', '__ns:=/r1'] and files[0] == plant.params[0]
+    # one file per entry, in order, so a later one wins as in launch_ros
+    assert [yaml.safe_load(open(f))['/**']['ros__parameters'] for f in files[1:]] == plant.params[1:]
+
+
+@pytest.mark.parametrize('text, given, named', [
+    ('launch:\n- include: {file: x}\n', {}, "unknown tag 'include'"),
+    ('launch:\n- node: {pkg: a, exec: b, respawn: true}\n', {}, 'unknown key respawn'),
+    ('launch:\n- node: {pkg: a, exec: $(env HOME)}\n', {}, 'unknown substitution $(env'),
+    ('launch:\n- node: {pkg: a, exec: $(var x)}\n', {}, '$(var x) names no argument'),
+    ('launch:\n- arg: {name: x}\n', {}, "argument 'x' has no default"),
+    ('launch:\n- arg: {name: x, default: 1}\n', {'y': '2'}, 'unknown argument y (declared: x)'),
+    ('launch:\n- node: {pkg: a, exec: b, param: [{value: 1}]}\n', {}, 'a param entry is'),
+    ('nodes: []\n', {}, "one 'launch:' list"),
+])
+def test_what_the_reader_does_not_understand_is_an_error_naming_it(tmp_path, text, given, named):
+    path = tmp_path / 'bad.launch.yaml'
+    path.write_text(text)
+    with pytest.raises(LaunchFileError) as err:
+        read_launch(path, given)
+    assert named in str(err.value)
+
+
+def test_cdpr_launch_refuses_an_unknown_argument_without_starting_anything():
+    proc = subprocess.run(['cdpr-launch', 'robot:=creator', 'speed:=2'], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2 and 'unknown argument speed' in proc.stderr
+
+
+@pytest.mark.ros_process            # DDS entities in the test: a forked child (conftest)
+def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_context, tmp_path):
+    from cdpr_msgs.msg import Status
+    from cdpr_ros.qos import STATUS_MONITOR
+    params = tmp_path / 'params.yaml'            # the shipped parameters, the plant stopping at 1 s
+    doc = yaml.safe_load(open(f'{SHARE}/config/creator.yaml'))
+    doc['/**/elastic_plant']['ros__parameters']['end_time'] = 1.0
+    params.write_text(yaml.safe_dump(doc))
+    watch = rclpy.create_node('cdpr_test_launch_watch')
+    seen = []
+    watch.create_subscription(Status, '/launched/status', seen.append, STATUS_MONITOR)
+    argv = ['cdpr-launch', 'cdpr.launch.yaml', 'namespace:=/launched', f'params_file:={params}',
+            'reference_model:=rigid']
+    log = tmp_path / 'launch.log'              # a file, not a pipe nobody reads while it runs
+    with open(log, 'w') as out_file:
+        proc = subprocess.Popen(argv, stdout=out_file, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        every_node = {f'/launched/{n}' for _, n in STACK}
+
+        def done():        # each node's latched reports arrive once this process has discovered it
+            codes = {s.code for s in seen}
+            return ({s.node for s in seen if s.code == 'ready'} == every_node
+                    and {'run_complete', 'trajectory_accepted'} <= codes)
+        end = time.monotonic() + 120.0
+        while time.monotonic() < end and not done():
+            rclpy.spin_once(watch, timeout_sec=0.1)
+            assert proc.poll() is None, log.read_text()
+        assert done(), [(s.node, s.code) for s in seen]
+        accepted = [s.message for s in seen if s.code == 'trajectory_accepted']
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(timeout=60)
+        out = log.read_text()
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        watch.destroy_node()
+    assert accepted and 'model rigid' in accepted[0]                # the argument over the params file
+    assert proc.returncode == 0, out
+    assert '[/launched/elastic_plant]' in out                       # each node's output, labelled
+    left = subprocess.run(['pgrep', '-f', '__ns:=/launched'], capture_output=True, text=True).stdout.split()
+    assert left == []
