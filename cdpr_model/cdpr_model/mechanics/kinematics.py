@@ -79,6 +79,32 @@ def orientation_quaternion(o: np.ndarray) -> tuple[float, float, float, float]:
     return float(sign * x), float(sign * y), float(sign * z), float(sign * w)
 
 
+def euler_from_quaternion(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """The XYZ Euler angles [phi, theta, psi] of a quaternion: :func:`orientation_quaternion` inverted.
+
+    Args:
+        x: quaternion x (the quaternion is normalised here).
+        y: quaternion y.
+        z: quaternion z.
+        w: quaternion w.
+
+    Returns:
+        Euler angles, rad, theta in [-pi/2, pi/2].
+
+    Raises:
+        ValueError: not finite, or of zero norm.
+    """
+    q = np.array([x, y, z, w], dtype=float)
+    norm = float(np.linalg.norm(q))
+    if not np.all(np.isfinite(q)) or norm == 0.0:
+        raise ValueError(f'orientation must be a finite non-zero quaternion, got {q.tolist()}')
+    x, y, z, w = q / norm
+    r02 = 2 * (x * z + y * w)
+    r12, r22 = 2 * (y * z - x * w), 1 - 2 * (x * x + y * y)
+    r01, r00 = 2 * (x * y - z * w), 1 - 2 * (y * y + z * z)
+    return np.array([np.arctan2(-r12, r22), np.arcsin(np.clip(r02, -1.0, 1.0)), np.arctan2(-r01, r00)])
+
+
 def angular_velocity_map(o: np.ndarray) -> np.ndarray:
     """E(o) with omega = E(o) do/dt for the XYZ Euler angles of :func:`rotation_matrix`.
 
