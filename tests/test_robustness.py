@@ -339,14 +339,15 @@ def _start_recorder(group, ns, bag, topics=RECORDED):
 def _finish(probe, group, recorder, bag):
     """End the run and return what the recorder kept of it, up to the newest tick heard.
 
-    The plant stops first (no tick after the cut, so no status from a plant whose controller went
-    before it), then the other nodes together; the recorder takes what is on its way, then stops.
+    The other nodes stop together, then the plant (stopped first, it would leave the controller without
+    states: its safe-stop commands answer ticks before the cut); the recorder takes what is on its way,
+    then stops. What the plant does after the cut (its command timeout) is not in the record.
     """
     cut = probe.newest_tick
-    plant = [n for n in group.nodes if n.label.endswith('/elastic_plant') and n.proc.poll() is None]
+    plant = [n for n in group.nodes if n.label.endswith('/elastic_plant')]
+    group.stop(10.0, [n for n in group.nodes if n is not recorder and n not in plant])
     for node in plant:
         group.stop_one(node)
-    group.stop(10.0, [n for n in group.nodes if n is not recorder and n not in plant])
     mark = len(probe.status)
 
     def settled():
@@ -387,15 +388,15 @@ def _failure_log(probe, plant, controller):
 def _start_free_run(group, ns, bag, robot='creator', **plant_params):
     """A recorder and the four nodes in free-run with the robot file's motion, the plant forever.
 
-    The feed-forward streams once the controller and the recorder read it. Returns (plant, controller,
-    recorder).
+    The recorder keeps 3 of the 4 per-tick topics (not the references: a lighter load on 2 cores) and may
+    miss the first ticks, which no test judges. Returns (plant, controller, recorder).
     """
-    recorder = _start_recorder(group, ns, bag, (*RECORDED, 'feedforward_reference'))
+    recorder = _start_recorder(group, ns, bag)
     common = {'use_sim_time': True, 'robot': robot}
     plant_args = {'mode': 'free_run', 'end_time': 0.0, 'robot': robot, **plant_params}
     plant = _start(group, 'elastic_plant', ns, plant_args)
     ctl = _start(group, 'pid_controller', ns, {**common, 'mode': 'free_run'})
-    feedforward = {**common, 'reference_model': 'elasto_static', 'wait_for': ['pid_controller', 'recorder']}
+    feedforward = {**common, 'reference_model': 'elasto_static'}
     _start(group, 'feedforward', ns, feedforward)
     _start(group, 'trajectory_publisher', ns, common)
     return plant, ctl, recorder

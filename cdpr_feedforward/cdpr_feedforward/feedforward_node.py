@@ -9,6 +9,11 @@ sample on ``feedforward_reference``, as the controller asks for them on ``refere
 involved). Past its end the last sample is held (sent on for later ticks) until the next trajectory.
 A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
 
+A goal pose (``geometry_msgs/PoseStamped`` on ``goal_pose``, in the base frame) replaces the rest of
+the motion from the first sample not yet sent (:func:`cdpr_model.mechanics.goals.retarget`): checked
+like a trajectory; ``goal_accepted`` (``goal_preempted`` when it cut a motion short), then
+``goal_reached`` once the references reach it; a bad one is ``goal_rejected`` and changes nothing.
+
 Set-points may also be streamed one by one on ``desired_sample`` (rigid and elasto-static models
 only: the elasto-dynamic ones need the whole motion). Each is checked the same way; a bad one is
 dropped with a ``sample_rejected`` status and the last good reference is published again, held.
@@ -19,11 +24,14 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped
 from rclpy.node import Node
 
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, ReferenceStream
 from cdpr_model.control.supervision import Event
+from cdpr_model.mechanics.goals import GoalLimits, goal_vector, retarget
+from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import build_scenario
@@ -31,8 +39,8 @@ from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequ
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros.convert import stamp, trajectory_from_msg
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ROBOT, Param, declare, load_robot_param
-from cdpr_ros.qos import CONTROL, LATCHED, REQUEST
+from cdpr_ros.params import FRAME_ID, ROBOT, Param, declare, load_robot_param
+from cdpr_ros.qos import CONTROL, GOAL, LATCHED, REQUEST
 from cdpr_ros.settings import MODEL_PARAMS, sim_settings
 from cdpr_ros.status import StatusReporter
 
@@ -53,6 +61,13 @@ PARAMS = [
         low=1,
         high=100000,
     ),
+    Param('max_speed', 0.5, 'goal_pose: peak speed of the motion to a goal (rad/s for angles)', 'm/s',
+          low=1e-6, high=100.0),
+    Param('max_acceleration', 1.0, 'goal_pose: peak acceleration of the motion to a goal', 'm/s^2',
+          low=1e-6, high=1000.0),
+    Param('goal_duration', 0.0, 'goal_pose: duration of the motion to a goal (0: from the limits)', 's',
+          low=0.0, high=600.0),
+    FRAME_ID,
     *MODEL_PARAMS,
 ]
 
@@ -73,6 +88,10 @@ class FeedforwardNode(Node):
         self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST)
         self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
         self.last_good: FeedforwardReference | None = None
+        self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, GOAL)
+        self.limits = GoalLimits(self.p['max_speed'], self.p['max_acceleration'], self.p['goal_duration'])
+        self.traj: SampledTrajectory | None = None          # the present motion
+        self.goal: tuple[int, str] | None = None            # (sample where it is reached, its name)
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.samples: tuple[LoopInputs, np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -89,24 +108,65 @@ class FeedforwardNode(Node):
                 raise ValueError(
                     f'trajectory has dof {traj.pose.shape[1]}, robot {self.robot.name!r} has {self.robot.dof}'
                 )
+        except ValueError as exc:
+            self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
+            return False, str(exc), float('nan')
+        self.goal = None
+        return self._use(traj, Event.TRAJECTORY_ACCEPTED, Event.TRAJECTORY_REJECTED, restart=True)
+
+    def _use(
+        self, traj: SampledTrajectory, accepted: Event, rejected: Event, restart: bool, label: str = ''
+    ) -> tuple[bool, str, float]:
+        """Check a motion along all of it and stream it (``restart``: from the present again)."""
+        try:
             sc = build_scenario(self.robot, self.settings, traj)
             ref = reference_trajectory(sc, self.model)
         except (InfeasibleTrajectoryError, ValueError) as exc:
-            self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
+            self.status.report(Status.ERROR, rejected, f'{label}{exc}')
             return False, str(exc), float('nan')
         inputs = sc.reference_samples(ref.q_ref, ref.setpoints)
         r = sc.rigid
         self.samples = (inputs, r.q_rg, r.qd_rg, r.tensions)
+        self.traj = traj
         self.min_tension = r.min_tension
-        self.stream.restart()
+        if restart:
+            self.stream.restart()
         self.held = None
         self.finished = False
         info = ', '.join(f'{k} {v}' for k, v in ref.info.items() if isinstance(v, (int, float)))
         text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (
             f', {info}' if info else ''
         )
-        self.status.report(Status.OK, Event.TRAJECTORY_ACCEPTED, text)
+        self.status.report(Status.OK, accepted, f'{label}{text}')
         return True, text, r.min_tension
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        t = msg.header.stamp
+        label = f'goal stamped {t.sec}.{t.nanosec:09d} s: '
+        frame = self.p['frame_id']
+        if msg.header.frame_id != frame:
+            self.status.report(Status.ERROR, Event.GOAL_REJECTED,
+                               f'{label}frame {msg.header.frame_id!r} is not the robot base frame {frame!r}')
+            return
+        if self.traj is None:
+            self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{label}no present motion to start from')
+            return
+        p, q = msg.pose.position, msg.pose.orientation
+        switch = self.stream.until        # the first sample not sent: what the controller holds stays
+        old_end = int(round((self.traj.motion_end - self.traj.time[0]) / self.traj.dt))
+        try:
+            goal = goal_vector(self.robot.dof, np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
+            traj = retarget(self.traj, switch, goal, self.limits)
+        except ValueError as exc:
+            self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{label}{exc}')
+            return
+        ok, _, _ = self._use(traj, Event.GOAL_ACCEPTED, Event.GOAL_REJECTED, restart=False, label=label)
+        if not ok:
+            return
+        if switch < old_end:
+            self.status.report(Status.OK, Event.GOAL_PREEMPTED, f'{label}the motion before it ends at sample '
+                               f'{switch} instead of {old_end}', switch)
+        self.goal = (int(round((traj.motion_end - traj.time[0]) / traj.dt)), label)
 
     def _diagnostic_values(self) -> dict[str, object]:
         return {'reference model': self.model, 'trajectory samples': 0 if self.samples is None
@@ -207,6 +267,10 @@ class FeedforwardNode(Node):
         total = inputs.time.size
         dt = self.robot.control.dt_feedforward
         for tick in self.stream.on_request(request, time.monotonic()):
+            if self.goal is not None and tick >= self.goal[0]:
+                self.status.report(Status.OK, Event.GOAL_REACHED,
+                                   f'{self.goal[1]}the references are at the goal from tick {tick}', tick)
+                self.goal = None
             if tick >= total and not self.finished:
                 self.finished = True
                 self.status.report(

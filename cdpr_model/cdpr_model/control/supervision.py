@@ -118,6 +118,10 @@ class Event(StrEnum):
     TRAJECTORY_FINISHED = 'trajectory_finished'
     SAMPLE_REJECTED = 'sample_rejected'
     MODEL_REJECTED = 'model_rejected'
+    GOAL_ACCEPTED = 'goal_accepted'
+    GOAL_REJECTED = 'goal_rejected'
+    GOAL_PREEMPTED = 'goal_preempted'
+    GOAL_REACHED = 'goal_reached'
     RECORDING = 'recording'
 
 

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cdpr_model.mechanics.kinematics import angular_velocity_map
+from cdpr_model.mechanics.kinematics import angular_velocity_map, euler_from_quaternion
 from cdpr_model.mechanics.trajectory import SampledTrajectory, _euler_to_twist
 
-__all__ = ['GoalLimits', 'quintic_to_rest', 'retarget']
+__all__ = ['GoalLimits', 'goal_vector', 'quintic_to_rest', 'retarget']
 
 _LONGER = 1.1           # duration factor per step of the search
 MAX_DURATION = 600.0    # s: a goal that needs longer is refused
@@ -34,6 +34,22 @@ class GoalLimits:
     def __post_init__(self) -> None:
         if not (self.max_speed > 0.0 and self.max_acceleration > 0.0 and self.duration >= 0.0):
             raise ValueError(f'goal limits must be positive (duration >= 0), got {self}')
+
+
+def goal_vector(dof: int, position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
+    """A goal as the robot's pose vector: the position (m), for 6 DOF with the XYZ Euler angles (rad).
+
+    A point-mass robot (3 DOF) has no orientation: the quaternion is ignored.
+
+    Raises:
+        ValueError: a position that is not 3 finite numbers, or (6 DOF) a quaternion that is no rotation.
+    """
+    p = np.asarray(position, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ValueError(f'goal position must be 3 finite numbers, got {p.tolist()}')
+    if dof == 3:
+        return p
+    return np.concatenate([p, euler_from_quaternion(*np.asarray(quaternion, dtype=float))])
 
 
 def quintic_to_rest(

@@ -1,0 +1,90 @@
+"""A goal pose sent to the running node set (geometry_msgs/PoseStamped on goal_pose).
+
+The rule itself is tested offline in tests/test_goals.py.
+"""
+
+import math
+import time
+
+import pytest
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from cdpr_bringup_scripts.processes import NodeGroup, ros_args
+from cdpr_msgs.msg import Status
+from cdpr_ros.qos import GOAL, STATUS_MONITOR
+
+pytestmark = pytest.mark.ros_process  # DDS entities in the test: a forked child (conftest)
+
+NS = '/goals'
+START, PAUSE_AT = [0.299, -0.047, 0.623], [0.299, -0.047, 0.723]
+
+
+def _goal(node, z, frame='cdpr_base', x=0.299):
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.header.stamp = node.get_clock().now().to_msg()
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = x, -0.047, z
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_move_nothing(
+    ros_context, tmp_path
+):
+    motion = tmp_path / 'short.yaml'             # 0.1 m up, then at rest
+    motion.write_text(f'start: {START}\nsettle: 0.5\nsegments:\n  - {{goal: {PAUSE_AT}, duration: 1.0}}\n')
+    watch = rclpy.create_node('cdpr_test_goal_watch')
+    seen, poses = [], []
+    watch.create_subscription(Status, f'{NS}/status', seen.append, STATUS_MONITOR)
+    watch.create_subscription(PoseStamped, f'{NS}/platform_pose', poses.append,
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    goals = watch.create_publisher(PoseStamped, f'{NS}/goal_pose', GOAL)
+
+    def codes(code):
+        return [s for s in seen if s.code == code]
+
+    def spin_until(predicate, timeout=60.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            rclpy.spin_once(watch, timeout_sec=0.05)
+            if predicate():
+                return True
+        return False
+
+    def z():
+        return poses[-1].pose.position.z
+
+    common = {'robot': 'creator', 'use_sim_time': True}
+    with NodeGroup() as group:
+        group.start('cdpr_sim', 'elastic_plant', ros_args(NS, {'robot': 'creator', 'end_time': 0.0,
+                                                                'initial_pose': START}))
+        group.start('cdpr_controller', 'pid_controller', ros_args(NS, common))
+        group.start('cdpr_feedforward', 'feedforward', ros_args(NS, {
+            **common, 'reference_model': 'elasto_static', 'max_speed': 0.15, 'max_acceleration': 1.0}))
+        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(NS, {**common, 'trajectory_file':
+                                                                             str(motion)}))
+        assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0), seen
+        # bad goals: each refused by name, and the platform stays where the motion left it
+        assert spin_until(lambda: poses and abs(z() - PAUSE_AT[2]) < 2e-3)
+        for bad, reason in ((_goal(watch, math.nan), 'finite'), (_goal(watch, 0.7, frame='world'), "'world'"),
+                            (_goal(watch, 5.0), 'infeasible'), (_goal(watch, 0.7, x=3.0), 'infeasible')):
+            before = len(codes('goal_rejected'))
+            goals.publish(bad)
+            assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), [s.message for s in seen]
+            assert reason in codes('goal_rejected')[-1].message
+        assert not codes('goal_accepted') and abs(z() - PAUSE_AT[2]) < 2e-3
+        # a goal 0.2 m up (over a second and more at 0.15 m/s), replaced half-way by one lower down
+        goals.publish(_goal(watch, 0.923))
+        assert spin_until(lambda: codes('goal_accepted'))
+        assert spin_until(lambda: z() > PAUSE_AT[2] + 0.05), z()
+        goals.publish(_goal(watch, 0.80))
+        assert spin_until(lambda: codes('goal_preempted') and len(codes('goal_reached')) >= 1), seen
+        reached = codes('goal_reached')[-1]
+        assert spin_until(lambda: poses[-1].header.stamp.sec * 1000 > reached.tick + 1500)   # 1.5 s after it
+        assert group.dead() is None, group.dead().last_lines()
+    watch.destroy_node()
+    assert len(codes('goal_accepted')) == 2 and len(codes('goal_reached')) == 1
+    assert not [s for s in seen if s.code in ('cable_slack', 'state_stale', 'reference_stale')]
+    assert abs(poses[-1].pose.position.z - 0.80) < 1e-3 and abs(poses[-1].pose.position.x - 0.299) < 1e-3
