@@ -127,13 +127,13 @@ def retarget(traj: SampledTrajectory, switch: int, goal: np.ndarray, limits: Goa
     duration = limits.duration
     if duration <= 0.0:
         rest = slice(k, None) if switch <= last else slice(0, 0)
-        speed = max(limits.max_speed, float(np.max(np.abs(traj.twist[rest]), initial=0.0)))
-        accel = max(limits.max_acceleration, float(np.max(np.abs(traj.acceleration[rest]), initial=0.0)))
+        speed_cap = max(limits.max_speed, float(np.max(np.abs(traj.twist[rest]), initial=0.0)))
+        accel_cap = max(limits.max_acceleration, float(np.max(np.abs(traj.acceleration[rest]), initial=0.0)))
         duration = 4 * dt          # from short to long: with a start speed, longer is not always slower
         while True:
             t = np.arange(int(np.ceil(duration / dt)) + 1) * dt
             _, v, a = quintic_to_rest(p0, v0, a0, goal, duration, t)
-            if np.max(np.abs(v)) <= speed * (1 + 1e-9) and np.max(np.abs(a)) <= accel * (1 + 1e-9):
+            if np.max(np.abs(v)) <= speed_cap * (1 + 1e-9) and np.max(np.abs(a)) <= accel_cap * (1 + 1e-9):
                 break
             duration *= _LONGER
             if duration > MAX_DURATION:
