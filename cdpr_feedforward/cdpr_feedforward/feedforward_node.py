@@ -30,7 +30,7 @@ from rclpy.node import Node
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, ReferenceStream
 from cdpr_model.control.supervision import Event
-from cdpr_model.mechanics.goals import GoalLimits, goal_vector, retarget
+from cdpr_model.mechanics.goals import GoalLimits, end_sample, goal_vector, retarget
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.study.reference_models import reference_trajectory
@@ -153,7 +153,7 @@ class FeedforwardNode(Node):
             return
         p, q = msg.pose.position, msg.pose.orientation
         switch = self.stream.until        # the first sample not sent: what the controller holds stays
-        old_end = int(round((self.traj.motion_end - self.traj.time[0]) / self.traj.dt))
+        old_end = end_sample(self.traj)
         try:
             goal = goal_vector(self.robot.dof, np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
             traj = retarget(self.traj, switch, goal, self.limits)
@@ -166,7 +166,7 @@ class FeedforwardNode(Node):
         if switch < old_end:
             self.status.report(Status.OK, Event.GOAL_PREEMPTED, f'{label}the motion before it ends at sample '
                                f'{switch} instead of {old_end}', switch)
-        self.goal = (int(round((traj.motion_end - traj.time[0]) / traj.dt)), label)
+        self.goal = (end_sample(traj), label)
 
     def _diagnostic_values(self) -> dict[str, object]:
         return {'reference model': self.model, 'trajectory samples': 0 if self.samples is None

@@ -17,7 +17,7 @@ import numpy as np
 from cdpr_model.mechanics.kinematics import angular_velocity_map, euler_from_quaternion
 from cdpr_model.mechanics.trajectory import SampledTrajectory, _euler_to_twist
 
-__all__ = ['GoalLimits', 'goal_vector', 'quintic_to_rest', 'retarget']
+__all__ = ['GoalLimits', 'end_sample', 'goal_vector', 'quintic_to_rest', 'retarget']
 
 _LONGER = 1.1           # duration factor per step of the search
 MAX_DURATION = 600.0    # s: a goal that needs longer is refused
@@ -34,6 +34,11 @@ class GoalLimits:
     def __post_init__(self) -> None:
         if not (self.max_speed > 0.0 and self.max_acceleration > 0.0 and self.duration >= 0.0):
             raise ValueError(f'goal limits must be positive (duration >= 0), got {self}')
+
+
+def end_sample(traj: SampledTrajectory) -> int:
+    """The sample at which a motion reaches its (last) goal: where a goal before it cuts it short."""
+    return int(round((traj.motion_end - traj.time[0]) / traj.dt))
 
 
 def goal_vector(dof: int, position: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
