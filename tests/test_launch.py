@@ -1,6 +1,7 @@
 """The shipped launch file, read by the project's launcher (cdpr_bringup_scripts.launcher)."""
 
 import os
+import re
 import signal
 import subprocess
 import time
@@ -24,13 +25,16 @@ SHARE = get_package_share_directory('cdpr_bringup_scripts')
 
 def test_the_shipped_file_starts_the_four_nodes_with_the_arguments_after_the_params_file(tmp_path):
     assert [a.name for a in declared_args(shipped_launch_file())] == [
-        'namespace', 'robot', 'params_file', 'mode', 'reference_model']
-    nodes = read_launch(shipped_launch_file(), {'namespace': '/r1', 'mode': 'free_run'})
+        'namespace', 'robot', 'params_file', 'mode', 'reference_model', 'interface', 'use_sim_time']
+    given = {'namespace': '/r1', 'mode': 'free_run', 'use_sim_time': 'false'}
+    nodes = read_launch(shipped_launch_file(), given)
     assert [(n.package, n.executable) for n in nodes] == list(STACK)
     assert all(n.namespace == '/r1' and n.params[0] == f'{SHARE}/config/creator.yaml' for n in nodes)
-    plant, _, feedforward, _ = nodes
-    assert plant.params[1:] == [{'robot': 'creator'}, {'mode': 'free_run'}]
-    assert feedforward.params[1:] == [{'robot': 'creator'}, {'reference_model': 'elasto_dynamic'}]
+    plant, controller, feedforward, _ = nodes
+    assert plant.params[1:] == [{'robot': 'creator'}, {'mode': 'free_run'}, {'interface': 'cdpr'}]
+    assert controller.params[-1] == {'use_sim_time': False}              # typed as YAML, as launch_ros does
+    assert feedforward.params[1:] == [{'robot': 'creator'}, {'reference_model': 'elasto_dynamic'},
+                                      {'use_sim_time': False}]
     args = node_arguments(plant, tmp_path)
     files = [args[i + 1] for i, a in enumerate(args) if a == '--params-file']
     assert args[:3] == ['--ros-args', '-r', '__ns:=/r1'] and files[0] == plant.params[0]
@@ -64,6 +68,9 @@ def test_cdpr_launch_refuses_an_unknown_argument_without_starting_anything():
 
 @pytest.mark.ros_process            # DDS entities in the test: a forked child (conftest)
 def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_context, tmp_path):
+    """Over the ros2_control interface: the plant stands in for hardware (joint_states, efforts)."""
+    from std_msgs.msg import Float64MultiArray
+
     from cdpr_msgs.msg import Status
     from cdpr_ros.qos import STATUS_MONITOR
     params = tmp_path / 'params.yaml'            # the shipped parameters, the plant stopping at 1 s
@@ -73,8 +80,9 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
     watch = rclpy.create_node('cdpr_test_launch_watch')
     seen = []
     watch.create_subscription(Status, '/launched/status', seen.append, STATUS_MONITOR)
+    topic = '/launched/effort_controller/commands'
     argv = ['cdpr-launch', 'cdpr.launch.yaml', 'namespace:=/launched', f'params_file:={params}',
-            'reference_model:=rigid']
+            'reference_model:=rigid', 'interface:=ros2_control', 'mode:=free_run', 'use_sim_time:=false']
     log = tmp_path / 'launch.log'              # a file, not a pipe nobody reads while it runs
     with open(log, 'w') as out_file:
         proc = subprocess.Popen(argv, stdout=out_file, stderr=subprocess.STDOUT, start_new_session=True)
@@ -91,6 +99,16 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
             assert proc.poll() is None, log.read_text()
         assert done(), [(s.node, s.code) for s in seen]
         accepted = [s.message for s in seen if s.code == 'trajectory_accepted']
+        # a wrong-length effort command is refused by name; this second publisher is named an error
+        rogue = watch.create_publisher(Float64MultiArray, topic, 10)
+        while time.monotonic() < end and rogue.get_subscription_count() < 1:     # the plant matched
+            rclpy.spin_once(watch, timeout_sec=0.1)
+        rogue.publish(Float64MultiArray(data=[1.0, 2.0]))
+        while time.monotonic() < end and not {'command_rejected', 'multiple_command_publishers'} <= {
+                s.code for s in seen}:
+            rclpy.spin_once(watch, timeout_sec=0.1)
+        refused = [s.message for s in seen if s.code == 'command_rejected']
+        complete = [s.message for s in seen if s.code == 'run_complete']
         os.killpg(proc.pid, signal.SIGINT)
         proc.wait(timeout=60)
         out = log.read_text()
@@ -100,6 +118,10 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
             proc.wait()
         watch.destroy_node()
     assert accepted and 'model rigid' in accepted[0]                # the argument over the params file
+    assert refused and "2 values for the 3 joints ['winch_1', 'winch_2', 'winch_3']" in refused[0]
+    ticks, late = map(int, re.search(r'(\d+) ticks in .* (\d+) late commands', complete[0]).groups())
+    # the controller read joint_states and its efforts drove the plant (a tick without one counts late)
+    assert ticks == 1000 and late < ticks / 2, complete
     assert proc.returncode == 0, out
     assert '[/launched/elastic_plant]' in out                       # each node's output, labelled
     left = subprocess.run(['pgrep', '-f', '__ns:=/launched'], capture_output=True, text=True).stdout.split()

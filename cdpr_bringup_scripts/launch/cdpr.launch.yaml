@@ -23,6 +23,14 @@ launch:
     name: reference_model
     default: elasto_dynamic
     description: the feed-forward's model of Sec. 3.2 (rigid, elasto_static, elasto_dynamic, ...)
+- arg:
+    name: interface
+    default: cdpr
+    description: "plant and controller messages: cdpr | ros2_control (joint_states, effort_controller/commands; mode:=free_run use_sim_time:=false)"
+- arg:
+    name: use_sim_time
+    default: 'true'
+    description: the controller, feed-forward and trajectory publisher follow the plant's /clock (false for ros2_control)
 - node:
     pkg: cdpr_sim
     exec: elastic_plant
@@ -31,6 +39,7 @@ launch:
     - from: $(var params_file)
     - {name: robot, value: $(var robot)}
     - {name: mode, value: $(var mode)}
+    - {name: interface, value: $(var interface)}
 - node:
     pkg: cdpr_controller
     exec: pid_controller
@@ -39,6 +48,8 @@ launch:
     - from: $(var params_file)
     - {name: robot, value: $(var robot)}
     - {name: mode, value: $(var mode)}
+    - {name: interface, value: $(var interface)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: cdpr_feedforward
     exec: feedforward
@@ -47,6 +58,7 @@ launch:
     - from: $(var params_file)
     - {name: robot, value: $(var robot)}
     - {name: reference_model, value: $(var reference_model)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: cdpr_feedforward
     exec: trajectory_publisher
@@ -54,3 +66,4 @@ launch:
     param:
     - from: $(var params_file)
     - {name: robot, value: $(var robot)}
+    - {name: use_sim_time, value: $(var use_sim_time)}

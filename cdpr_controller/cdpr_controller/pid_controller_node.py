@@ -8,6 +8,13 @@ stale data in free-run, state gaps, tracking errors, braked drums, rejoin ramps)
 :class:`cdpr_model.control.supervision.ControllerSupervisor`'s; this node converts messages, calls it,
 publishes its commands and its events on ``status``.
 
+With ``interface: ros2_control`` (free-run only) it reads ``sensor_msgs/JointState`` on ``joint_states``
+instead, matched by joint name and numbered as ticks from their stamps
+(:class:`cdpr_model.control.joint_interface.JointStateReader`, stamps against this node's clock), and
+publishes each command as a ``std_msgs/Float64MultiArray`` of efforts on ``effort_controller/commands``
+in ``joint_names`` order: what ``joint_state_broadcaster`` and an effort ``forward_command_controller``
+speak.
+
 ``mode`` sets how actuator states are read: reliably and in order in lockstep (every tick is
 answered, as the offline loop does), best effort in free-run (only the newest state matters;
 :func:`cdpr_ros.qos.per_tick_input`). States and references are served on the hot path
@@ -21,8 +28,11 @@ import time
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
+from cdpr_model.control.joint_interface import Interface, JointReading, JointStateReader
 from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     STATE_ARRAYS,
@@ -37,7 +47,16 @@ from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest,
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import HOT_PATH, MODE, ROBOT, Param, declare, load_robot_param
+from cdpr_ros.params import (
+    HOT_PATH,
+    INTERFACE_PARAMS,
+    MODE,
+    ROBOT,
+    Param,
+    declare,
+    joint_interface,
+    load_robot_param,
+)
 from cdpr_ros.polling import take_waiting
 from cdpr_ros.qos import CONTROL, REQUEST, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
@@ -48,6 +67,16 @@ PARAMS = [
     MODE,
     HOT_PATH,
     REALTIME_PRIORITY,
+    *INTERFACE_PARAMS,
+    Param(
+        'max_state_age',
+        0.1,
+        'ros2_control: a joint state stamped more than this before (or after) this node\'s clock is ignored',
+        's',
+        low=1e-4,
+        high=60.0,
+        modes=(Mode.FREE_RUN,),
+    ),
     Param(
         'watchdog',
         True,
@@ -132,6 +161,7 @@ class PidControllerNode(Node):
         super().__init__('pid_controller')
         self.p = declare(self, PARAMS)
         robot = load_robot_param(self.p['robot'])
+        self.joints = joint_interface(self.p, robot)
         c = robot.control
         gains = PidGains(c.kp, c.kd, c.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
         self.n = robot.n_cables
@@ -155,10 +185,18 @@ class PidControllerNode(Node):
         )
         self.source_name = self.get_fully_qualified_name()  # the plant applies commands from this source only
         self.status = StatusReporter(self, robot.name, lambda: self.sup.diagnostic_values(time.monotonic()))
-        self.pub = self.create_publisher(TorqueCommand, 'torque_command', CONTROL)
+        j = self.joints
+        self.ros2_control = j.interface is Interface.ROS2_CONTROL
+        self.reader = JointStateReader(robot.joint_names, c.dt_feedback, p['max_state_age'])
+        self.pub = self.create_publisher(
+            Float64MultiArray if self.ros2_control else TorqueCommand, j.command_topic, CONTROL
+        )
         self.request_pub = self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
         self.state_sub = self.create_subscription(
-            ActuatorState, 'actuator_state', self._on_state, per_tick_input(settings.mode)
+            JointState if self.ros2_control else ActuatorState,
+            j.state_topic,
+            self._on_state,
+            per_tick_input(settings.mode),
         )
         self.ref_sub = self.create_subscription(
             FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL
@@ -177,6 +215,9 @@ class PidControllerNode(Node):
 
     def _emit(self, out: Outcome) -> None:
         for cmd in out.commands:
+            if self.ros2_control:
+                self.pub.publish(Float64MultiArray(data=self.joints.order.from_robot(cmd.torque)))
+                continue
             msg = TorqueCommand(
                 tick=cmd.tick,
                 torque=cmd.torque.tolist(),
@@ -212,14 +253,31 @@ class PidControllerNode(Node):
             )
         )
 
-    def _on_states(self, batch: list[ActuatorState]) -> None:
-        states = [
-            (int(m.tick), {f: getattr(m, f) for f in STATE_ARRAYS}, m.braked, m.header.stamp) for m in batch
-        ]
+    def _on_states(self, batch: list) -> None:
+        if self.ros2_control:
+            states = self._joint_states(batch)
+        else:
+            states = [
+                (int(m.tick), {f: getattr(m, f) for f in STATE_ARRAYS}, m.braked, m.header.stamp)
+                for m in batch
+            ]
         self._emit(self.sup.on_states(states, time.monotonic()))
         self._request()
 
-    def _on_state(self, msg: ActuatorState) -> None:
+    def _joint_states(self, batch: list[JointState]) -> list:
+        now = self.get_clock().now().nanoseconds * 1e-9
+        states = []
+        for m in batch:
+            stamp = m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+            engaged = self.sup.last is not None
+            got = self.reader.read(m.name, m.position, m.velocity, m.effort, stamp, now, engaged)
+            if isinstance(got, JointReading):
+                states.append((got.tick, got.arrays, False, m.header.stamp))   # JointState has no brake flag
+            else:
+                self.status.publish(got)
+        return states
+
+    def _on_state(self, msg: ActuatorState | JointState) -> None:
         self._on_states([msg])
 
     def _check_publishers(self) -> None:

@@ -20,6 +20,7 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
+from cdpr_model.control.joint_interface import Interface, JointNamesError, JointOrder
 from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.robot import Robot, RobotFileError, load_robot
 
@@ -169,6 +170,67 @@ HOT_PATH = Param(
     'serve the per-tick topics with a lean wait loop, the rest with the executor '
     '(false: the SingleThreadedExecutor alone; cdpr_ros.hot_path)',
 )
+
+# The ros2_control joint interface of the plant and the controller (cdpr_model.control.joint_interface).
+INTERFACE_PARAMS = [
+    Param(
+        'interface',
+        Interface.CDPR.value,
+        'per-tick messages: cdpr (ActuatorState / TorqueCommand, ticked) or ros2_control '
+        '(sensor_msgs/JointState on joint_states, std_msgs/Float64MultiArray efforts on '
+        'effort_controller/commands; free_run only, wall-clock stamps)',
+        choices=tuple(i.value for i in Interface),
+    ),
+    Param(
+        'joint_names',
+        [''],
+        "ros2_control: the effort command's joint order (each robot joint once); ['']: the robot file's "
+        'order (cables[].joint)',
+    ),
+    Param(
+        'state_topic', '', "the per-tick state topic ('': actuator_state, or joint_states for ros2_control)"
+    ),
+    Param(
+        'command_topic',
+        '',
+        "the per-tick command topic ('': torque_command, or effort_controller/commands for ros2_control)",
+    ),
+]
+_TOPICS = {
+    Interface.CDPR: ('actuator_state', 'torque_command'),
+    Interface.ROS2_CONTROL: ('joint_states', 'effort_controller/commands'),
+}
+
+
+@dataclass(frozen=True)
+class JointInterface:
+    """The joint interface a node's parameters chose."""
+
+    interface: Interface
+    order: JointOrder
+    state_topic: str
+    command_topic: str
+
+
+def joint_interface(values: dict[str, Any], robot: Robot) -> JointInterface:
+    """The parameters of :data:`INTERFACE_PARAMS` (and ``mode``) checked together.
+
+    Raises:
+        ParameterError: ros2_control in lockstep, or joint names that are not the robot's.
+    """
+    interface = Interface(values['interface'])
+    if interface is Interface.ROS2_CONTROL and Mode(values['mode']) is not Mode.FREE_RUN:
+        raise ParameterError("parameter 'interface' = 'ros2_control' has no tick to wait on: it runs on the "
+                             "wall clock, set mode to free_run")
+    try:
+        names = list(values['joint_names'])
+        order = JointOrder.of(robot.joint_names, [] if names == [''] else names)
+    except JointNamesError as exc:
+        raise ParameterError(f"parameter 'joint_names': {exc}") from exc
+    state, command = _TOPICS[interface]
+    return JointInterface(
+        interface, order, values['state_topic'] or state, values['command_topic'] or command
+    )
 
 
 def load_robot_param(value: str) -> Robot:

@@ -14,6 +14,11 @@ clock, late commands are counted, too-old ones dropped, and ``command_timeout`` 
 engages the brakes (:func:`cdpr_model.simulation.plant.brake_advance`). Services ``estop`` / ``estop_reset``
 (``std_srvs/Trigger``) engage and release the brakes in either mode.
 
+With ``interface: ros2_control`` (free-run only) it stands in for ros2_control hardware: it publishes
+``sensor_msgs/JointState`` on ``joint_states`` (``joint_names`` order, stamped with this node's clock,
+effort = applied torque) instead of ``actuator_state``, takes ``std_msgs/Float64MultiArray`` efforts on
+``effort_controller/commands`` (the newest applied from the next tick on), and publishes no ``/clock``.
+
 In both modes tick 0 is re-published every ``wait_period`` until the first command arrives; time starts then.
 Commands are read reliably in lockstep and best effort in free-run (:func:`cdpr_ros.qos.per_tick_input`).
 """
@@ -28,10 +33,12 @@ from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import ColorRGBA
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA, Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
+from cdpr_model.control.joint_interface import Interface, effort_command
 from cdpr_model.control.supervision import (
     Event,
     ForeignCommands,
@@ -57,7 +64,18 @@ from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import FRAME_ID, HOT_PATH, MODE, ROBOT, Param, ParameterError, declare, load_robot_param
+from cdpr_ros.params import (
+    FRAME_ID,
+    HOT_PATH,
+    INTERFACE_PARAMS,
+    MODE,
+    ROBOT,
+    Param,
+    ParameterError,
+    declare,
+    joint_interface,
+    load_robot_param,
+)
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, POSE, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
@@ -67,6 +85,7 @@ PARAMS = [
     HOT_PATH,
     REALTIME_PRIORITY,
     MODE,
+    *INTERFACE_PARAMS,
     Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=tuple(Friction)),
     Param('law', 'eq13', 'cable law', choices=tuple(CableLaw)),
     Param('substeps', SUBSTEPS, 'RK4 sub-steps per tick', low=1, high=1000),
@@ -153,6 +172,8 @@ class ElasticPlantNode(Node):
         self.p = declare(self, PARAMS)
         self.robot = load_robot_param(self.p['robot'])
         r = self.robot
+        self.joints = joint_interface(self.p, r)
+        self.ros2_control = self.joints.interface is Interface.ROS2_CONTROL
         self.model = make_plant_model(r, self.p['friction'], self.p['law'], int(self.p['substeps']))
         pose = np.array(self.p['initial_pose'], dtype=float)
         if pose.size == 1:
@@ -190,6 +211,7 @@ class ElasticPlantNode(Node):
                 tuple(float(t) for t in r.tension_max),
                 controller,
                 ForeignCommands(self.p['foreign_commands']),
+                named_commands=not self.ros2_control,
             ),
             self.zeta0,
             time.monotonic(),
@@ -208,17 +230,23 @@ class ElasticPlantNode(Node):
         self.pose_every = max(1, int(round(1.0 / (rate * self.dt)))) if rate > 0.0 else 0
         self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
         self.clock_pub = self.create_publisher(Clock, '/clock', CLOCK)
-        self.state_pub = self.create_publisher(ActuatorState, 'actuator_state', CONTROL)
+        self.state_pub = self.create_publisher(
+            JointState if self.ros2_control else ActuatorState, self.joints.state_topic, CONTROL
+        )
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
         self.pose_pub = self.create_publisher(PoseStamped, 'platform_pose', POSE)
         self.twist_pub = self.create_publisher(TwistStamped, 'platform_twist', POSE)
+        on_command = self._on_effort if self.ros2_control else self._on_command
         commands = self.create_subscription(
-            TorqueCommand, 'torque_command', self._on_command, per_tick_input(self.mode)
+            Float64MultiArray if self.ros2_control else TorqueCommand,
+            self.joints.command_topic,
+            on_command,
+            per_tick_input(self.mode),
         )
         self.command_topic = commands.topic_name
         self.hot_path = (
-            HotPath(self, [(commands, each(self._on_command))], self.dt, self._free_run_tick)
+            HotPath(self, [(commands, each(on_command))], self.dt, self._free_run_tick)
             if self.p['hot_path']
             else None
         )
@@ -260,6 +288,14 @@ class ElasticPlantNode(Node):
         if sent is not None and self.started:
             self.latencies.append(time.monotonic() - sent)
         self._maybe_start()
+
+    def _on_effort(self, msg: Float64MultiArray) -> None:
+        torque = effort_command(msg.data, self.joints.order, self.k)
+        if isinstance(torque, np.ndarray):
+            self.status.publish(self.sup.on_command(None, torque.tolist(), False, time.monotonic(), None))
+            self._maybe_start()
+        else:
+            self.status.publish([torque])
 
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.enabled = True
@@ -367,10 +403,23 @@ class ElasticPlantNode(Node):
             )
 
     def _publish(self) -> None:
-        t = stamp(self.k * self.dt)
-        if self.k % self.p['clock_every'] == 0 or self.done:
-            self.clock_pub.publish(Clock(clock=t))
+        if self.ros2_control:
+            t = self.get_clock().now().to_msg()       # like hardware: stamped when measured, no /clock
+        else:
+            t = stamp(self.k * self.dt)
+            if self.k % self.p['clock_every'] == 0 or self.done:
+                self.clock_pub.publish(Clock(clock=t))
         out = plant_outputs(self.model, self.y)
+        if self.ros2_control:
+            order = self.joints.order
+            js = JointState(
+                name=list(order.names),
+                position=order.from_robot(out.q),
+                velocity=order.from_robot(out.qd),
+                effort=order.from_robot(self.applied),
+            )
+            js.header.stamp = t
+            self.state_pub.publish(js)
         s = ActuatorState(
             tick=self.k,
             position=out.q.tolist(),
@@ -380,8 +429,9 @@ class ElasticPlantNode(Node):
             saturated=self.saturated.tolist(),
         )
         s.header.stamp = t
-        self.sent_at[self.k] = time.monotonic()
-        self.state_pub.publish(s)
+        if not self.ros2_control:
+            self.sent_at[self.k] = time.monotonic()
+            self.state_pub.publish(s)
         self.recent[self.k] = s                 # published again while lockstep waits for its command
         self.recent.pop(self.k - self.robot.control.delay_ticks - 1, None)
         g = PlantState(

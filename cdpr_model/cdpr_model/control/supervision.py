@@ -105,6 +105,9 @@ class Event(StrEnum):
     REFERENCE_STALE = 'reference_stale'
     STATE_GAP = 'state_gap'
     MULTIPLE_STATE_PUBLISHERS = 'multiple_state_publishers'
+    JOINT_UNKNOWN = 'joint_unknown'         # ros2_control interface: joint_states names a joint not ours
+    JOINT_MISSING = 'joint_missing'         # ... lacks one of ours, or repeats one
+    STATE_TOO_OLD = 'state_too_old'         # ... stamped more than max_state_age off this node's clock
     TRACKING_ERROR = 'tracking_error'
     REJOINING = 'rejoining'
     REJOINED = 'rejoined'
@@ -177,6 +180,7 @@ class PlantSettings:
     tension_max: tuple[float, ...] = ()   # N per cable: a tension above it is reported (empty: none)
     controller: str = ''             # the only source commands are taken from ('': any)
     foreign_commands: ForeignCommands = ForeignCommands.IGNORE
+    named_commands: bool = True      # False: commands carry no source or tick (the ros2_control interface)
 
 
 @dataclass(frozen=True)
@@ -273,22 +277,26 @@ class PlantSupervisor:
         self.last_command = self.last_progress = self.waiting_since = now
 
     def on_command(
-        self, tick: int, torque: Sequence[float], safe_stop: bool, now: float, source: str = ''
+        self, tick: int | None, torque: Sequence[float], safe_stop: bool, now: float, source: str | None = ''
     ) -> list[Report]:
         """A torque command arrived.
 
         Args:
-            tick: the tick of the state it answers.
+            tick: the tick of the state it answers; None: a command without one (ros2_control), applied
+                from the next tick on, the newest such command winning.
             torque: N m per winch.
             safe_stop: a controller watchdog's safe torque (held from the next tick on, whatever its tick).
             now: wall time, s.
-            source: the sending node's fully qualified name, as the command says.
+            source: the sending node's fully qualified name, as the command says; None: it names none.
 
         Returns:
             The reports (foreign source, rejected, too old, safe stop, resumed, brakes released).
         """
         s = self.s
-        if s.controller and source != s.controller:
+        newest = tick is None
+        if tick is None:
+            tick = max(0, applied_command_tick(self.k, s.delay))
+        if s.controller and source is not None and source != s.controller:
             return self._foreign(source, tick)
         if len(torque) != s.n or not all(map(math.isfinite, torque)):
             return [
@@ -347,8 +355,11 @@ class PlantSupervisor:
                 reports.append(
                     Report(Event.BRAKES_RELEASED, Level.OK, f'commands again from tick {tick}', self.k)
                 )
-        # The first command for a tick wins (the controller may answer a repeated state twice).
-        self.commands.setdefault(int(tick), value)
+        if newest:
+            self.commands[int(tick)] = value
+        else:
+            # The first command for a tick wins (the controller may answer a repeated state twice).
+            self.commands.setdefault(int(tick), value)
         return reports
 
     def _foreign(self, source: str, tick: int) -> list[Report]:
@@ -380,6 +391,17 @@ class PlantSupervisor:
         if not self.s.controller or not others:
             return []
         self.foreign_sources.update(others)
+        if not self.s.named_commands:
+            # Unnamed commands from two publishers cannot be told apart: none is safe to drop.
+            act = ('brakes engaged until estop_reset' if self.s.foreign_commands is ForeignCommands.BRAKE
+                   else 'set foreign_commands to brake to stop on this')
+            reports = [Report(Event.MULTIPLE_COMMAND_PUBLISHERS, Level.ERROR,
+                              f'{", ".join(others)} also publish on the command topic of the controller '
+                              f'{self.s.controller}, and these commands name no source: all are applied; '
+                              f'{act}', self.k)]
+            if self.s.foreign_commands is ForeignCommands.BRAKE:
+                reports += self.estop(0.0)
+            return reports
         return [
             Report(
                 Event.MULTIPLE_COMMAND_PUBLISHERS,

@@ -47,6 +47,7 @@ class Cable:
     tension_max: float          # N
     length_min: float = 0.0     # m, shortest unstrained length the winch can wind in to (its end stop)
     length_max: float = math.inf     # m, longest it can pay out (the end of the cable on the drum)
+    joint: str = ''             # its winch's joint name (ros2_control interface); default winch_<i+1>
 
 
 @dataclass(frozen=True)
@@ -133,6 +134,11 @@ class Robot:
     axial_rigidity = _PerCable('axial_rigidity', 'E*S per cable, N.')
     tension_min = _PerCable('tension_min', 'Lower tension bound per cable, N.')
     tension_max = _PerCable('tension_max', 'Upper tension bound per cable, N.')
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """The winches' joint names in cable order (``cables[].joint``; default winch_1 ... winch_n)."""
+        return tuple(c.joint for c in self.cables)
 
     def with_changes(
         self,
@@ -313,7 +319,7 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
     raw_cables = top.get('cables')
     if not isinstance(raw_cables, list) or len(raw_cables) < dof:
         raise RobotFileError(f'cables must be a list of at least dof = {dof} entries')
-    cables = []
+    cables: list[Cable] = []
     for i, raw in enumerate(raw_cables):
         if not isinstance(raw, Mapping):
             raise RobotFileError(f'cables[{i}] must be a mapping')
@@ -331,7 +337,13 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
         lmax = c.number('length_max', positive=True) if 'length_max' in c.data else math.inf
         if lmax <= lmin:
             raise RobotFileError(f'{c.path("length_max")} ({lmax}) must exceed length_min ({lmin})')
-        cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax))
+        joint = raw.get('joint', f'winch_{i + 1}')     # numbered like the paper's B1..Bn
+        if not isinstance(joint, str) or not joint.strip() or joint != joint.strip():
+            raise RobotFileError(f'{c.path("joint")} must be a non-empty name without spaces around it, '
+                                 f'got {joint!r}')
+        if joint in (k.joint for k in cables):
+            raise RobotFileError(f'{c.path("joint")}: joint name {joint!r} is used by another cable')
+        cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax, joint))
 
     winch = top.section('winch')
     radius = winch.number('drum_radius', positive=True)

@@ -1,0 +1,123 @@
+"""The ros2_control joint interface's rules, offline: names, orders, stamps, ticks, unnamed commands."""
+
+import numpy as np
+import pytest
+
+from cdpr_model.control.joint_interface import (
+    JointNamesError,
+    JointOrder,
+    JointReading,
+    JointStateReader,
+    effort_command,
+)
+from cdpr_model.control.supervision import Event, ForeignCommands, Mode, PlantSettings, PlantSupervisor
+from cdpr_model.mechanics.robot import RobotFileError, load_robot, robot_from_dict
+
+ROBOT = ('winch_1', 'winch_2', 'winch_3')
+
+
+def test_joint_names_default_to_the_papers_numbering_and_can_be_set_per_cable():
+    assert load_robot('creator').joint_names == ROBOT
+    assert load_robot('spatial8').joint_names == tuple(f'winch_{i}' for i in range(1, 9))
+    import yaml
+    data = yaml.safe_load(open(load_robot('creator').source))
+    data['cables'][1]['joint'] = 'north'
+    assert robot_from_dict(data).joint_names == ('winch_1', 'north', 'winch_3')
+    data['cables'][2]['joint'] = 'north'
+    with pytest.raises(RobotFileError, match=r"cables\[2\].joint: joint name 'north' is used by another"):
+        robot_from_dict(data)
+    data['cables'][2]['joint'] = ' '
+    with pytest.raises(RobotFileError, match=r'cables\[2\].joint must be a non-empty name'):
+        robot_from_dict(data)
+
+
+def test_an_order_maps_both_ways_and_names_what_is_wrong():
+    order = JointOrder.of(ROBOT, ['winch_3', 'winch_1', 'winch_2'])
+    assert order.to_robot([30.0, 10.0, 20.0]).tolist() == [10.0, 20.0, 30.0]
+    assert order.from_robot(np.array([10.0, 20.0, 30.0])) == [30.0, 10.0, 20.0]
+    assert JointOrder.of(ROBOT, []).names == ROBOT
+    for names, text in ((['winch_1', 'winch_2'], "missing ['winch_3']"),
+                        (['winch_1', 'winch_2', 'winch_3', 'gripper'], "unknown ['gripper']"),
+                        (['winch_1', 'winch_2', 'winch_3', 'winch_3'], "repeated ['winch_3']")):
+        with pytest.raises(JointNamesError, match=text.replace('[', r'\[').replace(']', r'\]')):
+            JointOrder.of(ROBOT, names)
+
+
+def _read(reader, names, stamp, now, engaged=True, values=(1.0, 2.0, 3.0)):
+    n = len(names)
+    return reader.read(names, list(values)[:n], [0.1] * n, [0.5] * n, stamp, now, engaged)
+
+
+def test_joint_states_are_matched_by_name_and_numbered_from_their_stamps():
+    r = JointStateReader(ROBOT, 0.001, 0.1)
+    got = _read(r, ['winch_3', 'winch_1', 'winch_2'], 100.0, 100.001, engaged=False, values=(3.0, 1.0, 2.0))
+    assert isinstance(got, JointReading) and got.tick == 0
+    assert got.arrays == {'position': [1.0, 2.0, 3.0], 'velocity': [0.1] * 3, 'applied_torque': [0.5] * 3}
+    # until the controller engages every state is tick 0, then ticks count from the last of them
+    assert _read(r, list(ROBOT), 100.5, 100.5, engaged=False).tick == 0
+    assert _read(r, list(ROBOT), 100.5011, 100.502).tick == 1
+    assert _read(r, list(ROBOT), 100.5034, 100.504).tick == 3           # a lost state: a gap of ticks
+    assert _read(r, list(ROBOT), 100.5036, 100.504).tick == 4           # jitter: at least one tick ahead
+    assert _read(r, list(ROBOT), 100.5050, 100.506).tick == 5           # and back on the grid, no drift
+
+
+def test_a_missing_unknown_or_repeated_joint_a_short_array_and_a_bad_stamp_are_refused_by_name():
+    r = JointStateReader(ROBOT, 0.001, 0.1, report_period=0.0)       # every rejection reported
+    assert _read(r, list(ROBOT), 10.0, 10.0).tick == 0
+    cases = [
+        (['winch_1', 'winch_2'], 10.01, 10.01, Event.JOINT_MISSING, "lacks joints ['winch_3']"),
+        (['winch_1', 'winch_2', 'winch_2'], 10.01, 10.01, Event.JOINT_MISSING, "repeats joints ['winch_2']"),
+        (['winch_1', 'winch_2', 'winch_3', 'gripper'], 10.01, 10.01, Event.JOINT_UNKNOWN, "['gripper']"),
+        (list(ROBOT), 9.5, 10.01, Event.STATE_TOO_OLD, '0.510 s old'),
+        (list(ROBOT), 10.5, 10.01, Event.STATE_TOO_OLD, 'ahead of this node'),
+        (list(ROBOT), 10.0, 10.01, Event.STATE_TOO_OLD, 'not newer'),
+    ]
+    for names, stamp, now, event, text in cases:
+        got = r.read(names, [1.0] * len(names), [0.0] * len(names), [0.0] * len(names), stamp, now)
+        assert isinstance(got, list) and len(got) == 1 and got[0].event is event and text in got[0].message
+    got = r.read(list(ROBOT), [1.0, 2.0, 3.0], [0.0] * 3, [], 10.01, 10.01)
+    assert got[0].event is Event.INPUT_REJECTED and 'effort has 0 values for 3 names' in got[0].message
+    assert r.tick == 0 and r.rejected == 7                              # nothing taken
+
+
+def test_a_fault_repeated_within_the_report_period_is_counted_then_reported_with_its_count():
+    r = JointStateReader(ROBOT, 0.001, 0.1, report_period=1.0)
+    first = _read(r, ['winch_1'], 10.0, 10.0)
+    assert first[0].event is Event.JOINT_MISSING and '(1 since the last such report)' in first[0].message
+    assert _read(r, ['winch_1'], 10.2, 10.2) == [] and _read(r, ['winch_1'], 10.9, 10.9) == []
+    again = _read(r, ['winch_1'], 11.1, 11.1)
+    assert again[0].event is Event.JOINT_MISSING and '(3 since the last such report)' in again[0].message
+
+
+def test_effort_commands_are_reordered_and_a_wrong_length_is_refused():
+    order = JointOrder.of(ROBOT, ['winch_2', 'winch_3', 'winch_1'])
+    assert effort_command([2.0, 3.0, 1.0], order, 7).tolist() == [1.0, 2.0, 3.0]
+    bad = effort_command([1.0, 2.0], order, 7)
+    assert bad.event is Event.COMMAND_REJECTED and "2 values for the 3 joints ['winch_2'" in bad.message
+
+
+def _plant(foreign=ForeignCommands.IGNORE):
+    s = PlantSettings(Mode.FREE_RUN, 3, 1, 0.001, controller='/c', foreign_commands=foreign,
+                      named_commands=False)
+    return PlantSupervisor(s, np.zeros(3), 0.0)
+
+
+def test_unnamed_commands_apply_from_the_next_tick_the_newest_winning():
+    sup = _plant()
+    sup.on_command(None, [1.0, 1.0, 1.0], False, 0.0, None)
+    sup.start(0.0)
+    assert sup.tick(0.0).torque.tolist() == [0.0, 0.0, 0.0]             # tick 0: the start torque
+    sup.on_command(None, [2.0, 2.0, 2.0], False, 0.001, None)
+    sup.on_command(None, [3.0, 3.0, 3.0], False, 0.0015, None)
+    assert sup.tick(0.002).torque.tolist() == [3.0, 3.0, 3.0] and sup.late == 0
+    assert sup.tick(0.003).torque.tolist() == [3.0, 3.0, 3.0] and sup.late == 1   # none came: held, late
+
+
+def test_a_second_publisher_of_unnamed_commands_is_an_error_and_brakes_if_asked():
+    sup = _plant()
+    [r] = sup.check_publishers(['/c', '/rogue'])
+    assert r.event is Event.MULTIPLE_COMMAND_PUBLISHERS and 'all are applied' in r.message
+    assert not sup.estopped
+    sup = _plant(ForeignCommands.BRAKE)
+    reports = sup.check_publishers(['/c', '/rogue'])
+    assert [r.event for r in reports] == [Event.MULTIPLE_COMMAND_PUBLISHERS, Event.ESTOP] and sup.estopped
