@@ -7,6 +7,8 @@
   <maintainer email="maintainers@cdpr-control.org">CDPR control maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>cdpr_msgs</exec_depend>

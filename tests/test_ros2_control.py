@@ -23,15 +23,17 @@ NS = '/foreign'
 def _tracking_error(log, start, goal, settle, duration):
     """Largest distance (m) from the robot file's quintic over the motion and pause, at the best time shift.
 
-    The motion's time origin is the controller's first joint state, a little before the first command
-    the robot logs its time from: the shift is searched over +-50 ms.
+    The robot's clock starts at the first command it receives, not at the controller's time origin (the
+    first commands can be lost while discovery completes): the shift puts the desired and the measured
+    half-way crossings together, then the best within +-50 ms of that.
     """
     t, p = log[:, 0], log[:, 1:]
+    half = int(np.argmax(p[:, 2] >= 0.5 * (start[2] + goal[2])))
     best = (math.inf, 0.0)
-    for shift in np.arange(-0.05, 0.0501, 0.001):
+    for shift in settle + 0.5 * duration - t[half] + np.arange(-0.05, 0.0501, 0.001):
         tau = np.clip((t + shift - settle) / duration, 0.0, 1.0)
         s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
-        err = float(np.max(np.linalg.norm(start + np.outer(s, goal - start) - p, axis=1)[t > settle]))
+        err = float(np.max(np.linalg.norm(start + np.outer(s, goal - start) - p, axis=1)[t + shift > settle]))
         best = min(best, (err, float(shift)))
     return best
 

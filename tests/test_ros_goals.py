@@ -9,6 +9,7 @@ import time
 import pytest
 import rclpy
 from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
@@ -30,6 +31,18 @@ def _goal(node, z, frame='cdpr_base', x=0.299):
     return msg
 
 
+def _path(node, points, frame='cdpr_base'):
+    msg = Path()
+    msg.header.frame_id = frame
+    msg.header.stamp = node.get_clock().now().to_msg()
+    for t, z in points:                          # t: s after the path's stamp
+        pose = _goal(node, z)
+        pose.header.stamp.sec = msg.header.stamp.sec + int(t)
+        pose.header.stamp.nanosec = msg.header.stamp.nanosec
+        msg.poses.append(pose)
+    return msg
+
+
 def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_move_nothing(
     ros_context, tmp_path
 ):
@@ -41,6 +54,7 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
     watch.create_subscription(PoseStamped, f'{NS}/platform_pose', poses.append,
                               QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     goals = watch.create_publisher(PoseStamped, f'{NS}/goal_pose', GOAL)
+    paths = watch.create_publisher(Path, f'{NS}/goal_path', GOAL)
 
     def codes(code):
         return [s for s in seen if s.code == code]
@@ -65,13 +79,20 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
             **common, 'reference_model': 'elasto_static', 'goal_duration': 10.0}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(NS, {**common, 'trajectory_file':
                                                                              str(motion)}))
-        assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0), seen
+        assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0
+                          and paths.get_subscription_count() > 0), seen
         # bad goals: each refused by name, and the platform stays where the motion left it
         assert spin_until(lambda: poses and abs(z() - PAUSE_AT[2]) < 2e-3)
         for bad, reason in ((_goal(watch, math.nan), 'finite'), (_goal(watch, 0.7, frame='world'), "'world'"),
                             (_goal(watch, 5.0), 'infeasible'), (_goal(watch, 0.7, x=3.0), 'infeasible')):
             before = len(codes('goal_rejected'))
             goals.publish(bad)
+            assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), [s.message for s in seen]
+            assert reason in codes('goal_rejected')[-1].message
+        for bad, reason in ((_path(watch, [(2, 0.75), (1, 0.8)]), 'increase'),
+                            (_path(watch, [(1, 0.75)], frame='map'), "'map'")):
+            before = len(codes('goal_rejected'))
+            paths.publish(bad)
             assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), [s.message for s in seen]
             assert reason in codes('goal_rejected')[-1].message
         assert not codes('goal_accepted') and abs(z() - PAUSE_AT[2]) < 2e-3
@@ -83,9 +104,18 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
         goals.publish(_goal(watch, 0.80))
         assert spin_until(lambda: codes('goal_preempted') and len(codes('goal_reached')) >= 1), seen
         reached = codes('goal_reached')[-1]
-        assert spin_until(lambda: poses[-1].header.stamp.sec * 1000 > reached.tick + 1500)   # 1.5 s after it
+        assert spin_until(lambda: poses[-1].header.stamp.sec * 1000 > reached.tick + 1000)   # 1 s after it
+        at_goal = poses[-1].pose.position
+        # a path through 0.85 m 1 s from now to 0.75 m 2 s from now
+        paths.publish(_path(watch, [(1, 0.85), (2, 0.75)]))
+        assert spin_until(lambda: len(codes('goal_reached')) == 2), [s.message for s in seen]
+        reached = codes('goal_reached')[-1]
+        assert spin_until(lambda: poses[-1].header.stamp.sec * 1000 > reached.tick + 1000)
         assert group.dead() is None, group.dead().last_lines()
     watch.destroy_node()
-    assert len(codes('goal_accepted')) == 2 and len(codes('goal_reached')) == 1
+    assert len(codes('goal_accepted')) == 3 and len(codes('goal_reached')) == 2
+    assert codes('goal_accepted')[-1].message.startswith('path stamped')
     assert not [s for s in seen if s.code in ('cable_slack', 'state_stale', 'reference_stale')]
-    assert abs(poses[-1].pose.position.z - 0.80) < 1e-3 and abs(poses[-1].pose.position.x - 0.299) < 1e-3
+    assert abs(at_goal.z - 0.80) < 1e-3 and abs(at_goal.x - 0.299) < 1e-3
+    assert abs(poses[-1].pose.position.z - 0.75) < 1e-3 and abs(poses[-1].pose.position.x - 0.299) < 1e-3
+    assert max(p.pose.position.z for p in poses) > 0.84             # through the via point on its way

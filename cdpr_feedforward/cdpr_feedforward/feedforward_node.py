@@ -13,6 +13,9 @@ A goal pose (``geometry_msgs/PoseStamped`` on ``goal_pose``, in the base frame) 
 the motion from the first sample not yet sent (:func:`cdpr_model.mechanics.goals.retarget`): checked
 like a trajectory; ``goal_accepted`` (``goal_preempted`` when it cut a motion short), then
 ``goal_reached`` once the references reach it; a bad one is ``goal_rejected`` and changes nothing.
+A ``nav_msgs/Path`` on ``goal_path`` or a one-joint ``trajectory_msgs/MultiDOFJointTrajectory`` on
+``goal_trajectory`` does the same through via points, timed by their stamps / ``time_from_start`` from
+the first sample not yet sent (:func:`cdpr_model.mechanics.goals.retarget_via`).
 
 Set-points may also be streamed one by one on ``desired_sample`` (rigid and elasto-static models
 only: the elasto-dynamic ones need the whole motion). Each is checked the same way; a bad one is
@@ -22,22 +25,26 @@ dropped with a ``sample_rejected`` status and the last good reference is publish
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
 from rclpy.node import Node
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, ReferenceStream
 from cdpr_model.control.supervision import Event
-from cdpr_model.mechanics.goals import GoalLimits, end_sample, goal_vector, retarget
+from cdpr_model.mechanics.goals import GoalLimits, end_sample, goal_vector, retarget, retarget_via
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequest, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
-from cdpr_ros.convert import stamp, trajectory_from_msg
+from cdpr_ros.convert import stamp, trajectory_from_msg, via_points_from_multidof, via_points_from_path
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import FRAME_ID, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.qos import CONTROL, GOAL, LATCHED, REQUEST
@@ -61,10 +68,10 @@ PARAMS = [
         low=1,
         high=100000,
     ),
-    Param('max_speed', 0.5, 'goal_pose: peak speed of the motion to a goal (rad/s for angles)', 'm/s',
-          low=1e-6, high=100.0),
-    Param('max_acceleration', 1.0, 'goal_pose: peak acceleration of the motion to a goal', 'm/s^2',
-          low=1e-6, high=1000.0),
+    Param('max_speed', 0.5, 'goal_pose and untimed goal_path / goal_trajectory: peak speed of the motion '
+          'to a goal (rad/s for angles)', 'm/s', low=1e-6, high=100.0),
+    Param('max_acceleration', 1.0, 'goal_pose and untimed goal_path / goal_trajectory: peak acceleration '
+          'of the motion to a goal', 'm/s^2', low=1e-6, high=1000.0),
     Param('goal_duration', 0.0, 'goal_pose: duration of the motion to a goal (0: from the limits)', 's',
           low=0.0, high=600.0),
     FRAME_ID,
@@ -89,6 +96,8 @@ class FeedforwardNode(Node):
         self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
         self.last_good: FeedforwardReference | None = None
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, GOAL)
+        self.create_subscription(Path, 'goal_path', self._on_path, GOAL)
+        self.create_subscription(MultiDOFJointTrajectory, 'goal_trajectory', self._on_multidof, GOAL)
         self.limits = GoalLimits(self.p['max_speed'], self.p['max_acceleration'], self.p['goal_duration'])
         self.traj: SampledTrajectory | None = None          # the present motion
         self.goal: tuple[int, str] | None = None            # (sample where it is reached, its name)
@@ -141,22 +150,42 @@ class FeedforwardNode(Node):
         return True, text, r.min_tension
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        t = msg.header.stamp
-        label = f'goal stamped {t.sec}.{t.nanosec:09d} s: '
-        frame = self.p['frame_id']
-        if msg.header.frame_id != frame:
-            self.status.report(Status.ERROR, Event.GOAL_REJECTED,
-                               f'{label}frame {msg.header.frame_id!r} is not the robot base frame {frame!r}')
-            return
+        def motion(traj: SampledTrajectory, switch: int) -> SampledTrajectory:
+            frame = self.p['frame_id']
+            if msg.header.frame_id != frame:
+                raise ValueError(f'frame {msg.header.frame_id!r} is not the robot base frame {frame!r}')
+            p, q = msg.pose.position, msg.pose.orientation
+            goal = goal_vector(self.robot.dof, np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
+            return retarget(traj, switch, goal, self.limits)
+
+        self._retarget('goal', msg.header.stamp, motion)
+
+    def _on_path(self, msg: Path) -> None:
+        self._retarget('path', msg.header.stamp, lambda traj, switch: self._via(
+            traj, switch, *via_points_from_path(msg, self.p['frame_id'])))
+
+    def _on_multidof(self, msg: MultiDOFJointTrajectory) -> None:
+        self._retarget('trajectory', msg.header.stamp, lambda traj, switch: self._via(
+            traj, switch, *via_points_from_multidof(msg, self.p['frame_id'])))
+
+    def _via(self, traj: SampledTrajectory, switch: int, times: np.ndarray, positions: np.ndarray,
+             quaternions: np.ndarray) -> SampledTrajectory:
+        dof = self.robot.dof
+        poses = np.array([goal_vector(dof, p, q) for p, q in zip(positions, quaternions, strict=True)])
+        return retarget_via(traj, switch, times, poses, self.limits)
+
+    def _retarget(
+        self, kind: str, t: Time, motion: Callable[[SampledTrajectory, int], SampledTrajectory]
+    ) -> None:
+        """A goal of any kind: the motion from the first sample not yet sent, checked along all of it."""
+        label = f'{kind} stamped {t.sec}.{t.nanosec:09d} s: '
         if self.traj is None:
             self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{label}no present motion to start from')
             return
-        p, q = msg.pose.position, msg.pose.orientation
         switch = self.stream.until        # the first sample not sent: what the controller holds stays
         old_end = end_sample(self.traj)
         try:
-            goal = goal_vector(self.robot.dof, np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
-            traj = retarget(self.traj, switch, goal, self.limits)
+            traj = motion(self.traj, switch)
         except ValueError as exc:
             self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{label}{exc}')
             return

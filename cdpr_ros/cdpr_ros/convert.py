@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Path
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_model.mechanics.kinematics import orientation_quaternion
 from cdpr_model.mechanics.trajectory import SampledTrajectory
@@ -20,6 +22,63 @@ def stamp(seconds: float) -> Time:
 def seconds(t: Time) -> float:
     """Seconds of a builtin_interfaces/Time."""
     return t.sec + t.nanosec * 1e-9
+
+
+def _frame_error(kind: str, got: str, frame: str) -> ValueError:
+    return ValueError(f'{kind} frame {got!r} is not the robot base frame {frame!r}')
+
+
+def via_points_from_path(msg: Path, frame: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A ``nav_msgs/Path`` as via points: times (s after the path's stamp), positions (m), quaternions.
+
+    A pose's stamp is its time; all zero: untimed. A pose's own frame may be empty (the path's).
+
+    Raises:
+        ValueError: no pose, a frame other than ``frame``, or stamps before the path's.
+    """
+    if msg.header.frame_id != frame:
+        raise _frame_error('path', msg.header.frame_id, frame)
+    if not msg.poses:
+        raise ValueError('path has no poses')
+    for i, p in enumerate(msg.poses):
+        if p.header.frame_id not in ('', frame):
+            raise _frame_error(f'path pose {i}', p.header.frame_id, frame)
+    stamps = np.array([seconds(p.header.stamp) for p in msg.poses])
+    times = np.zeros(len(stamps)) if not np.any(stamps) else stamps - seconds(msg.header.stamp)
+    return times, *_positions_quaternions([p.pose for p in msg.poses])
+
+
+def via_points_from_multidof(
+    msg: MultiDOFJointTrajectory, frame: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A ``trajectory_msgs/MultiDOFJointTrajectory`` of one joint (the platform) as via points.
+
+    Times are the points' ``time_from_start``; translations m, rotations quaternions. Velocities and
+    accelerations in it are not used (the motion's own are continuous through the points).
+
+    Raises:
+        ValueError: no point, not exactly one joint or one transform per point, or another frame.
+    """
+    if msg.header.frame_id != frame:
+        raise _frame_error('trajectory', msg.header.frame_id, frame)
+    if len(msg.joint_names) != 1:
+        raise ValueError(f'trajectory must have one joint (the platform), got {list(msg.joint_names)}')
+    if not msg.points:
+        raise ValueError('trajectory has no points')
+    for i, p in enumerate(msg.points):
+        if len(p.transforms) != 1:
+            raise ValueError(f'trajectory point {i} has {len(p.transforms)} transforms for 1 joint')
+    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in msg.points])
+    t = [p.transforms[0] for p in msg.points]
+    positions = np.array([[x.translation.x, x.translation.y, x.translation.z] for x in t])
+    quats = np.array([[x.rotation.x, x.rotation.y, x.rotation.z, x.rotation.w] for x in t])
+    return times, positions, quats
+
+
+def _positions_quaternions(poses: list) -> tuple[np.ndarray, np.ndarray]:
+    positions = np.array([[p.position.x, p.position.y, p.position.z] for p in poses])
+    quats = np.array([[p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w] for p in poses])
+    return positions, quats
 
 
 def pose_stamped(pose: np.ndarray, t: Time, frame_id: str) -> PoseStamped:
