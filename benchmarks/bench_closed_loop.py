@@ -1,8 +1,8 @@
 """Closed-loop speed: a 6 s CREATOR run, the plant step, and a numpy baseline, in one run.
 
-The run is 6,000 ticks at 1 kHz, with the default RK4 sub-steps per tick and with 5 (where the
-step-convergence table's metrics still agree to 10 nm) side by side; the baseline steps the same plant
-tick by tick.
+The run is 6,000 ticks at 1 kHz, with the default RK4 sub-steps per tick (5, the fewest where the
+step-convergence table's metrics still agree to 10 nm) and with 10 (the default before) side by
+side; the baseline steps the same plant tick by tick.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def main() -> None:
     assert robot.trajectory is not None
     robot = dataclasses.replace(robot, trajectory=dataclasses.replace(robot.trajectory, settle=0.0))
     run_ms = {}
-    for substeps in (SUBSTEPS, 5):
+    for substeps in (SUBSTEPS, 10):
         sc = build_scenario(robot, SimSettings(substeps=substeps), trajectory=default_trajectory(robot))
         inputs = sc.loop_inputs(sc.rigid.q_rg)
         ticks = inputs.time.size
@@ -72,7 +72,7 @@ def main() -> None:
     for substeps, ms in run_ms.items():
         print(f'  one {sim_s:.1f} s run ({ticks} ticks), {substeps} sub-steps: {ms:.1f} ms  -> '
               f'{sim_s / ms * 1e3:.0f}x real time')
-    print(f'  ratio {SUBSTEPS} / 5 sub-steps: {run_ms[SUBSTEPS] / run_ms[5]:.2f}')
+    print(f'  ratio 10 / {SUBSTEPS} sub-steps: {run_ms[10] / run_ms[SUBSTEPS]:.2f}')
     print(f'  plant step per 1 ms tick (compiled, called from Python): {step_us:.1f} us')
     print(f'  plant step per 1 ms tick (numpy step-by-step baseline):  {base_us:.0f} us')
     print(f'  ratio baseline / compiled step: {base_us / step_us:.0f}x; baseline run would take '

@@ -134,7 +134,8 @@ def test_monte_carlo_reports_median_and_90_percent_range():
     from cdpr_model.study.experiment import monte_carlo
     from cdpr_model.study.scenario import build_scenario
     sc = build_scenario(load_robot('creator'))
-    out = monte_carlo(sc, ['rigid', 'elasto_static'], percent=10.0, samples=3, seed=1)
+    out = monte_carlo(sc, ['rigid', 'elasto_static'], percent=10.0, samples=3, seed=1, workers=2)
+    assert monte_carlo(sc, ['rigid', 'elasto_static'], percent=10.0, samples=3, seed=1, workers=1) == out
     for model in ('rigid', 'elasto_static'):
         e = out[model]['error_at_tf_mm']
         assert e['p05'] <= e['median'] <= e['p95'] and all(math.isfinite(v) for v in e.values())

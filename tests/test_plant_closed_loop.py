@@ -32,7 +32,8 @@ def test_compiled_derivative_equals_numpy_reference(name, friction):
     y = y + rng.normal(0, 1e-3, y.size)
     zeta = rng.normal(0, 0.2, model.n)
     out = np.empty(y.size)
-    _derivative(y, zeta, model.kernel, out)
+    n = model.n
+    _derivative(y, zeta, model.kernel, out, np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
     assert np.allclose(out, plant_derivative_numpy(robot, model, y, zeta), rtol=1e-9, atol=1e-9)
 
 

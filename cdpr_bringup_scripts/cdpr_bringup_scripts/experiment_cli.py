@@ -74,6 +74,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     )
     p.add_argument('--samples', type=int, default=20, help='Monte Carlo samples (with --uncertainty)')
     p.add_argument('--seed', type=int, default=0, help='Monte Carlo seed')
+    p.add_argument('--jobs', type=int, default=0,
+                   help='Monte Carlo processes (default 0: one per CPU; the results do not depend on it)')
     p.add_argument('--namespace', default='/cdpr', help='ROS namespace of the robot (--backend ros)')
     p.add_argument(
         '--mode',
@@ -107,8 +109,8 @@ def run(args: argparse.Namespace) -> int:
     if args.backend == 'ros' and args.uncertainty > 0:
         print('error: --uncertainty runs offline only (use --backend offline)', file=sys.stderr)
         return EXIT_USAGE
-    if args.substeps < 1 or args.samples < 1 or args.uncertainty < 0:
-        print('error: --substeps and --samples must be >= 1, --uncertainty >= 0', file=sys.stderr)
+    if args.substeps < 1 or args.samples < 1 or args.uncertainty < 0 or args.jobs < 0:
+        print('error: --substeps and --samples must be >= 1, --uncertainty and --jobs >= 0', file=sys.stderr)
         return EXIT_USAGE
     try:
         robot = load_robot(args.robot)
@@ -147,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
     if args.uncertainty > 0:
         mc = {'percent': args.uncertainty, 'samples': args.samples, 'seed': args.seed,
               'models': monte_carlo(sc, models, args.uncertainty, args.samples, args.seed,
-                                    progress=lambda k: bar.step(f'monte carlo {k + 1}'))}
+                                    progress=lambda k: bar.step(f'monte carlo {k + 1}'), workers=args.jobs)}
     bar.close()
     results = results_dict(
         robot.name,

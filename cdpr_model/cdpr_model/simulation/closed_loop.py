@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from cdpr_model.control.controller import PidGains, _pid, initial_controller_state
-from cdpr_model.simulation.plant import PlantModel, _advance, plant_outputs
+from cdpr_model.simulation.plant import PlantModel, _advance, _cables
 
 __all__ = ['ClosedLoopLog', 'LoopInputs', 'simulate_closed_loop']
 
@@ -49,8 +49,23 @@ class ClosedLoopLog:
         return self.states[:, off:off + model.dof]
 
     def tensions(self, model: PlantModel) -> np.ndarray:
-        """Cable tensions (K, n), N."""
-        return np.array([plant_outputs(model, y).tensions for y in self.states])
+        """Cable tensions (K, n), N (Eq. 13; the plant's own formula, row by row in one compiled call)."""
+        out: np.ndarray = _tensions(np.ascontiguousarray(self.states), model.kernel)
+        return out
+
+
+@numba.njit(cache=True)
+def _tensions(states, p):  # type: ignore[no-untyped-def]  # numba types it
+    n = p.n
+    out = np.empty((states.shape[0], n))
+    lengths = np.empty(n)
+    units = np.empty((n, 3))
+    anchors = np.empty((n, 3))
+    tau = np.empty(n)
+    for k in range(states.shape[0]):
+        _cables(states[k], p, lengths, units, anchors, tau)
+        out[k] = tau
+    return out
 
 
 @numba.njit(cache=True)

@@ -52,8 +52,9 @@ class Friction(StrEnum):
     NEAR_DRY = 'near_dry'
 
 
-# RK4 sub-steps per feedback tick: from 5 to 40 the metrics agree to 10 nm (docs/experiment.md)
-SUBSTEPS = 10
+# RK4 sub-steps per feedback tick: from 5 to 40 the metrics agree to 10 nm (docs/experiment.md), so the
+# fewest of these
+SUBSTEPS = 5
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
 
 
@@ -207,14 +208,14 @@ def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-de
 
 
 @numba.njit(cache=True)
-def _derivative(y, zeta, p, out):  # type: ignore[no-untyped-def]  # numba types it
-    """The plant's right-hand side y' at y under the held torque zeta, into out."""
+def _derivative(y, zeta, p, out, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba
+    """The plant's right-hand side y' at y under the held torque zeta, into out.
+
+    ``lengths`` (n,), ``units`` (n, 3), ``anchors_b`` (n, 3) and ``tau`` (n,) are scratch arrays it fills
+    (allocated once per tick by the caller, not once per evaluation).
+    """
     n, dof, chi, iact, dry, visc, eps = p.n, p.dof, p.chi, p.iact, p.dry, p.visc, p.eps
     mass, iinv, ip, g = p.mass, p.iinv, p.ip, p.g
-    lengths = np.empty(n)
-    units = np.empty((n, 3))
-    anchors_b = np.empty((n, 3))
-    tau = np.empty(n)
     _cables(y, p, lengths, units, anchors_b, tau)
     for i in range(n):
         qd = y[n + i]
@@ -300,18 +301,23 @@ def _advance(y, zeta, dt, p):  # type: ignore[no-untyped-def]  # numba types it
     k3 = np.empty(size)
     k4 = np.empty(size)
     tmp = np.empty(size)
+    n = p.n
+    lengths = np.empty(n)
+    units = np.empty((n, 3))
+    anchors_b = np.empty((n, 3))
+    tau = np.empty(n)
     out = y.copy()
     for _ in range(substeps):
-        _derivative(out, zeta, p, k1)
+        _derivative(out, zeta, p, k1, lengths, units, anchors_b, tau)
         for j in range(size):
             tmp[j] = out[j] + 0.5 * h * k1[j]
-        _derivative(tmp, zeta, p, k2)
+        _derivative(tmp, zeta, p, k2, lengths, units, anchors_b, tau)
         for j in range(size):
             tmp[j] = out[j] + 0.5 * h * k2[j]
-        _derivative(tmp, zeta, p, k3)
+        _derivative(tmp, zeta, p, k3, lengths, units, anchors_b, tau)
         for j in range(size):
             tmp[j] = out[j] + h * k3[j]
-        _derivative(tmp, zeta, p, k4)
+        _derivative(tmp, zeta, p, k4, lengths, units, anchors_b, tau)
         for j in range(size):
             out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         _limits(out, p)

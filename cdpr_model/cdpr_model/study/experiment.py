@@ -6,7 +6,10 @@ With the metrics of Sec. 5-6. Also a Monte Carlo over plant-parameter errors.
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -183,12 +186,33 @@ def run_experiment(
     return sc, runs
 
 
+_MC: tuple[Scenario, dict[str, Reference]] | None = None     # a Monte Carlo worker's scenario and references
+
+
+def _mc_init(sc: Scenario, refs: dict[str, Reference]) -> None:
+    global _MC
+    _MC = (sc, refs)
+
+
+def _mc_sample(factors: np.ndarray) -> dict[str, dict[str, float]]:
+    """One perturbed plant (ES, mass, friction factors) under every reference: {model: metrics}."""
+    assert _MC is not None
+    sc, refs = _MC
+    s = sc.settings
+    robot = sc.robot.with_changes(axial_rigidity_scale=factors[0], mass_scale=factors[1],
+                                  friction_scale=factors[2])
+    plant = make_plant_model(robot, s.friction, s.law, s.substeps, s.near_dry_velocity)
+    return {m: run_model(sc, m, plant=plant, reference=ref).metrics for m, ref in refs.items()}
+
+
 def monte_carlo(sc: Scenario, models: Sequence[str], percent: float, samples: int, seed: int = 0,
-                progress: Callable[[int], None] | None = None) -> dict[str, dict[str, dict[str, float]]]:
+                progress: Callable[[int], None] | None = None,
+                workers: int = 0) -> dict[str, dict[str, dict[str, float]]]:
     """Robustness to model error: plant ES, mass and friction drawn uniformly in +-percent.
 
     The references are computed once with the nominal model (the controller does not know the
-    error) and each is run on every perturbed plant.
+    error) and each is run on every perturbed plant. The samples are drawn in order from ``seed``
+    and run on ``workers`` processes (0: one per CPU); the result does not depend on how many.
 
     Args:
         sc: the nominal scenario.
@@ -196,25 +220,34 @@ def monte_carlo(sc: Scenario, models: Sequence[str], percent: float, samples: in
         percent: half-width of the uniform perturbation, %.
         samples: number of perturbed plants.
         seed: random seed.
-        progress: called with the sample index.
+        progress: called with the sample index, as each sample is done.
+        workers: processes (forked from this one; 1: in this process).
 
     Returns:
         {model: {metric: {'median', 'p05', 'p95'}}}.
     """
     rng = np.random.default_rng(seed)
     refs = {m: reference_trajectory(sc, m) for m in models}
+    draws = [1.0 + rng.uniform(-percent, percent, 3) / 100.0 for _ in range(samples)]
     values: dict[str, dict[str, list[float]]] = {m: {} for m in models}
-    s = sc.settings
-    for k in range(samples):
+    workers = min(samples, workers or os.cpu_count() or 1)
+
+    def take(k: int, metrics: dict[str, dict[str, float]]) -> None:
         if progress:
             progress(k)
-        f = 1.0 + rng.uniform(-percent, percent, 3) / 100.0
-        robot = sc.robot.with_changes(axial_rigidity_scale=f[0], mass_scale=f[1], friction_scale=f[2])
-        plant = make_plant_model(robot, s.friction, s.law, s.substeps, s.near_dry_velocity)
         for m in models:
-            run = run_model(sc, m, plant=plant, reference=refs[m])
-            for key, v in run.metrics.items():
+            for key, v in metrics[m].items():
                 values[m].setdefault(key, []).append(v)
+
+    if workers <= 1:
+        _mc_init(sc, refs)
+        for k, f in enumerate(draws):
+            take(k, _mc_sample(f))
+    else:
+        # fork: the workers start with the compiled kernels and the references already in memory
+        with ProcessPoolExecutor(workers, multiprocessing.get_context('fork'), _mc_init, (sc, refs)) as pool:
+            for k, metrics in enumerate(pool.map(_mc_sample, draws)):
+                take(k, metrics)
     out: dict[str, dict[str, dict[str, float]]] = {}
     for m, per in values.items():
         out[m] = {}
