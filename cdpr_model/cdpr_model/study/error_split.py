@@ -23,7 +23,7 @@ import numpy as np
 from cdpr_model.mechanics.kinematics import cable_geometry_batch
 from cdpr_model.mechanics.robot import Robot
 
-__all__ = ['ErrorSplit', 'split_error']
+__all__ = ['ErrorSplit', 'SplitBasis', 'split_basis', 'split_error']
 
 STEP = 1e-6                     # m (rad): central-difference step of the pose Jacobian
 
@@ -57,6 +57,22 @@ def _pose_jacobian(robot: Robot, poses: np.ndarray) -> np.ndarray:
     return jac
 
 
+@dataclass(frozen=True)
+class SplitBasis:
+    """What the split needs of the desired motion alone (the same for every run along it)."""
+
+    pinv: np.ndarray            # (K, dof, n), J+ at x_d
+    gain: np.ndarray            # (K,), the 2-norm of J+'s position rows
+    lengths: np.ndarray         # (K, n), l(x_d), m
+
+
+def split_basis(robot: Robot, desired: np.ndarray) -> SplitBasis:
+    """The pose Jacobian's pseudo-inverse along the desired poses (K, dof), and its norm."""
+    pinv = np.linalg.pinv(_pose_jacobian(robot, desired))
+    lengths, _ = cable_geometry_batch(robot, desired)
+    return SplitBasis(pinv, np.linalg.norm(pinv[:, :3, :], ord=2, axis=(1, 2)), lengths)
+
+
 def split_error(
     robot: Robot,
     poses: np.ndarray,
@@ -65,6 +81,7 @@ def split_error(
     q_ref: np.ndarray,
     q_rg: np.ndarray,
     elongations: np.ndarray,
+    basis: SplitBasis | None = None,
 ) -> ErrorSplit:
     """Split x - x_d into the actuators' tracking part and the cables' part (module docstring).
 
@@ -76,19 +93,20 @@ def split_error(
         q_ref: (K, n) the reference the loop tracked, rad.
         q_rg: (K, n) rigid joint angles of x_d, rad (Eq. 2).
         elongations: (K, n) cable elongations l(x) - chi q, m (the plant's own).
+        basis: :func:`split_basis` of ``desired``, if already computed.
 
     Returns:
         The split.
     """
     chi = robot.actuator.chi
-    pinv = np.linalg.pinv(_pose_jacobian(robot, desired))
+    basis = basis if basis is not None else split_basis(robot, desired)
+    pinv = basis.pinv
     tracking = np.einsum('kdn,kn->kd', pinv, chi * (q - q_ref))
     cable = np.einsum('kdn,kn->kd', pinv, elongations - chi * (q_rg - q_ref))
     total = poses - desired
-    lengths, _ = cable_geometry_batch(robot, desired)
     moved = np.linalg.norm(total[:, :3], axis=1)
-    remainder = moved[:, None] ** 2 / (2.0 * lengths)                 # |r_i| bound, point mass
-    bound = np.linalg.norm(pinv[:, :3, :], ord=2, axis=(1, 2)) * np.linalg.norm(remainder, axis=1)
+    remainder = moved[:, None] ** 2 / (2.0 * basis.lengths)           # |r_i| bound, point mass
+    bound = basis.gain * np.linalg.norm(remainder, axis=1)
     if robot.dof != 3:
         bound = np.full(len(total), np.nan)            # rotations: no closed-form bound stated
     return ErrorSplit(total, tracking, cable, bound)

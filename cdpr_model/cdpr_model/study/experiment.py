@@ -113,7 +113,7 @@ def evaluate_run(
         lengths, _ = cable_geometry_batch(sc.robot, poses)
         q_rg = sc.rigid.q_rg[:: sc.ratio][: len(t)]
         dl = lengths - sc.robot.actuator.chi * q
-        split = split_error(sc.robot, poses, desired, q, q_ref[: len(t)], q_rg, dl)
+        split = split_error(sc.robot, poses, desired, q, q_ref[: len(t)], q_rg, dl, sc.split_basis)
         tracking = np.linalg.norm(split.tracking[:, :3], axis=1)
         cable = np.linalg.norm(split.cable[:, :3], axis=1)
         metrics.update({

@@ -7,6 +7,7 @@ ROS nodes so that they all start from the same numbers.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -18,6 +19,7 @@ from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.trajectory import SampledTrajectory, point_to_point
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.simulation.plant import NEAR_DRY_VELOCITY, SUBSTEPS, PlantModel, make_plant_model, rest_state
+from cdpr_model.study.error_split import SplitBasis, split_basis
 
 __all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory', 'rest_at']
 
@@ -63,6 +65,11 @@ class Scenario:
     def trajectory(self) -> SampledTrajectory:
         """The desired motion."""
         return self.rigid.trajectory
+
+    @cached_property
+    def split_basis(self) -> SplitBasis:
+        """The error split's basis along the desired motion at the feedback ticks (once per scenario)."""
+        return split_basis(self.robot, self.trajectory.pose[:: self.ratio])
 
     @property
     def tick_time(self) -> np.ndarray:
