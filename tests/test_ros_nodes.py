@@ -13,6 +13,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from cdpr_bringup_scripts.bag_io import read_messages
 from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
@@ -86,10 +87,11 @@ def test_every_node_executable_is_found_like_ros2_run_and_starts(ros_context):
     watch.destroy_node()
 
 
-# one node per process, and the four composed in one process (cdpr_bringup_scripts composed)
+# one node per process, and the four composed in one process (cdpr_bringup_scripts composed) with the
+# recorder joining them (as make demo runs)
 @pytest.mark.parametrize('robot, model, composed', [('creator', 'elasto_dynamic', False),
                                                      ('suspended4', 'elasto_static_consistent', True)])
-def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_motion):
+def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_motion, tmp_path):
     r = load_robot(robot)
     if robot == 'creator':
         sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
@@ -97,10 +99,14 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_moti
     else:
         sc = build_scenario(r, SimSettings())
         motion = ''
+    bag = tmp_path / 'bag' if composed else None
     run, data = run_model_ros(sc, model, namespace=f'/eq_{robot}', trajectory_file=motion, timeout=240,
-                              composed=composed)
+                              composed=composed, record=bag)
     processes = [label.rsplit('/', 1)[1] for label in data.cpu_seconds]
     assert processes == (['composed'] if composed else [name for _, name in STACK])
+    if bag is not None:                          # the bag, finished when the process stopped, has every tick
+        ticks = [m.tick for _, _, _, m in read_messages(bag, {f'/eq_{robot}/plant_state'})]
+        assert set(ticks) == set(range(max(ticks) + 1)) and max(ticks) + 1 >= len(run.log.time)
     offline = run_model(sc, model)
     assert run.log.states.shape == offline.log.states.shape
     assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6  # m

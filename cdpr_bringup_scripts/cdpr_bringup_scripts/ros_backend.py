@@ -160,11 +160,12 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         with NodeGroup() as group, tempfile.TemporaryDirectory(prefix='cdpr_run_') as tmp:
             scratch = Path(tmp)
             recorder = None
-            if record is not None:
-                recorder = group.start('cdpr_bringup_scripts', 'recorder', ros_args(namespace, {
-                    'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}),
-                    label=f'{namespace}/recorder')
-            stack = {}
+            recording: dict[str, object] = {} if record is None else {
+                'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}
+            if record is not None and not composed:
+                recorder = group.start('cdpr_bringup_scripts', 'recorder', ros_args(namespace, recording),
+                                       label=f'{namespace}/recorder')
+            stack: dict[str, dict[str, object]] = {}
             for package, name in STACK:
                 params = {**node_params(sc, model, mode, package, name), **(overrides or {}).get(name, {})}
                 if name == 'trajectory_publisher' and trajectory_file:
@@ -180,8 +181,14 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                                'robot': str(stack['elastic_plant']['robot']), 'reference_model': model}
                 start_launch(group, read_launch(shipped_launch_file(), launch_args), scratch)
             else:
+                # composed, the recorder joins the process: no discovery between it and the nodes it records
+                # (a new process is heard about 2 s late here, docs/known-issues.md)
+                if record is not None:
+                    stack['recorder'] = recording
+                    params_path.write_text(params_file(namespace, stack))
                 args = [*stack, '--ros-args', '-r', f'__ns:={namespace}', '--params-file', str(params_path)]
-                group.start('cdpr_bringup_scripts', 'composed', args, label=f'{namespace}/composed')
+                recorder = group.start('cdpr_bringup_scripts', 'composed', args,
+                                       label=f'{namespace}/composed')
             deadline = time.monotonic() + timeout
             _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
             while monitor.has(Event.RUN_COMPLETE) is None:
@@ -218,7 +225,8 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 monitor.spin_once()
                 if len(monitor.data.commands) != count:
                     count, still = len(monitor.data.commands), time.monotonic()
-            if recorder is not None:
+            if record is not None:
+                assert recorder is not None
                 end = time.monotonic() + 60.0
                 while not monitor.recorder_caught_up(namespace, total, Mode(mode) is Mode.LOCKSTEP):
                     monitor.spin_once()
