@@ -241,6 +241,12 @@ def test_shipped_params_file_starts_the_nodes(ros_context):
             {'initial_pose': [0.0, 0.0]},
             "parameter 'initial_pose' must be 3 finite numbers",
         ),
+        ('cdpr_controller', 'pid_controller', {'interface': 'ros2_control', 'mode': 'lockstep'},
+         "has no tick to wait on: it runs on the wall clock, set mode to free_run"),
+        ('cdpr_sim', 'elastic_plant', {'interface': 'ros2_control', 'mode': 'free_run',
+                                       'joint_names': ['winch_1', 'winch_2', 'winch_9']},
+         "parameter 'joint_names': joint names ['winch_1', 'winch_2', 'winch_9'] against the robot file's "
+         "['winch_1', 'winch_2', 'winch_3']: missing ['winch_3'], unknown ['winch_9']"),
     ],
 )
 def test_bad_parameters_stop_the_node_with_a_clear_error(package, name, params, expected):
