@@ -7,9 +7,9 @@ Eq. 13), simulated in wall-clock time at 1 kHz. It publishes ``sensor_msgs/Joint
 newest ``std_msgs/Float64MultiArray`` on ``effort_controller/commands`` (in ``--command-order``) from
 the next tick on, clamped at the actuators' torque limit. The drums are held until the first command.
 Its loop runs under SCHED_FIFO 50 when the system allows it, as ros2_control's controller manager does.
-After ``--duration`` s from the first command it writes what happened to ``--out`` (JSON) and exits.
+On SIGUSR1 it writes what happened to ``--out`` (JSON) and exits.
 
-    python foreign_robot.py ROBOT_YAML --out result.json --namespace /ns --duration 8.5 \\
+    python foreign_robot.py ROBOT_YAML --out result.json --namespace /ns \\
         --state-order winch_3 winch_1 winch_2 --command-order winch_2 winch_3 winch_1
 """
 
@@ -19,6 +19,8 @@ import argparse
 import json
 import math
 import os
+import signal
+import threading
 import time
 
 import numpy as np
@@ -117,12 +119,11 @@ class ForeignRobot(Node):
 
 
 def main() -> None:
-    """Run the robot until ``--duration`` s after its first command."""
+    """Run the robot until SIGUSR1."""
     parser = argparse.ArgumentParser()
     parser.add_argument('robot_yaml')
     parser.add_argument('--out', required=True)
     parser.add_argument('--namespace', default='')
-    parser.add_argument('--duration', type=float, default=8.5)
     parser.add_argument('--state-order', nargs='+', required=True)
     parser.add_argument('--command-order', nargs='+', required=True)
     opts = parser.parse_args()
@@ -133,12 +134,14 @@ def main() -> None:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
     except (PermissionError, OSError) as exc:
         print(f'foreign robot: no SCHED_FIFO ({exc}); running at normal priority', flush=True)
+    stop = threading.Event()
+    signal.signal(signal.SIGUSR1, lambda *_: stop.set())
     rclpy.init()
     robot = ForeignRobot(spec, opts)
     ticks = 0
     start = time.monotonic()
     try:
-        while not robot.commanded or time.monotonic() - robot.first_command < opts.duration:
+        while not stop.is_set():
             due = start + (ticks + 1) * DT
             while True:                               # take commands until the tick is due
                 left = due - time.monotonic()
