@@ -69,6 +69,7 @@ def test_cdpr_launch_refuses_an_unknown_argument_without_starting_anything():
 @pytest.mark.ros_process            # DDS entities in the test: a forked child (conftest)
 def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_context, tmp_path):
     """Over the ros2_control interface: the plant stands in for hardware (joint_states, efforts)."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from std_msgs.msg import Float64MultiArray
 
     from cdpr_msgs.msg import Status
@@ -80,6 +81,9 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
     watch = rclpy.create_node('cdpr_test_launch_watch')
     seen = []
     watch.create_subscription(Status, '/launched/status', seen.append, STATUS_MONITOR)
+    diagnosed = set()                          # the nodes heard on /diagnostics
+    watch.create_subscription(DiagnosticArray, '/diagnostics', lambda m: diagnosed.update(
+        st.name for st in m.status if st.hardware_id == 'creator' and st.name.startswith('/launched/')), 10)
     topic = '/launched/effort_controller/commands'
     argv = ['cdpr-launch', 'cdpr.launch.yaml', 'namespace:=/launched', f'params_file:={params}',
             'reference_model:=rigid', 'interface:=ros2_control', 'mode:=free_run', 'use_sim_time:=false']
@@ -91,7 +95,7 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
 
         def done():        # each node's latched reports arrive once this process has discovered it
             codes = {s.code for s in seen}
-            return ({s.node for s in seen if s.code == 'ready'} == every_node
+            return ({s.node for s in seen if s.code == 'ready'} == every_node == diagnosed
                     and {'run_complete', 'trajectory_accepted'} <= codes)
         end = time.monotonic() + 120.0
         while time.monotonic() < end and not done():

@@ -470,10 +470,11 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp
     _assert_nothing_ran_away(robot, rec.truth, probe.status, killed_at, log)
     held = [m for m in rec.truth if m.tick > braked + 2000]
     assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), log()
-    # /diagnostics: one status per node, each about once a second, the plant's WARN while braked
+    # /diagnostics: one status per node, each about once a second, the plant's WARN while braked. The
+    # killed controller's may not have been heard yet when it went (tests/test_launch.py checks it).
     names = {st.name for _, st in diagnostics}
-    assert names == {f'{ns}/{n}' for n in ('elastic_plant', 'pid_controller', 'feedforward',
-                                          'trajectory_publisher', 'recorder')}, names
+    alive = {f'{ns}/{n}' for n in ('elastic_plant', 'feedforward', 'trajectory_publisher', 'recorder')}
+    assert alive <= names <= alive | {f'{ns}/pid_controller'}, names
     plant_diag = [(t, st) for t, st in diagnostics if st.name == f'{ns}/elastic_plant']
     assert all(st.hardware_id == 'creator' for _, st in plant_diag)
     assert 0.5 < float(np.median(np.diff([t for t, _ in plant_diag]))) < 2.0, [t for t, _ in plant_diag]
