@@ -143,6 +143,7 @@ def test_free_run_completes_and_its_plant_replays_the_offline_physics_exactly(sh
 
 def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):
     from geometry_msgs.msg import PoseStamped, TwistStamped
+    from std_srvs.srv import Trigger
     watch = StatusWatch(['/left', '/right'])
     poses, twists = [], []                      # the platform's, in standard messages (pose_rate 100 Hz)
     deep = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -156,6 +157,7 @@ def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):
                     params['end_time'] = 2.0
                     if motion:
                         params['initial_pose'] = [0.299, -0.047, 0.623]
+                        params['autostart'] = False          # started once this process hears it
                 if name == 'trajectory_publisher' and motion:
                     params['trajectory_file'] = motion
                 group.start(package, name, ros_args(ns, params))
@@ -166,6 +168,14 @@ def test_two_namespaced_robots_run_side_by_side(ros_context, short_motion):
                 '/right/elastic_plant',
             }
 
+        # The plant repeats tick 0 (its pose and twist too) until it starts: once this process has both,
+        # it is matched and hears the whole motion (a late match once missed all of it).
+        assert watch.wait_for(lambda _: poses and twists, 120.0, group)
+        start = watch.create_client(Trigger, '/left/start')
+        assert start.wait_for_service(timeout_sec=60.0)
+        future = start.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(watch, future, timeout_sec=30.0)
+        assert future.result() is not None and future.result().success
         assert watch.wait_for(both, 180.0, group)
         robots = {
             s.node: s.message for s in watch.seen if s.code == 'ready' and s.node.endswith('elastic_plant')
