@@ -132,6 +132,20 @@ def _coordinate_rates(traj: SampledTrajectory, k: int) -> tuple[np.ndarray, np.n
     return rate, acc
 
 
+def _switch_state(traj: SampledTrajectory, switch: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pose, coordinate speed and acceleration where a goal takes over (at rest past the motion's end).
+
+    Raises:
+        ValueError: a negative switch.
+    """
+    if switch < 0:
+        raise ValueError(f'switch must be >= 0, got {switch}')
+    m, last = traj.pose.shape[1], len(traj) - 1
+    k = min(switch, last)
+    v0, a0 = _coordinate_rates(traj, k) if switch <= last else (np.zeros(m), np.zeros(m))
+    return traj.pose[k], v0, a0
+
+
 def retarget(traj: SampledTrajectory, switch: int, goal: np.ndarray, limits: GoalLimits) -> SampledTrajectory:
     """The motion ``traj`` up to sample ``switch``, then to ``goal`` (a rest there from then on).
 
@@ -151,12 +165,9 @@ def retarget(traj: SampledTrajectory, switch: int, goal: np.ndarray, limits: Goa
     goal = np.asarray(goal, dtype=float)
     if goal.shape != (m,) or not np.all(np.isfinite(goal)):
         raise ValueError(f'goal must be {m} finite numbers, got {goal.tolist()}')
-    if switch < 0:
-        raise ValueError(f'switch must be >= 0, got {switch}')
+    p0, v0, a0 = _switch_state(traj, switch)
     last = len(traj) - 1
     k = min(switch, last)
-    p0 = traj.pose[k]
-    v0, a0 = _coordinate_rates(traj, k) if switch <= last else (np.zeros(m), np.zeros(m))
     dt = traj.dt
     duration = limits.duration
     if duration <= 0.0:
@@ -242,12 +253,7 @@ def retarget_via(
         raise ValueError(f'via points must be one or more poses of {m} finite numbers, got {poses.tolist()}')
     if times.shape != (len(poses),) or not np.all(np.isfinite(times)):
         raise ValueError(f'via points need one finite time each, got {times.tolist()}')
-    if switch < 0:
-        raise ValueError(f'switch must be >= 0, got {switch}')
-    last = len(traj) - 1
-    k = min(switch, last)
-    p0 = traj.pose[k]
-    v0, a0 = _coordinate_rates(traj, k) if switch <= last else (np.zeros(m), np.zeros(m))
+    p0, v0, a0 = _switch_state(traj, switch)
     dt = traj.dt
     points = np.vstack([p0, poses])
     untimed = bool(np.all(times == 0.0))
