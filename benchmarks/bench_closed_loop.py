@@ -1,8 +1,8 @@
 """Closed-loop speed: a 6 s CREATOR run, the plant step, and a numpy baseline, in one run.
 
-The run is 6,000 ticks at 1 kHz, with the default RK4 sub-steps per tick (5, the fewest where the
-step-convergence table's metrics still agree to 10 nm) and with 10 (the default before) side by
-side; the baseline steps the same plant tick by tick.
+The run is 6,000 ticks at 1 kHz, with the robot file's RK4 sub-steps per tick (CREATOR: 2, its poses
+within 0.01 nm of 40 sub-steps) and with 5 and 10 (the defaults before) side by side; the baseline steps
+the same plant tick by tick.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import time
 
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
-from cdpr_model.simulation.plant import SUBSTEPS, plant_advance, plant_derivative_numpy
+from cdpr_model.simulation.plant import plant_advance, plant_derivative_numpy
 from cdpr_model.study.scenario import SimSettings, build_scenario, default_trajectory
 
 
@@ -33,8 +33,9 @@ def main() -> None:
     robot = load_robot('creator')
     assert robot.trajectory is not None
     robot = dataclasses.replace(robot, trajectory=dataclasses.replace(robot.trajectory, settle=0.0))
+    own = robot.control.substeps
     run_ms = {}
-    for substeps in (SUBSTEPS, 10):
+    for substeps in (own, 5, 10):
         sc = build_scenario(robot, SimSettings(substeps=substeps), trajectory=default_trajectory(robot))
         inputs = sc.loop_inputs(sc.rigid.q_rg)
         ticks = inputs.time.size
@@ -68,15 +69,16 @@ def main() -> None:
         base_runs.append((time.perf_counter() - t0) / 50 * 1e6)
     base_us = statistics.median(base_runs)
 
-    print(f'closed loop, CREATOR, 1 kHz control, {SUBSTEPS} RK4 sub-steps per tick unless said (medians)')
+    print(f"closed loop, CREATOR, 1 kHz control, {own} RK4 sub-steps per tick (the robot file's) unless said "
+          '(medians)')
     for substeps, ms in run_ms.items():
         print(f'  one {sim_s:.1f} s run ({ticks} ticks), {substeps} sub-steps: {ms:.1f} ms  -> '
               f'{sim_s / ms * 1e3:.0f}x real time')
-    print(f'  ratio 10 / {SUBSTEPS} sub-steps: {run_ms[10] / run_ms[SUBSTEPS]:.2f}')
+    print(f'  ratio 5 / {own} sub-steps: {run_ms[5] / run_ms[own]:.2f}')
     print(f'  plant step per 1 ms tick (compiled, called from Python): {step_us:.1f} us')
     print(f'  plant step per 1 ms tick (numpy step-by-step baseline):  {base_us:.0f} us')
     print(f'  ratio baseline / compiled step: {base_us / step_us:.0f}x; baseline run would take '
-          f'{base_us * ticks / 1e6:.1f} s ({base_us * ticks / run_ms[SUBSTEPS] / 1e3:.0f}x the compiled '
+          f'{base_us * ticks / 1e6:.1f} s ({base_us * ticks / run_ms[own] / 1e3:.0f}x the compiled '
           'loop)')
 
 

@@ -35,7 +35,7 @@ def test_the_shipped_params_file_names_only_known_parameters_with_valid_values()
 
 
 @pytest.mark.parametrize('values, expected', [
-    ({'substeps': 0}, "parameter 'substeps' = 0 outside [1, 1000]"),
+    ({'substeps': -1}, "parameter 'substeps' = -1 outside [0, 1000]"),
     ({'law': 'hooke'}, "parameter 'law' = 'hooke' is unknown; known: eq13, linear"),
     ({'substeps': 'ten'}, "parameter 'substeps' = 'ten' must be of type integer"),
     ({'end_time': float('nan')}, "parameter 'end_time' must be finite"),

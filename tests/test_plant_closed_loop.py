@@ -9,7 +9,6 @@ from cdpr_model.mechanics.kinematics import cable_lengths
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.simulation.plant import (
-    SUBSTEPS,
     _derivative,
     make_plant_model,
     plant_advance,
@@ -83,10 +82,26 @@ def test_metrics_converge_when_the_step_is_halved(friction):
     robot = load_robot('creator')
     coarse = run_model(build_scenario(robot, SimSettings(friction=friction)), 'elasto_static').metrics
     fine = run_model(
-        build_scenario(robot, SimSettings(friction=friction, substeps=2 * SUBSTEPS)), 'elasto_static'
+        build_scenario(robot, SimSettings(friction=friction, substeps=2 * robot.control.substeps)),
+        'elasto_static',
     ).metrics
     for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm'):
         assert abs(coarse[key] - fine[key]) < 1e-3, key     # mm: 1 um
+
+
+@pytest.mark.parametrize(('name', 'bound'), [('creator', 1e-8), ('suspended4', 1e-8), ('spatial8', 5e-6)])
+def test_the_robot_files_substeps_give_the_poses_of_40(name, bound):
+    # control.substeps of a shipped robot: the closed loop's poses within bound (m) of 40 sub-steps
+    robot = load_robot(name)
+    assert robot.control.substeps < 40
+
+    def poses(substeps):
+        sc = build_scenario(robot, SimSettings(substeps=substeps))
+        assert sc.plant.substeps == (substeps or robot.control.substeps)
+        log = simulate_closed_loop(sc.plant, sc.gains, sc.loop_inputs(sc.rigid.q_rg), sc.y0, sc.zeta0, 1)
+        return log.poses(sc.plant)[:, :3]
+
+    assert np.max(np.abs(poses(0) - poses(40))) < bound
 
 
 def test_rejoin_blend_starts_on_the_held_winches_and_ends_on_the_reference_within_the_speed():

@@ -62,6 +62,8 @@ def _creator_dict():
     (lambda d: d['control'].pop('gains') and d.pop('motor'), 'control.gains'),
     (lambda d: d['cable_defaults'].__setitem__('tension_max', 0.1), 'tension_max'),
     (lambda d: d['control'].__setitem__('delay_ticks', -1), 'control.delay_ticks'),
+    (lambda d: d['control'].__setitem__('substeps', 0), 'control.substeps'),
+    (lambda d: d['control'].__setitem__('substeps', 2.5), 'control.substeps'),
 ])
 def test_bad_robot_file_names_the_key(mutate, key):
     data = copy.deepcopy(_creator_dict())

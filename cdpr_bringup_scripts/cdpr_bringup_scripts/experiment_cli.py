@@ -16,7 +16,7 @@ from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
-from cdpr_model.simulation.plant import SUBSTEPS, Friction
+from cdpr_model.simulation.plant import Friction
 from cdpr_model.study.experiment import first_natural_frequency, monte_carlo, run_model
 from cdpr_model.study.scenario import SimSettings, build_scenario
 
@@ -63,8 +63,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--model-friction', choices=tuple(Friction), default='literal',
                    help="the controller's friction model (zeta_f and the reference models), as --friction")
     p.add_argument('--law', choices=tuple(CableLaw), default='eq13', help='cable law of plant and model')
-    p.add_argument('--substeps', type=int, default=SUBSTEPS,
-                   help=f'RK4 sub-steps per control tick (default {SUBSTEPS})')
+    p.add_argument('--substeps', type=int, default=0,
+                   help="RK4 sub-steps per control tick (default 0: the robot file's control.substeps)")
     p.add_argument('--trajectory', type=Path, help='motion YAML file (default: the robot file\'s motion)')
     p.add_argument(
         '--uncertainty',
@@ -109,8 +109,8 @@ def run(args: argparse.Namespace) -> int:
     if args.backend == 'ros' and args.uncertainty > 0:
         print('error: --uncertainty runs offline only (use --backend offline)', file=sys.stderr)
         return EXIT_USAGE
-    if args.substeps < 1 or args.samples < 1 or args.uncertainty < 0 or args.jobs < 0:
-        print('error: --substeps and --samples must be >= 1, --uncertainty and --jobs >= 0', file=sys.stderr)
+    if args.substeps < 0 or args.samples < 1 or args.uncertainty < 0 or args.jobs < 0:
+        print('error: --samples must be >= 1, --substeps, --uncertainty and --jobs >= 0', file=sys.stderr)
         return EXIT_USAGE
     try:
         robot = load_robot(args.robot)

@@ -6,7 +6,7 @@
     mode: lockstep          # lockstep | free_run
     friction: literal       # literal (Eq. 9 as printed) | near_dry
     law: eq13               # eq13 | linear
-    substeps: 5             # RK4 sub-steps per 1 ms tick (docs/experiment.md: metrics agree to 10 nm from 5 on)
+    substeps: 0             # RK4 sub-steps per 1 ms tick; 0: the robot file's control.substeps (docs/experiment.md)
     end_time: 8.0           # s of sim time, 0 = run forever
     clock_every: 10         # ticks between /clock messages
     marker_period: 0.05     # s between MarkerArray messages
@@ -18,7 +18,7 @@
     reference_model: elasto_dynamic   # rigid | elasto_static | elasto_dynamic | elasto_dynamic_ee | elasto_dynamic_iterated
     lookahead: 200          # samples sent ahead of the controller's present tick
     law: eq13
-    substeps: 5
+    substeps: 0
     tension_method: auto    # auto | direct | closed_form | qp
     model_friction: literal
 /**/pid_controller:

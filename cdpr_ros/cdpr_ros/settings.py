@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.tension_distribution import TensionMethod
-from cdpr_model.simulation.plant import SUBSTEPS, Friction
+from cdpr_model.simulation.plant import Friction
 from cdpr_model.study.scenario import SimSettings
 from cdpr_ros.params import Param
 
 MODEL_PARAMS = [
     Param('law', 'eq13', 'cable law of the elastic model', choices=tuple(CableLaw)),
-    Param('substeps', SUBSTEPS, 'RK4 sub-steps per feedback tick', low=1, high=1000),
+    Param('substeps', 0, "RK4 sub-steps per feedback tick (0: the robot file's control.substeps)",
+          low=0, high=1000),
     Param('tension_method', 'auto', 'tension distribution method (Eq. 5)', choices=tuple(TensionMethod)),
     Param(
         'model_friction',

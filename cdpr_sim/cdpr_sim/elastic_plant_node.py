@@ -50,7 +50,6 @@ from cdpr_model.control.supervision import (
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.simulation.plant import (
-    SUBSTEPS,
     Friction,
     actuate,
     brake_advance,
@@ -88,7 +87,7 @@ PARAMS = [
     *INTERFACE_PARAMS,
     Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=tuple(Friction)),
     Param('law', 'eq13', 'cable law', choices=tuple(CableLaw)),
-    Param('substeps', SUBSTEPS, 'RK4 sub-steps per tick', low=1, high=1000),
+    Param('substeps', 0, "RK4 sub-steps per tick (0: the robot file's control.substeps)", low=0, high=1000),
     Param('initial_pose', [0.0], "start pose, m (and rad); [0.0]: the robot file's trajectory start"),
     Param('end_time', 0.0, 'stop stepping at this sim time (0: never)', 's', low=0.0, high=1e9),
     Param(

@@ -37,7 +37,7 @@ class PidState:
     saturations: int = 0        # winch-ticks clamped so far
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline='always')
 def _pid(q, qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral,  # type: ignore[no-untyped-def]  # numba types it
          kp, kd, ki, inertia, tmax, dt, out, saturated):
     count = 0

@@ -63,9 +63,13 @@ class Actuator:
     chi: float                  # winding ratio, m/rad, Eq. (2)
 
 
+# RK4 sub-steps per feedback tick when a robot file gives no control.substeps (docs/experiment.md)
+SUBSTEPS = 5
+
+
 @dataclass(frozen=True)
 class Control:
-    """Discrete-time control settings (Sec. 3.1) and PID gains (Eq. 17)."""
+    """Discrete-time control settings (Sec. 3.1), PID gains (Eq. 17) and the plant's integration step."""
 
     dt_feedback: float          # Delta t_a, s
     dt_feedforward: float       # Delta t_b, s
@@ -73,6 +77,7 @@ class Control:
     kp: float                   # 1/s^2
     kd: float                   # 1/s
     ki: float                   # 1/s^3
+    substeps: int = SUBSTEPS    # RK4 sub-steps per Delta t_a the elastic plant needs (its stiffness)
 
 
 @dataclass(frozen=True)
@@ -385,7 +390,10 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
         )
     else:
         raise RobotFileError('missing key control.gains (or a motor section to derive them, Eq. 17)')
-    control = Control(dt_a, dt_b, delay, kp, kd, ki)
+    substeps = ctl.get('substeps', SUBSTEPS)
+    if isinstance(substeps, bool) or not isinstance(substeps, int) or not 1 <= substeps <= 1000:
+        raise RobotFileError(f'control.substeps must be an integer in 1 .. 1000, got {substeps!r}')
+    control = Control(dt_a, dt_b, delay, kp, kd, ki, substeps)
 
     trajectory = None
     if data.get('trajectory') is not None:

@@ -40,6 +40,7 @@ control:
   dt_feedback: 0.001         # s, Delta t_a (Sec. 4.1)
   dt_feedforward: 0.001      # s, Delta t_b (Sec. 4.1)
   delay_ticks: 1             # j_beta, feedback delay in ticks (Sec. 3.1.2)
+  substeps: 2                # RK4 sub-steps per tick of the plant: as 40 to 0.01 nm (docs/experiment.md)
   gains: {kp: 1125.8, kd: 58.12, ki: 7269.6}   # Table 2; 1/s^2, 1/s, 1/s^3
 trajectory:                  # Sec. 4.2: quintic vertical 1 m line in t_f = 3 s, pause t_f
   start: [0.299, -0.047, 0.623]  # p1, m

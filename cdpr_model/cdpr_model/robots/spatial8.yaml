@@ -37,6 +37,7 @@ control:
   dt_feedback: 0.001         # s
   dt_feedforward: 0.001      # s
   delay_ticks: 1             # ticks
+  substeps: 5                # RK4 sub-steps per tick of the plant: 3.3 um from 40 (stiffer, 6 DOF)
   # Eq. (17) with Upsilon_n = 60 rad/s: CREATOR's 19.4 rad/s leaves the winches far softer than the
   # 13 kN/m cables of this antagonistic robot, and its pretension is then lost in oscillation.
   gains: {kp: 10800.0, kd: 180.0, ki: 216000.0}   # 1/s^2, 1/s, 1/s^3

@@ -26,6 +26,7 @@ control:
   dt_feedback: 0.001         # s
   dt_feedforward: 0.001      # s
   delay_ticks: 1             # ticks
+  substeps: 2                # RK4 sub-steps per tick of the plant: as 40 to 0.02 nm (docs/experiment.md)
   gains: {kp: 1125.8, kd: 58.12, ki: 7269.6}   # 1/s^2, 1/s, 1/s^3
 trajectory:
   start: [0.2, -0.1, 1.0]    # m

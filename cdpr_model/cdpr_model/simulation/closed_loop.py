@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from cdpr_model.control.controller import PidGains, _pid, initial_controller_state
-from cdpr_model.simulation.plant import PlantModel, _advance, _cables
+from cdpr_model.simulation.plant import PlantModel, _cables, _step, _workspace
 
 __all__ = ['ClosedLoopLog', 'LoopInputs', 'simulate_closed_loop']
 
@@ -80,6 +80,7 @@ def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,  #
     sat = np.zeros(n, dtype=np.bool_)
     zeta = np.empty(n)
     y = y0.copy()
+    stages, per_cable, vectors = _workspace(y.size, n)
     count = 0
     for k in range(ticks):
         states[k] = y
@@ -90,7 +91,7 @@ def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,  #
         hold = zeta0 if src < 0 else torques[src]
         applied[k] = hold
         if k + 1 < ticks:
-            y = _advance(y, hold, dt, p)
+            _step(y, hold, dt, p, stages, per_cable, vectors)
     return states, torques, applied, count
 
 

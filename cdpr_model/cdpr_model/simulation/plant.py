@@ -52,9 +52,6 @@ class Friction(StrEnum):
     NEAR_DRY = 'near_dry'
 
 
-# RK4 sub-steps per feedback tick: from 5 to 40 the metrics agree to 10 nm (docs/experiment.md), so the
-# fewest of these
-SUBSTEPS = 5
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
 
 
@@ -129,7 +126,7 @@ def make_plant_model(
     robot: Robot,
     friction: str = 'literal',
     law: str = 'eq13',
-    substeps: int = SUBSTEPS,
+    substeps: int = 0,
     near_dry_velocity: float = NEAR_DRY_VELOCITY,
 ) -> PlantModel:
     """Pack a robot into plant parameters.
@@ -138,19 +135,20 @@ def make_plant_model(
         robot: the robot.
         friction: 'literal' (zeta_d tanh(q'), Eq. 9 as printed) or 'near_dry' (tanh(q'/eps)).
         law: cable law, 'eq13' or 'linear'.
-        substeps: RK4 sub-steps per control period (>= 1).
+        substeps: RK4 sub-steps per control period (>= 1; 0: the robot file's ``control.substeps``).
         near_dry_velocity: eps in rad/s for 'near_dry'.
 
     Returns:
         The plant model.
 
     Raises:
-        ValueError: unknown friction model or cable law, or substeps < 1.
+        ValueError: unknown friction model or cable law, or substeps < 0.
     """
     friction_law = parse_choice(Friction, friction, 'friction model')
     cable_law = parse_choice(CableLaw, law, 'cable law')
-    if substeps < 1:
-        raise ValueError(f'substeps must be >= 1, got {substeps}')
+    if substeps < 0:
+        raise ValueError(f'substeps must be >= 1 (or 0: the robot file\'s), got {substeps}')
+    substeps = substeps or robot.control.substeps
     inertia = np.array(robot.inertia, dtype=float)
     inv = np.linalg.inv(inertia) if robot.dof == 6 else np.zeros((3, 3))
     a = robot.actuator
@@ -177,7 +175,7 @@ def make_plant_model(
     )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline='always')
 def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba types it
     """Fill cable lengths, unit vectors, rotated anchors and tensions (Eq. 1, 3, 13)."""
     n, dof, b, a, es, chi, law = p.n, p.dof, p.b, p.a, p.es, p.chi, p.law
@@ -207,7 +205,7 @@ def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-de
             tau[i] = 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline='always')
 def _derivative(y, zeta, p, out, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba
     """The plant's right-hand side y' at y under the held torque zeta, into out.
 
@@ -270,7 +268,7 @@ def _derivative(y, zeta, p, out, lengths, units, anchors_b, tau):  # type: ignor
         out[off + 5] = psid
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline='always')
 def _limits(out, p):  # type: ignore[no-untyped-def]  # numba types it
     """Hard stops after a sub-step: a drum at its end stop stays there, P rests on the floor."""
     n, dof, qmin, qmax, floor = p.n, p.dof, p.qmin, p.qmax, p.floor
@@ -291,22 +289,24 @@ def _limits(out, p):  # type: ignore[no-untyped-def]  # numba types it
 
 
 @numba.njit(cache=True)
-def _advance(y, zeta, dt, p):  # type: ignore[no-untyped-def]  # numba types it
-    """One control period dt under the held torque zeta: RK4 sub-steps, each followed by the hard stops."""
+def _workspace(size, n):  # type: ignore[no-untyped-def]  # numba types it
+    """Scratch of :func:`_step`: RK4 stages (5, size), cable lengths, tensions (2, n), units, anchors (2, n, 3)."""
+    return np.empty((5, size)), np.empty((2, n)), np.empty((2, n, 3))
+
+
+@numba.njit(cache=True, inline='always')
+def _step(out, zeta, dt, p, stages, per_cable, vectors):  # type: ignore[no-untyped-def]  # numba types it
+    """One control period dt under the held torque zeta, in place on ``out``.
+
+    RK4 sub-steps, each followed by the hard stops; the scratch comes from :func:`_workspace`, so a loop
+    allocates nothing per tick.
+    """
     substeps = p.substeps
-    size = y.size
+    size = out.size
     h = dt / substeps
-    k1 = np.empty(size)
-    k2 = np.empty(size)
-    k3 = np.empty(size)
-    k4 = np.empty(size)
-    tmp = np.empty(size)
-    n = p.n
-    lengths = np.empty(n)
-    units = np.empty((n, 3))
-    anchors_b = np.empty((n, 3))
-    tau = np.empty(n)
-    out = y.copy()
+    k1, k2, k3, k4, tmp = stages[0], stages[1], stages[2], stages[3], stages[4]
+    lengths, tau = per_cable[0], per_cable[1]
+    units, anchors_b = vectors[0], vectors[1]
     for _ in range(substeps):
         _derivative(out, zeta, p, k1, lengths, units, anchors_b, tau)
         for j in range(size):
@@ -321,6 +321,14 @@ def _advance(y, zeta, dt, p):  # type: ignore[no-untyped-def]  # numba types it
         for j in range(size):
             out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         _limits(out, p)
+
+
+@numba.njit(cache=True)
+def _advance(y, zeta, dt, p):  # type: ignore[no-untyped-def]  # numba types it
+    """One control period dt under the held torque zeta (:func:`_step` on a copy of y)."""
+    stages, per_cable, vectors = _workspace(y.size, p.n)
+    out = y.copy()
+    _step(out, zeta, dt, p, stages, per_cable, vectors)
     return out
 
 

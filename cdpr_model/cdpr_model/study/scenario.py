@@ -18,7 +18,7 @@ from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.trajectory import SampledTrajectory, point_to_point
 from cdpr_model.simulation.closed_loop import LoopInputs
-from cdpr_model.simulation.plant import NEAR_DRY_VELOCITY, SUBSTEPS, PlantModel, make_plant_model, rest_state
+from cdpr_model.simulation.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, rest_state
 from cdpr_model.study.error_split import SplitBasis, split_basis
 
 __all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory', 'rest_at']
@@ -31,7 +31,7 @@ class SimSettings:
     friction: str = 'literal'   # plant friction: 'literal' Eq. (9) as printed, or 'near_dry'
     model_friction: str = 'literal'   # friction the controller's model assumes (zeta_f, reference models)
     law: str = 'eq13'           # cable law: 'eq13' or 'linear'
-    substeps: int = SUBSTEPS    # RK4 sub-steps per Delta t_a
+    substeps: int = 0           # RK4 sub-steps per Delta t_a (0: the robot file's control.substeps)
     tension_method: str = 'auto'
     near_dry_velocity: float = NEAR_DRY_VELOCITY   # rad/s
 
