@@ -290,7 +290,7 @@ def _limits(out, p):  # type: ignore[no-untyped-def]  # numba types it
 
 @numba.njit(cache=True)
 def _workspace(size, n):  # type: ignore[no-untyped-def]  # numba types it
-    """Scratch of :func:`_step`: RK4 stages (5, size), lengths and tensions (2, n), units, anchors (2, n, 3)."""
+    """Scratch of _step: RK4 stages (5, size), lengths and tensions (2, n), units, anchors (2, n, 3)."""
     return np.empty((5, size)), np.empty((2, n)), np.empty((2, n, 3))
 
 
