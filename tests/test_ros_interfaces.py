@@ -150,3 +150,35 @@ def test_a_free_run_reader_matches_the_reliable_per_tick_writers(ros_context):
         assert got and pub.get_subscription_count() == 1
     finally:
         node.destroy_node()
+
+
+def test_the_executor_never_serves_a_hot_path_subscription_and_the_hot_path_takes_it(ros_context):
+    # per-tick messages are the hot path's: the executor neither wakes up for them nor takes them
+    from rclpy.executors import SingleThreadedExecutor
+
+    from cdpr_ros.hot_path import HotPathGroup, hot_group
+    from cdpr_ros.polling import take_waiting
+    from cdpr_ros.qos import CONTROL
+    assert hot_group(False) is None and isinstance(hot_group(True), HotPathGroup)
+    node = rclpy.create_node('cdpr_test_hot_group')
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        by_executor, plain = [], []
+        hot = node.create_subscription(msg.ActuatorState, 'hot_group', by_executor.append, CONTROL,
+                                       callback_group=hot_group(True))
+        node.create_subscription(msg.ActuatorState, 'hot_group', plain.append, CONTROL)
+        pub = node.create_publisher(msg.ActuatorState, 'hot_group', CONTROL)
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        for tick in range(3):
+            pub.publish(msg.ActuatorState(tick=tick))
+        while len(plain) < 3 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        assert [m.tick for m in plain] == [0, 1, 2]          # the same messages reached the other one
+        assert by_executor == []
+        assert [m.tick for m, _ in take_waiting(hot)] == [0, 1, 2]
+    finally:
+        executor.shutdown()
+        node.destroy_node()

@@ -45,7 +45,7 @@ from cdpr_model.control.supervision import (
 )
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommand
 from cdpr_ros.graph import known_node_names
-from cdpr_ros.hot_path import HotPath, each
+from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import (
     HOT_PATH,
@@ -192,14 +192,16 @@ class PidControllerNode(Node):
             Float64MultiArray if self.ros2_control else TorqueCommand, j.command_topic, CONTROL
         )
         self.request_pub = self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
+        group = hot_group(p['hot_path'])
         self.state_sub = self.create_subscription(
             JointState if self.ros2_control else ActuatorState,
             j.state_topic,
             self._on_state,
             per_tick_input(settings.mode),
+            callback_group=group,
         )
         self.ref_sub = self.create_subscription(
-            FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL
+            FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL, callback_group=group
         )
         self.hot_path = (
             HotPath(self, [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))])

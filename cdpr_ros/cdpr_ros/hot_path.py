@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack
 
+from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import Executor, ExternalShutdownException, TimeoutException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -25,8 +26,35 @@ from rclpy.subscription import Subscription
 from cdpr_ros.polling import take_waiting
 
 # Services, parameters and slow timers are served this often (s): fast for a person or a launch
-# script, rare for a 1 kHz loop.
-HOUSEKEEPING_PERIOD = 0.005
+# script, rare for a 1 kHz loop (each time rclpy rebuilds the node's whole wait set in Python, about
+# 0.3-0.8 ms here: every 5 ms that was a fifth of a lockstep tick). A node timer's period is at least this;
+# the controller's free-run watchdog looks every 20 ms by default.
+HOUSEKEEPING_PERIOD = 0.02
+
+
+class HotPathGroup(CallbackGroup):
+    """The callback group of a node's hot-path subscriptions: no executor serves them.
+
+    The executor then neither wakes up for per-tick messages nor takes them itself (a whole wait-set
+    rebuild per message: a third of a composed process's time before). Their QoS event handlers share the
+    group, so an incompatible QoS is reported by the publishers' side only.
+    """
+
+    def can_execute(self, entity: object) -> bool:
+        """Never: the hot path takes these messages."""
+        return False
+
+    def beginning_execution(self, entity: object) -> bool:
+        """Never."""
+        return False
+
+    def ending_execution(self, entity: object) -> None:
+        """Nothing to release."""
+
+
+def hot_group(enabled: bool) -> CallbackGroup | None:
+    """A node's per-tick subscriptions' group: :class:`HotPathGroup` with a hot path, else the default."""
+    return HotPathGroup() if enabled else None
 
 
 def each(callback: Callable[[object], None]) -> Callable[[list], None]:

@@ -61,7 +61,7 @@ from cdpr_model.study.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
 from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
-from cdpr_ros.hot_path import HotPath, each
+from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import (
     FRAME_ID,
@@ -242,6 +242,7 @@ class ElasticPlantNode(Node):
             self.joints.command_topic,
             on_command,
             per_tick_input(self.mode),
+            callback_group=hot_group(self.p['hot_path']),
         )
         self.command_topic = commands.topic_name
         self.hot_path = (
