@@ -243,7 +243,7 @@ def test_shipped_params_file_starts_the_nodes(ros_context):
             {'reference_model': 'magic'},
             "parameter 'reference_model' = 'magic' is unknown",
         ),
-        ('cdpr_sim', 'elastic_plant', {'substeps': 0}, "parameter 'substeps'"),
+        ('cdpr_sim', 'elastic_plant', {'substeps': -1}, "parameter 'substeps'"),
         ('cdpr_controller', 'pid_controller', {'robot': 'no_such_robot'}, "parameter 'robot': unknown robot"),
         (
             'cdpr_sim',

@@ -28,6 +28,7 @@ import time
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.subscription import Subscription
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -44,6 +45,7 @@ from cdpr_model.control.supervision import (
     SafeBehaviour,
 )
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommand
+from cdpr_ros import intra
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
@@ -188,9 +190,9 @@ class PidControllerNode(Node):
         j = self.joints
         self.ros2_control = j.interface is Interface.ROS2_CONTROL
         self.reader = JointStateReader(robot.joint_names, c.dt_feedback, p['max_state_age'])
-        self.pub = self.create_publisher(
+        self.pub = intra.offer(self, self.create_publisher(
             Float64MultiArray if self.ros2_control else TorqueCommand, j.command_topic, CONTROL
-        )
+        ))
         self.request_pub = self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
         group = hot_group(p['hot_path'])
         self.state_sub = self.create_subscription(
@@ -218,7 +220,7 @@ class PidControllerNode(Node):
     def _emit(self, out: Outcome) -> None:
         for cmd in out.commands:
             if self.ros2_control:
-                self.pub.publish(Float64MultiArray(data=self.joints.order.from_robot(cmd.torque)))
+                intra.publish(self.pub, Float64MultiArray(data=self.joints.order.from_robot(cmd.torque)))
                 continue
             msg = TorqueCommand(
                 tick=cmd.tick,
@@ -229,7 +231,7 @@ class PidControllerNode(Node):
                 source=self.source_name,
             )
             msg.header.stamp = cmd.stamp if cmd.stamp is not None else self.get_clock().now().to_msg()
-            self.pub.publish(msg)
+            intra.publish(self.pub, msg)
         self.status.publish(out.reports)
 
     def _request(self) -> None:
@@ -245,8 +247,14 @@ class PidControllerNode(Node):
         self._take_references()
 
     def _take_references(self) -> None:
-        for m, _ in take_waiting(self.ref_sub):
+        for m in self._pending(self.ref_sub):
             self._store_reference(m)
+
+    def _pending(self, sub: Subscription) -> list:
+        # what waits for sub now, in-process messages of a composition included (cdpr_ros.intra)
+        if self.hot_path is not None:
+            return self.hot_path.pending(sub)
+        return [m for m, _ in take_waiting(sub)]
 
     def _store_reference(self, msg: FeedforwardReference) -> None:
         self._emit(
@@ -289,7 +297,7 @@ class PidControllerNode(Node):
     def _watchdog(self) -> None:
         # Data queued while this process was not scheduled is not stale: handle it before judging.
         self._take_references()
-        states = [m for m, _ in take_waiting(self.state_sub)]
+        states = self._pending(self.state_sub)
         if states:
             self._on_states(states)
         self._emit(self.sup.check(time.monotonic()))

@@ -24,6 +24,7 @@ dropped with a ``sample_rejected`` status and the last good reference is publish
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Callable
 
@@ -32,6 +33,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.node import Node
+from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
@@ -44,6 +46,7 @@ from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequest, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
+from cdpr_ros import intra
 from cdpr_ros.convert import stamp, trajectory_from_msg, via_points_from_multidof, via_points_from_path
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import FRAME_ID, ROBOT, Param, declare, load_robot_param
@@ -90,7 +93,9 @@ class FeedforwardNode(Node):
         self.model = self.p['reference_model']
         self.min_tension = float('nan')     # N, along the present trajectory
         self.status = StatusReporter(self, self.robot.name, self._diagnostic_values)
-        self.pub = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
+        self.pub = intra.offer(
+            self, self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
+        )
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
         self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST)
         self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
@@ -255,7 +260,7 @@ class FeedforwardNode(Node):
                 held.qd_ref = [0.0] * len(prev.q_ref)
                 held.qdd_rg = [0.0] * len(prev.q_ref)
                 held.header.stamp = msg.header.stamp
-                self.pub.publish(held)
+                intra.publish(self.pub, held)
             return
         qd_ref = np.zeros_like(r.q_ref) if prev is None else (r.q_ref - np.array(prev.q_ref)) / dt
         m = FeedforwardReference(
@@ -272,7 +277,7 @@ class FeedforwardNode(Node):
             feasible=True,
         )
         m.header.stamp = msg.header.stamp
-        self.pub.publish(m)
+        intra.publish(self.pub, m)
         self.last_good = m
 
     def _on_request(self, msg: ReferenceRequest) -> None:
@@ -308,10 +313,12 @@ class FeedforwardNode(Node):
             # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal
             # under the PID law instead of the controller's watchdog calling the references stale.
             k = min(tick, total - 1)
-            m = self.held if k == total - 1 and self.held is not None else FeedforwardReference()
-            m.header.stamp = stamp(tick * dt)
+            # the held sample is sent as a copy: in a composition the controller keeps the object sent
+            at_end = k == total - 1 and self.held is not None
+            m = copy.copy(self.held) if self.held is not None and at_end else FeedforwardReference()
+            m.header = Header(stamp=stamp(tick * dt))
             m.tick = tick
-            if m is not self.held:
+            if not at_end:
                 m.reference_model = self.model
                 m.q_ref = inputs.q_ref[k].tolist()
                 m.qd_ref = inputs.qd_ref[k].tolist()
@@ -327,7 +334,7 @@ class FeedforwardNode(Node):
                     # tick took CPU the two real-time loops beside it need (30 % -> 23 % of a core
                     # over a restart test run with it built once)
                     self.held = m
-            self.pub.publish(m)
+            intra.publish(self.pub, m)
 
 
 def main(args: list[str] | None = None) -> int:

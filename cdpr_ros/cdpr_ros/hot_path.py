@@ -14,6 +14,7 @@ It uses rclpy's wait set binding (``rclpy.impl.implementation_singleton``), as r
 from __future__ import annotations
 
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack
 
@@ -23,6 +24,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
+from cdpr_ros import intra
 from cdpr_ros.polling import take_waiting
 
 # Services, parameters and slow timers are served this often (s): fast for a person or a launch
@@ -93,6 +95,10 @@ class HotPath:
                  period: float | None = None, periodic: Callable[[], None] | None = None) -> None:
         self.node = node
         self.subscriptions = list(subscriptions)
+        bus = intra.active()
+        # (subscription, callback, in-process queue or None): in a composition the bus also delivers
+        self.entries = [(sub, callback, bus.subscribe(sub.topic_name) if bus is not None else None)
+                        for sub, callback in self.subscriptions]
         self.period = period
         self.periodic = periodic
         self._next_tick: float | None = None
@@ -102,6 +108,18 @@ class HotPath:
         if self.period is None or self.periodic is None:
             raise ValueError('no periodic callback configured')
         self._next_tick = time.monotonic() + self.period
+
+    def pending(self, sub: Subscription) -> list:
+        """The messages waiting for ``sub`` now (in-process ones too), taken, not handed to its callback."""
+        for entry_sub, _, queue in self.entries:
+            if entry_sub is sub and queue is not None:
+                batch = list(queue)
+                queue.clear()
+                bus = intra.active()
+                if bus is not None and bus.own_topic(sub.topic_name):
+                    return batch
+                return batch + [msg for msg, _ in take_waiting(sub)]
+        return [msg for msg, _ in take_waiting(sub)]
 
     def spin(self, executor: Executor) -> None:
         """Run until the context shuts down (then raise ExternalShutdownException, as executor.spin does).
@@ -116,16 +134,26 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
     """Serve the hot paths of several nodes in one process with one wait set (composition).
 
     Every node is in ``executor``, which serves the rest of them as :meth:`HotPath.spin` does; each
-    path's ``periodic`` keeps its own grid. Runs until the context shuts down.
+    path's ``periodic`` keeps its own grid. In a composition (:mod:`cdpr_ros.intra`) the in-process
+    messages are delivered first, in publication order; the middleware's copies of them are dropped at
+    housekeeping. Runs until the context shuts down.
     """
     context = paths[0].node.context
-    subscriptions = [pair for path in paths for pair in path.subscriptions]
-    wait_set = _rclpy.WaitSet(len(subscriptions), 0, 0, 0, 0, 0, context.handle)
+    bus = intra.active()
+    entries = [entry for path in paths for entry in path.entries]
+    local = [(queue, callback) for _, callback, queue in entries if queue is not None]
+    own = [sub for sub, _, _ in entries if bus is not None and bus.own_topic(sub.topic_name)]
+    waited = [(sub, callback) for sub, callback, _ in entries if sub not in own]
+    wait_set = _rclpy.WaitSet(len(waited), 0, 0, 0, 0, 0, context.handle) if waited else None
     next_housekeeping = 0.0
     while context.ok():
         now = time.monotonic()
         if now >= next_housekeeping:
             _housekeeping(executor)
+            if bus is not None:
+                bus.refresh()
+                for sub in own:
+                    take_waiting(sub)           # copies of what the bus delivered; see cdpr_ros.intra
             next_housekeeping = now + HOUSEKEEPING_PERIOD
         due = next((p for p in paths if p._next_tick is not None and now >= p._next_tick), None)
         if due is not None:
@@ -135,17 +163,35 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
                 due._next_tick = now + due.period
             due.periodic()
             continue
+        if _deliver(local):
+            continue
         deadline = min([next_housekeeping] + [p._next_tick for p in paths if p._next_tick is not None])
+        timeout = max(0.0, deadline - time.monotonic())
+        if wait_set is None:                       # everything comes in-process: nothing to wait on
+            time.sleep(timeout)
+            continue
         with ExitStack() as stack:
-            for sub, _ in subscriptions:
+            for sub, _ in waited:
                 stack.enter_context(sub.handle)
             stack.enter_context(context.handle)  # type: ignore[arg-type]  # rclpy types it Optional; ok() said it is up
             wait_set.clear_entities()
-            for sub, _ in subscriptions:
+            for sub, _ in waited:
                 wait_set.add_subscription(sub.handle)
-            wait_set.wait(max(0, int((deadline - time.monotonic()) * 1e9)))
-        for sub, callback in subscriptions:
+            wait_set.wait(int(timeout * 1e9))
+        for sub, callback in waited:
             batch = [msg for msg, _ in take_waiting(sub)]
             if batch:
                 callback(batch)
     raise ExternalShutdownException()
+
+
+def _deliver(local: Sequence[tuple[deque, Callable[[list], None]]]) -> bool:
+    """Hand every queued in-process message to its callback, queue by queue. True if there was any."""
+    delivered = False
+    for queue, callback in local:
+        if queue:
+            batch = list(queue)
+            queue.clear()
+            callback(batch)
+            delivered = True
+    return delivered

@@ -13,6 +13,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from cdpr_ros import intra
 from cdpr_ros.hot_path import spin_together
 from cdpr_ros.params import ParameterError
 
@@ -56,6 +57,8 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
     """
     rclpy.init(args=args)
     _stop_with_parent(os.environ.get(STOP_WITH_PARENT, ''))
+    if len(factories) > 1:
+        intra.activate()                 # composed: per-tick messages between these nodes in-process
     nodes: list[Node] = []
     try:
         executor = SingleThreadedExecutor()

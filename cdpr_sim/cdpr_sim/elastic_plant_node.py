@@ -4,8 +4,8 @@ Integrates actuators + elastic cables + end-effector (:func:`cdpr_model.simulati
 the motor torques of ``torque_command``, with the delay j_beta and zero-order hold of Sec. 3.1.2: over
 [k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
 one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every
-``clock_every`` ticks), ``actuator_state`` (encoders), ``plant_state`` (ground truth), ``markers``
-and ``status``.
+``clock_every`` ticks), ``actuator_state`` (encoders), ``status``, and while someone subscribes
+``plant_state`` (ground truth), ``markers``, ``platform_pose`` and ``platform_twist``.
 
 Fault handling is :class:`cdpr_model.control.supervision.PlantSupervisor`'s: in ``lockstep`` a tick advances
 only once its command has arrived, and a wait longer than ``wait_period`` publishes ``/clock`` and the
@@ -28,6 +28,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, PoseStamped, TwistStamped
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
@@ -51,6 +52,7 @@ from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.simulation.plant import (
     Friction,
+    PlantOutputs,
     actuate,
     brake_advance,
     make_plant_model,
@@ -59,6 +61,7 @@ from cdpr_model.simulation.plant import (
 )
 from cdpr_model.study.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
+from cdpr_ros import intra
 from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.hot_path import HotPath, each, hot_group
@@ -229,9 +232,9 @@ class ElasticPlantNode(Node):
         self.pose_every = max(1, int(round(1.0 / (rate * self.dt)))) if rate > 0.0 else 0
         self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
         self.clock_pub = self.create_publisher(Clock, '/clock', CLOCK)
-        self.state_pub = self.create_publisher(
+        self.state_pub = intra.offer(self, self.create_publisher(
             JointState if self.ros2_control else ActuatorState, self.joints.state_topic, CONTROL
-        )
+        ))
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
         self.pose_pub = self.create_publisher(PoseStamped, 'platform_pose', POSE)
@@ -373,7 +376,7 @@ class ElasticPlantNode(Node):
         elif check.republish:
             self.clock_pub.publish(Clock(clock=stamp(self.k * self.dt)))
             for tick in check.ticks:
-                self.state_pub.publish(self.recent[tick])
+                intra.publish(self.state_pub, self.recent[tick])
 
     def _free_run_tick(self) -> None:
         if not self.done:
@@ -419,7 +422,7 @@ class ElasticPlantNode(Node):
                 effort=order.from_robot(self.applied),
             )
             js.header.stamp = t
-            self.state_pub.publish(js)
+            intra.publish(self.state_pub, js)
         s = ActuatorState(
             tick=self.k,
             position=out.q.tolist(),
@@ -431,9 +434,23 @@ class ElasticPlantNode(Node):
         s.header.stamp = t
         if not self.ros2_control:
             self.sent_at[self.k] = time.monotonic()
-            self.state_pub.publish(s)
+            intra.publish(self.state_pub, s)
         self.recent[self.k] = s                 # published again while lockstep waits for its command
         self.recent.pop(self.k - self.robot.control.delay_ticks - 1, None)
+        self.status.publish(self.sup.observe(self.k, out.slack, out.tensions, out.end_stop, out.on_floor))
+        # Ground truth and visualisation are built only while someone subscribes: a reader that has not
+        # matched yet would not get them anyway (volatile), and one that has is counted.
+        if self.truth_pub.get_subscription_count() > 0:
+            self._publish_truth(s, out, t)
+        if self.k % self.marker_every == 0 and self.marker_pub.get_subscription_count() > 0:
+            self.marker_pub.publish(self._markers(out, t))
+        if self.pose_every and self.k % self.pose_every == 0:
+            if self.pose_pub.get_subscription_count() > 0:
+                self.pose_pub.publish(pose_stamped(out.pose, t, self.p['frame_id']))
+            if self.twist_pub.get_subscription_count() > 0:
+                self.twist_pub.publish(twist_stamped(out.twist, t, self.p['frame_id']))
+
+    def _publish_truth(self, s: ActuatorState, out: PlantOutputs, t: Time) -> None:
         g = PlantState(
             tick=self.k,
             joint_position=s.position,
@@ -451,12 +468,6 @@ class ElasticPlantNode(Node):
         g.header.stamp = t
         g.header.frame_id = self.p['frame_id']
         self.truth_pub.publish(g)
-        self.status.publish(self.sup.observe(self.k, out.slack, out.tensions, out.end_stop, out.on_floor))
-        if self.k % self.marker_every == 0:
-            self.marker_pub.publish(self._markers(out, t))
-        if self.pose_every and self.k % self.pose_every == 0:
-            self.pose_pub.publish(pose_stamped(out.pose, t, self.p['frame_id']))
-            self.twist_pub.publish(twist_stamped(out.twist, t, self.p['frame_id']))
 
     def _markers(self, out, t) -> MarkerArray:
         frame = self.p['frame_id']
