@@ -182,3 +182,56 @@ def test_the_executor_never_serves_a_hot_path_subscription_and_the_hot_path_take
     finally:
         executor.shutdown()
         node.destroy_node()
+
+
+def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_over_dds(ros_context):
+    # cdpr_ros.intra: the bus hands the object over; DDS carries it only while someone else listens
+    from cdpr_ros import intra
+    from cdpr_ros.hot_path import HotPath, hot_group
+    from cdpr_ros.polling import take_waiting
+    from cdpr_ros.qos import CONTROL
+    intra.activate()                      # this test runs in its own forked process (conftest)
+    a, b, c = (rclpy.create_node(f'cdpr_test_bus_{n}') for n in ('pub', 'sub', 'outside'))
+    try:
+        pub = intra.offer(a, a.create_publisher(msg.ActuatorState, '/bus_test', CONTROL))
+        sub = b.create_subscription(msg.ActuatorState, '/bus_test', lambda m: None, CONTROL,
+                                    callback_group=hot_group(True))
+        path = HotPath(b, [(sub, lambda batch: None)])
+        outside = []
+        c.create_subscription(msg.ActuatorState, '/bus_test', outside.append, CONTROL)
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        bus = intra.active()
+        bus.refresh()
+        side = path.entries[0][2]
+        sent = msg.ActuatorState(tick=1)
+        intra.publish(pub, sent)
+        assert list(side.queue) == [sent] and list(side.copies) == [sent]    # the object; written to DDS
+        while not outside and time.monotonic() < deadline:
+            rclpy.spin_once(c, timeout_sec=0.05)
+        assert [m.tick for m in outside] == [1]
+        copies = []
+        while not copies and time.monotonic() < deadline:
+            copies = [m for m, _ in take_waiting(sub)]
+        assert [m.tick for m in copies] == [1] and bus.from_outside(side, copies) == [] and not side.copies
+        foreign = c.create_publisher(msg.ActuatorState, '/bus_test', CONTROL)     # not on the bus
+        while foreign.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        foreign.publish(msg.ActuatorState(tick=7))
+        taken = []
+        while not taken and time.monotonic() < deadline:
+            taken = [m for m, _ in take_waiting(sub)]
+        assert [m.tick for m in bus.from_outside(side, taken)] == [7]     # delivered, not a copy
+        assert path.pending(sub) == [sent] and path.pending(sub) == []   # once
+        c.destroy_node()
+        while a.count_subscribers('/bus_test') > 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        bus.refresh()
+        intra.publish(pub, msg.ActuatorState(tick=2))
+        assert not side.copies and [m.tick for m in path.pending(sub)] == [2]
+        time.sleep(0.5)
+        assert take_waiting(sub) == []       # nobody outside the bus: the middleware carried nothing
+    finally:
+        a.destroy_node()
+        b.destroy_node()

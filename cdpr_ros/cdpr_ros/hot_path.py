@@ -14,7 +14,6 @@ It uses rclpy's wait set binding (``rclpy.impl.implementation_singleton``), as r
 from __future__ import annotations
 
 import time
-from collections import deque
 from collections.abc import Callable, Sequence
 from contextlib import ExitStack
 
@@ -96,7 +95,7 @@ class HotPath:
         self.node = node
         self.subscriptions = list(subscriptions)
         bus = intra.active()
-        # (subscription, callback, in-process queue or None): in a composition the bus also delivers
+        # (subscription, callback, its in-process side or None): in a composition the bus delivers too
         self.entries = [(sub, callback, bus.subscribe(sub.topic_name) if bus is not None else None)
                         for sub, callback in self.subscriptions]
         self.period = period
@@ -111,15 +110,14 @@ class HotPath:
 
     def pending(self, sub: Subscription) -> list:
         """The messages waiting for ``sub`` now (in-process ones too), taken, not handed to its callback."""
-        for entry_sub, _, queue in self.entries:
-            if entry_sub is sub and queue is not None:
-                batch = list(queue)
-                queue.clear()
-                bus = intra.active()
-                if bus is not None and bus.own_topic(sub.topic_name):
-                    return batch
-                return batch + [msg for msg, _ in take_waiting(sub)]
-        return [msg for msg, _ in take_waiting(sub)]
+        taken = [msg for msg, _ in take_waiting(sub)]
+        bus = intra.active()
+        for entry_sub, _, local in self.entries:
+            if entry_sub is sub and local is not None and bus is not None:
+                batch = list(local.queue)
+                local.queue.clear()
+                return batch + bus.from_outside(local, taken)
+        return taken
 
     def spin(self, executor: Executor) -> None:
         """Run until the context shuts down (then raise ExternalShutdownException, as executor.spin does).
@@ -141,9 +139,12 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
     context = paths[0].node.context
     bus = intra.active()
     entries = [entry for path in paths for entry in path.entries]
-    local = [(queue, callback) for _, callback, queue in entries if queue is not None]
-    own = [sub for sub, _, _ in entries if bus is not None and bus.own_topic(sub.topic_name)]
-    waited = [(sub, callback) for sub, callback, _ in entries if sub not in own]
+    local = [(side, callback) for _, callback, side in entries if side is not None]
+    # subscriptions whose topic a node here publishes: read from the bus, their DDS copies at housekeeping
+    own = [(sub, callback, side) for sub, callback, side in entries
+           if bus is not None and side is not None and bus.own_topic(sub.topic_name)]
+    waited = [(sub, callback) for sub, callback, side in entries
+              if not (bus is not None and side is not None and bus.own_topic(sub.topic_name))]
     wait_set = _rclpy.WaitSet(len(waited), 0, 0, 0, 0, 0, context.handle) if waited else None
     next_housekeeping = 0.0
     while context.ok():
@@ -152,8 +153,10 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
             _housekeeping(executor)
             if bus is not None:
                 bus.refresh()
-                for sub in own:
-                    take_waiting(sub)           # copies of what the bus delivered; see cdpr_ros.intra
+                for sub, callback, side in own:
+                    outside = bus.from_outside(side, [msg for msg, _ in take_waiting(sub)])
+                    if outside:                # a publisher outside the process on this topic
+                        callback(outside)
             next_housekeeping = now + HOUSEKEEPING_PERIOD
         due = next((p for p in paths if p._next_tick is not None and now >= p._next_tick), None)
         if due is not None:
@@ -185,13 +188,13 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
     raise ExternalShutdownException()
 
 
-def _deliver(local: Sequence[tuple[deque, Callable[[list], None]]]) -> bool:
+def _deliver(local: Sequence[tuple[intra.LocalSubscription, Callable[[list], None]]]) -> bool:
     """Hand every queued in-process message to its callback, queue by queue. True if there was any."""
     delivered = False
-    for queue, callback in local:
-        if queue:
-            batch = list(queue)
-            queue.clear()
+    for side, callback in local:
+        if side.queue:
+            batch = list(side.queue)
+            side.queue.clear()
             callback(batch)
             delivered = True
     return delivered

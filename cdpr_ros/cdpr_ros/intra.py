@@ -8,41 +8,55 @@ subscriptions of the same process directly, as Python objects, in publication or
 still carries them to every subscriber outside the bus (a monitor, a recorder, ``ros2 topic echo``): a
 publisher writes to DDS whenever the graph shows a subscriber that the bus does not serve.
 
-The DDS copies of bus-delivered messages that reach the in-process subscriptions are taken and dropped
-(:meth:`Bus.own_topic`). So on such a topic a publisher outside the process is not applied; the nodes'
-graph checks report it (``multiple_command_publishers``, ``multiple_state_publishers``). A publisher
-must not change a message after publishing it: the subscribers hold the same object.
+The in-process subscriptions then also receive those DDS copies; :meth:`Bus.from_outside` tells them
+from messages of publishers outside the process (equal to a message written, in order: a copy), which
+are delivered as before, late by up to one housekeeping period. A publisher must not change a message
+after publishing it: the subscribers hold the same object.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 from rclpy.node import Node
 from rclpy.publisher import Publisher
 
 _ACTIVE: Bus | None = None
+# Messages written to DDS whose copy an in-process subscription has not yet taken, at most (a copy lost
+# to a best-effort reader leaves its entry, dropped once a later copy arrives or by this bound).
+UNMATCHED_COPIES = 1000
+
+
+@dataclass
+class LocalSubscription:
+    """An in-process subscription: its queue, and the messages written to DDS whose copies it awaits."""
+
+    topic: str
+    queue: deque[Any] = field(default_factory=deque)
+    copies: deque[Any] = field(default_factory=lambda: deque(maxlen=UNMATCHED_COPIES))
 
 
 class Bus:
     """A composed process's in-process subscriptions by topic, and whether DDS must carry a topic too."""
 
     def __init__(self) -> None:
-        self._queues: dict[str, list[deque[Any]]] = {}
-        self._publishers: dict[str, tuple[Node, Publisher]] = {}
+        self._subs: dict[str, list[LocalSubscription]] = {}
+        self._publishers: dict[str, Node] = {}
         self._outside: dict[str, bool] = {}          # topic -> a subscriber the bus does not serve exists
 
-    def subscribe(self, topic: str) -> deque[Any]:
-        """A queue that receives every message published on ``topic`` (fully qualified) in this process."""
-        queue: deque[Any] = deque()
-        self._queues.setdefault(topic, []).append(queue)
-        return queue
+    def subscribe(self, topic: str) -> LocalSubscription:
+        """Receive every message published on ``topic`` (fully qualified) through this bus."""
+        sub = LocalSubscription(topic)
+        self._subs.setdefault(topic, []).append(sub)
+        return sub
 
     def offer(self, node: Node, pub: Publisher) -> None:
         """Deliver what ``pub`` (of ``node``) publishes in-process from now on."""
-        self._publishers[pub.topic_name] = (node, pub)
-        self._outside[pub.topic_name] = True
+        self._publishers[pub.topic_name] = node
+        self._outside[pub.topic_name] = True          # until the first look at the graph
 
     def own_topic(self, topic: str) -> bool:
         """True if a node of this process publishes on ``topic`` through the bus."""
@@ -54,17 +68,33 @@ class Bus:
         if topic not in self._publishers:            # not offered: the middleware only
             pub.publish(msg)
             return
-        for queue in self._queues.get(topic, ()):
-            queue.append(msg)
-        if self._outside[topic]:
+        written = self._outside[topic]
+        for sub in self._subs.get(topic, ()):
+            sub.queue.append(msg)
+            if written:
+                sub.copies.append(msg)
+        if written:
             pub.publish(msg)
+
+    def from_outside(self, sub: LocalSubscription, taken: Sequence[Any]) -> list[Any]:
+        """Of the messages ``sub`` took from DDS, those that are not copies of this bus's messages."""
+        out = []
+        for msg in taken:
+            for i, sent in enumerate(sub.copies):
+                if sent == msg:                      # copies arrive in order: earlier ones were lost
+                    for _ in range(i + 1):
+                        sub.copies.popleft()
+                    break
+            else:
+                out.append(msg)
+        return out
 
     def refresh(self) -> None:
         """Look at the graph again: which bus topics have a subscriber the bus does not serve."""
-        for topic, (node, _) in self._publishers.items():
+        for topic, node in self._publishers.items():
             # The graph holds this process's subscriptions from their creation and the others' once
             # discovered: a count above the bus's own means someone else listens.
-            self._outside[topic] = node.count_subscribers(topic) > len(self._queues.get(topic, ()))
+            self._outside[topic] = node.count_subscribers(topic) > len(self._subs.get(topic, ()))
 
 
 def activate() -> Bus:
