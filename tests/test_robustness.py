@@ -16,11 +16,18 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.bag_io import read_messages
 from cdpr_bringup_scripts.parameters import NODES
-from cdpr_bringup_scripts.processes import NodeGroup, ros_args
+from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.study.scenario import default_trajectory
-from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommand
+from cdpr_msgs.msg import (
+    ActuatorState,
+    FeedforwardReference,
+    PlantState,
+    ReferenceRequest,
+    Status,
+    TorqueCommand,
+)
 from cdpr_msgs.srv import LoadTrajectory
 from cdpr_ros.convert import trajectory_to_msg
 from cdpr_ros.polling import PolledSubscriptions
@@ -300,7 +307,6 @@ class Recorded:
 
 def _watch(ns):
     """A probe on ``ns`` that reads status and the plant's newest tick (best effort, depth 1)."""
-    from cdpr_msgs.msg import PlantState
     probe = Probe(ns, refs=False, cmds=False)
     probe.newest_tick = 0
     probe.heard = False              # any plant state received: the plant and this process have matched
@@ -576,6 +582,44 @@ def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env, tmp_pat
         np.max(np.abs(np.array(final.pose) - robot.trajectory.goal)) < 2e-3
         and np.max(np.abs(final.joint_velocity)) < 1e-3
     ), log()
+    probe.destroy_node()
+
+
+def test_a_rogue_command_brakes_a_composed_plant_whose_commands_come_in_process(probe_env, tmp_path):
+    # cdpr_ros.intra: in one process the controller's commands skip DDS; a rogue's still reach the plant
+    import yaml
+    ns = '/rogue_composed'
+    nodes = {'elastic_plant': {'mode': 'free_run', 'end_time': 0.0, 'foreign_commands': 'brake'},
+             'pid_controller': {'use_sim_time': True, 'mode': 'free_run'},
+             'feedforward': {'use_sim_time': True, 'reference_model': 'elasto_static'},
+             'trajectory_publisher': {'use_sim_time': True}}
+    params = tmp_path / 'params.yaml'
+    params.write_text(yaml.safe_dump(
+        {f'{ns}/{name}': {'ros__parameters': {'robot': 'creator', **p}} for name, p in nodes.items()}))
+    probe = _watch(ns)
+    braked = []
+    probe.polled.add(PlantState, f'{ns}/plant_state', lambda m: m.braked and braked.append(m.tick), NEWEST)
+    rogue = probe.create_publisher(TorqueCommand, f'{ns}/torque_command', CONTROL)
+    with NodeGroup() as group:
+        composed = group.start_command(
+            [str(executable('cdpr_bringup_scripts', 'composed')), *nodes, '--ros-args', '-r', f'__ns:={ns}',
+             '--params-file', str(params)], 'composed')
+
+        def log():
+            return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
+                             + [f'newest tick {probe.newest_tick}', composed.last_lines()])
+        assert _wait_plant_time(probe, 2.5), log()
+        assert not braked, log()                  # tracking, commanded in-process
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:
+            rogue.publish(TorqueCommand(tick=probe.newest_tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
+            probe.spin_for(0.001)
+
+        def stopped():
+            codes = {s.code for s in probe.status if s.node.endswith('elastic_plant')}
+            return {'multiple_command_publishers', 'estop'} <= codes and bool(braked)
+        assert probe.spin_for(30.0, until=stopped), log()
+        assert group.dead() is None, group.dead().last_lines()
     probe.destroy_node()
 
 
