@@ -280,6 +280,20 @@ def test_free_run_a_state_waiting_for_its_reference_gives_reference_stale():
     assert events(out.reports) == [Event.REFERENCE_STALE] and 'tick 1' in out.reports[0].message
 
 
+@pytest.mark.parametrize('late', ['braked', 'tracking_error'])
+def test_free_run_a_waiting_state_answered_without_the_pid_law_leaves_no_stale_wait(late):
+    # Its reference came, and the braked / tracking-error answer (which returns before the PID law)
+    # left the wait's start behind with no state waiting: the watchdog then crashed the controller
+    # (max() of no waiting tick; seen on a loaded machine in free-run).
+    c = controller(Mode.FREE_RUN, reference_timeout=0.5, state_timeout=10.0, max_error=1.0)
+    c.on_reference(0, ref(), 0.0)
+    c.on_states([state(0)], 0.0)
+    c.on_states([state(1, braked=late == 'braked', q=40.0 if late == 'braked' else 45.0)], 0.001)
+    out = c.on_reference(1, ref(), 0.002)           # the waiting state 1 is answered now
+    assert [cmd.tick for cmd in out.commands] == [1]
+    assert c.check(0.6).reports == [] and c.check(0.6).commands == []
+
+
 def test_lockstep_has_no_wall_clock_rule():
     c = controller(Mode.LOCKSTEP, state_timeout=0.25, reference_timeout=0.5)
     c.on_reference(0, ref(), 0.0)

@@ -709,7 +709,7 @@ class ControllerSupervisor:
         if tick % self.ratio == 0 and tick // self.ratio in self.pending:
             st = self.pending[tick // self.ratio]
             if self.s.mode is Mode.FREE_RUN or self.last is None or st.tick == self.last.tick + 1:
-                del self.pending[st.tick]
+                self._unpend(st.tick)
                 self._compute(st, ref, now, out)
                 self._drain(now, out)
         return out
@@ -884,8 +884,14 @@ class ControllerSupervisor:
             ref = None if nxt is None else self.refs.get(nxt.tick * self.ratio)
             if nxt is None or ref is None:
                 return
-            del self.pending[nxt.tick]
+            self._unpend(nxt.tick)
             self._compute(nxt, ref, now, out)
+
+    def _unpend(self, tick: int) -> None:
+        """A waiting state is answered: with the last one goes the wait's start (the watchdog's clock)."""
+        del self.pending[tick]
+        if not self.pending:
+            self.pending_since = None
 
     def _send(self, cmd: Command, out: Outcome) -> None:
         self.last = cmd
