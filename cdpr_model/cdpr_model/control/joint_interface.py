@@ -14,6 +14,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
+from functools import cached_property
 
 import numpy as np
 
@@ -56,9 +57,9 @@ class JointOrder:
                                   + ', '.join(why))
         return cls(robot, names)
 
-    @property
+    @cached_property
     def index(self) -> np.ndarray:
-        """External position of each robot joint: ``external[index] == robot order``."""
+        """External position of each robot joint: ``external[index] == robot order`` (computed once)."""
         return np.array([self.names.index(n) for n in self.robot])
 
     def to_robot(self, values: Sequence[float]) -> np.ndarray:
