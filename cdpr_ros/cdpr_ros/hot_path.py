@@ -36,9 +36,9 @@ HOUSEKEEPING_PERIOD = 0.02
 class HotPathGroup(CallbackGroup):
     """The callback group of a node's hot-path subscriptions: no executor serves them.
 
-    The executor then neither wakes up for per-tick messages nor takes them itself (a whole wait-set
-    rebuild per message: a third of a composed process's time before). Their QoS event handlers share the
-    group, so an incompatible QoS is reported by the publishers' side only.
+    The executor then neither wakes up for per-tick messages nor takes them itself (one whole wait-set
+    rebuild per message). Their QoS event handlers share the group, so an incompatible QoS is reported by
+    the publishers' side only.
     """
 
     def can_execute(self, entity: object) -> bool:
@@ -96,7 +96,8 @@ class HotPath:
         self.subscriptions = list(subscriptions)
         bus = intra.active()
         # (subscription, callback, its in-process side or None): in a composition the bus delivers too
-        self.entries = [(sub, callback, bus.subscribe(sub.topic_name) if bus is not None else None)
+        owner = node.get_fully_qualified_name()
+        self.entries = [(sub, callback, bus.subscribe(sub.topic_name, owner) if bus is not None else None)
                         for sub, callback in self.subscriptions]
         self.period = period
         self.periodic = periodic
@@ -133,8 +134,9 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
 
     Every node is in ``executor``, which serves the rest of them as :meth:`HotPath.spin` does; each
     path's ``periodic`` keeps its own grid. In a composition (:mod:`cdpr_ros.intra`) the in-process
-    messages are delivered first, in publication order; the middleware's copies of them are dropped at
-    housekeeping. Runs until the context shuts down.
+    messages are delivered first, in publication order; at housekeeping the middleware's copies of them
+    are dropped and messages of publishers outside the process delivered. Runs until the context shuts
+    down.
     """
     context = paths[0].node.context
     bus = intra.active()

@@ -16,13 +16,15 @@ after publishing it: the subscribers hold the same object.
 
 from __future__ import annotations
 
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from rclpy.node import Node
 from rclpy.publisher import Publisher
+
+from cdpr_ros.graph import node_name
 
 _ACTIVE: Bus | None = None
 # Messages written to DDS whose copy an in-process subscription has not yet taken, at most (a copy lost
@@ -35,6 +37,7 @@ class LocalSubscription:
     """An in-process subscription: its queue, and the messages written to DDS whose copies it awaits."""
 
     topic: str
+    owner: str                                          # fully qualified name of the subscribing node
     queue: deque[Any] = field(default_factory=deque)
     copies: deque[Any] = field(default_factory=lambda: deque(maxlen=UNMATCHED_COPIES))
 
@@ -47,9 +50,9 @@ class Bus:
         self._publishers: dict[str, Node] = {}
         self._outside: dict[str, bool] = {}          # topic -> a subscriber the bus does not serve exists
 
-    def subscribe(self, topic: str) -> LocalSubscription:
-        """Receive every message published on ``topic`` (fully qualified) through this bus."""
-        sub = LocalSubscription(topic)
+    def subscribe(self, topic: str, owner: str) -> LocalSubscription:
+        """Receive every message published on ``topic`` (fully qualified) through this bus, for ``owner``."""
+        sub = LocalSubscription(topic, owner)
         self._subs.setdefault(topic, []).append(sub)
         return sub
 
@@ -92,9 +95,11 @@ class Bus:
     def refresh(self) -> None:
         """Look at the graph again: which bus topics have a subscriber the bus does not serve."""
         for topic, node in self._publishers.items():
-            # The graph holds this process's subscriptions from their creation and the others' once
-            # discovered: a count above the bus's own means someone else listens.
-            self._outside[topic] = node.count_subscribers(topic) > len(self._subs.get(topic, ()))
+            # Every subscription of the graph not matched by one of the bus's own, by node: someone else
+            # (an endpoint whose node the graph does not know yet counts as someone else).
+            ours = Counter(sub.owner for sub in self._subs.get(topic, ()))
+            seen = Counter(node_name(info) for info in node.get_subscriptions_info_by_topic(topic))
+            self._outside[topic] = any(name is None or count > ours[name] for name, count in seen.items())
 
 
 def activate() -> Bus:
