@@ -259,7 +259,7 @@ class FeedforwardNode(Node):
                 held.tick = msg.tick
                 held.qd_ref = [0.0] * len(prev.q_ref)
                 held.qdd_rg = [0.0] * len(prev.q_ref)
-                held.header.stamp = msg.header.stamp
+                held.header = Header(stamp=msg.header.stamp)     # a new one: prev was sent already
                 intra.publish(self.pub, held)
             return
         qd_ref = np.zeros_like(r.q_ref) if prev is None else (r.q_ref - np.array(prev.q_ref)) / dt
