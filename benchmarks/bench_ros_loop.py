@@ -1,8 +1,9 @@
 """The node set at 1 kHz beside the middleware's floor: real-time factor, latency, CPU per node.
 
 Measured side by side in one run, medians: the bare floors (``bench_dds_floor.py``, lockstep and
-free-run), the lockstep loop with separate processes and composed in one process, the free-run loop with
-the recorder on (and how many ticks its bag lacks); ``--all`` adds the other executors. The plant
+free-run), the lockstep loop with separate processes and composed in one process (run alternately), the
+free-run loop with the recorder on (and how many ticks its bag lacks); ``--all`` adds the other
+executors. The plant
 measures its own wall time from the first command to the last tick and the latency from publishing
 state k to receiving command k (its run_complete status). Issue 15's targets are printed as met or
 missed (a miss does not fail ``make bench``). ``--json`` prints one object keyed ``lockstep``,
@@ -57,21 +58,31 @@ def floor(priority: int, lockstep: bool, ticks: int = 8000) -> dict[str, Any]:
 
 def measure(sc: Scenario, mode: str, executor: str, repeats: int, record: bool = False) -> dict[str, Any]:
     """Median figures of ``repeats`` runs of the rigid model (run_timing's keys, plus runs and failed)."""
-    rows, failed = [], []
-    for k in range(repeats):
-        ns = f'/bench_{executor.replace("+", "_")}_{mode}_{k}{"_rec" if record else ""}'
-        with tempfile.TemporaryDirectory() as tmp:
-            try:
-                _, data = run_model_ros(
-                    sc, 'rigid', namespace=ns, mode=mode, timeout=120, overrides=EXECUTORS[executor][0],
-                    composed=EXECUTORS[executor][1], record=Path(tmp) / 'bag' if record else None,
-                )
-            except RunFailed as exc:         # a stalled run is a result too: count it, show why, go on
-                failed.append(str(exc)[:2000])
-                continue
-            rows.append(run_timing(data))
-            if record:
-                rows[-1]['bag_missing'] = _missing(sc, Path(tmp) / 'bag', rows[-1]['ticks'])
+    runs = [one_run(sc, mode, executor, k, record) for k in range(repeats)]
+    return summary(runs, record)
+
+
+def one_run(sc: Scenario, mode: str, executor: str, k: int, record: bool = False) -> dict[str, Any] | str:
+    """run_timing's figures of one run (with ``bag_missing`` if recorded), or why it failed."""
+    ns = f'/bench_{executor.replace("+", "_")}_{mode}_{k}{"_rec" if record else ""}'
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            _, data = run_model_ros(
+                sc, 'rigid', namespace=ns, mode=mode, timeout=120, overrides=EXECUTORS[executor][0],
+                composed=EXECUTORS[executor][1], record=Path(tmp) / 'bag' if record else None,
+            )
+        except RunFailed as exc:             # a stalled run is a result too: count it, show why, go on
+            return str(exc)[:2000]
+        row = run_timing(data)
+        if record:
+            row['bag_missing'] = _missing(sc, Path(tmp) / 'bag', row['ticks'])
+        return row
+
+
+def summary(runs: list[dict[str, Any] | str], record: bool = False) -> dict[str, Any]:
+    """Medians of the runs that completed; the failed ones' reasons."""
+    rows = [r for r in runs if isinstance(r, dict)]
+    failed = [r for r in runs if isinstance(r, str)]
     out: dict[str, Any] = {'runs': len(rows), 'failed': failed}
     if record and rows:
         out['bag_missing'] = rows[-1]['bag_missing']
@@ -140,9 +151,12 @@ def main() -> None:
     }
     say(line('lockstep floor (bare)', r['lockstep_floor']))
     say(line('free-run floor (bare)', r['free_run_floor']))
-    r['lockstep'] = measure(sc, 'lockstep', 'hot_path+fifo', 3)
+    # separate and composed alternate, so that both see the same moments of a noisy machine
+    pairs = [(one_run(sc, 'lockstep', 'hot_path+fifo', k), one_run(sc, 'lockstep', 'composed+fifo', k))
+             for k in range(3)]
+    r['lockstep'] = summary([p[0] for p in pairs])
     say(line('lockstep', r['lockstep'], r['lockstep_floor']['real_time_factor']))
-    r['composed'] = measure(sc, 'lockstep', 'composed+fifo', 3)
+    r['composed'] = summary([p[1] for p in pairs])
     say(line('lockstep composed', r['composed'], r['lockstep_floor']['real_time_factor']))
     r['free_run'] = measure(sc, 'free_run', 'hot_path+fifo', 2, record=True)
     say(line('free-run, recorder on', r['free_run']))
