@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from free_run_robot import DT as FREE_RUN_DT, free_run_robot
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -288,9 +289,9 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
 # ------------------------------------------------------------------------ a free-run node set under test
 # The probe reads only status and the plant's newest tick; a recorder process keeps every per-tick message
 # and the assertions read its bag once the run is over. A test process that read the 1 kHz topics itself
-# fell seconds behind on a loaded machine and acted late (docs/known-issues.md).
+# fell seconds behind on a loaded machine and acted late (docs/known-issues.md). The node set runs the
+# robot of tests/free_run_robot.py, CREATOR at a 4 ms loop: at 1 ms it overloads 2 cores.
 
-DT = load_robot('creator').control.dt_feedback      # s, a feedback tick
 RECORDED = ('plant_state', 'actuator_state', 'torque_command')
 # events that stop or hold the motion without the test asking for it (an overloaded machine's)
 OUTAGES = frozenset({'command_timeout', 'state_stale', 'state_gap', 'reference_stale', 'tracking_error'})
@@ -308,6 +309,7 @@ class Recorded:
 def _watch(ns):
     """A probe on ``ns`` that reads status and the plant's newest tick (best effort, depth 1)."""
     probe = Probe(ns, refs=False, cmds=False)
+    probe.dt = FREE_RUN_DT           # s, the plant's tick
     probe.newest_tick = 0
     probe.heard = False              # any plant state received: the plant and this process have matched
     probe.tick_zero_at = None        # monotonic time of plant tick 0, from the first advancing tick heard
@@ -315,7 +317,7 @@ def _watch(ns):
     def newest(m):
         probe.newest_tick, probe.heard = m.tick, True
         if probe.tick_zero_at is None and m.tick > 0:
-            probe.tick_zero_at = time.monotonic() - m.tick * DT
+            probe.tick_zero_at = time.monotonic() - m.tick * probe.dt
     probe.polled.add(PlantState, f'{ns}/plant_state', newest, NEWEST)
     return probe
 
@@ -327,7 +329,7 @@ def _wait_plant_time(probe, seconds, timeout=60.0):
     """
     def reached():
         by_wall = probe.tick_zero_at is not None and time.monotonic() - probe.tick_zero_at >= seconds
-        return by_wall or probe.newest_tick * DT >= seconds
+        return by_wall or probe.newest_tick * probe.dt >= seconds
 
     return probe.spin_for(timeout, until=reached)
 
@@ -378,6 +380,11 @@ def _motion_ticks(robot):
     return round((motion.motion_end - motion.time[0]) / robot.control.dt_feedback)
 
 
+def _ticks(robot, seconds):
+    """``seconds`` of ``robot``'s plant ticks."""
+    return round(seconds / robot.control.dt_feedback)
+
+
 def _failure_log(probe, plant, controller):
     """What to print when a scenario fails: every status, the newest tick heard, both nodes' last lines."""
 
@@ -391,15 +398,17 @@ def _failure_log(probe, plant, controller):
     return log
 
 
-def _start_free_run(group, ns, bag, robot='creator', **plant_params):
+def _start_free_run(group, ns, bag, robot, **plant_params):
     """A recorder and the four nodes in free-run with the robot file's motion, the plant forever.
+
+    ``robot`` is the path of the robot file (tests/free_run_robot.py).
 
     The recorder keeps 3 of the 4 per-tick topics (not the references: a lighter load on 2 cores) and may
     miss the first ticks, which no test judges. Returns (plant, controller, recorder).
     """
     recorder = _start_recorder(group, ns, bag)
-    common = {'use_sim_time': True, 'robot': robot}
-    plant_args = {'mode': 'free_run', 'end_time': 0.0, 'robot': robot, **plant_params}
+    common = {'use_sim_time': True, 'robot': str(robot)}
+    plant_args = {'mode': 'free_run', 'end_time': 0.0, 'robot': str(robot), **plant_params}
     plant = _start(group, 'elastic_plant', ns, plant_args)
     ctl = _start(group, 'pid_controller', ns, {**common, 'mode': 'free_run'})
     feedforward = {**common, 'reference_model': 'elasto_static'}
@@ -408,12 +417,12 @@ def _start_free_run(group, ns, bag, robot='creator', **plant_params):
     return plant, ctl, recorder
 
 
-def _lose_the_controller_mid_motion(probe, group, ns, bag, how):
+def _lose_the_controller_mid_motion(probe, group, ns, bag, robot, how):
     """Start the free-run node set, stop or crash the controller 0.5 s into the motion.
 
     Returns (plant, controller, recorder, the newest plant tick heard when it went).
     """
-    plant, ctl, recorder = _start_free_run(group, ns, bag)
+    plant, ctl, recorder = _start_free_run(group, ns, bag, robot)
     assert _wait_plant_time(probe, 2.5), _failure_log(probe, plant, ctl)()   # the motion starts at 2 s
     # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs out).
     # (A stalled controller is tested in simulated time: tests/test_supervision.py.)
@@ -454,7 +463,8 @@ def _assert_nothing_ran_away(robot, truth, status, since, context):
 
 
 def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp_path):
-    robot = load_robot('creator')
+    path = free_run_robot(tmp_path)
+    robot = load_robot(str(path))
     ns = '/crash_hold'
     probe = _watch(ns)
     diagnostics = []         # (wall time, DiagnosticStatus) of this namespace's nodes
@@ -462,19 +472,22 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp
         (time.monotonic(), st) for st in m.status if st.name.startswith(f'{ns}/')), 100)
     with NodeGroup() as group:
         bag = tmp_path / 'bag'
-        plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(probe, group, ns, bag, 'crash')
+        plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(
+            probe, group, ns, bag, path, 'crash')
         log = _failure_log(probe, plant, ctl)
         # command_timeout (0.5 s) and 3 s under the brakes: the drums stop within v / brake_deceleration
         # (< 0.5 s here), then are held
-        assert probe.spin_for(120.0, until=lambda: probe.newest_tick > killed_at + 3500), log()
+        assert probe.spin_for(120.0, until=lambda: probe.newest_tick > killed_at + _ticks(robot, 3.5)), log()
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl), log()     # the others go on
         rec = _finish(probe, group, recorder, bag)
     assert any(s.code == 'command_timeout' for s in probe.status), log()
     braked = _braked_for_good(rec.truth)            # and nobody released them
-    motion_end = round((robot.trajectory.settle + robot.trajectory.duration) / DT)
-    assert braked - 500 < motion_end, (f'the controller went at tick {braked - 500}, after the motion', log())
+    motion_end = _ticks(robot, robot.trajectory.settle + robot.trajectory.duration)
+    timeout = _ticks(robot, 0.5)                    # command_timeout
+    went = braked - timeout
+    assert went < motion_end, (f'the controller went at tick {went}, after the motion', log())
     _assert_nothing_ran_away(robot, rec.truth, probe.status, killed_at, log)
-    held = [m for m in rec.truth if m.tick > braked + 2000]
+    held = [m for m in rec.truth if m.tick > braked + _ticks(robot, 2.0)]
     assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), log()
     # /diagnostics: one status per node, each about once a second, the plant's WARN while braked. The
     # killed controller's may not have been heard yet when it went (tests/test_launch.py checks it).
@@ -496,7 +509,8 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, 
     # (tests/test_supervision.py). Free-run: a lockstep loop at full speed beside this process's
     # readers delayed the controller's status by 30 s here (docs/known-issues.md).
     from std_srvs.srv import Trigger
-    robot = load_robot('creator')
+    path = free_run_robot(tmp_path)
+    robot = load_robot(str(path))
     ns = '/estop'
     probe = _watch(ns)
     end_tick = _motion_ticks(robot)
@@ -513,14 +527,14 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, 
         return [s.tick for s in probe.status if s.code == code and s.tick > pressed]
 
     with NodeGroup() as group:
-        plant, ctl, recorder = _start_free_run(group, ns, tmp_path / 'bag')
+        plant, ctl, recorder = _start_free_run(group, ns, tmp_path / 'bag', path)
         log = _failure_log(probe, plant, ctl)
         assert _wait_plant_time(probe, 2.5), log()
         call(estop)
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'estop' for s in probe.status)), log()
         pressed = next(s.tick for s in probe.status if s.code == 'estop')
         # held for 0.8 s: the drums are at rest within v / brake_deceleration (< 0.5 s here)
-        assert probe.spin_for(120.0, until=lambda: probe.newest_tick > pressed + 800), log()
+        assert probe.spin_for(120.0, until=lambda: probe.newest_tick > pressed + _ticks(robot, 0.8)), log()
         call(reset)
         # Tracking is back once the controller says 'rejoined' (after its ramp if the reference moved on
         # while braked, at once if not). Waiting for the plant's estop_reset and 'no rejoining heard yet'
@@ -528,7 +542,7 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, 
         back = probe.spin_for(120.0, until=lambda: after_press('estop_reset') and after_press('rejoined'))
         assert back, log()
         joined = max(after_press('rejoined'))
-        until = max(end_tick, joined) + 1500
+        until = max(end_tick, joined) + _ticks(robot, 1.5)
         assert probe.spin_for(120.0, until=lambda: probe.newest_tick > until), log()
         assert group.dead() is None, group.dead().last_lines()
         rec = _finish(probe, group, recorder, tmp_path / 'bag')
@@ -536,7 +550,7 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, 
     truth = rec.truth
     assert truth[-1].tick > until, (truth[-1].tick, until)
     assert all(m.braked for m in truth if pressed < m.tick <= released), log()
-    held = [m for m in truth if pressed + 500 < m.tick <= released]
+    held = [m for m in truth if pressed + _ticks(robot, 0.5) < m.tick <= released]
     assert held and all(np.max(np.abs(m.joint_velocity)) < 1e-9 for m in held), log()
     _assert_nothing_ran_away(robot, truth, probe.status, pressed, log)
     final = np.array(truth[-1].pose)
@@ -558,7 +572,7 @@ def _rogue(probe, ns, robot, bag, plant_params, robot_file):
         while time.monotonic() < end:        # for the plant's next ticks, by its newest one
             rogue.publish(TorqueCommand(tick=probe.newest_tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
             probe.spin_for(0.001)
-        until = _motion_ticks(robot) + 1500
+        until = _motion_ticks(robot) + _ticks(robot, 1.5)
         assert probe.spin_for(90.0, until=lambda: probe.newest_tick > until), log()
         assert group.dead() is None, group.dead().last_lines()
         rec = _finish(probe, group, recorder, bag)
@@ -568,10 +582,11 @@ def _rogue(probe, ns, robot, bag, plant_params, robot_file):
 
 def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env, tmp_path):
     # Before arbitration the plant applied the rogue's torque: the platform fell to z = -69 m.
-    robot = load_robot('creator')
+    path = free_run_robot(tmp_path)
+    robot = load_robot(str(path))
     ns = '/rogue'
     probe = _watch(ns)
-    log, rec = _rogue(probe, ns, robot, tmp_path / 'bag', {}, 'creator')
+    log, rec = _rogue(probe, ns, robot, tmp_path / 'bag', {}, path)
     named = [s.message for s in probe.status if s.code == 'multiple_command_publishers']
     assert named and any('cdpr_test_probe' in m or 'an unnamed source' in m for m in named), log()
     assert rec.states
@@ -595,7 +610,8 @@ def test_a_rogue_command_brakes_a_composed_plant_whose_commands_come_in_process(
              'trajectory_publisher': {'use_sim_time': True}}
     params = tmp_path / 'params.yaml'
     params.write_text(yaml.safe_dump(
-        {f'{ns}/{name}': {'ros__parameters': {'robot': 'creator', **p}} for name, p in nodes.items()}))
+        {f'{ns}/{name}': {'ros__parameters': {'robot': str(free_run_robot(tmp_path)), **p}}
+         for name, p in nodes.items()}))
     probe = _watch(ns)
     braked = []
     probe.polled.add(PlantState, f'{ns}/plant_state', lambda m: m.braked and braked.append(m.tick), NEWEST)
@@ -627,13 +643,7 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
     probe_env, tmp_path
 ):
     # The plant alone, accepting any source, driven only by the rogue: 1e9 N m of pay-out for 1 s.
-    from importlib import resources
-
-    import yaml
-    data = yaml.safe_load((resources.files('cdpr_model') / 'robots' / 'creator.yaml').read_text())
-    data['workspace'] = {'floor_z': 0.3}           # m, 0.32 m under the start pose
-    path = tmp_path / 'creator_floor.yaml'
-    path.write_text(yaml.safe_dump(data))
+    path = free_run_robot(tmp_path, workspace={'floor_z': 0.3})       # m, 0.32 m under the start pose
     robot = load_robot(str(path))
     ns = '/rogue_off'
     probe = _watch(ns)
@@ -654,8 +664,9 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
             rogue.publish(TorqueCommand(tick=probe.newest_tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
             probe.spin_for(0.001)
         # no command any more: the brakes hold the drums after command_timeout; the platform lies on the floor
+        second = _ticks(robot, 1.0)
         assert probe.spin_for(
-            60.0, until=lambda: braked_at() is not None and probe.newest_tick > braked_at() + 1000
+            60.0, until=lambda: braked_at() is not None and probe.newest_tick > braked_at() + second
         ), plant.last_lines()
         assert group.dead() is None, group.dead().last_lines()
         tail = plant.last_lines()
@@ -667,7 +678,7 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
     assert max(abs(t) for t in driven) <= robot.actuator.torque_max
     z = np.array([m.pose[2] for m in rec.truth])
     last = rec.truth[-1]
-    assert last.tick > braked_at() + 1000 and last.braked, (last.tick, braked_at())
+    assert last.tick > braked_at() + second and last.braked, (last.tick, braked_at())
     assert z.min() >= 0.3 and z[-1] == 0.3 and np.max(np.abs(last.twist[:3])) == 0.0, (z.min(), z[-1], tail)
     probe.destroy_node()
 
@@ -677,7 +688,8 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
 # or never (docs/known-issues.md), so this variant runs only with --known-defects.
 @pytest.mark.parametrize('how', ['stop', pytest.param('crash', marks=pytest.mark.known_defect)])
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_path, how):
-    robot = load_robot('creator')
+    path = free_run_robot(tmp_path)
+    robot = load_robot(str(path))
     ns = f'/restart_{how}'
     probe = _watch(ns)
     end_tick = _motion_ticks(robot)
@@ -688,7 +700,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         return all(i.node_name.removesuffix('_polled') != 'pid_controller' for i in readers)
 
     with NodeGroup() as group:
-        plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(probe, group, ns, bag, how)
+        plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(probe, group, ns, bag, path, how)
         assert probe.spin_for(10.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status)), (
             _failure_log(probe, plant, ctl)()
         )
@@ -698,7 +710,8 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         # the loop oscillate and slacken cables (docs/known-issues.md).
         assert probe.spin_for(40.0, until=controller_gone), 'the stopped controller never left the graph'
         seen_before = len(probe.status)
-        restarted = _start(group, 'pid_controller', ns, {'use_sim_time': True, 'mode': 'free_run'})
+        restarted = _start(group, 'pid_controller', ns,
+                           {'use_sim_time': True, 'mode': 'free_run', 'robot': str(path)})
         # the new controller finds the platform braked away from the reference and joins it gently
         log = _failure_log(probe, plant, restarted)
 
@@ -710,7 +723,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         assert probe.spin_for(60.0, until=lambda: new_rejoin() is not None), log()
         # ... and then tracks to the goal of the motion and holds it (for 1.5 s after both the motion's
         # end and the rejoin)
-        until = max(end_tick, new_rejoin()) + 1500
+        until = max(end_tick, new_rejoin()) + _ticks(robot, 1.5)
         assert probe.spin_for(90.0, until=lambda: probe.newest_tick > until), log()
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl), log()
         rec = _finish(probe, group, recorder, bag)
@@ -719,8 +732,8 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
     after = [c for c in rec.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
-    final_second = [c for c in after if c.tick > after[-1].tick - 1000]
-    assert len(final_second) > 500 and not any(c.safe_stop for c in final_second), (
+    final_second = [c for c in after if c.tick > after[-1].tick - _ticks(robot, 1.0)]
+    assert len(final_second) > _ticks(robot, 0.5) and not any(c.safe_stop for c in final_second), (
         log()
     )  # the PID law, not a hold
     _assert_nothing_ran_away(robot, rec.truth, probe.status, killed_at, log)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from free_run_robot import free_run_robot
 
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.mechanics.robot import load_robot
@@ -72,10 +73,11 @@ class _Reports:
 
 
 def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros_context, tmp_path):
-    robot = load_robot('creator')
+    # CREATOR at a 4 ms loop: at 1 ms the four processes overload 2 cores (tests/free_run_robot.py)
+    robot = load_robot(str(free_run_robot(tmp_path)))
     traj = robot.trajectory
     out = tmp_path / 'foreign.json'
-    common = {'robot': 'creator', 'use_sim_time': False}
+    common = {'robot': robot.source, 'use_sim_time': False}
     with NodeGroup() as group:
         hardware = group.start_command(
             [sys.executable, str(HELPERS / 'foreign_robot.py'), robot.source, '--out', str(out),

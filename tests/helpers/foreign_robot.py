@@ -2,11 +2,12 @@ r"""A foreign CDPR behind ros2_control topics, in numpy and rclpy only (no cdpr_
 
 It stands for hardware driven through ros2_control: three winches and a point mass on elastic cables
 (Hooke's law on the unstrained length, tau = E S (l - l0) / l0, a different law from the stack's
-Eq. 13), simulated in wall-clock time at 1 kHz. It publishes ``sensor_msgs/JointState`` on
-``joint_states`` with its joints in its own order, stamped with the system clock, and applies the
-newest ``std_msgs/Float64MultiArray`` on ``effort_controller/commands`` (in ``--command-order``) from
-the next tick on, clamped at the actuators' torque limit. The drums are held until the first command.
-Its loop runs under SCHED_FIFO 50 when the system allows it, as ros2_control's controller manager does.
+Eq. 13), simulated in wall-clock time, one tick per ``control.dt_feedback`` of the robot file. It
+publishes ``sensor_msgs/JointState`` on ``joint_states`` with its joints in its own order, stamped
+with the system clock, and applies the newest ``std_msgs/Float64MultiArray`` on
+``effort_controller/commands`` (in ``--command-order``) from the next tick on, clamped at the
+actuators' torque limit. The drums are held until the first command. Its loop runs under SCHED_FIFO
+50 when the system allows it, as ros2_control's controller manager does.
 On SIGUSR1 it writes what happened to ``--out`` (JSON) and exits.
 
     python foreign_robot.py ROBOT_YAML --out result.json --namespace /ns \\
@@ -31,8 +32,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-DT = 0.001          # s, one tick
-SUBSTEPS = 4        # semi-implicit Euler steps per tick
+H = 0.00025         # s, the longest semi-implicit Euler step
 FRICTION_EPS = 0.05  # rad/s, the regularisation of dry friction
 
 
@@ -51,6 +51,8 @@ class ForeignRobot(Node):
         a = spec['actuator']
         self.inertia, self.dry, self.tmax = a['inertia'], a['dry_friction'], a['torque_max']
         self.names = [f'winch_{i + 1}' for i in range(len(self.exits))]
+        self.dt = float(spec['control']['dt_feedback'])    # s, one tick
+        self.substeps = math.ceil(self.dt / H - 1e-9)
         self.state_order = opts.state_order
         self.command_order = opts.command_order
         # at rest at the motion's start: the three tensions that hold the mass, then the unstrained lengths
@@ -93,8 +95,8 @@ class ForeignRobot(Node):
 
     def step(self) -> None:
         """One tick under the held torque (drums held until the first command)."""
-        h = DT / SUBSTEPS
-        for _ in range(SUBSTEPS):
+        h = self.dt / self.substeps
+        for _ in range(self.substeps):
             tau, u = self.tensions()
             if self.commanded:
                 friction = self.dry * np.tanh(self.qd / FRICTION_EPS)
@@ -142,13 +144,13 @@ def main() -> None:
     start = time.monotonic()
     try:
         while not stop.is_set():
-            due = start + (ticks + 1) * DT
+            due = start + (ticks + 1) * robot.dt
             while True:                               # take commands until the tick is due
                 left = due - time.monotonic()
                 if left <= 0:
                     break
                 rclpy.spin_once(robot, timeout_sec=left)
-            behind = int((time.monotonic() - start) / DT) - ticks   # wall-clock time: catch up when late
+            behind = int((time.monotonic() - start) / robot.dt) - ticks   # wall-clock: catch up when late
             for _ in range(max(1, behind)):
                 robot.step()
                 ticks += 1
