@@ -15,7 +15,7 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
 
 from cdpr_bringup_scripts.bag_io import custom_data, mcap_file, read_messages, repair_bag, typestore
-from cdpr_bringup_scripts.processes import NodeGroup, ros_args
+from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_msgs.msg import PlantState
 from cdpr_ros.qos import CONTROL
 
@@ -115,7 +115,8 @@ def test_replay_republishes_into_a_subscriber(recorded):
             group.start(
                 'cdpr_bringup_scripts',
                 'replay',
-                [str(bag), '--rate', '5', '--topics', '/bagtest/plant_state', *ros_args()],
+                [str(bag), '--rate', '5', '--topics', '/bagtest/plant_state', '--wait-for-subscribers',
+                 *ros_args()],
             )
             deadline = time.monotonic() + 60
             recorded_ticks = [m.tick for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'})]
@@ -127,6 +128,18 @@ def test_replay_republishes_into_a_subscriber(recorded):
     assert [m.tick for m in got] == recorded_ticks
     last = next(m for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'}) if m.tick == 2000)
     assert list(got[-1].pose) == list(last.pose)
+
+
+def test_replay_names_a_topic_not_in_the_bag_and_one_nobody_subscribes_to(recorded):
+    bag, _, _ = recorded
+    replay = [str(executable('cdpr_bringup_scripts', 'replay')), str(bag)]
+    proc = subprocess.run([*replay, '--topics', '/bagtest/plant_state', '/bagtest/nope', *ros_args()],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and 'no topic /bagtest/nope in the bag' in proc.stderr, proc.stderr
+    proc = subprocess.run([*replay, '--topics', '/bagtest/plant_state', '--wait-for-subscribers', '1',
+                           *ros_args()], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 3, proc.stderr
+    assert 'no subscriber within 1.0 s on /bagtest/plant_state: nothing replayed' in proc.stderr
 
 
 @pytest.mark.ros_process
