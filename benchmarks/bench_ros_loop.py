@@ -30,6 +30,7 @@ from cdpr_bringup_scripts.bag_io import read_messages  # noqa: E402
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timing  # noqa: E402
 from cdpr_model.mechanics.robot import load_robot  # noqa: E402
 from cdpr_model.study.scenario import Scenario, SimSettings, build_scenario  # noqa: E402
+from cdpr_ros.convert import reference_ticks  # noqa: E402
 
 
 def _both(**params: object) -> dict[str, dict[str, object]]:
@@ -97,9 +98,12 @@ def summary(runs: list[dict[str, Any] | str], record: bool = False) -> dict[str,
 def _missing(sc: Scenario, bag: Path, ticks: int) -> dict[str, int]:
     """Distinct ticks of a run missing from its bag, per per-tick topic."""
     counts: dict[str, set[int]] = {}
+    n = sc.robot.n_cables
     for topic, _, _, msg in read_messages(bag):
         if hasattr(msg, 'tick'):
-            counts.setdefault(topic.rsplit('/', 1)[1], set()).add(int(msg.tick))
+            name = topic.rsplit('/', 1)[1]
+            held = reference_ticks(msg, n) if name == 'feedforward_reference' else (int(msg.tick),)
+            counts.setdefault(name, set()).update(held)
     expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
                 'feedforward_reference': len(sc.trajectory)}
     return {k: len(set(range(n)) - counts.get(k, set())) for k, n in expected.items()}

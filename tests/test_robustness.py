@@ -30,7 +30,7 @@ from cdpr_msgs.msg import (
     TorqueCommand,
 )
 from cdpr_msgs.srv import LoadTrajectory
-from cdpr_ros.convert import trajectory_to_msg
+from cdpr_ros.convert import reference_ticks, trajectory_to_msg
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, REQUEST, STATUS_MONITOR
 
@@ -151,12 +151,16 @@ def test_feedforward_rejects_bad_trajectories_and_streams_nothing(probe_env):
         # effort, so again until answered) and gets what it lacks up to the lookahead (200)
         ask = probe.create_publisher(ReferenceRequest, '/robust_ff/reference_request', REQUEST)
 
+        def ticks():
+            return [t for r in probe.refs for t in reference_ticks(r, 3)]
+
         def asked(present, needed, expected):
             ask.publish(ReferenceRequest(present=present, needed=needed))
-            return {r.tick for r in probe.refs} >= expected
+            return set(ticks()) >= expected
         assert probe.spin_for(10.0, until=lambda: asked(100, 150, set(range(150, 300))))
         probe.spin_for(0.3)
-        assert {r.tick for r in probe.refs} == set(range(150, 300))
+        assert sorted(ticks()) == list(range(150, 300))         # each once, in messages of <= 100 samples
+        assert all(len(reference_ticks(r, 3)) <= 100 for r in probe.refs) and len(probe.refs) < 150
         assert probe.call_load(_good_trajectory()).accepted      # a new trajectory: all it holds is old
         probe.refs.clear()
         assert probe.spin_for(10.0, until=lambda: asked(100, 150, set(range(100, 300))))

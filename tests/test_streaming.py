@@ -2,17 +2,19 @@
 
 import numpy as np
 import pytest
-from test_supervision import DT, controller, ref, run, state
+from test_supervision import DT, INPUTS, N, controller, events, ref, run, state
 
 from cdpr_model.control.streaming import (
     LOOKAHEAD,
+    MAX_SAMPLES,
     REQUEST_EVERY,
     REQUEST_PERIOD,
     ReferenceRequest,
     ReferenceStream,
     RequestPacer,
+    sample_chunks,
 )
-from cdpr_model.control.supervision import Event, Mode
+from cdpr_model.control.supervision import REFERENCE_ARRAYS, Event, Mode
 from cdpr_model.study.outage import Faults
 
 
@@ -94,3 +96,58 @@ def test_references_of_skipped_free_run_ticks_are_dropped_with_the_answered_ones
         c.on_states([state(k)], 0.0)
         assert min(c.refs) == k + 1                            # nothing older is kept
     assert len(c.refs) == 1000 - 995
+
+
+# ------------------------------------------------------------------- references in messages of samples
+
+def _motion_arrays():
+    values = {'q_ref': INPUTS.q_ref, 'qd_ref': INPUTS.qd_ref, 'qdd_rg': INPUTS.qdd_rg,
+              'zeta_rg': INPUTS.zeta_rg, 'zeta_f': INPUTS.zeta_f}
+    return {f: values.get(f, np.full_like(INPUTS.q_ref, 4.0)) for f in REFERENCE_ARRAYS}
+
+
+def test_ticks_travel_in_runs_of_at_most_max_samples_and_past_the_end_the_last_sample_is_held():
+    values = _motion_arrays()
+    last = len(INPUTS.q_ref) - 1
+    chunks = list(sample_chunks(values, range(last - 150, last + 100)))
+    assert [(first, len(a['q_ref']) // N) for first, a in chunks] == [
+        (last - 150, MAX_SAMPLES), (last - 50, MAX_SAMPLES), (last + 50, 50)]
+    flat = np.concatenate([a['q_ref'] for _, a in chunks]).reshape(-1, N)
+    assert np.array_equal(flat[:151], INPUTS.q_ref[last - 150:])      # sample j of winch i at j n + i
+    assert np.array_equal(flat[151:], np.repeat(INPUTS.q_ref[-1:], 99, axis=0))
+    assert list(sample_chunks(values, range(5, 5))) == []
+    with pytest.raises(ValueError, match='at least 1'):
+        next(sample_chunks(values, range(0, 10), size=0))
+
+
+@pytest.mark.parametrize('mode', list(Mode))
+def test_a_message_of_k_samples_commands_exactly_what_k_messages_of_one_do(mode):
+    values = _motion_arrays()
+    one, many = controller(mode), controller(mode)
+    for k in range(250):
+        one.on_reference(k, {f: v[k].tolist() for f, v in values.items()}, 0.0)
+    for first, arrays in sample_chunks(values, range(0, 250)):
+        many.on_reference(first, arrays, 0.0)
+    answers = []
+    for c in (one, many):
+        states = [state(k, q=INPUTS.q_ref[k, 0]) for k in range(200)]
+        answers.append([cmd for st in states for cmd in c.on_states([st], 0.0).commands])
+    assert len(answers[0]) == 200
+    assert all(a.tick == b.tick and np.array_equal(a.torque, b.torque) for a, b in zip(*answers, strict=True))
+
+
+def test_a_message_whose_arrays_hold_no_whole_samples_or_a_bad_value_is_rejected_whole():
+    c = controller(Mode.LOCKSTEP)
+    good = {f: ref()[f] * 4 for f in REFERENCE_ARRAYS}                 # 4 samples
+    for bad, named in [
+        ({**good, 'qd_ref': good['qd_ref'][:-N]}, 'every array must hold the same k'),   # 3 samples in one
+        ({f: v[:-1] for f, v in good.items()}, 'every array must hold the same k'),    # not whole samples
+        ({f: [] for f in good}, 'every array must hold the same k'),                   # none
+        ({**good, 'zeta_f': good['zeta_f'][:2 * N] + [np.nan] + good['zeta_f'][2 * N + 1:]},
+         'zeta_f must be 4 x 3 finite numbers'),
+    ]:
+        out = c.on_reference(10, bad, 0.0)
+        assert events(out.reports) == [Event.INPUT_REJECTED] and named in out.reports[0].message, out.reports
+        assert c.refs == {}                                            # nothing of it is kept
+    assert 'for tick 12' in c.on_reference(10, bad, 0.0).reports[0].message   # the sample with the NaN
+    assert c.on_reference(10, good, 0.0).reports == [] and sorted(c.refs) == [10, 11, 12, 13]

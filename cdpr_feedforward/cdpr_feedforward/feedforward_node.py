@@ -3,10 +3,11 @@
 Takes a whole desired trajectory (topic ``desired_trajectory``, latched, or service
 ``load_trajectory``), checks it (finite, sizes, tensions feasible along all of it), computes the
 tension distribution, zeta_rg, zeta_f, q_rg and its derivatives, and the pre-compensated q_ref of the
-selected reference model (all by cdpr_model), then streams one ``FeedforwardReference`` per Delta t_b
-sample on ``feedforward_reference``, as the controller asks for them on ``reference_request``: up to
-``lookahead`` samples ahead of its present tick (:mod:`cdpr_model.control.streaming`; no clock is
-involved). Past its end the last sample is held (sent on for later ticks) until the next trajectory.
+selected reference model (all by cdpr_model), then streams its Delta t_b samples on
+``feedforward_reference``, as the controller asks for them on ``reference_request``: up to
+``lookahead`` samples ahead of its present tick, up to 100 consecutive samples a message
+(:mod:`cdpr_model.control.streaming`; no clock is involved). Past its end the last sample is held
+(sent on for later ticks) until the next trajectory.
 A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
 
 A goal pose (``geometry_msgs/PoseStamped`` on ``goal_pose``, in the base frame) replaces the rest of
@@ -24,7 +25,6 @@ dropped with a ``sample_rejected`` status and the last good reference is publish
 
 from __future__ import annotations
 
-import copy
 import time
 from collections.abc import Callable
 
@@ -37,7 +37,12 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
-from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, ReferenceStream
+from cdpr_model.control.streaming import (
+    LOOKAHEAD,
+    ReferenceRequest as Request,
+    ReferenceStream,
+    sample_chunks,
+)
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.goals import GoalLimits, end_sample, goal_vector, retarget, retarget_via
 from cdpr_model.mechanics.trajectory import SampledTrajectory
@@ -47,7 +52,13 @@ from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequest, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros import intra
-from cdpr_ros.convert import stamp, trajectory_from_msg, via_points_from_multidof, via_points_from_path
+from cdpr_ros.convert import (
+    references_to_msg,
+    stamp,
+    trajectory_from_msg,
+    via_points_from_multidof,
+    via_points_from_path,
+)
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import FRAME_ID, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.qos import CONTROL, GOAL, LATCHED, REQUEST
@@ -108,8 +119,7 @@ class FeedforwardNode(Node):
         self.goal: tuple[int, str] | None = None            # (sample where it is reached, its name)
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
-        self.samples: tuple[LoopInputs, np.ndarray, np.ndarray, np.ndarray] | None = None
-        self.held: FeedforwardReference | None = None      # the last sample, built once (see _send)
+        self.samples: dict[str, np.ndarray] | None = None   # (K, n) per array of FeedforwardReference
         self.ready = False
         self.finished = False        # trajectory_finished reported for the present trajectory
         self.stream = ReferenceStream(self.p['lookahead'])
@@ -140,12 +150,11 @@ class FeedforwardNode(Node):
             return False, str(exc), float('nan')
         inputs = sc.reference_samples(ref.q_ref, ref.setpoints)
         r = sc.rigid
-        self.samples = (inputs, r.q_rg, r.qd_rg, r.tensions)
+        self.samples = reference_arrays(inputs, r.q_rg, r.qd_rg, r.tensions)
         self.traj = traj
         self.min_tension = r.min_tension
         if restart:
             self.stream.restart()
-        self.held = None
         self.finished = False
         info = ', '.join(f'{k} {v}' for k, v in ref.info.items() if isinstance(v, (int, float)))
         text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (
@@ -204,7 +213,7 @@ class FeedforwardNode(Node):
 
     def _diagnostic_values(self) -> dict[str, object]:
         return {'reference model': self.model, 'trajectory samples': 0 if self.samples is None
-                else len(self.samples[0].time), 'minimum tension (N)': self.min_tension,
+                else len(self.samples['q_ref']), 'minimum tension (N)': self.min_tension,
                 'finished': self.finished}
 
     def _on_trajectory(self, msg: Trajectory) -> None:
@@ -297,44 +306,33 @@ class FeedforwardNode(Node):
         # or the first ones are lost to it; the controller asks again until it holds them.
         if self.samples is None or not self._listeners_ready():
             return
-        inputs, q_rg, qd_rg, tensions = self.samples
-        total = inputs.time.size
+        ticks = self.stream.on_request(request, time.monotonic())
+        if not ticks:
+            return
+        total = len(self.samples['q_ref'])
+        if self.goal is not None and ticks.stop > self.goal[0]:
+            at = max(ticks.start, self.goal[0])
+            self.status.report(Status.OK, Event.GOAL_REACHED,
+                               f'{self.goal[1]}the references are at the goal from tick {at}', at)
+            self.goal = None
+        if ticks.stop > total and not self.finished:
+            self.finished = True
+            self.status.report(
+                Status.OK, Event.TRAJECTORY_FINISHED, f'holding its last sample from tick {total}', total
+            )
+        # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal under
+        # the PID law instead of the controller's watchdog calling the references stale.
         dt = self.robot.control.dt_feedforward
-        for tick in self.stream.on_request(request, time.monotonic()):
-            if self.goal is not None and tick >= self.goal[0]:
-                self.status.report(Status.OK, Event.GOAL_REACHED,
-                                   f'{self.goal[1]}the references are at the goal from tick {tick}', tick)
-                self.goal = None
-            if tick >= total and not self.finished:
-                self.finished = True
-                self.status.report(
-                    Status.OK, Event.TRAJECTORY_FINISHED, f'holding its last sample from tick {total}', total
-                )
-            # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal
-            # under the PID law instead of the controller's watchdog calling the references stale.
-            k = min(tick, total - 1)
-            # the held sample is sent as a copy: in a composition the controller keeps the object sent
-            at_end = k == total - 1 and self.held is not None
-            m = copy.copy(self.held) if self.held is not None and at_end else FeedforwardReference()
-            m.header = Header(stamp=stamp(tick * dt))
-            m.tick = tick
-            if not at_end:
-                m.reference_model = self.model
-                m.q_ref = inputs.q_ref[k].tolist()
-                m.qd_ref = inputs.qd_ref[k].tolist()
-                m.q_rg = q_rg[k].tolist()
-                m.qd_rg = qd_rg[k].tolist()
-                m.qdd_rg = inputs.qdd_rg[k].tolist()
-                m.zeta_rg = inputs.zeta_rg[k].tolist()
-                m.zeta_f = inputs.zeta_f[k].tolist()
-                m.tensions = tensions[k].tolist()
-                m.feasible = bool(np.all(np.isfinite(tensions[k])))
-                if k == total - 1:
-                    # held for as long as the robot stays at the goal: filling its 8 arrays anew each
-                    # tick took CPU the two real-time loops beside it need (30 % -> 23 % of a core
-                    # over a restart test run with it built once)
-                    self.held = m
-            intra.publish(self.pub, m)
+        for first, arrays in sample_chunks(self.samples, ticks):
+            intra.publish(self.pub, references_to_msg(first, arrays, self.model, stamp(first * dt)))
+
+
+def reference_arrays(
+    inputs: LoopInputs, q_rg: np.ndarray, qd_rg: np.ndarray, tensions: np.ndarray
+) -> dict[str, np.ndarray]:
+    """The (K, n) arrays of a motion's FeedforwardReference samples, by field name."""
+    return {'q_ref': inputs.q_ref, 'qd_ref': inputs.qd_ref, 'q_rg': q_rg, 'qd_rg': qd_rg,
+            'qdd_rg': inputs.qdd_rg, 'zeta_rg': inputs.zeta_rg, 'zeta_f': inputs.zeta_f, 'tensions': tensions}
 
 
 def main(args: list[str] | None = None) -> int:

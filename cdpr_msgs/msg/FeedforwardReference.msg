@@ -1,11 +1,13 @@
-# Output of the feed-forward unit for one tick (Sec. 3.1.3, Fig. 2): everything the PID loop needs.
-# Arrays have n entries (n = number of cables / winches), in the robot file's cable order.
+# Output of the feed-forward unit for k >= 1 consecutive ticks (Sec. 3.1.3, Fig. 2): everything the PID
+# loop needs. Each array holds k samples of n entries (n = number of cables / winches, in the robot
+# file's cable order), sample by sample: entry [j * n + i] is winch i at tick `tick + j`. The
+# feed-forward node sends up to 100 samples a message; a single sample (k = 1) is a valid message.
 # Sign convention (one frame per winch): q_i = l_i / chi_i (Eq. 2), drum angle in rad, positive when
 # paying cable out; every torque is positive in that same pay-out direction, so a motor holding a
 # taut cable has a negative torque: zeta_rg = -chi * tau_rg.
 
-std_msgs/Header header   # stamp: the time this reference is for
-uint64 tick              # feed-forward tick index alpha this reference is for
+std_msgs/Header header   # stamp: the time of the first sample (tick * Delta t_b)
+uint64 tick              # feed-forward tick index alpha of the first sample
 string reference_model   # "rigid", "elasto_static", "elasto_dynamic", ... (Sec. 3.2)
 float64[] q_ref          # rad, pre-compensated joint reference, Eq. (10)-(14)
 float64[] qd_ref         # rad/s, time derivative of q_ref (for e' in Eq. 8)
@@ -18,4 +20,5 @@ float64[] zeta_rg        # N m, torque set-point -chi * tau_rg balancing the ten
 float64[] zeta_f         # N m, friction compensation torque, Eq. (9) at q'_rg (elasto_static_consistent:
                          # at q'_ref, advanced by j_beta + 1/2 ticks)
 float64[] tensions       # N, tension distribution tau_rg, Eq. (5)
-bool feasible            # false if tau_rg violates [tension_min, tension_max] or W tau + w != 0
+bool feasible            # false if some sample's tau_rg violates [tension_min, tension_max] or
+                         # W tau + w != 0

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import array
+from collections.abc import Mapping
+
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -10,7 +13,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_model.mechanics.kinematics import orientation_quaternion
 from cdpr_model.mechanics.trajectory import SampledTrajectory
-from cdpr_msgs.msg import Trajectory
+from cdpr_msgs.msg import FeedforwardReference, Trajectory
 
 
 def stamp(seconds: float) -> Time:
@@ -103,6 +106,30 @@ def twist_stamped(twist: np.ndarray, t: Time, frame_id: str) -> TwistStamped:
     if len(twist) == 6:
         w.x, w.y, w.z = float(twist[3]), float(twist[4]), float(twist[5])
     return msg
+
+
+def float64_array(values: np.ndarray) -> array.array:
+    """A float64[] field's value from a numpy array, without a Python loop over its elements."""
+    out = array.array('d')
+    out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
+    return out
+
+
+def references_to_msg(
+    tick: int, arrays: Mapping[str, np.ndarray], model: str, t: Time
+) -> FeedforwardReference:
+    """A FeedforwardReference of the samples from ``tick`` (flat arrays, sample by sample), stamped ``t``."""
+    msg = FeedforwardReference(tick=tick, reference_model=model)
+    msg.header.stamp = t
+    for name, values in arrays.items():
+        setattr(msg, name, float64_array(values))
+    msg.feasible = bool(np.all(np.isfinite(arrays['tensions'])))
+    return msg
+
+
+def reference_ticks(msg: FeedforwardReference, n: int) -> range:
+    """The ticks a FeedforwardReference holds samples of, for a robot of ``n`` winches."""
+    return range(int(msg.tick), int(msg.tick) + len(msg.q_ref) // n)
 
 
 def trajectory_to_msg(traj: SampledTrajectory, name: str, frame_id: str) -> Trajectory:

@@ -8,27 +8,35 @@ the feed-forward answers through a :class:`ReferenceStream`. No clock is involve
 controller in lockstep, free-run, on a plant's ``/clock`` or on hardware with no clock at all; a lost
 request, a lost reference or a restarted node is repaired by the next request. :class:`ReferenceStream`
 keeps the feed-forward from sending again what is still on its way (sent less than
-:data:`RESEND_AFTER` ago): every reference then travels once unless it was lost.
+:data:`RESEND_AFTER` ago): every reference then travels once unless it was lost. The ticks it sends
+travel in messages of up to :data:`MAX_SAMPLES` consecutive samples (:func:`sample_chunks`): one
+message a tick cost the feed-forward about 0.3 ms of CPU each, a third of a core at 1 kHz.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
+
+import numpy as np
 
 __all__ = [
     'LOOKAHEAD',
+    'MAX_SAMPLES',
     'REQUEST_EVERY',
     'REQUEST_PERIOD',
     'RESEND_AFTER',
     'ReferenceRequest',
     'ReferenceStream',
     'RequestPacer',
+    'sample_chunks',
 ]
 
 LOOKAHEAD = 200             # feed-forward samples the controller is sent ahead of its present tick
 REQUEST_EVERY = 20          # feedback ticks of progress between two requests
 REQUEST_PERIOD = 0.1        # s of wall time between two requests while there is no progress
 RESEND_AFTER = 0.2          # s: a reference the controller still lacks this long after it was sent is lost
+MAX_SAMPLES = 100           # feed-forward samples per message at most (25 KB for 4 cables)
 
 
 @dataclass(frozen=True)
@@ -107,3 +115,24 @@ class RequestPacer:
             return False
         self.tick, self.at = tick, now
         return True
+
+
+def sample_chunks(
+    values: Mapping[str, np.ndarray], ticks: range, size: int = MAX_SAMPLES
+) -> Iterator[tuple[int, dict[str, np.ndarray]]]:
+    """``ticks`` in runs of at most ``size``: (first tick, flat arrays), sample by sample.
+
+    Args:
+        values: (K, n) arrays, one row per tick; past the last row the last is held.
+        ticks: the ticks to send, oldest first.
+        size: samples per run at most.
+
+    Yields:
+        (t, arrays): each array's rows ``min(t + j, K - 1)`` for the run's j, flattened (j n + i).
+    """
+    if size < 1:
+        raise ValueError(f'samples per message must be at least 1, got {size}')
+    last = min(v.shape[0] for v in values.values()) - 1
+    for start in range(ticks.start, ticks.stop, size):
+        rows = np.minimum(np.arange(start, min(start + size, ticks.stop)), last)
+        yield start, {name: v[rows].ravel() for name, v in values.items()}

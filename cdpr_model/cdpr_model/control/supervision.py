@@ -42,6 +42,7 @@ __all__ = [
     'STATE_ARRAYS',
     'WaitCheck',
     'check_arrays',
+    'check_samples',
 ]
 
 
@@ -150,7 +151,9 @@ MAX_MAGNITUDE = 1e9
 _WITHIN = float(MAX_MAGNITUDE)          # a float: its __ge__ compares with any float (NaN: False)
 
 
-def check_arrays(kind: str, tick: int, arrays: Mapping[str, Sequence[float]], n: int) -> Report | None:
+def check_arrays(
+    kind: str, tick: int, arrays: Mapping[str, Sequence[float] | np.ndarray], n: int
+) -> Report | None:
     """None if every array has ``n`` finite numbers within ``MAX_MAGNITUDE``, else ``input_rejected``."""
     for name, values in arrays.items():
         # plain Python: for 3-8 values a tenth of the cost of numpy's checks, on every message
@@ -159,6 +162,36 @@ def check_arrays(kind: str, tick: int, arrays: Mapping[str, Sequence[float]], n:
                           f'{kind} tick {tick}: {name} must be {n} finite numbers within '
                           f'+-{MAX_MAGNITUDE:g}, got {list(values)}', tick)
     return None
+
+
+def check_samples(
+    kind: str, tick: int, arrays: Mapping[str, Sequence[float] | np.ndarray], n: int
+) -> tuple[int, Report | None]:
+    """Samples of consecutive ticks, ``n`` values each, sample by sample (``k n`` values per array).
+
+    Returns:
+        (k, None) if every array holds the same k >= 1 samples of finite numbers within
+        ``MAX_MAGNITUDE``, else (0, ``input_rejected``).
+    """
+    sizes = {name: len(values) for name, values in arrays.items()}
+    size = next(iter(sizes.values()), 0)
+    if size == n:
+        bad = check_arrays(kind, tick, arrays, n)
+        return (0, bad) if bad is not None else (1, None)
+    k = size // n
+    if k == 0 or size % n or len(set(sizes.values())) != 1:
+        return 0, Report(Event.INPUT_REJECTED, Level.ERROR,
+                         f'{kind} tick {tick}: every array must hold the same k >= 1 samples of {n} '
+                         f'numbers (k x {n} values), got sizes {sizes}', tick)
+    for name, values in arrays.items():
+        a = np.asarray(values, dtype=float)
+        if not np.all(np.abs(a) <= MAX_MAGNITUDE):                                # NaN fails too
+            bad_at = int(np.flatnonzero(~(np.abs(a) <= MAX_MAGNITUDE))[0]) // n
+            return 0, Report(Event.INPUT_REJECTED, Level.ERROR,
+                             f'{kind} tick {tick}: {name} must be {k} x {n} finite numbers within '
+                             f'+-{MAX_MAGNITUDE:g}, got {a[bad_at * n:(bad_at + 1) * n].tolist()} '
+                             f'for tick {tick + bad_at}', tick)
+    return k, None
 
 
 # ---------------------------------------------------------------------------------------------- plant
@@ -695,23 +728,30 @@ class ControllerSupervisor:
 
     # -- inputs
 
-    def on_reference(self, tick: int, arrays: Mapping[str, Sequence[float]], now: float) -> Outcome:
-        """A feed-forward reference (every array of :data:`REFERENCE_ARRAYS`)."""
+    def on_reference(
+        self, tick: int, arrays: Mapping[str, Sequence[float] | np.ndarray], now: float
+    ) -> Outcome:
+        """Feed-forward references of ticks ``tick``, ``tick + 1``, ... (:func:`check_samples`).
+
+        Every array of :data:`REFERENCE_ARRAYS`, ``k n`` values: sample j of winch i at ``j n + i``.
+        """
         out = Outcome()
-        bad = check_arrays('reference', tick, arrays, self.n)
+        k, bad = check_samples('reference', tick, arrays, self.n)
         if bad is not None:
             out.reports.append(bad)
             return out
-        ref = _Reference(
-            *(np.array(arrays[f], dtype=float) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f'))
-        )
-        self.refs[tick] = ref
-        if tick % self.ratio == 0 and tick // self.ratio in self.pending:
-            st = self.pending[tick // self.ratio]
-            if self.s.mode is Mode.FREE_RUN or self.last is None or st.tick == self.last.tick + 1:
-                self._unpend(st.tick)
-                self._compute(st, ref, now, out)
-                self._drain(now, out)
+        rows = [np.array(arrays[f], dtype=float).reshape(k, self.n)
+                for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')]
+        for j in range(k):
+            t = tick + j
+            ref = _Reference(*(r[j] for r in rows))
+            self.refs[t] = ref
+            if t % self.ratio == 0 and t // self.ratio in self.pending:
+                st = self.pending[t // self.ratio]
+                if self.s.mode is Mode.FREE_RUN or self.last is None or st.tick == self.last.tick + 1:
+                    self._unpend(st.tick)
+                    self._compute(st, ref, now, out)
+                    self._drain(now, out)
         return out
 
     def on_states(

@@ -5,7 +5,8 @@ Not in the paper. The plant and the controller are the :mod:`cdpr_model.control.
 replaced by a perfect one that can be told to lose a message, to hold the controller or the
 feed-forward process up, to kill the controller and start a new one, or to press the operator's e-stop.
 References travel as the nodes send them: asked for by the controller, answered by
-:class:`cdpr_model.control.streaming.ReferenceStream`. Time is simulated: ``now`` advances
+:class:`cdpr_model.control.streaming.ReferenceStream` in messages of consecutive samples
+(:func:`cdpr_model.control.streaming.sample_chunks`). Time is simulated: ``now`` advances
 by dt_a per plant tick in free-run, and by dt_a per tick or per wait in lockstep.
 """
 
@@ -15,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, ReferenceStream
+from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, ReferenceStream, sample_chunks
 from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     ControllerSettings,
@@ -41,7 +42,7 @@ class Faults:
 
     lost_commands: frozenset[int] = frozenset()   # ticks whose command is lost the first time it is sent
     lost_states: frozenset[int] = frozenset()     # ticks whose state is lost the first time it is published
-    lost_references: frozenset[int] = frozenset() # references lost the first time they are sent
+    lost_references: frozenset[int] = frozenset() # ticks whose reference message (all of it) is lost once
     lost_requests: frozenset[int] = frozenset()   # the controller's requests lost (0: its first)
     feedforward_stall: tuple[float, float] | None = None  # (from, for): the feed-forward is not scheduled
     stall: tuple[float, float] | None = None      # (from, for): the controller process is not scheduled
@@ -72,12 +73,11 @@ class SupervisedLog:
         return [r for _, r in self.reports if r.event is event]
 
 
-def _reference_arrays(inputs: LoopInputs, i: int) -> dict[str, list[float]]:
-    n = inputs.q_ref.shape[1]
-    values = {'q_ref': inputs.q_ref[i], 'qd_ref': inputs.qd_ref[i], 'qdd_rg': inputs.qdd_rg[i],
-              'zeta_rg': inputs.zeta_rg[i], 'zeta_f': inputs.zeta_f[i]}
+def _reference_arrays(inputs: LoopInputs) -> dict[str, np.ndarray]:
+    values = {'q_ref': inputs.q_ref, 'qd_ref': inputs.qd_ref, 'qdd_rg': inputs.qdd_rg,
+              'zeta_rg': inputs.zeta_rg, 'zeta_f': inputs.zeta_f}
     # the arrays the PID law does not read are checked too: zeros stand in for them here
-    return {f: values[f].tolist() if f in values else [0.0] * n for f in REFERENCE_ARRAYS}
+    return {f: values.get(f, np.zeros_like(inputs.q_ref)) for f in REFERENCE_ARRAYS}
 
 
 def simulate_supervised(
@@ -132,6 +132,7 @@ def simulate_supervised(
     lost_r, lost_q = set(faults.lost_references), set(faults.lost_requests)
     asked: ReferenceRequest | None = None        # the newest request the feed-forward has not served
     sender = ReferenceStream(lookahead)
+    references = _reference_arrays(inputs)
     requests = 0
     y = np.asarray(y0, dtype=float).copy()
     applied_before = np.asarray(zeta0, dtype=float).copy()        # over the interval that ended at tick k
@@ -194,11 +195,12 @@ def simulate_supervised(
         stall = faults.feedforward_stall
         if asked is None or stall is not None and stall[0] <= t < stall[0] + stall[1]:
             return
-        for tick in sender.on_request(asked, t):
-            if tick in lost_r:
-                lost_r.discard(tick)
+        for first, arrays in sample_chunks(references, sender.on_request(asked, t)):
+            lost = lost_r & set(range(first, first + len(arrays['q_ref']) // n))
+            if lost:
+                lost_r.difference_update(lost)
                 continue
-            deliver(ctl.on_reference(tick, _reference_arrays(inputs, min(tick, last)), t), t)
+            deliver(ctl.on_reference(first, arrays, t), t)
         asked = None
 
     started = False
