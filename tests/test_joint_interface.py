@@ -121,3 +121,33 @@ def test_a_second_publisher_of_unnamed_commands_is_an_error_and_brakes_if_asked(
     sup = _plant(ForeignCommands.BRAKE)
     reports = sup.check_publishers(['/c', '/rogue'])
     assert [r.event for r in reports] == [Event.MULTIPLE_COMMAND_PUBLISHERS, Event.ESTOP] and sup.estopped
+
+
+# ------------------------------------------------------------- the loop over ros2_control, simulated time
+
+def test_over_ros2_control_topics_the_loop_tracks_the_motion_whatever_the_joint_orders():
+    # The foreign-robot process test checks the wiring; how closely the loop follows the motion through
+    # joint_states and unnamed efforts is judged here, where no scheduler decides which tick is late.
+    from test_supervision import DELAY, DT, INPUTS, PLANT, SC  # CREATOR, elasto-static
+
+    from cdpr_model.control.supervision import ControllerSettings
+    from cdpr_model.study.outage import Faults, simulate_supervised
+
+    def loop(state_order, command_order):
+        orders = (JointOrder.of(ROBOT, state_order), JointOrder.of(ROBOT, command_order))
+        unnamed = PlantSettings(Mode.FREE_RUN, 3, DELAY, DT, named_commands=False)
+        return simulate_supervised(SC, PLANT, INPUTS, SC.y0, SC.zeta0, unnamed,
+                                   ControllerSettings(Mode.FREE_RUN), Faults(), joint_orders=orders)
+
+    straight = loop(ROBOT, ROBOT)
+    mixed = loop(['winch_3', 'winch_1', 'winch_2'], ['winch_2', 'winch_3', 'winch_1'])
+    assert straight.reports == [] and mixed.reports == []
+    assert np.array_equal(mixed.states, straight.states)          # the orders change nothing at all
+    cdpr = simulate_supervised(SC, PLANT, INPUTS, SC.y0, SC.zeta0, PlantSettings(Mode.FREE_RUN, 3, DELAY, DT),
+                               ControllerSettings(Mode.FREE_RUN), Faults())
+    poses = slice(2 * PLANT.n, 2 * PLANT.n + PLANT.dof)              # the platform's pose in a state
+    apart = np.linalg.norm(mixed.states[:, poses] - cdpr.states[:, poses], axis=1)
+    end = np.linalg.norm(mixed.states[-1, poses] - SC.trajectory.pose[-1])
+    print(f'ros2_control against cdpr: {apart.max() * 1e6:.1f} um apart at most, end {end * 1e6:.3f} um off')
+    # measured 8.3 um: unnamed efforts apply from the next tick on, the cdpr commands j_beta ticks later
+    assert apart.max() < 20e-6 and end < 1e-6 and mixed.slack_ticks.size == 0 and not mixed.braked.any()

@@ -2,8 +2,10 @@
 
 Not in the paper. The plant and the controller are the :mod:`cdpr_model.control.supervision` objects of
 ``cdpr_sim`` and ``cdpr_controller`` with the same physics and PID kernels; only the middleware is
-replaced by a perfect one that can be told to lose a message, to hold the controller or the
-feed-forward process up, to kill the controller and start a new one, or to press the operator's e-stop.
+replaced by a perfect one (carrying the ``cdpr`` messages or, given joint orders, ros2_control's
+``joint_states`` and unnamed effort commands) that can be told to lose a message, to hold the
+controller or the feed-forward process up, to kill the controller and start a new one, or to press the
+operator's e-stop.
 References travel as the nodes send them: asked for by the controller, answered by
 :class:`cdpr_model.control.streaming.ReferenceStream` in messages of consecutive samples
 (:func:`cdpr_model.control.streaming.sample_chunks`). Time is simulated: ``now`` advances
@@ -16,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cdpr_model.control.joint_interface import JointOrder, JointReading, JointStateReader, effort_command
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, ReferenceStream, sample_chunks
 from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
@@ -93,6 +96,8 @@ def simulate_supervised(
     ticks: int = 0,
     time_limit: float = 0.0,
     lookahead: int = LOOKAHEAD,
+    joint_orders: tuple[JointOrder, JointOrder] | None = None,
+    max_state_age: float = 0.1,
 ) -> SupervisedLog:
     """Run the supervised loop over the inputs (held at their last sample past the end).
 
@@ -109,6 +114,10 @@ def simulate_supervised(
         ticks: plant ticks to simulate (0: the inputs, extended to SETTLE s past a restart or a rejoin).
         time_limit: stop at this simulated wall time even if ticks remain (0: 10 x the ticks' time + 60 s).
         lookahead: the feed-forward's, samples.
+        joint_orders: ros2_control (plant settings with ``named_commands=False``): the orders of the joint
+            states and of the effort commands; states are stamped when published and numbered by a
+            :class:`JointStateReader`; commands carry no tick. None: the cdpr messages.
+        max_state_age: ros2_control: the reader's, s.
 
     Returns:
         The log (shorter than ``ticks`` if the time limit stopped a lockstep plant that waited).
@@ -121,13 +130,17 @@ def simulate_supervised(
     total = ticks or last + 1
     limit = time_limit or 10.0 * total * dt + 60.0
 
+    reader: JointStateReader | None = None
+
     def new_controller() -> ControllerSupervisor:
+        nonlocal reader
+        reader = JointStateReader(sc.robot.joint_names, dt, max_state_age)
         return ControllerSupervisor(controller_settings, sc.gains, n, delay)
 
     ps = PlantSupervisor(plant_settings, zeta0, 0.0)
     ctl: ControllerSupervisor | None = new_controller()
     reports: list[tuple[str, Report]] = []
-    queue: list[tuple[int, dict[str, list[float]], bool]] = []  # states published, not yet taken
+    queue: list[tuple[int, dict[str, list[float]], bool, float]] = []  # published (and when), not taken
     lost_c, lost_s = set(faults.lost_commands), set(faults.lost_states)
     lost_r, lost_q = set(faults.lost_references), set(faults.lost_requests)
     asked: ReferenceRequest | None = None        # the newest request the feed-forward has not served
@@ -161,7 +174,7 @@ def simulate_supervised(
         if k in lost_s:
             lost_s.discard(k)
             return
-        queue.append((k, *recent[k]))
+        queue.append((k, *recent[k], now))
 
     def running(t: float) -> bool:
         if ctl is None:
@@ -180,9 +193,30 @@ def simulate_supervised(
             if not cmd.safe_stop and cmd.tick in lost_c:
                 lost_c.discard(cmd.tick)
                 continue
-            reports.extend(
-                ('plant', r) for r in ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t)
-            )
+            if joint_orders is None:
+                got = ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t)
+            else:                                     # Float64MultiArray: the efforts alone
+                torque = effort_command(joint_orders[1].from_robot(cmd.torque), joint_orders[1], ps.k)
+                assert isinstance(torque, np.ndarray)
+                got = ps.on_command(None, torque.tolist(), False, t, None)
+            reports.extend(('plant', r) for r in got)
+
+    def take(
+        batch: list[tuple[int, dict[str, list[float]], bool, float]], t: float
+    ) -> list[tuple[int, dict[str, list[float]], bool, None]]:
+        """The states as the controller takes them (through the joint-state reader for ros2_control)."""
+        if joint_orders is None:
+            return [(k, a, b, None) for k, a, b, _ in batch]
+        assert ctl is not None and reader is not None
+        order, states = joint_orders[0], []
+        for _, a, _, stamp in batch:                  # JointState: no tick, no brake flag
+            got = reader.read(order.names, order.from_robot(a['position']), order.from_robot(a['velocity']),
+                              order.from_robot(a['applied_torque']), stamp, t, ctl.last is not None)
+            if isinstance(got, JointReading):
+                states.append((got.tick, got.arrays, False, None))
+            else:
+                reports.extend(('controller', r) for r in got)
+        return states
 
     def stream(t: float) -> None:
         nonlocal asked, requests
@@ -225,7 +259,7 @@ def simulate_supervised(
             stream(now)
             batch, queue = queue, []
             if batch:
-                deliver(ctl.on_states([(k, a, b, None) for k, a, b in batch], now), now)
+                deliver(ctl.on_states(take(batch, now), now), now)
             stream(now)
             deliver(ctl.check(now), now)
         if not started and ps.has_command:
