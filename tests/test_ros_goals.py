@@ -1,6 +1,8 @@
 """A goal pose sent to the running node set (geometry_msgs/PoseStamped on goal_pose).
 
-The rule itself is tested offline in tests/test_goals.py.
+The rule itself is tested offline in tests/test_goals.py. The node set runs free-run with the 4 ms
+CREATOR of tests/free_run_robot.py: a lockstep loop runs flat out, and beside it on a busy machine this
+process heard the feed-forward's goal status more than 60 s late once (2026-12-17; docs/known-issues.md).
 """
 
 import math
@@ -8,6 +10,7 @@ import time
 
 import pytest
 import rclpy
+from free_run_robot import DT, free_run_robot
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -70,30 +73,38 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
     def z():
         return poses[-1].pose.position.z
 
-    common = {'robot': 'creator', 'use_sim_time': True}
+    def one_second_after(status):       # the newest pose heard is 1 s of sim time after the status's tick
+        t = poses[-1].header.stamp
+        return t.sec + t.nanosec * 1e-9 > status.tick * DT + 1.0
+
+    def log():
+        return [(s.node, s.tick, s.code, s.message) for s in seen]
+
+    robot = str(free_run_robot(tmp_path))
+    common = {'robot': robot, 'use_sim_time': True}
     with NodeGroup() as group:
-        group.start('cdpr_sim', 'elastic_plant', ros_args(NS, {'robot': 'creator', 'end_time': 0.0,
-                                                                'initial_pose': START}))
-        group.start('cdpr_controller', 'pid_controller', ros_args(NS, common))
+        group.start('cdpr_sim', 'elastic_plant', ros_args(NS, {'robot': robot, 'end_time': 0.0,
+                                                                'initial_pose': START, 'mode': 'free_run'}))
+        group.start('cdpr_controller', 'pid_controller', ros_args(NS, {**common, 'mode': 'free_run'}))
         group.start('cdpr_feedforward', 'feedforward', ros_args(NS, {
             **common, 'reference_model': 'elasto_static', 'goal_duration': 10.0}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(NS, {**common, 'trajectory_file':
                                                                              str(motion)}))
         assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0
-                          and paths.get_subscription_count() > 0), seen
+                          and paths.get_subscription_count() > 0), log()
         # bad goals: each refused by name, and the platform stays where the motion left it
         assert spin_until(lambda: poses and abs(z() - PAUSE_AT[2]) < 2e-3)
         for bad, reason in ((_goal(watch, math.nan), 'finite'), (_goal(watch, 0.7, frame='world'), "'world'"),
                             (_goal(watch, 5.0), 'infeasible'), (_goal(watch, 0.7, x=3.0), 'infeasible')):
             before = len(codes('goal_rejected'))
             goals.publish(bad)
-            assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), [s.message for s in seen]
+            assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), log()
             assert reason in codes('goal_rejected')[-1].message
         for bad, reason in ((_path(watch, [(2, 0.75), (1, 0.8)]), 'increase'),
                             (_path(watch, [(1, 0.75)], frame='map'), "'map'")):
             before = len(codes('goal_rejected'))
             paths.publish(bad)
-            assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), [s.message for s in seen]
+            assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), log()
             assert reason in codes('goal_rejected')[-1].message
         assert not codes('goal_accepted') and abs(z() - PAUSE_AT[2]) < 2e-3
         # a goal 0.2 m up in 10 s of sim time, replaced by one lower down once the platform is on its way
@@ -102,20 +113,20 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
         assert spin_until(lambda: codes('goal_accepted'))
         assert spin_until(lambda: z() > PAUSE_AT[2] + 0.01), z()
         goals.publish(_goal(watch, 0.80))
-        assert spin_until(lambda: codes('goal_preempted') and len(codes('goal_reached')) >= 1), seen
+        assert spin_until(lambda: codes('goal_preempted') and len(codes('goal_reached')) >= 1), log()
         reached = codes('goal_reached')[-1]
-        assert spin_until(lambda: poses[-1].header.stamp.sec * 1000 > reached.tick + 1000)   # 1 s after it
+        assert spin_until(lambda: one_second_after(reached)), log()
         at_goal = poses[-1].pose.position
         # a path through 0.85 m 1 s from now to 0.75 m 2 s from now
         paths.publish(_path(watch, [(1, 0.85), (2, 0.75)]))
-        assert spin_until(lambda: len(codes('goal_reached')) == 2), [s.message for s in seen]
+        assert spin_until(lambda: len(codes('goal_reached')) == 2), log()
         reached = codes('goal_reached')[-1]
-        assert spin_until(lambda: poses[-1].header.stamp.sec * 1000 > reached.tick + 1000)
+        assert spin_until(lambda: one_second_after(reached)), log()
         assert group.dead() is None, group.dead().last_lines()
     watch.destroy_node()
     assert len(codes('goal_accepted')) == 3 and len(codes('goal_reached')) == 2
     assert codes('goal_accepted')[-1].message.startswith('path stamped')
-    assert not [s for s in seen if s.code in ('cable_slack', 'state_stale', 'reference_stale')]
+    assert not [s for s in seen if s.code in ('cable_slack', 'state_stale', 'reference_stale')], log()
     assert abs(at_goal.z - 0.80) < 1e-3 and abs(at_goal.x - 0.299) < 1e-3
     assert abs(poses[-1].pose.position.z - 0.75) < 1e-3 and abs(poses[-1].pose.position.x - 0.299) < 1e-3
     assert max(p.pose.position.z for p in poses) > 0.84             # through the via point on its way
