@@ -197,3 +197,21 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_co
             m.sequence for _, c, m in make_reader(f).iter_messages() if c.topic == '/killbag/plant_state'
         ]
     assert ticks == list(range(kept))                  # a gap-free prefix survived
+
+
+def test_models_run_two_at_a_time_each_in_its_own_domain_with_the_offline_results(recorded, tmp_path):
+    _, _, motion = recorded
+    common = ('--models', 'rigid,elasto_static', '--trajectory', str(motion), '--no-plots')
+    offline = experiment_json(*common, '--out', str(tmp_path / 'offline'))
+    rec = tmp_path / 'rec'
+    ros = experiment_json(*common, '--backend', 'ros', '--composed', '--ros-jobs', '2',
+                          '--namespace', '/jobs', '--record', str(rec), '--out', str(tmp_path / 'ros'))
+    for model in ('rigid', 'elasto_static'):
+        numbers = {k: v for k, v in offline['models'][model].items() if isinstance(v, float)}
+        assert numbers and {k: ros['models'][model][k] for k in numbers} == pytest.approx(numbers, abs=1e-9)
+        # each bag holds its own plant's clock alone: a second plant in the domain would interleave its own
+        clock = [m.clock.sec + m.clock.nanosec * 1e-9
+                 for _, _, _, m in read_messages(rec / model, {'/clock'})]
+        assert clock and clock == sorted(clock), model
+        ticks = [m.tick for _, _, _, m in read_messages(rec / model, {'/jobs/plant_state'})]
+        assert ticks == sorted(ticks) and set(ticks) == set(range(ros['timing'][model]['ticks'] + 1)), model

@@ -5,10 +5,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import multiprocessing
+import os
 import sys
 import time
 from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
 
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel
@@ -76,6 +80,9 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--seed', type=int, default=0, help='Monte Carlo seed')
     p.add_argument('--jobs', type=int, default=0,
                    help='Monte Carlo processes (default 0: one per CPU; the results do not depend on it)')
+    p.add_argument('--ros-jobs', type=int, default=1,
+                   help='--backend ros: models run this many at a time, each in a ROS domain of its own '
+                   '(ROS_DOMAIN_ID + 1, + 2, ...; /clock is global); lockstep results do not depend on it')
     p.add_argument('--namespace', default='/cdpr', help='ROS namespace of the robot (--backend ros)')
     p.add_argument(
         '--mode',
@@ -109,8 +116,9 @@ def run(args: argparse.Namespace) -> int:
     if args.backend == 'ros' and args.uncertainty > 0:
         print('error: --uncertainty runs offline only (use --backend offline)', file=sys.stderr)
         return EXIT_USAGE
-    if args.substeps < 0 or args.samples < 1 or args.uncertainty < 0 or args.jobs < 0:
-        print('error: --samples must be >= 1, --substeps, --uncertainty and --jobs >= 0', file=sys.stderr)
+    if args.substeps < 0 or args.samples < 1 or args.uncertainty < 0 or args.jobs < 0 or args.ros_jobs < 1:
+        print('error: --samples and --ros-jobs must be >= 1, --substeps, --uncertainty and --jobs >= 0',
+              file=sys.stderr)
         return EXIT_USAGE
     try:
         robot = load_robot(args.robot)
@@ -128,22 +136,38 @@ def run(args: argparse.Namespace) -> int:
     bar = _Progress(steps, f'{robot.name}')
     runs = []
     timing = {}
-    for m in models:
-        bar.step(m)
-        if args.backend == 'ros':
-            from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timing
-            try:
-                run, data = run_model_ros(sc, m, namespace=args.namespace, mode=args.mode,
-                                          trajectory_file=str(args.trajectory or ''),
-                                          record=args.record / m if args.record else None,
-                                          composed=args.composed)
-                runs.append(run)
-                timing[m] = run_timing(data)
-            except RunFailed as exc:
-                bar.close()
-                print(f'error: model {m}: {exc}', file=sys.stderr)
-                return 1
-        else:
+    if args.backend == 'ros':
+        from concurrent.futures.process import BrokenProcessPool
+
+        from cdpr_bringup_scripts.ros_backend import RunFailed
+        ros = {'namespace': args.namespace, 'mode': args.mode, 'trajectory_file': str(args.trajectory or ''),
+               'composed': args.composed}
+        jobs = min(args.ros_jobs, len(models))
+        try:
+            if jobs == 1:
+                for m in models:
+                    bar.step(m)
+                    run, timing[m] = _ros_run(sc, m, ros, args.record)
+                    runs.append(run)
+            else:
+                base = int(os.environ.get('ROS_DOMAIN_ID', '0') or 0)
+                context = multiprocessing.get_context('spawn')     # no rclpy state is inherited
+                domains = context.Queue()
+                for k in range(jobs):
+                    domains.put(base + 1 + k)
+                with ProcessPoolExecutor(jobs, context, _ros_domain, (domains,)) as pool:
+                    futures = [pool.submit(_ros_run, sc, m, ros, args.record) for m in models]
+                    for m, future in zip(models, futures, strict=True):
+                        run, timing[m] = future.result()
+                        bar.step(m)
+                        runs.append(run)
+        except (RunFailed, BrokenProcessPool) as exc:
+            bar.close()
+            print(f'error: {exc}', file=sys.stderr)
+            return 1
+    else:
+        for m in models:
+            bar.step(m)
             runs.append(run_model(sc, m))
     mc = None
     if args.uncertainty > 0:
@@ -177,6 +201,21 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ros_domain(domains: Any) -> None:
+    """A ROS run worker's initializer: a domain of its own, before rclpy is imported."""
+    os.environ['ROS_DOMAIN_ID'] = str(domains.get())
+
+
+def _ros_run(sc: Any, model: str, ros: dict[str, Any], record: Path | None) -> tuple[Any, dict[str, Any]]:
+    """One model through the nodes: (run, timing); RunFailed names the model."""
+    from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timing
+    try:
+        run, data = run_model_ros(sc, model, record=record / model if record else None, **ros)
+    except RunFailed as exc:
+        raise RunFailed(f'model {model}: {exc}') from None
+    return run, run_timing(data)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``cdpr-experiment``."""
     return run(build_parser().parse_args(argv))
@@ -185,13 +224,14 @@ def main(argv: Sequence[str] | None = None) -> int:
 def demo(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``cdpr-demo`` (``make demo``).
 
-    CREATOR through the ROS nodes (lockstep, composed in one process: a third faster to start and half the
-    CPU, the same nodes and topics), every reference model, each recorded to a bag, then the same study
-    offline with the near-dry plant friction.
+    CREATOR through the ROS nodes (lockstep, composed in one process: a third faster to start, the same
+    nodes and topics; two models at a time, each in a ROS domain of its own), every reference model,
+    each recorded to a bag, then the same study offline with the near-dry plant friction.
     """
     args = list(argv if argv is not None else sys.argv[1:])
     bags = Path('out/demo/bags') / time.strftime('%Y%m%d-%H%M%S')
-    print('=== CREATOR through the ROS 2 nodes (lockstep, composed), plant friction literal ===', flush=True)
+    print('=== CREATOR through the ROS 2 nodes (lockstep, composed, 2 at a time), plant friction literal ===',
+          flush=True)
     code = main(
         [
             '--robot',
@@ -203,6 +243,8 @@ def demo(argv: Sequence[str] | None = None) -> int:
             '--record',
             str(bags),
             '--composed',
+            '--ros-jobs',
+            '2',
             *args,
         ]
     )
