@@ -116,9 +116,10 @@ def run(args: argparse.Namespace) -> int:
     if args.backend == 'ros' and args.uncertainty > 0:
         print('error: --uncertainty runs offline only (use --backend offline)', file=sys.stderr)
         return EXIT_USAGE
-    if args.substeps < 0 or args.samples < 1 or args.uncertainty < 0 or args.jobs < 0 or args.ros_jobs < 1:
-        print('error: --samples and --ros-jobs must be >= 1, --substeps, --uncertainty and --jobs >= 0',
-              file=sys.stderr)
+    if args.substeps < 0 or args.samples < 1 or args.uncertainty < 0 or args.jobs < 0 or \
+            not 1 <= args.ros_jobs <= 101:
+        print('error: --samples must be >= 1, --ros-jobs 1..101 (domains), --substeps, --uncertainty and '
+              '--jobs >= 0', file=sys.stderr)
         return EXIT_USAGE
     try:
         robot = load_robot(args.robot)
@@ -153,8 +154,8 @@ def run(args: argparse.Namespace) -> int:
                 base = int(os.environ.get('ROS_DOMAIN_ID', '0') or 0)
                 context = multiprocessing.get_context('spawn')     # no rclpy state is inherited
                 domains = context.Queue()
-                for k in range(jobs):
-                    domains.put(base + 1 + k)
+                for k in range(jobs):        # the next ones after this process's, within Linux's safe 0-101
+                    domains.put((base + 1 + k) % 102)
                 with ProcessPoolExecutor(jobs, context, _ros_domain, (domains,)) as pool:
                     futures = [pool.submit(_ros_run, sc, m, ros, args.record) for m in models]
                     for m, future in zip(models, futures, strict=True):
