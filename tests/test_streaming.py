@@ -15,6 +15,7 @@ from cdpr_model.control.streaming import (
     sample_chunks,
 )
 from cdpr_model.control.supervision import REFERENCE_ARRAYS, Event, Mode
+from cdpr_model.simulation.closed_loop import reference_arrays
 from cdpr_model.study.outage import Faults
 
 
@@ -101,9 +102,10 @@ def test_references_of_skipped_free_run_ticks_are_dropped_with_the_answered_ones
 # ------------------------------------------------------------------- references in messages of samples
 
 def _motion_arrays():
-    values = {'q_ref': INPUTS.q_ref, 'qd_ref': INPUTS.qd_ref, 'qdd_rg': INPUTS.qdd_rg,
-              'zeta_rg': INPUTS.zeta_rg, 'zeta_f': INPUTS.zeta_f}
-    return {f: values.get(f, np.full_like(INPUTS.q_ref, 4.0)) for f in REFERENCE_ARRAYS}
+    other = np.full_like(INPUTS.q_ref, 4.0)
+    values = reference_arrays(INPUTS, other, other, other)
+    assert tuple(values) == REFERENCE_ARRAYS                  # every field of a FeedforwardReference
+    return values
 
 
 def test_ticks_travel_in_runs_of_at_most_max_samples_and_past_the_end_the_last_sample_is_held():

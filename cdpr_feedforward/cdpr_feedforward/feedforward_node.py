@@ -46,7 +46,7 @@ from cdpr_model.control.streaming import (
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.goals import GoalLimits, end_sample, goal_vector, retarget, retarget_via
 from cdpr_model.mechanics.trajectory import SampledTrajectory
-from cdpr_model.simulation.closed_loop import LoopInputs
+from cdpr_model.simulation.closed_loop import reference_arrays
 from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import build_scenario
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequest, Status, Trajectory
@@ -325,14 +325,6 @@ class FeedforwardNode(Node):
         dt = self.robot.control.dt_feedforward
         for first, arrays in sample_chunks(self.samples, ticks):
             intra.publish(self.pub, references_to_msg(first, arrays, self.model, stamp(first * dt)))
-
-
-def reference_arrays(
-    inputs: LoopInputs, q_rg: np.ndarray, qd_rg: np.ndarray, tensions: np.ndarray
-) -> dict[str, np.ndarray]:
-    """The (K, n) arrays of a motion's FeedforwardReference samples, by field name."""
-    return {'q_ref': inputs.q_ref, 'qd_ref': inputs.qd_ref, 'q_rg': q_rg, 'qd_rg': qd_rg,
-            'qdd_rg': inputs.qdd_rg, 'zeta_rg': inputs.zeta_rg, 'zeta_f': inputs.zeta_f, 'tensions': tensions}
 
 
 def main(args: list[str] | None = None) -> int:

@@ -18,7 +18,7 @@ import numpy as np
 from cdpr_model.control.controller import PidGains, _pid, initial_controller_state
 from cdpr_model.simulation.plant import PlantModel, _cables, _step, _workspace
 
-__all__ = ['ClosedLoopLog', 'LoopInputs', 'simulate_closed_loop']
+__all__ = ['ClosedLoopLog', 'LoopInputs', 'reference_arrays', 'simulate_closed_loop']
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,14 @@ class LoopInputs:
     qdd_rg: np.ndarray          # (K, n), rad/s^2
     zeta_rg: np.ndarray         # (K, n), N m
     zeta_f: np.ndarray          # (K, n), N m
+
+
+def reference_arrays(
+    inputs: LoopInputs, q_rg: np.ndarray, qd_rg: np.ndarray, tensions: np.ndarray
+) -> dict[str, np.ndarray]:
+    """The (K, n) arrays of a motion's feed-forward references, by ``FeedforwardReference`` field."""
+    return {'q_ref': inputs.q_ref, 'qd_ref': inputs.qd_ref, 'q_rg': q_rg, 'qd_rg': qd_rg,
+            'qdd_rg': inputs.qdd_rg, 'zeta_rg': inputs.zeta_rg, 'zeta_f': inputs.zeta_f, 'tensions': tensions}
 
 
 @dataclass(frozen=True)

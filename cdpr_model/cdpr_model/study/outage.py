@@ -21,7 +21,6 @@ import numpy as np
 from cdpr_model.control.joint_interface import JointOrder, JointReading, JointStateReader, effort_command
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, ReferenceStream, sample_chunks
 from cdpr_model.control.supervision import (
-    REFERENCE_ARRAYS,
     ControllerSettings,
     ControllerSupervisor,
     Event,
@@ -30,7 +29,7 @@ from cdpr_model.control.supervision import (
     PlantSupervisor,
     Report,
 )
-from cdpr_model.simulation.closed_loop import LoopInputs
+from cdpr_model.simulation.closed_loop import LoopInputs, reference_arrays
 from cdpr_model.simulation.plant import PlantModel, actuate, plant_outputs
 from cdpr_model.study.scenario import Scenario
 
@@ -74,13 +73,6 @@ class SupervisedLog:
     def events(self, event: Event) -> list[Report]:
         """The reports of one kind, in order."""
         return [r for _, r in self.reports if r.event is event]
-
-
-def _reference_arrays(inputs: LoopInputs) -> dict[str, np.ndarray]:
-    values = {'q_ref': inputs.q_ref, 'qd_ref': inputs.qd_ref, 'qdd_rg': inputs.qdd_rg,
-              'zeta_rg': inputs.zeta_rg, 'zeta_f': inputs.zeta_f}
-    # the arrays the PID law does not read are checked too: zeros stand in for them here
-    return {f: values.get(f, np.zeros_like(inputs.q_ref)) for f in REFERENCE_ARRAYS}
 
 
 def simulate_supervised(
@@ -145,7 +137,8 @@ def simulate_supervised(
     lost_r, lost_q = set(faults.lost_references), set(faults.lost_requests)
     asked: ReferenceRequest | None = None        # the newest request the feed-forward has not served
     sender = ReferenceStream(lookahead)
-    references = _reference_arrays(inputs)
+    unread = np.zeros_like(inputs.q_ref)           # the arrays the PID law does not read are checked too
+    references = reference_arrays(inputs, unread, unread, unread)
     requests = 0
     y = np.asarray(y0, dtype=float).copy()
     applied_before = np.asarray(zeta0, dtype=float).copy()        # over the interval that ended at tick k
