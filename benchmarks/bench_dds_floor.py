@@ -1,10 +1,11 @@
 """The middleware's floor under the loop: bare round trips between two processes, no physics.
 
-A "plant" process publishes an ``ActuatorState`` (and, with ``--lockstep``, the tick's ``PlantState``,
-as the plant does) and waits for the ``TorqueCommand`` that answers it; an "echo" process answers each
-state at once. No physics, no PID law, no other nodes: what is left is DDS and the wake-ups, served by
-the same hot path (:mod:`cdpr_ros.hot_path`), QoS (:mod:`cdpr_ros.qos`) and scheduling
-(:mod:`cdpr_ros.realtime`) as the node set.
+A "plant" process publishes an ``ActuatorState`` (and, with ``--lockstep``, every ``CHUNK`` ticks a
+``PlantStateChunk`` of those ticks, as the plant does for the experiment's monitor) and waits for the
+``TorqueCommand`` that answers it; an "echo" process answers each state at once. No physics, no PID
+law, no other nodes: what is left is DDS and the wake-ups, served by the same hot path
+(:mod:`cdpr_ros.hot_path`), QoS (:mod:`cdpr_ros.qos`) and scheduling (:mod:`cdpr_ros.realtime`) as the
+node set.
 
 - free-run (default): states on a wall-clock grid of 1 ms; compare the round-trip percentiles with the
   free-run state-to-command latency of ``bench_ros_loop.py``.
@@ -35,12 +36,13 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  #
 from rclpy.node import Node  # noqa: E402
 
 from cdpr_model.control.supervision import Mode  # noqa: E402
-from cdpr_msgs.msg import ActuatorState, PlantState, TorqueCommand  # noqa: E402
+from cdpr_msgs.msg import ActuatorState, PlantStateChunk, TorqueCommand  # noqa: E402
 from cdpr_ros.hot_path import HotPath, each  # noqa: E402
 from cdpr_ros.qos import CONTROL, per_tick_input  # noqa: E402
 from cdpr_ros.realtime import make_realtime  # noqa: E402
 
 PERIOD = 0.001   # s
+CHUNK = 100      # ticks of ground truth a PlantStateChunk holds (the plant's truth_chunk default)
 
 
 class Echo(Node):
@@ -68,7 +70,7 @@ class Pinger(Node):
         self.sent: dict[int, float] = {}
         self.rtt: list[float] = []
         self.pub = self.create_publisher(ActuatorState, 'floor/actuator_state', CONTROL)
-        self.truth_pub = self.create_publisher(PlantState, 'floor/plant_state', CONTROL)
+        self.truth_pub = self.create_publisher(PlantStateChunk, 'floor/plant_state_chunk', CONTROL)
         sub = self.create_subscription(TorqueCommand, 'floor/torque_command', self._on_command,
                                        per_tick_input(mode))
         grid = (PERIOD, self._tick) if mode is Mode.FREE_RUN else (None, None)
@@ -80,13 +82,13 @@ class Pinger(Node):
         msg = ActuatorState(tick=self.k, position=[40.0] * 3, velocity=[0.0] * 3, applied_torque=[-0.2] * 3)
         self.sent[self.k] = time.monotonic()
         self.pub.publish(msg)
-        if self.mode is Mode.LOCKSTEP:            # the plant's ground truth of the tick, same size
-            self.truth_pub.publish(PlantState(tick=self.k, joint_position=[40.0] * 3,
-                                              joint_velocity=[0.0] * 3,
-                                              pose=[0.3, 0.0, 0.6], twist=[0.0] * 3, tensions=[3.0] * 3,
-                                              elongations=[0.004] * 3, unstrained_lengths=[2.3] * 3,
-                                              applied_torque=[-0.2] * 3, slack=[False] * 3,
-                                              saturated=[False] * 3))
+        if self.mode is Mode.LOCKSTEP and self.k % CHUNK == CHUNK - 1:   # the plant's ground truth, same size
+            k = CHUNK
+            self.truth_pub.publish(PlantStateChunk(
+                tick=self.k - k + 1, joint_position=[40.0] * 3 * k, joint_velocity=[0.0] * 3 * k,
+                pose=[0.3, 0.0, 0.6] * k, twist=[0.0] * 3 * k, tensions=[3.0] * 3 * k,
+                elongations=[0.004] * 3 * k, unstrained_lengths=[2.3] * 3 * k, applied_torque=[-0.2] * 3 * k,
+                slack=[False] * 3 * k, saturated=[False] * 3 * k, braked=[False] * k))
         self.k += 1
 
     def _on_command(self, msg: TorqueCommand) -> None:
@@ -108,7 +110,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('count', type=int, nargs='?', default=8000, help='round trips')
     parser.add_argument('priority', type=int, nargs='?', default=50, help='SCHED_FIFO priority (0: none)')
-    parser.add_argument('--lockstep', action='store_true', help='back to back, reliable, with PlantState')
+    parser.add_argument('--lockstep', action='store_true',
+                        help='back to back, reliable, with PlantStateChunk')
     parser.add_argument('--json', action='store_true', help='print one JSON object of the figures')
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args()

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TorqueCommand.msg"
   "msg/ActuatorState.msg"
   "msg/PlantState.msg"
+  "msg/PlantStateChunk.msg"
   "msg/Status.msg"
   "msg/ReferenceRequest.msg"
   "srv/LoadTrajectory.srv"

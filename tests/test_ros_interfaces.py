@@ -57,6 +57,13 @@ def _samples():
             unstrained_lengths=[2.3, 2.4, 2.1],
             slack=[False] * 3,
         ),
+        'PlantStateChunk': msg.PlantStateChunk(
+            tick=9,
+            joint_position=[40.0, 41.0, 42.0, 40.1, 41.1, 42.1],
+            pose=[0.3, 0.0, 0.6, 0.31, 0.0, 0.6],
+            slack=[False, True, False, False, False, False],
+            braked=[False, True],
+        ),
         'ReferenceRequest': msg.ReferenceRequest(present=40, needed=57),
         'Status': msg.Status(
             node='/cdpr/feedforward',
@@ -186,6 +193,8 @@ def test_the_executor_never_serves_a_hot_path_subscription_and_the_hot_path_take
 
 def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_over_dds(ros_context):
     # cdpr_ros.intra: the bus hands the object over; DDS carries it only while someone else listens
+    from rclpy.serialization import serialize_message
+
     from cdpr_ros import intra
     from cdpr_ros.hot_path import HotPath, hot_group
     from cdpr_ros.polling import take_waiting
@@ -207,22 +216,23 @@ def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_o
         side = path.entries[0][2]
         sent = msg.ActuatorState(tick=1)
         intra.publish(pub, sent)
-        assert list(side.queue) == [sent] and list(side.copies) == [sent]    # the object; written to DDS
+        written = serialize_message(sent)                   # the object in-process, its bytes to DDS
+        assert list(side.queue) == [sent] and list(side.copies) == [written]
         while not outside and time.monotonic() < deadline:
             rclpy.spin_once(c, timeout_sec=0.05)
         assert [m.tick for m in outside] == [1]
         copies = []
         while not copies and time.monotonic() < deadline:
-            copies = [m for m, _ in take_waiting(sub)]
-        assert [m.tick for m in copies] == [1] and bus.from_outside(side, copies) == [] and not side.copies
+            copies = [m for m, _ in take_waiting(sub, raw=True)]        # serialized: not deserialised
+        assert copies == [written] and bus.from_outside(side, copies) == [] and not side.copies
         foreign = c.create_publisher(msg.ActuatorState, '/bus_test', CONTROL)     # not on the bus
         while foreign.get_subscription_count() < 1 and time.monotonic() < deadline:
             time.sleep(0.01)
         foreign.publish(msg.ActuatorState(tick=7))
         taken = []
         while not taken and time.monotonic() < deadline:
-            taken = [m for m, _ in take_waiting(sub)]
-        assert [m.tick for m in bus.from_outside(side, taken)] == [7]     # delivered, not a copy
+            taken = [m for m, _ in take_waiting(sub, raw=True)]
+        assert [m.tick for m in bus.from_outside(side, taken)] == [7]     # deserialised, not a copy
         assert path.pending(sub) == [sent] and path.pending(sub) == []   # once
         c.destroy_node()
         while a.count_subscribers('/bus_test') > 1 and time.monotonic() < deadline:

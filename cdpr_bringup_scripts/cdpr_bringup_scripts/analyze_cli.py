@@ -26,6 +26,7 @@ from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.study.experiment import ModelRun, first_natural_frequency
 from cdpr_model.study.scenario import SimSettings, build_scenario
 from cdpr_ros.convert import trajectory_from_msg
+from cdpr_ros.truth import chunk_samples
 
 SETTINGS_KEYS = ('friction', 'model_friction', 'law', 'substeps', 'tension_method')
 
@@ -46,20 +47,24 @@ def analyse_bag(bag: Path) -> tuple[dict[str, Any], ModelRun, Any]:
             f'bag {bag} has no run settings {missing} in its custom data (not recorded by cdpr-experiment?)'
         )
     ns = info['namespace'].rstrip('/')
+    robot = load_robot(info['robot'])
     traj_msg = None
     data = Collected({}, {}, [])
+    # ground truth a tick a message (plant_state) or in chunks (plant_state_chunk): the same samples
     for topic, _, _, msg in read_messages(
-        bag, {f'{ns}/desired_trajectory', f'{ns}/plant_state', f'{ns}/torque_command'}
+        bag,
+        {f'{ns}/desired_trajectory', f'{ns}/plant_state', f'{ns}/plant_state_chunk', f'{ns}/torque_command'},
     ):
         if topic.endswith('/desired_trajectory'):
             traj_msg = msg
         elif topic.endswith('/plant_state'):
             data.truth[int(msg.tick)] = msg
+        elif topic.endswith('/plant_state_chunk'):
+            data.truth.update((s.tick, s) for s in chunk_samples(msg, robot.n_cables, robot.dof))
         else:
             data.commands[int(msg.tick)] = msg
     if traj_msg is None:
         raise ValueError(f'bag {bag} has no {ns}/desired_trajectory message')
-    robot = load_robot(info['robot'])
     settings = SimSettings(friction=info['friction'], model_friction=info['model_friction'], law=info['law'],
                            substeps=int(info['substeps']), tension_method=info['tension_method'])
     sc = build_scenario(robot, settings, trajectory_from_msg(traj_msg))

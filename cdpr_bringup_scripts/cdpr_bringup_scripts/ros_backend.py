@@ -26,9 +26,10 @@ from cdpr_model.simulation.closed_loop import ClosedLoopLog
 from cdpr_model.study.experiment import ModelRun, evaluate_run
 from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import Scenario
-from cdpr_msgs.msg import PlantState, Status, TorqueCommand
+from cdpr_msgs.msg import PlantState, PlantStateChunk, Status, TorqueCommand
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
+from cdpr_ros.truth import TruthSample, chunk_samples
 
 
 class RunFailed(RuntimeError):
@@ -39,22 +40,24 @@ class RunFailed(RuntimeError):
 class Collected:
     """What the monitor received during one run."""
 
-    truth: dict[int, PlantState]
+    truth: dict[int, PlantState | TruthSample]
     commands: dict[int, TorqueCommand]
     status: list[Status]
     cpu_seconds: dict[str, float] | None = None
 
 
 class Monitor(Node):
-    """Subscribes to a namespace's state, ground truth, commands and status."""
+    """Subscribes to a namespace's ground truth (in chunks), commands and status (``n`` winches, ``dof``)."""
 
-    def __init__(self, namespace: str) -> None:
+    def __init__(self, namespace: str, n: int, dof: int) -> None:
         super().__init__('cdpr_experiment_monitor', namespace=namespace or None)
         self.data = Collected({}, {}, [])
-        # 2 kHz of per-tick data is read in batches: a wake-up per message cost this process about
-        # 0.5 ms of CPU per tick, taken from the nodes it watches on a 2-core machine.
+        self.n, self.dof = n, dof
+        # Per-tick data is read in batches: a wake-up per message cost this process about 0.5 ms of CPU
+        # per tick, taken from the nodes it watches on a 2-core machine. Ground truth comes in chunks, so
+        # the plant builds no message a tick for this monitor.
         self.polled = PolledSubscriptions(self)
-        self.polled.add(PlantState, 'plant_state', self._on_truth, CONTROL)
+        self.polled.add(PlantStateChunk, 'plant_state_chunk', self._on_truth, CONTROL)
         self.polled.add(TorqueCommand, 'torque_command', self._on_command, CONTROL)
         self.create_subscription(Status, 'status', self.data.status.append, STATUS_MONITOR)
 
@@ -68,8 +71,9 @@ class Monitor(Node):
         self.polled.destroy()
         super().destroy_node()
 
-    def _on_truth(self, m: PlantState) -> None:
-        self.data.truth[m.tick] = m
+    def _on_truth(self, m: PlantStateChunk) -> None:
+        for sample in chunk_samples(m, self.n, self.dof):
+            self.data.truth[sample.tick] = sample
 
     def _on_command(self, m: TorqueCommand) -> None:
         self.data.commands[m.tick] = m
@@ -155,7 +159,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
     own_context = not rclpy.ok()
     if own_context:
         rclpy.init()
-    monitor = Monitor(namespace)
+    monitor = Monitor(namespace, sc.robot.n_cables, sc.robot.dof)
     try:
         with NodeGroup() as group, tempfile.TemporaryDirectory(prefix='cdpr_run_') as tmp:
             scratch = Path(tmp)
@@ -264,7 +268,8 @@ def _start_when_matched(
         reports = [s for s in monitor.data.status if s.code == Event.RECORDING]
         return bool(reports) and json.loads(reports[-1].message).get(f'{ns}/plant_state', 0) >= 1
 
-    while not (monitor.count_subscribers(f'{ns}/plant_state') >= listeners
+    while not (monitor.count_subscribers(f'{ns}/plant_state_chunk') >= listeners
+               and monitor.count_subscribers(f'{ns}/plant_state') >= listeners - 1
                and monitor.count_subscribers(f'{ns}/torque_command') >= listeners + 1
                and monitor.count_subscribers(f'{ns}/feedforward_reference') >= listeners
                and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()

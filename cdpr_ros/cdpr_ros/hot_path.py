@@ -97,7 +97,8 @@ class HotPath:
         bus = intra.active()
         # (subscription, callback, its in-process side or None): in a composition the bus delivers too
         owner = node.get_fully_qualified_name()
-        self.entries = [(sub, callback, bus.subscribe(sub.topic_name, owner) if bus is not None else None)
+        self.entries = [(sub, callback,
+                         bus.subscribe(sub.topic_name, owner, sub.msg_type) if bus is not None else None)
                         for sub, callback in self.subscriptions]
         self.period = period
         self.periodic = periodic
@@ -111,14 +112,13 @@ class HotPath:
 
     def pending(self, sub: Subscription) -> list:
         """The messages waiting for ``sub`` now (in-process ones too), taken, not handed to its callback."""
-        taken = [msg for msg, _ in take_waiting(sub)]
         bus = intra.active()
         for entry_sub, _, local in self.entries:
             if entry_sub is sub and local is not None and bus is not None:
                 batch = list(local.queue)
                 local.queue.clear()
-                return batch + bus.from_outside(local, taken)
-        return taken
+                return batch + bus.from_outside(local, [raw for raw, _ in take_waiting(sub, raw=True)])
+        return [msg for msg, _ in take_waiting(sub)]
 
     def spin(self, executor: Executor) -> None:
         """Run until the context shuts down (then raise ExternalShutdownException, as executor.spin does).
@@ -156,7 +156,7 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
             if bus is not None:
                 bus.refresh()
                 for sub, callback, side in own:
-                    outside = bus.from_outside(side, [msg for msg, _ in take_waiting(sub)])
+                    outside = bus.from_outside(side, [raw for raw, _ in take_waiting(sub, raw=True)])
                     if outside:                # a publisher outside the process on this topic
                         callback(outside)
             next_housekeeping = now + HOUSEKEEPING_PERIOD

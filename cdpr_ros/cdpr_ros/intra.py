@@ -8,9 +8,10 @@ subscriptions of the same process directly, as Python objects, in publication or
 still carries them to every subscriber outside the bus (a monitor, a recorder, ``ros2 topic echo``): a
 publisher writes to DDS whenever the graph shows a subscriber that the bus does not serve.
 
-The in-process subscriptions then also receive those DDS copies; :meth:`Bus.from_outside` tells them
-from messages of publishers outside the process (equal to a message written, in order: a copy), which
-are delivered as before, late by up to one housekeeping period. A publisher must not change a message
+The in-process subscriptions then also receive those DDS copies. They take them serialized (no
+deserialisation), and :meth:`Bus.from_outside` tells them from messages of publishers outside the process
+(the same bytes as a message written, in order: a copy), which are deserialised and delivered as
+before, late by up to one housekeeping period. A publisher must not change a message
 after publishing it: the subscribers hold the same object.
 """
 
@@ -23,6 +24,7 @@ from typing import Any
 
 from rclpy.node import Node
 from rclpy.publisher import Publisher
+from rclpy.serialization import deserialize_message, serialize_message
 
 from cdpr_ros.graph import node_name
 
@@ -38,8 +40,9 @@ class LocalSubscription:
 
     topic: str
     owner: str                                          # fully qualified name of the subscribing node
+    msg_type: Any                                       # the message class
     queue: deque[Any] = field(default_factory=deque)
-    copies: deque[Any] = field(default_factory=lambda: deque(maxlen=UNMATCHED_COPIES))
+    copies: deque[bytes] = field(default_factory=lambda: deque(maxlen=UNMATCHED_COPIES))  # serialized
 
 
 class Bus:
@@ -50,9 +53,9 @@ class Bus:
         self._publishers: dict[str, Node] = {}
         self._outside: dict[str, bool] = {}          # topic -> a subscriber the bus does not serve exists
 
-    def subscribe(self, topic: str, owner: str) -> LocalSubscription:
-        """Receive every message published on ``topic`` (fully qualified) through this bus, for ``owner``."""
-        sub = LocalSubscription(topic, owner)
+    def subscribe(self, topic: str, owner: str, msg_type: Any) -> LocalSubscription:
+        """Receive every ``msg_type`` on ``topic`` (fully qualified) through this bus, for ``owner``."""
+        sub = LocalSubscription(topic, owner, msg_type)
         self._subs.setdefault(topic, []).append(sub)
         return sub
 
@@ -72,24 +75,25 @@ class Bus:
             pub.publish(msg)
             return
         written = self._outside[topic]
+        data = serialize_message(msg) if written else b''
         for sub in self._subs.get(topic, ()):
             sub.queue.append(msg)
             if written:
-                sub.copies.append(msg)
+                sub.copies.append(data)
         if written:
-            pub.publish(msg)
+            pub.publish(data)
 
-    def from_outside(self, sub: LocalSubscription, taken: Sequence[Any]) -> list[Any]:
-        """Of the messages ``sub`` took from DDS, those that are not copies of this bus's messages."""
+    def from_outside(self, sub: LocalSubscription, taken: Sequence[bytes]) -> list[Any]:
+        """Of the serialized messages ``sub`` took from DDS, those not copies of this bus's, deserialised."""
         out = []
-        for msg in taken:
+        for raw in taken:
             for i, sent in enumerate(sub.copies):
-                if sent == msg:                      # copies arrive in order: earlier ones were lost
+                if sent == raw:                      # copies arrive in order: earlier ones were lost
                     for _ in range(i + 1):
                         sub.copies.popleft()
                     break
             else:
-                out.append(msg)
+                out.append(deserialize_message(raw, sub.msg_type))
         return out
 
     def refresh(self) -> None:

@@ -17,12 +17,13 @@ from rclpy.qos import QoSProfile
 from rclpy.subscription import Subscription
 
 
-def take_waiting(sub: Subscription, limit: int = 100000) -> list[tuple[Any, dict]]:
+def take_waiting(sub: Subscription, limit: int = 100000, raw: bool | None = None) -> list[tuple[Any, dict]]:
     """Take every message already waiting in a subscription's queue, oldest first.
 
     Args:
         sub: a subscription (of any node; raw ones give ``bytes``).
         limit: stop after this many, so a flooding publisher cannot starve the caller.
+        raw: take serialized ``bytes`` (True) or messages (False); None: as the subscription was made.
 
     Returns:
         (message, message info) pairs; empty if nothing waits.
@@ -30,7 +31,7 @@ def take_waiting(sub: Subscription, limit: int = 100000) -> list[tuple[Any, dict
     out: list[tuple[Any, dict]] = []
     with sub.handle:
         while len(out) < limit:
-            got = sub.handle.take_message(sub.msg_type, sub.raw)
+            got = sub.handle.take_message(sub.msg_type, sub.raw if raw is None else raw)
             if got is None:
                 break
             out.append(got)

@@ -5,7 +5,8 @@ the motor torques of ``torque_command``, with the delay j_beta and zero-order ho
 [k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
 one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every
 ``clock_every`` ticks), ``actuator_state`` (encoders), ``status``, and while someone subscribes
-``plant_state`` (ground truth), ``markers``, ``platform_pose`` and ``platform_twist``.
+``plant_state`` (ground truth), ``plant_state_chunk`` (the same, ``truth_chunk`` ticks a message),
+``markers``, ``platform_pose`` and ``platform_twist``.
 
 Fault handling is :class:`cdpr_model.control.supervision.PlantSupervisor`'s: in ``lockstep`` a tick advances
 only once its command has arrived, and a wait longer than ``wait_period`` publishes ``/clock`` and the
@@ -60,7 +61,7 @@ from cdpr_model.simulation.plant import (
     plant_outputs,
 )
 from cdpr_model.study.scenario import rest_at
-from cdpr_msgs.msg import ActuatorState, PlantState, Status, TorqueCommand
+from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk, Status, TorqueCommand
 from cdpr_ros import intra
 from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
@@ -81,6 +82,7 @@ from cdpr_ros.params import (
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, POSE, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
+from cdpr_ros.truth import TruthChunks
 
 PARAMS = [
     ROBOT,
@@ -100,6 +102,14 @@ PARAMS = [
         'ticks',
         low=1,
         high=100000,
+    ),
+    Param(
+        'truth_chunk',
+        100,
+        'ticks of ground truth a plant_state_chunk message holds (the last one of a run: what is left)',
+        'ticks',
+        low=1,
+        high=1000,
     ),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
     Param('pose_rate', 100.0, 'rate of platform_pose and platform_twist in sim time (0: not published)', 'Hz',
@@ -236,6 +246,8 @@ class ElasticPlantNode(Node):
             JointState if self.ros2_control else ActuatorState, self.joints.state_topic, CONTROL
         ))
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
+        self.chunk_pub = self.create_publisher(PlantStateChunk, 'plant_state_chunk', CONTROL)
+        self.chunks = TruthChunks(r.n_cables, r.dof, int(self.p['truth_chunk']), self.p['frame_id'])
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
         self.pose_pub = self.create_publisher(PoseStamped, 'platform_pose', POSE)
         self.twist_pub = self.create_publisher(TwistStamped, 'platform_twist', POSE)
@@ -394,6 +406,9 @@ class ElasticPlantNode(Node):
         end = self.p['end_time']
         if end > 0.0 and self.k * self.dt >= end - 1e-12:
             self.done = True
+            last = self.chunks.flush()
+            if last is not None:
+                self.chunk_pub.publish(last)
             wall = time.monotonic() - self.wall_start
             lat = np.percentile(self.latencies, [50, 99]) * 1e6 if self.latencies else [np.nan, np.nan]
             self.status.report(
@@ -442,6 +457,7 @@ class ElasticPlantNode(Node):
         # matched yet would not get them anyway (volatile), and one that has is counted.
         if self.truth_pub.get_subscription_count() > 0:
             self._publish_truth(s, out, t)
+        self._chunk_truth(out, t)
         if self.k % self.marker_every == 0 and self.marker_pub.get_subscription_count() > 0:
             self.marker_pub.publish(self._markers(out, t))
         if self.pose_every and self.k % self.pose_every == 0:
@@ -449,6 +465,19 @@ class ElasticPlantNode(Node):
                 self.pose_pub.publish(pose_stamped(out.pose, t, self.p['frame_id']))
             if self.twist_pub.get_subscription_count() > 0:
                 self.twist_pub.publish(twist_stamped(out.twist, t, self.p['frame_id']))
+
+    def _chunk_truth(self, out: PlantOutputs, t: Time) -> None:
+        # Tick 0 goes alone, as often as it is repeated before time starts; then full chunks.
+        if self.chunk_pub.get_subscription_count() == 0:
+            self.chunks.clear()
+            return
+        if not self.started:
+            self.chunks.clear()
+        chunk = self.chunks.add(self.k, t, out, self.applied, self.saturated, self.braked)
+        if not self.started:
+            chunk = self.chunks.flush()
+        if chunk is not None:
+            self.chunk_pub.publish(chunk)
 
     def _publish_truth(self, s: ActuatorState, out: PlantOutputs, t: Time) -> None:
         g = PlantState(

@@ -20,6 +20,7 @@ TYPES = [
     'TorqueCommand',
     'ActuatorState',
     'PlantState',
+    'PlantStateChunk',
     'ReferenceRequest',
     'Status',
 ]
