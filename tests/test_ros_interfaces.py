@@ -212,7 +212,7 @@ def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_o
         while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
             time.sleep(0.01)
         bus = intra.active()
-        bus.refresh()
+        bus.refresh(time.monotonic())
         side = path.entries[0][2]
         sent = msg.ActuatorState(tick=1)
         intra.publish(pub, sent)
@@ -235,9 +235,10 @@ def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_o
         assert [m.tick for m in bus.from_outside(side, taken)] == [7]     # deserialised, not a copy
         assert path.pending(sub) == [sent] and path.pending(sub) == []   # once
         c.destroy_node()
-        while a.count_subscribers('/bus_test') > 1 and time.monotonic() < deadline:
+        while (a.count_subscribers('/bus_test') > 1 or pub.get_subscription_count() > 1) and \
+                time.monotonic() < deadline:
             time.sleep(0.01)
-        bus.refresh()
+        bus.refresh(time.monotonic())
         intra.publish(pub, msg.ActuatorState(tick=2))
         assert not side.copies and [m.tick for m in path.pending(sub)] == [2]
         time.sleep(0.5)

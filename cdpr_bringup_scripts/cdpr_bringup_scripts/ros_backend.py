@@ -31,6 +31,9 @@ from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
 from cdpr_ros.truth import TruthSample, chunk_samples
 
+# s without an answer from the plant's start service before the request is sent again
+START_RESEND = 2.0
+
 
 class RunFailed(RuntimeError):
     """A node died or the run timed out; the message names the node and quotes its last lines."""
@@ -282,10 +285,33 @@ def _start_when_matched(
             )
         if time.monotonic() > deadline:
             raise RunFailed('the plant never offered its start service')
-    future = client.call_async(Trigger.Request())
-    rclpy.spin_until_future_complete(monitor, future, timeout_sec=10.0)
-    if future.result() is None or not future.result().success:
-        raise RunFailed('the plant refused to start')
+    # The plant's answer can be lost: when the request arrives, its response writer may not have matched
+    # this client's reader yet (discovery runs each way on its own, and a new process is heard up to ~2 s
+    # late here; once the demo waited 10 s for an answer that never came). Starting is idempotent, so the
+    # request goes again every START_RESEND s until an answer comes or the plant is seen running.
+    future = None
+    resend = 0.0
+    while not (max(monitor.data.commands, default=0) >= 1 or max(monitor.data.truth, default=0) >= 1):
+        if future is not None and future.done():
+            result = future.result()
+            if result is None or not result.success:
+                why = result.message if result is not None else future.exception()
+                raise RunFailed(f'the plant refused to start: {why}')
+            return
+        now = time.monotonic()
+        if now > deadline:
+            raise RunFailed('the plant neither answered its start service nor started')
+        if now >= resend:
+            if future is not None:
+                client.remove_pending_request(future)
+            future = client.call_async(Trigger.Request())
+            resend = now + START_RESEND
+        monitor.spin_once()
+        dead = group.dead()
+        if dead is not None:
+            raise RunFailed(
+                f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}'
+            )
 
 
 # the plant's run_complete report (cdpr_sim.elastic_plant_node); p50/p99 are 'nan' with no latency

@@ -154,7 +154,7 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
         if now >= next_housekeeping:
             _housekeeping(executor)
             if bus is not None:
-                bus.refresh()
+                bus.refresh(now)
                 for sub, callback, side in own:
                     outside = bus.from_outside(side, [raw for raw, _ in take_waiting(sub, raw=True)])
                     if outside:                # a publisher outside the process on this topic

@@ -32,6 +32,8 @@ _ACTIVE: Bus | None = None
 # Messages written to DDS whose copy an in-process subscription has not yet taken, at most (a copy lost
 # to a best-effort reader leaves its entry, dropped once a later copy arrives or by this bound).
 UNMATCHED_COPIES = 1000
+# s between two full looks at the graph (in between, only a change of a publisher's matched readers)
+LOOK_PERIOD = 1.0
 
 
 @dataclass
@@ -50,8 +52,10 @@ class Bus:
 
     def __init__(self) -> None:
         self._subs: dict[str, list[LocalSubscription]] = {}
-        self._publishers: dict[str, Node] = {}
+        self._publishers: dict[str, tuple[Node, Publisher]] = {}
         self._outside: dict[str, bool] = {}          # topic -> a subscriber the bus does not serve exists
+        self._matched: dict[str, int] = {}           # topic -> its publisher's readers at the last look
+        self._next_look = 0.0                        # monotonic s: the graph is read again by then anyway
 
     def subscribe(self, topic: str, owner: str, msg_type: Any) -> LocalSubscription:
         """Receive every ``msg_type`` on ``topic`` (fully qualified) through this bus, for ``owner``."""
@@ -61,8 +65,9 @@ class Bus:
 
     def offer(self, node: Node, pub: Publisher) -> None:
         """Deliver what ``pub`` (of ``node``) publishes in-process from now on."""
-        self._publishers[pub.topic_name] = node
+        self._publishers[pub.topic_name] = (node, pub)
         self._outside[pub.topic_name] = True          # until the first look at the graph
+        self._matched[pub.topic_name] = -1
 
     def own_topic(self, topic: str) -> bool:
         """True if a node of this process publishes on ``topic`` through the bus."""
@@ -96,9 +101,20 @@ class Bus:
                 out.append(deserialize_message(raw, sub.msg_type))
         return out
 
-    def refresh(self) -> None:
-        """Look at the graph again: which bus topics have a subscriber the bus does not serve."""
-        for topic, node in self._publishers.items():
+    def refresh(self, now: float) -> None:
+        """Look at the graph again: which bus topics have a subscriber the bus does not serve.
+
+        Reading the graph costs a query per topic, so a topic is looked at again only when its publisher's
+        count of matched readers changed, and every topic each ``LOOK_PERIOD`` s (``now``, monotonic s).
+        """
+        every = now >= self._next_look
+        if every:
+            self._next_look = now + LOOK_PERIOD
+        for topic, (node, pub) in self._publishers.items():
+            matched = pub.get_subscription_count()
+            if matched == self._matched[topic] and not every:
+                continue
+            self._matched[topic] = matched
             # Every subscription of the graph not matched by one of the bus's own, by node: someone else
             # (an endpoint whose node the graph does not know yet counts as someone else).
             ours = Counter(sub.owner for sub in self._subs.get(topic, ()))
