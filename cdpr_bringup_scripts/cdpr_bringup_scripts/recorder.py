@@ -39,7 +39,7 @@ PARAMS = [
     Param('run_info', '{}', 'JSON object of run settings stored in the bag custom data'),
     Param(
         'poll_period',
-        0.02,
+        0.05,
         'queued messages are taken in batches this often (one wake-up per message costs '
         'more CPU than the 1 kHz loop can spare)',
         's',

@@ -34,6 +34,7 @@ from std_msgs.msg import Float64MultiArray
 
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
 from cdpr_model.control.joint_interface import Interface, JointReading, JointStateReader
+from cdpr_model.control.streaming import REQUEST_PERIOD
 from cdpr_model.control.supervision import (
     REFERENCE_ARRAYS,
     STATE_ARRAYS,
@@ -210,7 +211,9 @@ class PidControllerNode(Node):
             if p['hot_path']
             else None
         )
-        self.create_timer(p['watchdog_period'], self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # Lockstep has no wall-clock watchdog: the timer only asks again for references while nothing moves.
+        period = p['watchdog_period'] if settings.mode is Mode.FREE_RUN else REQUEST_PERIOD / 2.0
+        self.create_timer(period, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME))
         refused = make_realtime(int(p['realtime_priority']))
         if refused:

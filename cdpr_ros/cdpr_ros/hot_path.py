@@ -4,7 +4,8 @@ rclpy's SingleThreadedExecutor rebuilds its whole wait set in Python at every wa
 subscription, service, timer, QoS event handler of the node: about 20 entities for one of ours),
 which cost about 100-250 us per message here, more than the physics of a tick. The hot path waits
 on the few per-tick subscriptions alone, takes everything queued on them, and hands the rest of the
-node (timers, services, parameters, slower topics) to the executor every ``HOUSEKEEPING_PERIOD``.
+node (timers, services, parameters, slower topics) to the executor as often as its shortest timer,
+at least every ``HOUSEKEEPING_PERIOD`` (:func:`housekeeping_period`).
 The callbacks are the node's own, so behaviour is that of the executor, only with fewer wake-ups.
 ``rclpy.experimental.EventsExecutor`` would be the standard answer but hung here (see the README).
 
@@ -26,11 +27,11 @@ from rclpy.subscription import Subscription
 from cdpr_ros import intra
 from cdpr_ros.polling import take_waiting
 
-# Services, parameters and slow timers are served this often (s): fast for a person or a launch
-# script, rare for a 1 kHz loop (each time rclpy rebuilds the node's whole wait set in Python, about
-# 0.3-0.8 ms here: every 5 ms that was a fifth of a lockstep tick). A node timer's period is at least this;
-# the controller's free-run watchdog looks every 20 ms by default.
-HOUSEKEEPING_PERIOD = 0.02
+# Services, parameters and timers are served at least this often (s), and as often as the nodes'
+# shortest timer asks (the free-run controller's watchdog: 20 ms by default): fast for a person or a
+# launch script, rare for a 1 kHz loop (each time rclpy rebuilds the nodes' whole wait set in Python,
+# 0.3-0.8 ms a node here, 1-2 ms for the four composed: every 20 ms that was a sixth of a composed run).
+HOUSEKEEPING_PERIOD = 0.05
 
 
 class HotPathGroup(CallbackGroup):
@@ -64,6 +65,12 @@ def each(callback: Callable[[object], None]) -> Callable[[list], None]:
         for msg in batch:
             callback(msg)
     return run
+
+
+def housekeeping_period(nodes: Sequence[Node]) -> float:
+    """How often the executor must serve ``nodes``: their shortest timer, at most HOUSEKEEPING_PERIOD (s)."""
+    periods = [t.timer_period_ns * 1e-9 for n in nodes for t in n.timers if not t.is_canceled()]
+    return min([HOUSEKEEPING_PERIOD, *(p for p in periods if p > 0.0)])
 
 
 def _housekeeping(executor: Executor) -> None:
@@ -159,7 +166,7 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
                     outside = bus.from_outside(side, [raw for raw, _ in take_waiting(sub, raw=True)])
                     if outside:                # a publisher outside the process on this topic
                         callback(outside)
-            next_housekeeping = now + HOUSEKEEPING_PERIOD
+            next_housekeeping = now + housekeeping_period(executor.get_nodes())
         due = next((p for p in paths if p._next_tick is not None and now >= p._next_tick), None)
         if due is not None:
             assert due.period is not None and due.periodic is not None     # start_periodic() checked both
