@@ -226,12 +226,13 @@ def demo(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``cdpr-demo`` (``make demo``).
 
     CREATOR through the ROS nodes (lockstep, composed in one process: a third faster to start, the same
-    nodes and topics; two models at a time, each in a ROS domain of its own), every reference model,
-    each recorded to a bag, then the same study offline with the near-dry plant friction.
+    nodes and topics; three models at a time, each in a ROS domain of its own, faster than two on 2 cores:
+    docs/performance.md), every reference model, each recorded to a bag, then the same study offline with
+    the near-dry plant friction.
     """
     args = list(argv if argv is not None else sys.argv[1:])
     bags = Path('out/demo/bags') / time.strftime('%Y%m%d-%H%M%S')
-    print('=== CREATOR through the ROS 2 nodes (lockstep, composed, 2 at a time), plant friction literal ===',
+    print('=== CREATOR through the ROS 2 nodes (lockstep, composed, 3 at a time), plant friction literal ===',
           flush=True)
     code = main(
         [
@@ -245,7 +246,7 @@ def demo(argv: Sequence[str] | None = None) -> int:
             str(bags),
             '--composed',
             '--ros-jobs',
-            '2',
+            '3',
             *args,
         ]
     )
