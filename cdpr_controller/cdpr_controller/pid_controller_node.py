@@ -206,14 +206,17 @@ class PidControllerNode(Node):
         self.ref_sub = self.create_subscription(
             FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL, callback_group=group
         )
-        self.hot_path = (
-            HotPath(self, [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))])
-            if p['hot_path']
-            else None
-        )
-        # Lockstep has no wall-clock watchdog: the timer only asks again for references while nothing moves.
+        # Lockstep has no wall-clock watchdog: the periodic call only asks again for references while nothing
+        # moves. With a hot path it runs there, on its own grid: as an executor timer it made the executor
+        # rebuild its wait set every 20 ms, and a state arriving meanwhile was answered late.
         period = p['watchdog_period'] if settings.mode is Mode.FREE_RUN else REQUEST_PERIOD / 2.0
-        self.create_timer(period, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.hot_path: HotPath | None = None
+        if p['hot_path']:
+            inputs = [(self.state_sub, self._on_states), (self.ref_sub, each(self._store_reference))]
+            self.hot_path = HotPath(self, inputs, period, self._watchdog)
+            self.hot_path.start_periodic()
+        else:
+            self.create_timer(period, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME))
         refused = make_realtime(int(p['realtime_priority']))
         if refused:
