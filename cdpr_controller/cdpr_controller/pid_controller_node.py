@@ -208,7 +208,7 @@ class PidControllerNode(Node):
         )
         # Lockstep has no wall-clock watchdog: the periodic call only asks again for references while nothing
         # moves. With a hot path it runs there, on its own grid: as an executor timer it made the executor
-        # rebuild its wait set every 20 ms, and a state arriving meanwhile was answered late.
+        # rebuild the node's whole wait set every 20 ms in free-run.
         period = p['watchdog_period'] if settings.mode is Mode.FREE_RUN else REQUEST_PERIOD / 2.0
         self.hot_path: HotPath | None = None
         if p['hot_path']:
