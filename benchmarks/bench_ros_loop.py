@@ -127,16 +127,18 @@ def targets(r: dict[str, dict[str, Any]]) -> list[str]:
     """Issue 15's targets against the figures of this run (printed; a miss does not fail the bench)."""
     def rtf(key: str) -> float:
         return float(r[key].get('real_time_factor', 0.0))
+    # (name, figure, bound, the figure must be at least the bound)
     checks = [
-        ('lockstep >= 0.8 x its floor', rtf('lockstep') / rtf('lockstep_floor'), 0.8),
-        ('lockstep >= 1 x real time', rtf('lockstep'), 1.0),
-        ('composed >= 2 x lockstep', rtf('composed') / max(rtf('lockstep'), 1e-9), 2.0),
-        ('composed >= 3 x real time', rtf('composed'), 3.0),
-        ('free-run late <= 1.5 x floor late (recorder on)',
-         1.5 * r['free_run_floor']['late_ticks'] / max(r['free_run'].get('late_ticks', 1e9), 1), 1.0),
+        ('lockstep / its floor', rtf('lockstep') / rtf('lockstep_floor'), 0.8, True),
+        ('lockstep real-time factor', rtf('lockstep'), 1.0, True),
+        ('composed / lockstep', rtf('composed') / max(rtf('lockstep'), 1e-9), 2.0, True),
+        ('composed real-time factor', rtf('composed'), 3.0, True),
+        ('free-run late ticks, recorder on', float(r['free_run'].get('late_ticks', 1e9)),
+         1.5 * float(r['free_run_floor']['late_ticks']), False),
     ]
-    return [f'  target {name}: {value:.2f} vs {bound:g} -> {"met" if value >= bound else "MISSED"}'
-            for name, value, bound in checks]
+    return [f'  target {name} {">=" if at_least else "<="} {bound:g}: {value:.2f} -> '
+            f'{"met" if (value >= bound if at_least else value <= bound) else "MISSED"}'
+            for name, value, bound, at_least in checks]
 
 
 def main() -> None:
