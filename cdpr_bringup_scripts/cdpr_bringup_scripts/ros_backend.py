@@ -200,12 +200,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
             _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
             while monitor.has(Event.RUN_COMPLETE) is None:
                 monitor.spin_once()
-                dead = group.dead()
-                if dead is not None:
-                    raise RunFailed(
-                        f'node {dead.label} exited with code {dead.proc.returncode}; last '
-                        f'lines:\n{dead.last_lines()}'
-                    )
+                _fail_if_dead(group)
                 bad = next((s for s in monitor.data.status if s.level >= Status.ERROR), None)
                 if bad is not None:
                     raise RunFailed(f'{bad.node} reported {bad.code}: {bad.message}')
@@ -254,6 +249,14 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
     return evaluate_messages(sc, model, data), data
 
 
+def _fail_if_dead(group: NodeGroup) -> None:
+    """Raise RunFailed naming a node of ``group`` that exited, with its last lines."""
+    dead = group.dead()
+    if dead is not None:
+        raise RunFailed(f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n'
+                        f'{dead.last_lines()}')
+
+
 def _start_when_matched(
     monitor: Monitor, namespace: str, group: NodeGroup, deadline: float, listeners: int
 ) -> None:
@@ -278,11 +281,7 @@ def _start_when_matched(
                and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()
                and heard_tick_0()):
         monitor.spin_once()
-        dead = group.dead()
-        if dead is not None:
-            raise RunFailed(
-                f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}'
-            )
+        _fail_if_dead(group)
         if time.monotonic() > deadline:
             raise RunFailed('the plant never offered its start service')
     # The plant's answer can be lost: when the request arrives, its response writer may not have matched
@@ -307,11 +306,7 @@ def _start_when_matched(
             future = client.call_async(Trigger.Request())
             resend = now + START_RESEND
         monitor.spin_once()
-        dead = group.dead()
-        if dead is not None:
-            raise RunFailed(
-                f'node {dead.label} exited with code {dead.proc.returncode}; last lines:\n{dead.last_lines()}'
-            )
+        _fail_if_dead(group)
 
 
 # the plant's run_complete report (cdpr_sim.elastic_plant_node); p50/p99 are 'nan' with no latency
