@@ -103,14 +103,18 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
             assert proc.poll() is None, log.read_text()
         assert done(), [(s.node, s.code) for s in seen]
         accepted = [s.message for s in seen if s.code == 'trajectory_accepted']
-        # a wrong-length effort command is refused by name; this second publisher is named an error
+        # this second publisher is named an error; a wrong-length effort command is refused by name
         rogue = watch.create_publisher(Float64MultiArray, topic, 10)
-        while time.monotonic() < end and rogue.get_subscription_count() < 1:     # the plant matched
+        end = time.monotonic() + 60.0
+        # The command goes once the plant has named this publisher. That it matched the plant's reader
+        # only says the plant's reader is known here: the plant, reading best effort in free-run, drops
+        # a sample from a writer it has not discovered yet (CI lost the command so once, on 2 busy cores).
+        while time.monotonic() < end and 'multiple_command_publishers' not in {s.code for s in seen}:
             rclpy.spin_once(watch, timeout_sec=0.1)
         rogue.publish(Float64MultiArray(data=[1.0, 2.0]))
-        while time.monotonic() < end and not {'command_rejected', 'multiple_command_publishers'} <= {
-                s.code for s in seen}:
+        while time.monotonic() < end and 'command_rejected' not in {s.code for s in seen}:
             rclpy.spin_once(watch, timeout_sec=0.1)
+        named = [s.message for s in seen if s.code == 'multiple_command_publishers']
         refused = [s.message for s in seen if s.code == 'command_rejected']
         complete = [s.message for s in seen if s.code == 'run_complete']
         os.killpg(proc.pid, signal.SIGINT)
@@ -122,6 +126,7 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
             proc.wait()
         watch.destroy_node()
     assert accepted and 'model rigid' in accepted[0]                # the argument over the params file
+    assert named and named[0].startswith('/cdpr_test_launch_watch also publish'), named
     assert refused and "2 values for the 3 joints ['winch_1', 'winch_2', 'winch_3']" in refused[0]
     ticks, late = map(int, re.search(r'(\d+) ticks in .* (\d+) late commands', complete[0]).groups())
     # the controller read joint_states and its efforts drove the plant: it starts on the first one and
