@@ -2,8 +2,9 @@
 
 A "plant" process publishes an ``ActuatorState`` (and, with ``--lockstep``, every ``CHUNK`` ticks a
 ``PlantStateChunk`` of those ticks, as the plant does for the experiment's monitor) and waits for the
-``TorqueCommand`` that answers it; an "echo" process answers each state at once. No physics, no PID
-law, no other nodes: what is left is DDS and the wake-ups, served by the same hot path
+``TorqueCommand`` that answers it; an "echo" process answers each state at once (and, with
+``--lockstep``, every ``CHUNK`` answers a ``TorqueCommandChunk`` of them, as the controller does).
+No physics, no PID law, no other nodes: what is left is DDS and the wake-ups, served by the same hot path
 (:mod:`cdpr_ros.hot_path`), QoS (:mod:`cdpr_ros.qos`) and scheduling (:mod:`cdpr_ros.realtime`) as the
 node set.
 
@@ -36,13 +37,13 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  #
 from rclpy.node import Node  # noqa: E402
 
 from cdpr_model.control.supervision import Mode  # noqa: E402
-from cdpr_msgs.msg import ActuatorState, PlantStateChunk, TorqueCommand  # noqa: E402
+from cdpr_msgs.msg import ActuatorState, PlantStateChunk, TorqueCommand, TorqueCommandChunk  # noqa: E402
 from cdpr_ros.hot_path import HotPath, each  # noqa: E402
 from cdpr_ros.qos import CONTROL, per_tick_input  # noqa: E402
 from cdpr_ros.realtime import make_realtime  # noqa: E402
 
 PERIOD = 0.001   # s
-CHUNK = 100      # ticks of ground truth a PlantStateChunk holds (the plant's truth_chunk default)
+CHUNK = 100      # ticks a PlantStateChunk and a TorqueCommandChunk hold (truth_chunk, command_chunk defaults)
 
 
 class Echo(Node):
@@ -50,13 +51,20 @@ class Echo(Node):
 
     def __init__(self, mode: Mode) -> None:
         super().__init__('floor_echo')
+        self.mode = mode
         self.pub = self.create_publisher(TorqueCommand, 'floor/torque_command', CONTROL)
+        self.chunk_pub = self.create_publisher(TorqueCommandChunk, 'floor/torque_command_chunk', CONTROL)
         sub = self.create_subscription(ActuatorState, 'floor/actuator_state', self._on_state,
                                        per_tick_input(mode))
         self.hot_path = HotPath(self, [(sub, each(self._on_state))])
 
     def _on_state(self, msg: ActuatorState) -> None:
         self.pub.publish(TorqueCommand(tick=msg.tick, torque=list(msg.applied_torque)))
+        if self.mode is Mode.LOCKSTEP and msg.tick % CHUNK == CHUNK - 1:   # the controller's log, same size
+            k = CHUNK
+            self.chunk_pub.publish(TorqueCommandChunk(
+                tick=list(range(msg.tick - k + 1, msg.tick + 1)), torque=[-0.2] * 3 * k,
+                saturated=[False] * 3 * k, saturation_count=[0] * k, safe_stop=[False] * k))
 
 
 class Pinger(Node):

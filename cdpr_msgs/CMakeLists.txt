@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ActuatorState.msg"
   "msg/PlantState.msg"
   "msg/PlantStateChunk.msg"
+  "msg/TorqueCommandChunk.msg"
   "msg/Status.msg"
   "msg/ReferenceRequest.msg"
   "srv/LoadTrajectory.srv"

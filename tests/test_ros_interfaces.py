@@ -64,6 +64,14 @@ def _samples():
             slack=[False, True, False, False, False, False],
             braked=[False, True],
         ),
+        'TorqueCommandChunk': msg.TorqueCommandChunk(
+            tick=[11, 12],
+            torque=[-0.2, 0.1, 0.3, -0.21, 0.11, 0.31],
+            saturated=[False, True, False, False, False, False],
+            saturation_count=[0, 1],
+            safe_stop=[False, True],
+            source='/cdpr/pid_controller',
+        ),
         'ReferenceRequest': msg.ReferenceRequest(present=40, needed=57),
         'Status': msg.Status(
             node='/cdpr/feedforward',

@@ -25,6 +25,7 @@ from cdpr_bringup_scripts.ros_backend import Collected, RunFailed, evaluate_mess
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.study.experiment import ModelRun, first_natural_frequency
 from cdpr_model.study.scenario import SimSettings, build_scenario
+from cdpr_ros.command_chunks import chunk_commands
 from cdpr_ros.convert import trajectory_from_msg
 from cdpr_ros.truth import chunk_samples
 
@@ -50,10 +51,12 @@ def analyse_bag(bag: Path) -> tuple[dict[str, Any], ModelRun, Any]:
     robot = load_robot(info['robot'])
     traj_msg = None
     data = Collected({}, {}, [])
-    # ground truth a tick a message (plant_state) or in chunks (plant_state_chunk): the same samples
+    # ground truth and commands a tick a message (plant_state, torque_command) or in chunks
+    # (plant_state_chunk, torque_command_chunk): the same samples
     for topic, _, _, msg in read_messages(
         bag,
-        {f'{ns}/desired_trajectory', f'{ns}/plant_state', f'{ns}/plant_state_chunk', f'{ns}/torque_command'},
+        {f'{ns}/desired_trajectory', f'{ns}/plant_state', f'{ns}/plant_state_chunk', f'{ns}/torque_command',
+         f'{ns}/torque_command_chunk'},
     ):
         if topic.endswith('/desired_trajectory'):
             traj_msg = msg
@@ -61,6 +64,8 @@ def analyse_bag(bag: Path) -> tuple[dict[str, Any], ModelRun, Any]:
             data.truth[int(msg.tick)] = msg
         elif topic.endswith('/plant_state_chunk'):
             data.truth.update((s.tick, s) for s in chunk_samples(msg, robot.n_cables, robot.dof))
+        elif topic.endswith('/torque_command_chunk'):
+            data.commands.update((c.tick, c) for c in chunk_commands(msg, robot.n_cables))
         else:
             data.commands[int(msg.tick)] = msg
     if traj_msg is None:

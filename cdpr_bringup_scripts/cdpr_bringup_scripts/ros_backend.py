@@ -26,7 +26,8 @@ from cdpr_model.simulation.closed_loop import ClosedLoopLog
 from cdpr_model.study.experiment import ModelRun, evaluate_run
 from cdpr_model.study.reference_models import reference_trajectory
 from cdpr_model.study.scenario import Scenario
-from cdpr_msgs.msg import PlantState, PlantStateChunk, Status, TorqueCommand
+from cdpr_msgs.msg import PlantState, PlantStateChunk, Status, TorqueCommand, TorqueCommandChunk
+from cdpr_ros.command_chunks import CommandSample, chunk_commands
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
 from cdpr_ros.truth import TruthSample, chunk_samples
@@ -44,24 +45,25 @@ class Collected:
     """What the monitor received during one run."""
 
     truth: dict[int, PlantState | TruthSample]
-    commands: dict[int, TorqueCommand]
+    commands: dict[int, TorqueCommand | CommandSample]
     status: list[Status]
     cpu_seconds: dict[str, float] | None = None
 
 
 class Monitor(Node):
-    """Subscribes to a namespace's ground truth (in chunks), commands and status (``n`` winches, ``dof``)."""
+    """Reads a namespace's ground truth and commands, in chunks, and status (``n`` winches, ``dof``)."""
 
     def __init__(self, namespace: str, n: int, dof: int) -> None:
         super().__init__('cdpr_experiment_monitor', namespace=namespace or None)
         self.data = Collected({}, {}, [])
         self.n, self.dof = n, dof
         # Per-tick data is read in batches: a wake-up per message cost this process about 0.5 ms of CPU
-        # per tick, taken from the nodes it watches on a 2-core machine. Ground truth comes in chunks, so
-        # the plant builds no message a tick for this monitor.
+        # per tick, taken from the nodes it watches on a 2-core machine. Ground truth and commands come in
+        # chunks: the plant builds no message a tick for this monitor, nor does a composition serialise its
+        # commands for it.
         self.polled = PolledSubscriptions(self)
         self.polled.add(PlantStateChunk, 'plant_state_chunk', self._on_truth, CONTROL)
-        self.polled.add(TorqueCommand, 'torque_command', self._on_command, CONTROL)
+        self.polled.add(TorqueCommandChunk, 'torque_command_chunk', self._on_commands, CONTROL)
         self.create_subscription(Status, 'status', self.data.status.append, STATUS_MONITOR)
 
     def spin_once(self, period: float = 0.02) -> None:
@@ -78,8 +80,9 @@ class Monitor(Node):
         for sample in chunk_samples(m, self.n, self.dof):
             self.data.truth[sample.tick] = sample
 
-    def _on_command(self, m: TorqueCommand) -> None:
-        self.data.commands[m.tick] = m
+    def _on_commands(self, m: TorqueCommandChunk) -> None:
+        for command in chunk_commands(m, self.n):
+            self.data.commands[command.tick] = command
 
     def recorder_caught_up(self, namespace: str, ticks: int, every_command: bool = True) -> bool:
         """True once the recorder's last two progress reports agree and hold every tick.
@@ -233,8 +236,10 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 while not monitor.recorder_caught_up(namespace, total, Mode(mode) is Mode.LOCKSTEP):
                     monitor.spin_once()
                     if time.monotonic() > end:
+                        reports = [s.message for s in monitor.data.status if s.code == Event.RECORDING]
                         raise RunFailed(
-                            f'the recorder did not catch up within 60 s; last lines:\n{recorder.last_lines()}'
+                            f'the recorder did not catch up within 60 s with the {total} ticks: its last '
+                            f'counts {reports[-1] if reports else None}; last lines:\n{recorder.last_lines()}'
                         )
                 group.stop_one(recorder)
                 if recorder.proc.returncode not in (0, -2):
@@ -265,18 +270,23 @@ def _start_when_matched(
     client = monitor.create_client(Trigger, f'{ns}/start')
 
     def heard_tick_0() -> bool:
-        # The plant publishes tick 0 again every wait_period until it starts: a listener that has it is
-        # matched to the writer (a subscription the graph shows may not be yet: one run lost tick 0).
-        if 0 not in monitor.data.truth:
+        # The plant publishes tick 0 again every wait_period until it starts, and the controller answers it
+        # each time: a listener that has both is matched to the writers (a subscription the graph shows may
+        # not be yet: one run lost tick 0).
+        if 0 not in monitor.data.truth or 0 not in monitor.data.commands:
             return False
         if listeners < 2:
             return True
         reports = [s for s in monitor.data.status if s.code == Event.RECORDING]
-        return bool(reports) and json.loads(reports[-1].message).get(f'{ns}/plant_state', 0) >= 1
+        if not reports:
+            return False
+        counts = json.loads(reports[-1].message)
+        return counts.get(f'{ns}/plant_state', 0) >= 1 and counts.get(f'{ns}/torque_command', 0) >= 1
 
     while not (monitor.count_subscribers(f'{ns}/plant_state_chunk') >= listeners
                and monitor.count_subscribers(f'{ns}/plant_state') >= listeners - 1
-               and monitor.count_subscribers(f'{ns}/torque_command') >= listeners + 1
+               and monitor.count_subscribers(f'{ns}/torque_command') >= listeners
+               and monitor.count_subscribers(f'{ns}/torque_command_chunk') >= listeners
                and monitor.count_subscribers(f'{ns}/feedforward_reference') >= listeners
                and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()
                and heard_tick_0()):

@@ -6,7 +6,9 @@ On each ``actuator_state`` (tick beta) it takes the feed-forward reference of th
 beta; the plant applies it j_beta ticks later. What to command, and every fault rule (bad input,
 stale data in free-run, state gaps, tracking errors, braked drums, rejoin ramps), is
 :class:`cdpr_model.control.supervision.ControllerSupervisor`'s; this node converts messages, calls it,
-publishes its commands and its events on ``status``.
+publishes its commands and its events on ``status``. While someone subscribes, the same commands go
+in ``torque_command_chunk`` too, up to ``command_chunk`` a message (:mod:`cdpr_ros.command_chunks`): a
+log of every command without a second per-tick reader.
 
 With ``interface: ros2_control`` (free-run only) it reads ``sensor_msgs/JointState`` on ``joint_states``
 instead, matched by joint name and numbered as ticks from their stamps
@@ -45,8 +47,16 @@ from cdpr_model.control.supervision import (
     Outcome,
     SafeBehaviour,
 )
-from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommand
+from cdpr_msgs.msg import (
+    ActuatorState,
+    FeedforwardReference,
+    ReferenceRequest,
+    Status,
+    TorqueCommand,
+    TorqueCommandChunk,
+)
 from cdpr_ros import intra
+from cdpr_ros.command_chunks import CommandChunks
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
@@ -71,6 +81,15 @@ PARAMS = [
     HOT_PATH,
     REALTIME_PRIORITY,
     *INTERFACE_PARAMS,
+    Param(
+        'command_chunk',
+        100,
+        'commands a torque_command_chunk message holds at most (the held ones also go at each periodic '
+        'call: every 50 ms in lockstep, every watchdog_period in free-run)',
+        'commands',
+        low=1,
+        high=1000,
+    ),
     Param(
         'max_state_age',
         0.1,
@@ -195,6 +214,9 @@ class PidControllerNode(Node):
             Float64MultiArray if self.ros2_control else TorqueCommand, j.command_topic, CONTROL
         ))
         self.request_pub = self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
+        # Every command, in chunks, for a log (the experiment's monitor): no second per-tick reader.
+        self.chunk_pub = self.create_publisher(TorqueCommandChunk, 'torque_command_chunk', CONTROL)
+        self.chunks = CommandChunks(self.n, int(p['command_chunk']), self.source_name)
         group = hot_group(p['hot_path'])
         self.state_sub = self.create_subscription(
             JointState if self.ros2_control else ActuatorState,
@@ -225,20 +247,30 @@ class PidControllerNode(Node):
 
     def _emit(self, out: Outcome) -> None:
         for cmd in out.commands:
+            stamp = cmd.stamp if cmd.stamp is not None else self.get_clock().now().to_msg()
             if self.ros2_control:
                 intra.publish(self.pub, Float64MultiArray(data=self.joints.order.from_robot(cmd.torque)))
-                continue
-            msg = TorqueCommand(
-                tick=cmd.tick,
-                torque=cmd.torque.tolist(),
-                saturated=cmd.saturated.tolist(),
-                saturation_count=cmd.saturation_count,
-                safe_stop=cmd.safe_stop,
-                source=self.source_name,
-            )
-            msg.header.stamp = cmd.stamp if cmd.stamp is not None else self.get_clock().now().to_msg()
-            intra.publish(self.pub, msg)
+            else:
+                msg = TorqueCommand(
+                    tick=cmd.tick,
+                    torque=cmd.torque.tolist(),
+                    saturated=cmd.saturated.tolist(),
+                    saturation_count=cmd.saturation_count,
+                    safe_stop=cmd.safe_stop,
+                    source=self.source_name,
+                )
+                msg.header.stamp = stamp
+                intra.publish(self.pub, msg)
+            if self.chunk_pub.get_subscription_count() > 0:
+                chunk = self.chunks.add(cmd, stamp)
+                if chunk is not None:
+                    self.chunk_pub.publish(chunk)
         self.status.publish(out.reports)
+
+    def _flush_commands(self) -> None:
+        chunk = self.chunks.flush()
+        if chunk is not None and self.chunk_pub.get_subscription_count() > 0:
+            self.chunk_pub.publish(chunk)
 
     def _request(self) -> None:
         req = self.sup.reference_request(time.monotonic())
@@ -308,6 +340,7 @@ class PidControllerNode(Node):
             self._on_states(states)
         self._emit(self.sup.check(time.monotonic()))
         self._request()
+        self._flush_commands()
 
 
 def main(args: list[str] | None = None) -> int:

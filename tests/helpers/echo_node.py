@@ -21,6 +21,7 @@ TYPES = [
     'ActuatorState',
     'PlantState',
     'PlantStateChunk',
+    'TorqueCommandChunk',
     'ReferenceRequest',
     'Status',
 ]
