@@ -151,6 +151,11 @@ MAX_MAGNITUDE = 1e9
 _WITHIN = float(MAX_MAGNITUDE)          # a float: its __ge__ compares with any float (NaN: False)
 
 
+def _as_list(values: Sequence[Any] | np.ndarray) -> list[Any]:
+    """Values as a list of Python scalars."""
+    return values.tolist() if isinstance(values, np.ndarray) else list(values)
+
+
 def check_arrays(
     kind: str, tick: int, arrays: Mapping[str, Sequence[float] | np.ndarray], n: int
 ) -> Report | None:
@@ -592,8 +597,10 @@ class PlantSupervisor:
         platform lands on the floor or leaves it.
         """
         limit = self.s.tension_max
-        if len(tensions):
-            self.min_tension = min(self.min_tension, *tensions)
+        # as lists: element by element, numpy arrays of 3-8 values cost several times more
+        tensions, slack, end_stop = _as_list(tensions), _as_list(slack), _as_list(end_stop)
+        if tensions:
+            self.min_tension = min(self.min_tension, min(tensions))
         now = {
             'stops': tuple(i for i, v in enumerate(end_stop) if v),
             'on_floor': on_floor,

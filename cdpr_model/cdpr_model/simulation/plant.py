@@ -456,24 +456,52 @@ def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
         The outputs.
     """
     n, m = model.n, model.dof
+    # one compiled call: a dozen numpy operations on 3-8 values cost more than the plant's step
+    values, flags = _outputs(y, model.kernel)
+    return PlantOutputs(
+        q=values[0, :n],
+        qd=values[1, :n],
+        pose=values[2, :m],
+        twist=values[3, :m],
+        tensions=values[4, :n],
+        elongations=values[5, :n],
+        unstrained=values[6, :n],
+        slack=flags[0, :n],
+        end_stop=flags[1, :n],
+        on_floor=bool(flags[2, 0]),
+    )
+
+
+@numba.njit(cache=True)
+def _outputs(y, p):  # type: ignore[no-untyped-def]  # numba types it
+    """The values of :func:`plant_outputs` (Eq. 1, Eq. 13), in fresh arrays.
+
+    Rows q, q', pose, twist, tau, l - chi q, chi q (their first n or dof entries), and flags slack and
+    end stop (per cable), on the floor ([2, 0]).
+    """
+    n, dof = p.n, p.dof
+    width = max(n, dof)
     lengths = np.empty(n)
     units = np.empty((n, 3))
     anchors = np.empty((n, 3))
     tau = np.empty(n)
-    _cables(y, model.kernel, lengths, units, anchors, tau)
-    unstrained = model.chi * y[:n]
-    return PlantOutputs(
-        q=y[:n].copy(),
-        qd=y[n : 2 * n].copy(),
-        pose=y[2 * n : 2 * n + m].copy(),
-        twist=y[2 * n + m :].copy(),
-        tensions=tau,
-        elongations=lengths - unstrained,
-        unstrained=unstrained,
-        slack=tau <= 0.0,
-        end_stop=(y[:n] >= model.q_max) | (y[:n] <= model.q_min),
-        on_floor=bool(y[2 * n + 2] <= model.floor_z),
-    )
+    _cables(y, p, lengths, units, anchors, tau)
+    values = np.zeros((7, width))
+    flags = np.zeros((3, width), dtype=np.bool_)
+    for i in range(n):
+        l0 = p.chi * y[i]
+        values[0, i] = y[i]
+        values[1, i] = y[n + i]
+        values[4, i] = tau[i]
+        values[5, i] = lengths[i] - l0
+        values[6, i] = l0
+        flags[0, i] = tau[i] <= 0.0
+        flags[1, i] = y[i] >= p.qmax[i] or y[i] <= p.qmin[i]
+    for j in range(dof):
+        values[2, j] = y[2 * n + j]
+        values[3, j] = y[2 * n + dof + j]
+    flags[2, 0] = y[2 * n + 2] <= p.floor
+    return values, flags
 
 
 def plant_derivative_numpy(robot: Robot, model: PlantModel, y: np.ndarray, zeta: np.ndarray) -> np.ndarray:
