@@ -238,6 +238,7 @@ class ElasticPlantNode(Node):
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
         self.latencies: list[float] = []        # state k published -> command k received, s
         self.marker_every = max(1, int(round(self.p['marker_period'] / self.dt)))
+        self.marker_array: MarkerArray | None = None    # built on first use, then updated in place
         rate = self.p['pose_rate']
         self.pose_every = max(1, int(round(1.0 / (rate * self.dt)))) if rate > 0.0 else 0
         self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
@@ -498,50 +499,50 @@ class ElasticPlantNode(Node):
         g.header.frame_id = self.p['frame_id']
         self.truth_pub.publish(g)
 
-    def _markers(self, out, t) -> MarkerArray:
-        frame = self.p['frame_id']
-        arr = MarkerArray()
-        cables = Marker(ns='cables', id=0, type=Marker.LINE_LIST, action=Marker.ADD)
-        cables.header.frame_id = frame
-        cables.header.stamp = t
-        cables.scale.x = 0.005
-        cables.pose.orientation.w = 1.0
+    def _markers(self, out: PlantOutputs, t: Time) -> MarkerArray:
+        # The markers are built once and updated in place: their constructors alone cost about 80 us
+        # a publication here, on the plant's tick (publish serialises them, so reuse is safe).
+        if self.marker_array is None:
+            self.marker_array = self._build_markers()
+        cables, exits, body = self.marker_array.markers
+        for marker in self.marker_array.markers:
+            marker.header.stamp = t
         geom = cable_geometry(self.robot, out.pose)
         p = out.pose[:3]
         tmax = float(np.max(self.robot.tension_max))
-        for i, b in enumerate(self.robot.exit_points):
+        for i in range(self.robot.n_cables):
             a = p + geom.anchors_base[i]
-            cables.points += [
-                Point(x=float(b[0]), y=float(b[1]), z=float(b[2])),
-                Point(x=float(a[0]), y=float(a[1]), z=float(a[2])),
-            ]
+            end = cables.points[2 * i + 1]
+            end.x, end.y, end.z = float(a[0]), float(a[1]), float(a[2])
             level = min(1.0, float(out.tensions[i]) / tmax)
-            color = (
-                ColorRGBA(r=level, g=1.0 - level, b=0.0, a=1.0)
-                if not out.slack[i]
-                else ColorRGBA(r=0.5, g=0.5, b=0.5, a=1.0)
-            )
-            cables.colors += [color, color]
-        arr.markers.append(cables)
+            rgb = (0.5, 0.5, 0.5) if out.slack[i] else (level, 1.0 - level, 0.0)
+            for color in cables.colors[2 * i: 2 * i + 2]:
+                color.r, color.g, color.b = rgb
+        position = body.pose.position
+        position.x, position.y, position.z = float(p[0]), float(p[1]), float(p[2])
+        return self.marker_array
+
+    def _build_markers(self) -> MarkerArray:
+        """Cables (a line from each exit point to its anchor, coloured by tension), exit points, platform."""
+        frame = self.p['frame_id']
+        exit_points = [Point(x=float(b[0]), y=float(b[1]), z=float(b[2])) for b in self.robot.exit_points]
+        cables = Marker(ns='cables', id=0, type=Marker.LINE_LIST, action=Marker.ADD)
+        cables.scale.x = 0.005
+        cables.points = [q for b in exit_points for q in (Point(x=b.x, y=b.y, z=b.z), Point())]
+        cables.colors = [ColorRGBA(a=1.0) for _ in cables.points]
         exits = Marker(ns='exit_points', id=1, type=Marker.SPHERE_LIST, action=Marker.ADD)
-        exits.header.frame_id = frame
-        exits.header.stamp = t
         exits.scale.x = exits.scale.y = exits.scale.z = 0.04
-        exits.pose.orientation.w = 1.0
         exits.color = ColorRGBA(r=0.2, g=0.2, b=1.0, a=1.0)
-        exits.points = [Point(x=float(b[0]), y=float(b[1]), z=float(b[2])) for b in self.robot.exit_points]
-        arr.markers.append(exits)
+        exits.points = exit_points
         body = Marker(
             ns='platform', id=2, type=Marker.SPHERE if self.robot.dof == 3 else Marker.CUBE, action=Marker.ADD
         )
-        body.header.frame_id = frame
-        body.header.stamp = t
-        body.pose.position = Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-        body.pose.orientation.w = 1.0
         body.scale.x = body.scale.y = body.scale.z = 0.06
         body.color = ColorRGBA(r=0.9, g=0.6, b=0.1, a=1.0)
-        arr.markers.append(body)
-        return arr
+        for marker in (cables, exits, body):
+            marker.header.frame_id = frame
+            marker.pose.orientation.w = 1.0
+        return MarkerArray(markers=[cables, exits, body])
 
 
 def main(args: list[str] | None = None) -> int:
