@@ -99,13 +99,13 @@ def _missing(sc: Scenario, bag: Path, ticks: int) -> dict[str, int]:
     """Distinct ticks of a run missing from its bag, per per-tick topic."""
     counts: dict[str, set[int]] = {}
     n = sc.robot.n_cables
-    for topic, _, _, msg in read_messages(bag):
-        if hasattr(msg, 'tick'):
-            name = topic.rsplit('/', 1)[1]
-            held = reference_ticks(msg, n) if name == 'feedforward_reference' else (int(msg.tick),)
-            counts.setdefault(name, set()).update(held)
     expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
                 'feedforward_reference': len(sc.trajectory)}
+    for topic, _, _, msg in read_messages(bag):
+        name = topic.rsplit('/', 1)[1]
+        if name in expected:        # the per-tick topics (the chunks hold the same ticks again)
+            held = reference_ticks(msg, n) if name == 'feedforward_reference' else (int(msg.tick),)
+            counts.setdefault(name, set()).update(held)
     return {k: len(set(range(n)) - counts.get(k, set())) for k, n in expected.items()}
 
 
