@@ -40,7 +40,7 @@ from cdpr_model.control.supervision import Mode  # noqa: E402
 from cdpr_msgs.msg import ActuatorState, PlantStateChunk, TorqueCommand, TorqueCommandChunk  # noqa: E402
 from cdpr_ros.hot_path import HotPath, each  # noqa: E402
 from cdpr_ros.qos import CONTROL, per_tick_input  # noqa: E402
-from cdpr_ros.realtime import make_realtime  # noqa: E402
+from cdpr_ros.realtime import freeze_startup_heap, make_realtime  # noqa: E402
 
 PERIOD = 0.001   # s
 CHUNK = 100      # ticks a PlantStateChunk and a TorqueCommandChunk hold (truth_chunk, command_chunk defaults)
@@ -110,6 +110,7 @@ class Pinger(Node):
 def _spin(node: Echo | Pinger) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    freeze_startup_heap()                  # as the nodes do (cdpr_ros.node_main)
     node.hot_path.spin(executor)
 
 

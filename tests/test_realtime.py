@@ -48,3 +48,21 @@ def test_priority_zero_changes_nothing():
     import os
     reason, policies = _run(0)
     assert reason == '' and policies == [os.SCHED_OTHER]
+
+
+FREEZE = """
+import gc
+from cdpr_ros.realtime import freeze_startup_heap
+startup = [[i] for i in range(10000)]          # what a node builds before it spins
+frozen = freeze_startup_heap()
+run = [[i] for i in range(100)]                # what the run allocates
+tracked = {id(o) for o in gc.get_objects()}    # what a full collection scans
+print(frozen >= len(startup), any(id(o) in tracked for o in startup), all(id(o) in tracked for o in run))
+"""
+
+
+def test_start_up_objects_are_frozen_out_of_the_garbage_collectors_scans():
+    # a full collection over a node's start-up objects stopped a free-run plant for 0.25 s (state_stale)
+    out = subprocess.run([sys.executable, '-c', FREEZE], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ['True', 'False', 'True']

@@ -16,6 +16,7 @@ from rclpy.node import Node
 from cdpr_ros import intra
 from cdpr_ros.hot_path import spin_together
 from cdpr_ros.params import ParameterError
+from cdpr_ros.realtime import freeze_startup_heap
 
 EXIT_BAD_PARAMETER = 2
 EXIT_SHUTDOWN_HUNG = 3
@@ -66,6 +67,7 @@ def run_nodes(factories: Sequence[Callable[[], Node]], args: list[str] | None = 
             nodes.append(factory())
             executor.add_node(nodes[-1])
         hot_paths = [p for p in (getattr(n, 'hot_path', None) for n in nodes) if p is not None]
+        freeze_startup_heap()            # no full garbage collection of start-up objects while it runs
         if hot_paths:
             spin_together(hot_paths, executor)
         else:

@@ -10,6 +10,7 @@ kernel's RT throttling keeps 5 % of each second for everything else anyway.
 
 from __future__ import annotations
 
+import gc
 import os
 
 from cdpr_ros.params import Param
@@ -56,3 +57,20 @@ def make_realtime(priority: int) -> str:
             f'SCHED_FIFO priority {priority} refused ({exc}); grant it with an rtprio limit or CAP_SYS_NICE'
         )
     return ''
+
+
+def freeze_startup_heap() -> int:
+    """Collect once, then move every object the garbage collector tracks to its permanent generation.
+
+    Call it once a process's nodes are built, before they spin. A node starts with about 150,000 tracked
+    objects (imports, compiled kernels, the robot model); the collector's first full pass over them came
+    within the first second of a run and stopped the process for 80 ms on an idle 2-core machine
+    (0.25 s beside a loaded one: the free-run ``state_stale`` at start-up). Frozen, they are never
+    scanned again, and a full pass covers only what the run allocates.
+
+    Returns:
+        How many objects are frozen.
+    """
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()

@@ -17,6 +17,7 @@ On SIGUSR1 it writes what happened to ``--out`` (JSON) and exits.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import math
 import os
@@ -140,6 +141,9 @@ def main() -> None:
     signal.signal(signal.SIGUSR1, lambda *_: stop.set())
     rclpy.init()
     robot = ForeignRobot(spec, opts)
+    # Hardware loops do not stop for a garbage collector: none of the start-up objects is scanned again.
+    gc.collect()
+    gc.freeze()
     ticks = 0
     start = time.monotonic()
     try:
