@@ -64,9 +64,9 @@ def freeze_startup_heap() -> int:
 
     Call it once a process's nodes are built, before they spin. A node starts with about 150,000 tracked
     objects (imports, compiled kernels, the robot model); the collector's first full pass over them came
-    within the first second of a run and stopped the process for 80 ms on an idle 2-core machine
-    (0.25 s beside a loaded one: the free-run ``state_stale`` at start-up). Frozen, they are never
-    scanned again, and a full pass covers only what the run allocates.
+    within the first seconds of a run and stopped the process for 40-150 ms on a 2-core machine beside a
+    busy process (up to 0.25 s: the free-run ``state_stale`` at start-up). Frozen, they are never scanned
+    again, and a full pass covers only what the run allocates.
 
     Returns:
         How many objects are frozen.
