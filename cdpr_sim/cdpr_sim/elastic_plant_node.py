@@ -500,8 +500,8 @@ class ElasticPlantNode(Node):
         self.truth_pub.publish(g)
 
     def _markers(self, out: PlantOutputs, t: Time) -> MarkerArray:
-        # The markers are built once and updated in place: their constructors alone cost about 80 us
-        # a publication here, on the plant's tick (publish serialises them, so reuse is safe).
+        # The markers are built once and updated in place: building them took 158 us a publication here,
+        # updating them 49 us, on the plant's tick (publish serialises them, so reuse is safe).
         if self.marker_array is None:
             self.marker_array = self._build_markers()
         cables, exits, body = self.marker_array.markers
