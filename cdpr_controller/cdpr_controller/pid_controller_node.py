@@ -56,6 +56,7 @@ from cdpr_msgs.msg import (
     TorqueCommandChunk,
 )
 from cdpr_ros import intra
+from cdpr_ros.cdr import take_decoded
 from cdpr_ros.command_chunks import CommandChunks
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
@@ -70,7 +71,6 @@ from cdpr_ros.params import (
     joint_interface,
     load_robot_param,
 )
-from cdpr_ros.polling import take_waiting
 from cdpr_ros.qos import CONTROL, REQUEST, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
@@ -292,7 +292,7 @@ class PidControllerNode(Node):
         # what waits for sub now, in-process messages of a composition included (cdpr_ros.intra)
         if self.hot_path is not None:
             return self.hot_path.pending(sub)
-        return [m for m, _ in take_waiting(sub)]
+        return take_decoded(sub)
 
     def _store_reference(self, msg: FeedforwardReference) -> None:
         self._emit(

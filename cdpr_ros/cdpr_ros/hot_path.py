@@ -9,7 +9,8 @@ at least every ``HOUSEKEEPING_PERIOD`` (:func:`housekeeping_period`).
 The callbacks are the node's own, so behaviour is that of the executor, only with fewer wake-ups.
 ``rclpy.experimental.EventsExecutor`` would be the standard answer but hung here (see the README).
 
-It uses rclpy's wait set binding (``rclpy.impl.implementation_singleton``), as rclpy's executors do.
+It uses rclpy's wait set binding (``rclpy.impl.implementation_singleton``), as rclpy's executors do, and
+takes the per-tick messages serialized and decodes them itself (:mod:`cdpr_ros.cdr`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from cdpr_ros import intra
+from cdpr_ros.cdr import take_decoded
 from cdpr_ros.polling import take_waiting
 
 # Services, parameters and timers are served at least this often (s), and as often as the nodes'
@@ -125,7 +127,7 @@ class HotPath:
                 batch = list(local.queue)
                 local.queue.clear()
                 return batch + bus.from_outside(local, [raw for raw, _ in take_waiting(sub, raw=True)])
-        return [msg for msg, _ in take_waiting(sub)]
+        return take_decoded(sub)
 
     def spin(self, executor: Executor) -> None:
         """Run until the context shuts down (then raise ExternalShutdownException, as executor.spin does).
@@ -191,7 +193,7 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
                 wait_set.add_subscription(sub.handle)
             wait_set.wait(int(timeout * 1e9))
         for sub, callback in waited:
-            batch = [msg for msg, _ in take_waiting(sub)]
+            batch = take_decoded(sub)
             if batch:
                 callback(batch)
     raise ExternalShutdownException()

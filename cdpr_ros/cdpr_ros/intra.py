@@ -24,8 +24,9 @@ from typing import Any
 
 from rclpy.node import Node
 from rclpy.publisher import Publisher
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import serialize_message
 
+from cdpr_ros.cdr import decode
 from cdpr_ros.graph import node_name
 
 _ACTIVE: Bus | None = None
@@ -53,6 +54,7 @@ class Bus:
     def __init__(self) -> None:
         self._subs: dict[str, list[LocalSubscription]] = {}
         self._publishers: dict[str, tuple[Node, Publisher]] = {}
+        self._topics: dict[Publisher, str] = {}       # offered publisher -> its topic (asking costs a lock)
         self._outside: dict[str, bool] = {}          # topic -> a subscriber the bus does not serve exists
         self._matched: dict[str, int] = {}           # topic -> its publisher's readers at the last look
         self._next_look = 0.0                        # monotonic s: the graph is read again by then anyway
@@ -66,6 +68,7 @@ class Bus:
     def offer(self, node: Node, pub: Publisher) -> None:
         """Deliver what ``pub`` (of ``node``) publishes in-process from now on."""
         self._publishers[pub.topic_name] = (node, pub)
+        self._topics[pub] = pub.topic_name
         self._outside[pub.topic_name] = True          # until the first look at the graph
         self._matched[pub.topic_name] = -1
 
@@ -75,8 +78,8 @@ class Bus:
 
     def publish(self, pub: Publisher, msg: Any) -> None:
         """Hand ``msg`` to the in-process subscriptions; write it to DDS too if others subscribe."""
-        topic = pub.topic_name
-        if topic not in self._publishers:            # not offered: the middleware only
+        topic = self._topics.get(pub)
+        if topic is None:                            # not offered: the middleware only
             pub.publish(msg)
             return
         written = self._outside[topic]
@@ -98,7 +101,7 @@ class Bus:
                         sub.copies.popleft()
                     break
             else:
-                out.append(deserialize_message(raw, sub.msg_type))
+                out.append(decode(raw, sub.msg_type))
         return out
 
     def refresh(self, now: float) -> None:

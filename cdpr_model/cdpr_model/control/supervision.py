@@ -296,6 +296,7 @@ class PlantSupervisor:
         self.foreign_sources: set[str] = set()
         self.saturated_ticks = 0                # winch-ticks clamped at torque_max
         self.saturated = np.zeros(settings.n, dtype=bool)
+        self.any_saturated = False              # self.saturated.any(), kept (asked every tick)
         self.slack: tuple[int, ...] = ()
         self.over: tuple[int, ...] = ()         # cables above tension_max
         self.stops: tuple[int, ...] = ()        # drums at an end stop
@@ -487,14 +488,16 @@ class PlantSupervisor:
         if self.estopped:
             torque = None
         saturated = np.zeros(s.n, dtype=bool)
+        any_saturated = False
         if torque is not None:
             # the actuators' physics, whoever commands them: a motor delivers at most its peak torque
             saturated = np.abs(torque) > s.torque_max
-            if saturated.any():
+            any_saturated = bool(saturated.any())
+            if any_saturated:
                 requested = torque
                 torque = np.clip(torque, -s.torque_max, s.torque_max)
                 self.saturated_ticks += int(saturated.sum())
-                if not self.saturated.any():
+                if not self.any_saturated:
                     reports.append(
                         Report(
                             Event.COMMAND_SATURATED,
@@ -504,10 +507,10 @@ class PlantSupervisor:
                             self.k,
                         )
                     )
-        if self.saturated.any() and not saturated.any():
+        if self.any_saturated and not any_saturated:
             reports.append(Report(Event.COMMAND_UNSATURATED, Level.OK, f'commands within torque_max again '
                                   f'({self.saturated_ticks} winch-ticks clamped so far)', self.k))
-        self.saturated = saturated
+        self.saturated, self.any_saturated = saturated, any_saturated
         step = PlantStep(self.k, torque, reports, saturated)
         self.k += 1
         self.last_progress = self.waiting_since = now
@@ -1063,7 +1066,7 @@ class ControllerSupervisor:
                         st.tick,
                     )
                 )
-        err = float(np.max(np.abs(q_ref - st.q)))
+        err = float(np.abs(q_ref - st.q).max())       # the method: np.max's dispatch costs more here
         if err > self.s.max_error:
             # e.g. a blocked platform: pulling harder would only load the cables more
             if self.stale is not Event.TRACKING_ERROR:
