@@ -96,17 +96,24 @@ def summary(runs: list[dict[str, Any] | str], record: bool = False) -> dict[str,
 
 
 def _missing(sc: Scenario, bag: Path, ticks: int) -> dict[str, int]:
-    """Distinct ticks of a run missing from its bag, per per-tick topic."""
+    """Distinct ticks of a run missing from its bag, per per-tick topic.
+
+    For ``torque_command`` the ticks the controller sent a command for, as its ``torque_command_chunk``
+    messages in the bag say: a free-run controller skips states it is too late for (``states_skipped``
+    in ``status``), and sends no command for those.
+    """
     counts: dict[str, set[int]] = {}
     n = sc.robot.n_cables
-    expected = {'plant_state': ticks + 1, 'actuator_state': ticks + 1, 'torque_command': ticks + 1,
-                'feedforward_reference': len(sc.trajectory)}
+    expected = {'plant_state': set(range(ticks + 1)), 'actuator_state': set(range(ticks + 1)),
+                'torque_command': set(), 'feedforward_reference': set(range(len(sc.trajectory)))}
     for topic, _, _, msg in read_messages(bag):
         name = topic.rsplit('/', 1)[1]
-        if name in expected:        # the per-tick topics (the chunks hold the same ticks again)
+        if name == 'torque_command_chunk':
+            expected['torque_command'].update(int(t) for t in msg.tick)
+        elif name in expected:      # the per-tick topics (the chunks hold the same ticks again)
             held = reference_ticks(msg, n) if name == 'feedforward_reference' else (int(msg.tick),)
             counts.setdefault(name, set()).update(held)
-    return {k: len(set(range(n)) - counts.get(k, set())) for k, n in expected.items()}
+    return {k: len(want - counts.get(k, set())) for k, want in expected.items()}
 
 
 def line(label: str, f: dict[str, Any], floor_rtf: float | None = None) -> str:

@@ -1,17 +1,17 @@
-"""Taking the per-tick messages as bytes and decoding their CDR in Python: 4-6x cheaper than rclpy's take.
+"""Taking the per-tick messages as bytes and decoding their CDR in Python: half the CPU of rclpy's take.
 
-rclpy's ``take`` of an ``ActuatorState`` measured 39-56 us here (``deserialize_message`` alone 31 us),
-most of it building the Python message field by field with per-element type checks; the same bytes
-taken raw cost 6 us, and decoding them with :mod:`struct` into the same message (float arrays as
-``array.array``, as rclpy gives them) a few more. The two per-tick messages of the 1 kHz loop are
-taken that way (:func:`take_decoded`); the result is the message class rclpy would give, equal field
-for field (``tests/test_cdr.py`` checks it against rclpy's serialisation), its fields filled in the
-slots of rosidl's generated class (its ``__init__`` alone costs 17 us).
+rclpy's take of an ``ActuatorState`` or a ``TorqueCommand`` costs 48-55 us a message here, most of it
+building the Python message field by field (``deserialize_message`` alone 17-31 us); taking the same
+message serialized and decoding it with :mod:`struct` into the same message costs 24-28 us
+(``benchmarks/bench_take.py``). The hot path takes the per-tick messages that way
+(:func:`take_decoded`). The result is the message class rclpy would give (float arrays as
+``array.array``), equal field for field (``tests/test_cdr.py`` checks it against rclpy's serialisation),
+its fields filled in the slots of rosidl's generated class (its ``__init__`` alone costs 6-17 us).
 
 A :class:`Decoder` is built from the message class's own field list (``SLOT_TYPES``), so it follows the
-``.msg`` file. It reads XCDR1 little-endian, the encoding of rmw_fastrtps and rmw_cyclonedds; other
-encodings, and layouts it does not support (sequences of messages, fixed-size arrays, wide strings),
-go to rclpy's own deserialisation: nothing is refused.
+``.msg`` file. It reads plain CDR (XCDR1) little endian, what rmw_fastrtps writes for ROS types; a
+message in another encoding (its encapsulation header says which), and layouts it does not read
+(sequences of messages, fixed-size arrays, wide strings), go to rclpy's own deserialisation.
 """
 
 from __future__ import annotations
