@@ -8,7 +8,7 @@ import pytest
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, PoseWithCovariance
 from rclpy.serialization import deserialize_message, serialize_message
-from std_msgs.msg import Float64MultiArray, Header
+from std_msgs.msg import Byte, Char, Float64MultiArray, Header, UInt8
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from cdpr_msgs.msg import (
@@ -85,8 +85,9 @@ def test_nan_and_infinities_come_through_bit_for_bit():
 
 
 def test_layouts_it_does_not_read_go_to_rclpy_and_are_still_decoded():
-    # a sequence of messages; a fixed-size array
-    for msg in (Float64MultiArray(data=[1.0, 2.0]), PoseWithCovariance(covariance=[0.5] * 36)):
+    # a sequence of messages; a fixed-size array; an octet (bytes in Python)
+    for msg in (Float64MultiArray(data=[1.0, 2.0]), PoseWithCovariance(covariance=[0.5] * 36),
+                Byte(data=b'\x07')):
         assert cdr.decoder(type(msg)) is None
         assert cdr.decode(serialize_message(msg), type(msg)) == msg
 
@@ -96,7 +97,7 @@ def test_other_flat_layouts_are_read_too():
     pose.header.frame_id, pose.pose.position.y, pose.pose.orientation.w = 'world', -2.5, 1.0
     point = JointTrajectoryPoint(positions=[0.5, 1.5], effort=[3.0])
     point.time_from_start.nanosec = 7
-    for msg in (pose, point):
+    for msg in (pose, point, Char(data=65), UInt8(data=200)):
         assert cdr.decoder(type(msg)) is not None
         assert cdr.decode(serialize_message(msg), type(msg)) == msg
 

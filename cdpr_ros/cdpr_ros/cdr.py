@@ -34,9 +34,9 @@ from cdpr_ros.polling import take_waiting
 CDR_LE = b'\x00\x01'
 _HEADER = 4                                    # alignment counts from after the encapsulation header
 # IDL basic type -> struct code (little endian) and, for sequences of it, the array.array typecode
-# rosidl's Python messages use (booleans are lists)
+# rosidl's Python messages use (booleans are lists); octet and char (bytes and str there) are not read
 _BASIC: dict[str, tuple[str, str | None]] = {
-    'boolean': ('?', None), 'octet': ('B', None), 'uint8': ('B', 'B'), 'int8': ('b', 'b'),
+    'boolean': ('?', None), 'uint8': ('B', 'B'), 'int8': ('b', 'b'),
     'uint16': ('H', 'H'), 'int16': ('h', 'h'), 'uint32': ('I', 'I'), 'int32': ('i', 'i'),
     'uint64': ('Q', 'Q'), 'int64': ('q', 'q'), 'float': ('f', 'f'), 'double': ('d', 'd'),
 }
@@ -53,7 +53,6 @@ def _basic(name: str) -> Step:
     code, _ = _BASIC[name]
     fmt = struct.Struct('<' + code)
     size = fmt.size
-
     unpack, mask = fmt.unpack_from, size - 1
 
     def step(buf: bytes, off: int) -> tuple[Any, int]:
