@@ -1,4 +1,4 @@
-"""The CDR decoder of the per-tick messages (cdpr_ros.cdr) against rclpy's own serialisation."""
+"""The per-tick messages' decoder (cdpr_ros.cdr) and builders (cdpr_ros.builders) against rclpy's own."""
 
 import array
 import math
@@ -19,6 +19,7 @@ from cdpr_msgs.msg import (
     TorqueCommandChunk,
 )
 from cdpr_ros import cdr
+from cdpr_ros.builders import builder
 
 PER_TICK = [ActuatorState, TorqueCommand, FeedforwardReference, TorqueCommandChunk, PlantState]
 
@@ -32,8 +33,12 @@ def _random_message(msg_type, rng: random.Random):
             frame = ''.join(rng.choice('abcxyz_/') for _ in range(rng.randrange(14)))
             values[name] = Header(stamp=Time(sec=rng.randrange(2**31), nanosec=rng.randrange(10**9)),
                                   frame_id=frame)
+        elif kind == 'builtin_interfaces/Time':
+            values[name] = Time(sec=rng.randrange(2**31), nanosec=rng.randrange(10**9))
         elif kind == 'uint64':
             values[name] = rng.randrange(2**64)
+        elif kind in ('int32', 'uint32'):
+            values[name] = rng.randrange(2**31)
         elif kind == 'boolean':
             values[name] = rng.random() < 0.5
         elif kind == 'string':
@@ -117,3 +122,39 @@ def test_a_truncated_message_is_an_error_naming_the_type_never_a_wrong_message()
             assert got == msg, cut       # only bytes past the message's end (DDS pads a payload) were cut
     # the message ends with its 3 booleans at byte 79 (4 of encapsulation, sizes and alignment of XCDR1)
     assert refused == 79 < len(raw)
+
+
+@pytest.mark.parametrize('msg_type', [*PER_TICK, Header, Time], ids=lambda t: t.__name__)
+def test_a_builder_gives_the_message_the_constructor_gives(msg_type):
+    rng = random.Random('build' + msg_type.__name__)
+    build = builder(msg_type)
+    for _ in range(50):
+        msg = _random_message(msg_type, rng)
+        fields = {name: getattr(msg, name) for name in msg_type.get_fields_and_field_types()}
+        fields = {k: list(v) if isinstance(v, array.array) else v for k, v in fields.items()}
+        got = build(**fields)
+        assert type(got) is msg_type and got == msg_type(**fields) == msg
+        assert serialize_message(got) == serialize_message(msg) or \
+            deserialize_message(serialize_message(got), msg_type) == msg
+
+
+def test_a_built_message_owns_its_sequences():
+    position, saturated = [1.0, 2.0, 3.0], [True, False, True]
+    msg = builder(ActuatorState)(header=Header(), tick=1, position=position, velocity=[], applied_torque=[],
+                                 braked=False, saturated=saturated)
+    position[0], saturated[0] = 9.0, False
+    assert list(msg.position) == [1.0, 2.0, 3.0] and msg.saturated == [True, False, True]
+    assert isinstance(msg.position, array.array) and msg.position.typecode == 'd'
+
+
+def test_a_missing_unknown_or_wrongly_typed_field_is_a_type_error():
+    build = builder(TorqueCommand)
+    good = dict(header=Header(), tick=1, torque=[0.5], saturated=[False], saturation_count=0,
+                safe_stop=False, source='x')
+    assert build(**good) == TorqueCommand(**good)
+    bad = [{k: v for k, v in good.items() if k != 'tick'}, {**good, 'speed': 1.0},
+           {**good, 'torque': ['a']}, {**good, 'saturated': [1]}, {**good, 'header': Time()},
+           {**good, 'tick': 1.5}, {**good, 'safe_stop': 1}, {**good, 'source': 3}]
+    for fields in bad:
+        with pytest.raises(TypeError):
+            build(**fields)

@@ -32,7 +32,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, Header
 
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
 from cdpr_model.control.joint_interface import Interface, JointReading, JointStateReader
@@ -56,6 +56,7 @@ from cdpr_msgs.msg import (
     TorqueCommandChunk,
 )
 from cdpr_ros import intra
+from cdpr_ros.builders import builder
 from cdpr_ros.cdr import take_decoded
 from cdpr_ros.command_chunks import CommandChunks
 from cdpr_ros.graph import known_node_names
@@ -74,6 +75,9 @@ from cdpr_ros.params import (
 from cdpr_ros.qos import CONTROL, REQUEST, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
+
+# the per-tick command, built without rosidl's __init__ (cdpr_ros.builders)
+_TORQUE_COMMAND, _HEADER = builder(TorqueCommand), builder(Header)
 
 PARAMS = [
     ROBOT,
@@ -251,7 +255,8 @@ class PidControllerNode(Node):
             if self.ros2_control:
                 intra.publish(self.pub, Float64MultiArray(data=self.joints.order.from_robot(cmd.torque)))
             else:
-                msg = TorqueCommand(
+                msg = _TORQUE_COMMAND(
+                    header=_HEADER(stamp=stamp, frame_id=''),
                     tick=cmd.tick,
                     torque=cmd.torque.tolist(),
                     saturated=cmd.saturated.tolist(),
@@ -259,7 +264,6 @@ class PidControllerNode(Node):
                     safe_stop=cmd.safe_stop,
                     source=self.source_name,
                 )
-                msg.header.stamp = stamp
                 intra.publish(self.pub, msg)
             if self.chunk_pub.get_subscription_count() > 0:
                 chunk = self.chunks.add(cmd, stamp)

@@ -14,12 +14,15 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from cdpr_model.mechanics.kinematics import orientation_quaternion
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_msgs.msg import FeedforwardReference, Trajectory
+from cdpr_ros.builders import builder
+
+_TIME = builder(Time)
 
 
 def stamp(seconds: float) -> Time:
     """A builtin_interfaces/Time for a non-negative time in seconds."""
     ns = int(round(seconds * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    return _TIME(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def seconds(t: Time) -> float:

@@ -36,7 +36,7 @@ from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import ColorRGBA, Float64MultiArray
+from std_msgs.msg import ColorRGBA, Float64MultiArray, Header
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -63,6 +63,7 @@ from cdpr_model.simulation.plant import (
 from cdpr_model.study.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk, Status, TorqueCommand
 from cdpr_ros import intra
+from cdpr_ros.builders import builder
 from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.hot_path import HotPath, each, hot_group
@@ -83,6 +84,9 @@ from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, POSE, per_tick_input
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
 from cdpr_ros.truth import TruthChunks
+
+# per-tick messages, built without rosidl's __init__ (cdpr_ros.builders)
+_ACTUATOR_STATE, _PLANT_STATE, _HEADER = builder(ActuatorState), builder(PlantState), builder(Header)
 
 PARAMS = [
     ROBOT,
@@ -439,7 +443,8 @@ class ElasticPlantNode(Node):
             )
             js.header.stamp = t
             intra.publish(self.state_pub, js)
-        s = ActuatorState(
+        s = _ACTUATOR_STATE(
+            header=_HEADER(stamp=t, frame_id=''),
             tick=self.k,
             position=out.q.tolist(),
             velocity=out.qd.tolist(),
@@ -447,7 +452,6 @@ class ElasticPlantNode(Node):
             braked=self.braked,
             saturated=self.saturated.tolist(),
         )
-        s.header.stamp = t
         if not self.ros2_control:
             self.sent_at[self.k] = time.monotonic()
             intra.publish(self.state_pub, s)
@@ -481,7 +485,8 @@ class ElasticPlantNode(Node):
             self.chunk_pub.publish(chunk)
 
     def _publish_truth(self, s: ActuatorState, out: PlantOutputs, t: Time) -> None:
-        g = PlantState(
+        g = _PLANT_STATE(
+            header=_HEADER(stamp=t, frame_id=self.p['frame_id']),
             tick=self.k,
             joint_position=s.position,
             joint_velocity=s.velocity,
@@ -495,8 +500,6 @@ class ElasticPlantNode(Node):
             saturated=s.saturated,
             braked=self.braked,
         )
-        g.header.stamp = t
-        g.header.frame_id = self.p['frame_id']
         self.truth_pub.publish(g)
 
     def _markers(self, out: PlantOutputs, t: Time) -> MarkerArray:

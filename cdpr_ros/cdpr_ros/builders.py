@@ -1,0 +1,98 @@
+"""Building the per-tick messages without rosidl's ``__init__``: a third of its cost.
+
+rosidl's generated ``__init__`` builds a default for every field whether given or not (a ``Header`` and
+its ``Time`` included), then runs every property setter: 6-17 us an ``ActuatorState`` here. A builder is
+a function generated for one message type, with its fields as keyword-only arguments, that stores each
+value in the generated class's slot as the setter would (numbers sequences as ``array.array``, a copy;
+other sequences as lists; a nested message must be of its type). It checks types, not ranges: a
+message for the middleware is checked again when rclpy serialises it. The result equals the message
+``__init__`` builds (``tests/test_cdr.py``). A class whose slots do not follow rosidl's layout is built
+by its ``__init__``.
+"""
+
+from __future__ import annotations
+
+import array
+import importlib
+import sys
+from collections.abc import Callable
+from functools import cache
+from typing import Any
+
+from rosidl_parser.definition import BasicType, NamespacedType, UnboundedSequence, UnboundedString
+
+# IDL basic type -> array.array typecode of its sequences in rosidl's Python messages
+_TYPECODE = {'uint8': 'B', 'int8': 'b', 'uint16': 'H', 'int16': 'h', 'uint32': 'I', 'int32': 'i',
+             'uint64': 'Q', 'int64': 'q', 'float': 'f', 'double': 'd'}
+_SCALAR = {'boolean': bool, 'float': float, 'double': float,
+           **{t: int for t in ('uint8', 'int8', 'uint16', 'int16', 'uint32', 'int32', 'uint64', 'int64')}}
+
+
+def _nested(cls: type) -> Callable[[Any], Any]:
+    def check(value: Any) -> Any:
+        if type(value) is not cls:
+            raise TypeError(f'a {cls.__name__} field got {type(value).__name__}')
+        return value
+    return check
+
+
+def _scalar(kind: type) -> Callable[[Any], Any]:
+    # rosidl's setters' own checks: isinstance of bool, int or float (np.float64 is a float)
+    def check(value: Any) -> Any:
+        if not isinstance(value, kind):
+            raise TypeError(f'a {kind.__name__} field got {type(value).__name__} {value!r}')
+        return value
+    return check
+
+
+def _booleans(values: Any) -> list[bool]:
+    out = list(values)
+    if not all(type(v) is bool for v in out):
+        raise TypeError(f'a boolean sequence got {out!r}')
+    return out
+
+
+def _converter(t: Any) -> Callable[[Any], Any] | None:
+    """How a value of IDL type ``t`` is stored, or None for a type built by ``__init__`` only."""
+    if isinstance(t, BasicType) and t.typename in _SCALAR:
+        return _scalar(_SCALAR[t.typename])
+    if isinstance(t, UnboundedString):
+        return _nested(str)
+    if isinstance(t, UnboundedSequence) and isinstance(t.value_type, BasicType):
+        if t.value_type.typename == 'boolean':
+            return _booleans
+        code = _TYPECODE.get(t.value_type.typename)
+        return None if code is None else lambda values: array.array(code, values)   # TypeError: not numbers
+    if isinstance(t, NamespacedType):
+        return _nested(getattr(importlib.import_module('.'.join(t.namespaces)), t.name))
+    return None
+
+
+@cache
+def builder(msg_type: Any) -> Callable[..., Any]:
+    """A function building ``msg_type`` messages from all their fields as keyword arguments.
+
+    A field missing or unknown, or a value of the wrong type, is a ``TypeError``.
+    """
+    names = list(msg_type.get_fields_and_field_types())
+    converters = [_converter(t) for t in msg_type.SLOT_TYPES]
+    slots = ['_' + n for n in names]
+    if list(msg_type.__slots__) not in (slots, [*slots, '_check_fields']) or None in converters:
+        def build(**values: Any) -> Any:
+            if values.keys() != set(names):
+                raise TypeError(f'{msg_type.__name__} needs the fields {names}, got {sorted(values)}')
+            return msg_type(**values)
+        return build
+    # generated as dataclasses generate their __init__: the fields are the arguments
+    scope: dict[str, Any] = {'cls': msg_type, 'new': msg_type.__new__,
+                             **{f'c_{n}': c for n, c in zip(names, converters, strict=True)}}
+    lines = [f'def build(*, {", ".join(names)}):', '    m = new(cls)']
+    if '_check_fields' in msg_type.__slots__:
+        # what rosidl's __init__ stores there (its module reads ROS_PYTHON_CHECK_FIELDS)
+        scope['check'] = getattr(sys.modules[msg_type.__module__], 'ros_python_check_fields', '') == '1'
+        lines.append('    m._check_fields = check')
+    lines += [f'    m._{n} = c_{n}({n})' for n in names]
+    lines.append('    return m')
+    exec('\n'.join(lines), scope)      # noqa: S102  # the source is built from the message's field names
+    fast: Callable[..., Any] = scope['build']
+    return fast
