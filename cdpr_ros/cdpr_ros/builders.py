@@ -3,11 +3,11 @@
 rosidl's generated ``__init__`` builds a default for every field whether given or not (a ``Header`` and
 its ``Time`` included), then runs every property setter: 6-17 us an ``ActuatorState`` here. A builder is
 a function generated for one message type, with its fields as keyword-only arguments, that stores each
-value in the generated class's slot as the setter would (numbers sequences as ``array.array``, a copy;
-other sequences as lists; a nested message must be of its type). It checks types, not ranges: a
-message for the middleware is checked again when rclpy serialises it. The result equals the message
-``__init__`` builds (``tests/test_cdr.py``). A class whose slots do not follow rosidl's layout is built
-by its ``__init__``.
+value in the generated class's slot as the setter would (number sequences as ``array.array``, boolean
+ones as lists, both copies; a nested message must be of its type). It checks types as the setters do
+with ``ROS_PYTHON_CHECK_FIELDS=1``, not ranges: rclpy checks those when it serialises a message. The
+result equals the message ``__init__`` builds (``tests/test_cdr.py``). A class whose slots do not follow
+rosidl's layout is built by its ``__init__``.
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def _nested(cls: type) -> Callable[[Any], Any]:
 
 
 def _scalar(kind: type) -> Callable[[Any], Any]:
-    # rosidl's setters' own checks: isinstance of bool, int or float (np.float64 is a float)
+    # rosidl's setters' own checks: isinstance of bool, int, float (np.float64 is one) or str
     def check(value: Any) -> Any:
         if not isinstance(value, kind):
             raise TypeError(f'a {kind.__name__} field got {type(value).__name__} {value!r}')
@@ -57,7 +57,7 @@ def _converter(t: Any) -> Callable[[Any], Any] | None:
     if isinstance(t, BasicType) and t.typename in _SCALAR:
         return _scalar(_SCALAR[t.typename])
     if isinstance(t, UnboundedString):
-        return _nested(str)
+        return _scalar(str)
     if isinstance(t, UnboundedSequence) and isinstance(t.value_type, BasicType):
         if t.value_type.typename == 'boolean':
             return _booleans
