@@ -16,6 +16,7 @@ from rosbags.rosbag2 import Reader
 
 from cdpr_bringup_scripts.bag_io import custom_data, mcap_file, read_messages, repair_bag, typestore
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
+from cdpr_bringup_scripts.ros_backend import bag_complete
 from cdpr_msgs.msg import PlantState
 from cdpr_ros.qos import CONTROL
 
@@ -215,3 +216,18 @@ def test_models_run_two_at_a_time_each_in_its_own_domain_with_the_offline_result
         assert clock and clock == sorted(clock), model
         ticks = [m.tick for _, _, _, m in read_messages(rec / model, {'/jobs/plant_state'})]
         assert ticks == sorted(ticks) and set(ticks) == set(range(ros['timing'][model]['ticks'] + 1)), model
+
+
+def test_a_bag_is_complete_once_two_reports_agree_on_every_tick_and_the_trajectory_is_in():
+    def report(states, commands, trajectory=1):
+        return json.dumps({'/r/plant_state': states, '/r/torque_command': commands,
+                           '/r/desired_trajectory': trajectory})
+
+    assert bag_complete([report(101, 101), report(101, 101)], '/r/', 100)
+    assert not bag_complete([report(101, 101)], '/r', 100)                          # one report only
+    assert not bag_complete([report(90, 90), report(101, 101)], '/r', 100)          # still growing
+    assert not bag_complete([report(99, 99), report(99, 99)], '/r', 100)            # ticks missing
+    assert not bag_complete([report(101, 101, 0), report(101, 101, 0)], '/r', 100)  # no trajectory yet
+    # free-run: the controller skips states, so only the plant's count
+    assert bag_complete([report(101, 80), report(101, 95)], '/r', 100, every_command=False)
+    assert not bag_complete([report(101, 80), report(101, 95)], '/r', 100)

@@ -68,8 +68,7 @@ def test_decoding_what_rclpy_serialised_gives_the_message_back_field_for_field(m
             if kind.startswith('sequence<double'):       # the array type rclpy gives too
                 assert isinstance(getattr(got, name), array.array)
                 assert getattr(got, name).typecode == 'd'
-        assert serialize_message(got) == serialize_message(msg) or \
-            deserialize_message(serialize_message(got), msg_type) == msg   # padding bytes are not set
+        assert deserialize_message(serialize_message(got), msg_type) == msg   # it serialises as well
 
 
 def test_a_decoded_message_is_an_ordinary_message_that_can_be_changed_and_published_again():
@@ -134,8 +133,7 @@ def test_a_builder_gives_the_message_the_constructor_gives(msg_type):
         fields = {k: list(v) if isinstance(v, array.array) else v for k, v in fields.items()}
         got = build(**fields)
         assert type(got) is msg_type and got == msg_type(**fields) == msg
-        assert serialize_message(got) == serialize_message(msg) or \
-            deserialize_message(serialize_message(got), msg_type) == msg
+        assert deserialize_message(serialize_message(got), msg_type) == msg
 
 
 def test_a_built_message_owns_its_sequences():

@@ -85,25 +85,32 @@ class Monitor(Node):
             self.data.commands[command.tick] = command
 
     def recorder_caught_up(self, namespace: str, ticks: int, every_command: bool = True) -> bool:
-        """True once the recorder's last two progress reports agree and hold every tick.
-
-        After run_complete nothing more is published on the per-tick topics, so counts that stopped
-        growing are final; they must cover all ``ticks`` (the monitor may have seen extra repeats of
-        tick 0 from before the recorder subscribed, so its own counts are no yardstick). In free-run
-        the controller may skip states, so only the plant's states count.
-        """
-        reports = [s for s in self.data.status if s.code == Event.RECORDING]
-        if len(reports) < 2:
-            return False
-        ns = namespace.rstrip('/')
-        last, before = json.loads(reports[-1].message), json.loads(reports[-2].message)
-        # (a free-run controller answers the stopped plant's repeated state again and again)
-        keys = [f'{ns}/plant_state', f'{ns}/torque_command'][: 2 if every_command else 1]
-        return all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
+        """True once the recorder's progress reports say its bag is complete (:func:`bag_complete`)."""
+        reports = [s.message for s in self.data.status if s.code == Event.RECORDING]
+        return bag_complete(reports, namespace, ticks, every_command)
 
     def has(self, code: Event) -> Status | None:
         """The first status received with this code, if any."""
         return next((s for s in self.data.status if s.code == code), None)
+
+
+def bag_complete(reports: list[str], namespace: str, ticks: int, every_command: bool = True) -> bool:
+    """True once a recorder's last two progress reports (JSON counts by topic) agree and hold the run.
+
+    After run_complete nothing more is published on the per-tick topics, so counts that stopped growing
+    are final; they must cover all ``ticks`` (the monitor may have seen extra repeats of tick 0 from
+    before the recorder subscribed, so its own counts are no yardstick). In free-run the controller may
+    skip states, so only the plant's states count. The latched trajectory must be there too: the bag's
+    analysis starts from it, and a recorder that discovered its publisher late has it only later.
+    """
+    if len(reports) < 2:
+        return False
+    ns = namespace.rstrip('/')
+    last, before = json.loads(reports[-1]), json.loads(reports[-2])
+    # (a free-run controller answers the stopped plant's repeated state again and again)
+    keys = [f'{ns}/plant_state', f'{ns}/torque_command'][: 2 if every_command else 1]
+    return last.get(f'{ns}/desired_trajectory', 0) >= 1 and \
+        all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
 
 
 def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) -> dict[str, object]:

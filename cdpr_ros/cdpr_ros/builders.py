@@ -16,6 +16,7 @@ import array
 import importlib
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
@@ -68,6 +69,26 @@ def _converter(t: Any) -> Callable[[Any], Any] | None:
     return None
 
 
+@dataclass(frozen=True)
+class SlotLayout:
+    """How rosidl's generated class stores a message: field f in slot ``_f``."""
+
+    names: tuple[str, ...]          # the fields, in order
+    check_fields: bool | None       # what __init__ stores in ``_check_fields``; None: no such slot
+
+
+def slot_layout(msg_type: Any) -> SlotLayout | None:
+    """``msg_type``'s slot layout, or None if its class is not laid out as rosidl generates it."""
+    names = tuple(msg_type.get_fields_and_field_types())
+    slots = ['_' + n for n in names]
+    if list(msg_type.__slots__) == slots:
+        return SlotLayout(names, None)
+    if list(msg_type.__slots__) == [*slots, '_check_fields']:
+        module = sys.modules[msg_type.__module__]   # it reads ROS_PYTHON_CHECK_FIELDS into this variable
+        return SlotLayout(names, getattr(module, 'ros_python_check_fields', '') == '1')
+    return None
+
+
 @cache
 def builder(msg_type: Any) -> Callable[..., Any]:
     """A function building ``msg_type`` messages from all their fields as keyword arguments.
@@ -76,8 +97,8 @@ def builder(msg_type: Any) -> Callable[..., Any]:
     """
     names = list(msg_type.get_fields_and_field_types())
     converters = [_converter(t) for t in msg_type.SLOT_TYPES]
-    slots = ['_' + n for n in names]
-    if list(msg_type.__slots__) not in (slots, [*slots, '_check_fields']) or None in converters:
+    layout = slot_layout(msg_type)
+    if layout is None or None in converters:
         def build(**values: Any) -> Any:
             if values.keys() != set(names):
                 raise TypeError(f'{msg_type.__name__} needs the fields {names}, got {sorted(values)}')
@@ -87,9 +108,8 @@ def builder(msg_type: Any) -> Callable[..., Any]:
     scope: dict[str, Any] = {'cls': msg_type, 'new': msg_type.__new__,
                              **{f'c_{n}': c for n, c in zip(names, converters, strict=True)}}
     lines = [f'def build(*, {", ".join(names)}):', '    m = new(cls)']
-    if '_check_fields' in msg_type.__slots__:
-        # what rosidl's __init__ stores there (its module reads ROS_PYTHON_CHECK_FIELDS)
-        scope['check'] = getattr(sys.modules[msg_type.__module__], 'ros_python_check_fields', '') == '1'
+    if layout.check_fields is not None:
+        scope['check'] = layout.check_fields
         lines.append('    m._check_fields = check')
     lines += [f'    m._{n} = c_{n}({n})' for n in names]
     lines.append('    return m')

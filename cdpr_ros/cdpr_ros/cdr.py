@@ -28,6 +28,7 @@ from rclpy.serialization import deserialize_message
 from rclpy.subscription import Subscription
 from rosidl_parser.definition import BasicType, NamespacedType, UnboundedSequence, UnboundedString
 
+from cdpr_ros.builders import slot_layout
 from cdpr_ros.polling import take_waiting
 
 # CDR encapsulation header of plain CDR, little endian (the first two bytes; options follow)
@@ -106,25 +107,23 @@ def _sequence(name: str) -> Step:
 def _message(msg_type: Any) -> Step:
     fields = list(msg_type.get_fields_and_field_types())
     steps = [_field(t) for t in msg_type.SLOT_TYPES]
-    slots = ['_' + f for f in fields]
-    if list(msg_type.__slots__) not in (slots, [*slots, '_check_fields']):
+    layout = slot_layout(msg_type)
+    if layout is None:
         def construct(buf: bytes, off: int) -> tuple[Any, int]:
             values = {}
             for name, read in zip(fields, steps, strict=True):
                 values[name], off = read(buf, off)
             return msg_type(**values), off
         return construct
-    # rosidl's generated classes keep field f in slot _f: filled directly, the message costs about 1 us
-    # instead of 17 (its __init__ builds every default and runs every setter), the same object
-    module = sys.modules[msg_type.__module__]
-    check = getattr(module, 'ros_python_check_fields', '') == '1'
-    has_check = '_check_fields' in msg_type.__slots__
-    entries = list(zip(slots, steps, strict=True))
+    # filled slot by slot, the message costs about 1 us instead of 17 (its __init__ builds every
+    # default and runs every setter), the same object
+    check = layout.check_fields
+    entries = [('_' + f, read) for f, read in zip(fields, steps, strict=True)]
     new = msg_type.__new__
 
     def fill(buf: bytes, off: int) -> tuple[Any, int]:
         msg = new(msg_type)
-        if has_check:
+        if check is not None:
             msg._check_fields = check
         for slot, read in entries:
             value, off = read(buf, off)
