@@ -31,6 +31,7 @@ from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timin
 from cdpr_model.mechanics.robot import load_robot  # noqa: E402
 from cdpr_model.study.scenario import Scenario, SimSettings, build_scenario  # noqa: E402
 from cdpr_ros.convert import reference_ticks  # noqa: E402
+from cdpr_ros.ticks import TICKED, message_ticks  # noqa: E402
 
 
 def _both(**params: object) -> dict[str, dict[str, object]]:
@@ -96,24 +97,26 @@ def summary(runs: list[dict[str, Any] | str], record: bool = False) -> dict[str,
 
 
 def _missing(sc: Scenario, bag: Path, ticks: int) -> dict[str, int]:
-    """Distinct ticks of a run missing from its bag, per per-tick topic.
+    """Distinct ticks of a run missing from its bag: ground truth, references, commands.
 
-    For ``torque_command`` the ticks the controller sent a command for, as its ``torque_command_chunk``
-    messages in the bag say: a free-run controller skips states it is too late for (``states_skipped``
-    in ``status``), and sends no command for those.
+    Ground truth from ``plant_state_chunk`` (and ``plant_state`` if recorded per tick), commands likewise
+    from ``torque_command_chunk``: ``unanswered`` counts the ticks with no command in the bag, which in
+    free-run includes the states the controller skipped (``states_skipped`` in ``status``: it sends no
+    command for those).
     """
-    counts: dict[str, set[int]] = {}
     n = sc.robot.n_cables
-    expected = {'plant_state': set(range(ticks + 1)), 'actuator_state': set(range(ticks + 1)),
-                'torque_command': set(), 'feedforward_reference': set(range(len(sc.trajectory)))}
-    for topic, _, _, msg in read_messages(bag):
+    expected = {'ground_truth': set(range(ticks + 1)), 'unanswered': set(range(ticks + 1)),
+                'feedforward_reference': set(range(len(sc.trajectory)))}
+    seen: dict[str, set[int]] = {k: set() for k in expected}
+    kinds = {'plant_state': 'ground_truth', 'plant_state_chunk': 'ground_truth',
+             'torque_command': 'unanswered', 'torque_command_chunk': 'unanswered'}
+    for topic, msgtype, _, msg in read_messages(bag):
         name = topic.rsplit('/', 1)[1]
-        if name == 'torque_command_chunk':
-            expected['torque_command'].update(int(t) for t in msg.tick)
-        elif name in expected:      # the per-tick topics (the chunks hold the same ticks again)
-            held = reference_ticks(msg, n) if name == 'feedforward_reference' else (int(msg.tick),)
-            counts.setdefault(name, set()).update(held)
-    return {k: len(want - counts.get(k, set())) for k, want in expected.items()}
+        if name == 'feedforward_reference':
+            seen[name].update(reference_ticks(msg, n))
+        elif name in kinds and msgtype in TICKED:
+            seen[kinds[name]].update(message_ticks(msgtype, msg))
+    return {k: len(want - seen[k]) for k, want in expected.items()}
 
 
 def line(label: str, f: dict[str, Any], floor_rtf: float | None = None) -> str:

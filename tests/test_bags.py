@@ -16,9 +16,16 @@ from rosbags.rosbag2 import Reader
 
 from cdpr_bringup_scripts.bag_io import custom_data, mcap_file, read_messages, repair_bag, typestore
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
+from cdpr_bringup_scripts.recorder import records
 from cdpr_bringup_scripts.ros_backend import bag_complete
-from cdpr_msgs.msg import PlantState
+from cdpr_msgs.msg import PlantStateChunk
 from cdpr_ros.qos import CONTROL
+from cdpr_ros.ticks import message_ticks
+
+
+def _ticks(bag, topic):
+    """The ticks of a chunk topic's samples in a bag, in the order recorded."""
+    return [t for _, msgtype, _, m in read_messages(bag, {topic}) for t in message_ticks(msgtype, m)]
 
 
 @pytest.fixture(scope='module')
@@ -48,7 +55,7 @@ def test_bag_layout_is_rosbag2_mcap(recorded):
             assert 'offered_qos_profiles' in c.metadata and c.metadata['topic_type_hash'].startswith(
                 'RIHS01_'
             )
-        plant = next(s for s in summary.schemas.values() if s.name == 'cdpr_msgs/msg/PlantState')
+        plant = next(s for s in summary.schemas.values() if s.name == 'cdpr_msgs/msg/PlantStateChunk')
         assert b'MSG: std_msgs/Header' in plant.data          # nested definitions included
         names = [m.name for m in reader.iter_metadata()]
         assert 'rosbag2' in names and 'cdpr_run' in names
@@ -62,7 +69,7 @@ def test_rosbags_and_mcap_readers_agree(recorded):
     with Reader(bag) as reader:
         for conn, _, raw in reader.messages():
             counts_rb[conn.topic] = counts_rb.get(conn.topic, 0) + 1
-            if conn.topic.endswith('plant_state') and conn.topic not in first_rb:
+            if conn.topic.endswith('plant_state_chunk') and conn.topic not in first_rb:
                 first_rb[conn.topic] = store.deserialize_cdr(raw, conn.msgtype)
     counts_mc, first_mc = {}, {}
     with open(mcap_file(bag), 'rb') as f:
@@ -70,15 +77,16 @@ def test_rosbags_and_mcap_readers_agree(recorded):
             f, decoder_factories=[DecoderFactory()]
         ).iter_decoded_messages():
             counts_mc[channel.topic] = counts_mc.get(channel.topic, 0) + 1
-            if channel.topic.endswith('plant_state') and channel.topic not in first_mc:
+            if channel.topic.endswith('plant_state_chunk') and channel.topic not in first_mc:
                 first_mc[channel.topic] = decoded
     assert counts_rb == counts_mc
-    # every tick, none dropped (tick 0 is repeated while the plant waits for its start)
-    ticks = [m.tick for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'})]
+    # every tick, none dropped (tick 0 is repeated while the plant waits for its start), in chunks:
+    # the 1 kHz topics themselves are not recorded by default
+    assert not {'/bagtest/plant_state', '/bagtest/actuator_state', '/bagtest/torque_command'} & set(counts_rb)
+    ticks = _ticks(bag, '/bagtest/plant_state_chunk')
     assert set(ticks) == set(range(2001)) and ticks[-2001:] == list(range(2001))
-    commands = {m.tick for _, _, _, m in read_messages(bag, {'/bagtest/torque_command'})}
-    assert commands == set(range(2001))
-    a, b = first_rb['/bagtest/plant_state'], first_mc['/bagtest/plant_state']
+    assert set(_ticks(bag, '/bagtest/torque_command_chunk')) == set(range(2001))
+    a, b = first_rb['/bagtest/plant_state_chunk'], first_mc['/bagtest/plant_state_chunk']
     assert a.tick == b.tick == 0
     assert np.allclose(a.pose, b.pose, rtol=0, atol=0) and np.allclose(a.tensions, b.tensions, rtol=0, atol=0)
 
@@ -92,16 +100,17 @@ def test_metrics_from_the_bag_equal_the_live_run(recorded, tmp_path):
     assert from_bag == live['models']['elasto_static']
     # the live run's results.json also says how fast it ran: ticks 1 .. its count after tick 0
     timing = live['timing']['elasto_static']
-    ticks = {m.tick for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'})}
-    assert ticks == set(range(timing['ticks'] + 1))
+    assert set(_ticks(bag, '/bagtest/plant_state_chunk')) == set(range(timing['ticks'] + 1))
     assert timing['real_time_factor'] > 0 and timing['wall_s'] > 0 and timing['latency_p99_us'] > 0
     assert set(timing['cpu_s']) == {'recorder', 'elastic_plant', 'pid_controller', 'feedforward',
                                     'trajectory_publisher'}
-    table = (tmp_path / 'csv' / 'bagtest__plant_state.csv').read_text().splitlines()
-    assert (
-        len(table) == 1 + sum(1 for _ in read_messages(bag, {'/bagtest/plant_state'}))
-        and 'pose[2]' in table[0]
-    )
+    # chunks are exported a row per tick
+    table = (tmp_path / 'csv' / 'bagtest__plant_state_chunk.csv').read_text().splitlines()
+    assert len(table) == 1 + len(_ticks(bag, '/bagtest/plant_state_chunk'))
+    assert table[0].split(',')[:2] == ['log_time_ns', 'tick'] and 'pose[2]' in table[0].split(',')
+    assert [int(row.split(',')[1]) for row in table[1:]] == _ticks(bag, '/bagtest/plant_state_chunk')
+    commands = (tmp_path / 'csv' / 'bagtest__torque_command_chunk.csv').read_text().splitlines()
+    assert len(commands) == 1 + len(_ticks(bag, '/bagtest/torque_command_chunk'))
 
 
 @pytest.mark.ros_process
@@ -110,37 +119,38 @@ def test_replay_republishes_into_a_subscriber(recorded):
     rclpy.init()
     node = rclpy.create_node('cdpr_test_replay_sink')
     got = []
-    node.create_subscription(PlantState, '/bagtest/plant_state', got.append, CONTROL)
+    node.create_subscription(PlantStateChunk, '/bagtest/plant_state_chunk', got.append, CONTROL)
     try:
         with NodeGroup() as group:
             group.start(
                 'cdpr_bringup_scripts',
                 'replay',
-                [str(bag), '--rate', '5', '--topics', '/bagtest/plant_state', '--wait-for-subscribers',
+                [str(bag), '--rate', '5', '--topics', '/bagtest/plant_state_chunk', '--wait-for-subscribers',
                  *ros_args()],
             )
             deadline = time.monotonic() + 60
-            recorded_ticks = [m.tick for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'})]
+            recorded_ticks = [m.tick for _, _, _, m in read_messages(bag, {'/bagtest/plant_state_chunk'})]
             while len(got) < len(recorded_ticks) and time.monotonic() < deadline:
                 rclpy.spin_once(node, timeout_sec=0.05)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
     assert [m.tick for m in got] == recorded_ticks
-    last = next(m for _, _, _, m in read_messages(bag, {'/bagtest/plant_state'}) if m.tick == 2000)
+    last = [m for _, _, _, m in read_messages(bag, {'/bagtest/plant_state_chunk'})][-1]
+    assert 2000 in range(last.tick, last.tick + len(last.braked))       # the run's last tick
     assert list(got[-1].pose) == list(last.pose)
 
 
 def test_replay_names_a_topic_not_in_the_bag_and_one_nobody_subscribes_to(recorded):
     bag, _, _ = recorded
     replay = [str(executable('cdpr_bringup_scripts', 'replay')), str(bag)]
-    proc = subprocess.run([*replay, '--topics', '/bagtest/plant_state', '/bagtest/nope', *ros_args()],
+    proc = subprocess.run([*replay, '--topics', '/bagtest/plant_state_chunk', '/bagtest/nope', *ros_args()],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and 'no topic /bagtest/nope in the bag' in proc.stderr, proc.stderr
-    proc = subprocess.run([*replay, '--topics', '/bagtest/plant_state', '--wait-for-subscribers', '1',
+    proc = subprocess.run([*replay, '--topics', '/bagtest/plant_state_chunk', '--wait-for-subscribers', '1',
                            *ros_args()], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 3, proc.stderr
-    assert 'no subscriber within 1.0 s on /bagtest/plant_state: nothing replayed' in proc.stderr
+    assert 'no subscriber within 1.0 s on /bagtest/plant_state_chunk: nothing replayed' in proc.stderr
 
 
 @pytest.mark.ros_process
@@ -149,7 +159,7 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_co
     from cdpr_ros.qos import STATUS_MONITOR
     bag = tmp_path / 'killed'
     watch = rclpy.create_node('cdpr_test_killbag_watch')
-    progress = []         # the recorder's counts per topic (its 'recording' reports)
+    progress = []         # the recorder's 'recording' reports
     watch.create_subscription(Status, '/killbag/status', lambda s: progress.append(json.loads(s.message))
                               if s.code == 'recording' else None, STATUS_MONITOR)
     with NodeGroup() as group:
@@ -170,13 +180,15 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_co
             'recorder',
             ros_args(
                 '/killbag',
-                {'output': str(bag), 'chunk_size': 65536, 'run_info': json.dumps({'purpose': 'kill test'})},
+                # the 1 kHz topics too: many small messages
+                {'output': str(bag), 'chunk_size': 65536, 'run_info': json.dumps({'purpose': 'kill test'}),
+                 'per_tick': True},
             ),
         )
         # killed once 3 s of the loop are recorded (by its counts, not a fixed time: the start takes
         # longer on a loaded machine; the latched trajectory alone is 4 chunks)
         deadline = time.monotonic() + 120.0
-        while not progress or progress[-1].get('/killbag/plant_state', 0) < 3000:
+        while not progress or progress[-1]['messages'].get('/killbag/plant_state', 0) < 3000:
             assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
             rclpy.spin_once(watch, timeout_sec=0.05)
         watch.destroy_node()
@@ -214,20 +226,46 @@ def test_models_run_two_at_a_time_each_in_its_own_domain_with_the_offline_result
         clock = [m.clock.sec + m.clock.nanosec * 1e-9
                  for _, _, _, m in read_messages(rec / model, {'/clock'})]
         assert clock and clock == sorted(clock), model
-        ticks = [m.tick for _, _, _, m in read_messages(rec / model, {'/jobs/plant_state'})]
+        ticks = _ticks(rec / model, '/jobs/plant_state_chunk')
         assert ticks == sorted(ticks) and set(ticks) == set(range(ros['timing'][model]['ticks'] + 1)), model
 
 
-def test_a_bag_is_complete_once_two_reports_agree_on_every_tick_and_the_trajectory_is_in():
-    def report(states, commands, trajectory=1):
-        return json.dumps({'/r/plant_state': states, '/r/torque_command': commands,
-                           '/r/desired_trajectory': trajectory})
+def test_a_bag_is_complete_once_its_states_stop_growing_hold_every_tick_and_the_trajectory_is_in():
+    def report(states, commands, trajectory=1, status=7, chunks=True):
+        suffix = '_chunk' if chunks else ''
+        return json.dumps({
+            # tick 0 alone, then ticks 1.. in chunks of 100
+            'messages': {f'/r/plant_state{suffix}': 1 + (-(-states // 100) if chunks else states),
+                         f'/r/torque_command{suffix}': commands, '/r/desired_trajectory': trajectory,
+                         '/r/status': status},
+            'through': {f'/r/plant_state{suffix}': states, f'/r/torque_command{suffix}': commands},
+        })
 
-    assert bag_complete([report(101, 101), report(101, 101)], '/r/', 100)
-    assert not bag_complete([report(101, 101)], '/r', 100)                          # one report only
-    assert not bag_complete([report(90, 90), report(101, 101)], '/r', 100)          # still growing
-    assert not bag_complete([report(99, 99), report(99, 99)], '/r', 100)            # ticks missing
-    assert not bag_complete([report(101, 101, 0), report(101, 101, 0)], '/r', 100)  # no trajectory yet
-    # free-run: the controller skips states, so only the plant's count
-    assert bag_complete([report(101, 80), report(101, 95)], '/r', 100, every_command=False)
-    assert not bag_complete([report(101, 80), report(101, 95)], '/r', 100)
+    for chunks in (True, False):
+        def two(first, second, chunks=chunks):
+            return [report(*first, chunks=chunks), report(*second, chunks=chunks)]
+
+        assert bag_complete(two((99, 99), (99, 99, 1, 8)), '/r/', 100)     # the recorder's status grew
+        assert not bag_complete(two((99, 99), (99, 99))[:1], '/r', 100)    # one report only
+        assert not bag_complete(two((0, 0), (99, 99)), '/r', 100)          # still growing
+        assert not bag_complete(two((98, 98), (98, 98)), '/r', 100)        # a tick missing
+        assert not bag_complete(two((99, 99, 0), (99, 99, 0)), '/r', 100)  # no trajectory yet
+        assert not bag_complete(two((99, 98), (99, 98)), '/r', 100)        # a command missing
+        # free-run: the controller skips states, so only the plant's ticks
+        assert bag_complete(two((99, 40), (99, 60)), '/r', 100, every_command=False)
+
+
+def test_the_recorder_records_every_topic_of_its_namespace_and_the_1khz_ones_only_through_chunks():
+    ns = '/cdpr'
+    assert records('/cdpr/plant_state_chunk', 'cdpr_msgs/msg/PlantStateChunk', ns, [], False)
+    assert records('/clock', 'rosgraph_msgs/msg/Clock', ns, [], False)
+    assert records('/cdpr/joint_states', 'sensor_msgs/msg/JointState', ns, [], False)     # a foreign robot's
+    for name, type_name in (('plant_state', 'PlantState'), ('actuator_state', 'ActuatorState'),
+                            ('torque_command', 'TorqueCommand')):
+        assert not records(f'/cdpr/{name}', f'cdpr_msgs/msg/{type_name}', ns, [], False)
+        assert records(f'/cdpr/{name}', f'cdpr_msgs/msg/{type_name}', ns, [], True)
+        assert records(f'/cdpr/{name}', f'cdpr_msgs/msg/{type_name}', ns, [f'/cdpr/{name}'], False)  # listed
+    assert not records('/other/status', 'cdpr_msgs/msg/Status', ns, [], True)           # another namespace
+    assert not records('/cdpr/rosout', 'rcl_interfaces/msg/Log', ns, [], True)
+    assert not records('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', '/', [], True)
+    assert not records('/cdpr/status', 'cdpr_msgs/msg/Status', ns, ['/cdpr/markers'], True)   # not listed

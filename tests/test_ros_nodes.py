@@ -24,6 +24,7 @@ from cdpr_model.study.experiment import run_model
 from cdpr_model.study.scenario import SimSettings, build_scenario
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS_MONITOR
+from cdpr_ros.ticks import message_ticks
 from cdpr_sim.elastic_plant_node import PARAMS as PLANT_PARAMS
 
 pytestmark = pytest.mark.ros_process  # DDS entities in the test: a forked child (conftest)
@@ -105,7 +106,8 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_moti
     processes = [label.rsplit('/', 1)[1] for label in data.cpu_seconds]
     assert processes == (['composed'] if composed else [name for _, name in STACK])
     if bag is not None:                          # the bag, finished when the process stopped, has every tick
-        ticks = [m.tick for _, _, _, m in read_messages(bag, {f'/eq_{robot}/plant_state'})]
+        ticks = [t for _, msgtype, _, m in read_messages(bag, {f'/eq_{robot}/plant_state_chunk'})
+                 for t in message_ticks(msgtype, m)]
         assert set(ticks) == set(range(max(ticks) + 1)) and max(ticks) + 1 >= len(run.log.time)
     offline = run_model(sc, model)
     assert run.log.states.shape == offline.log.states.shape

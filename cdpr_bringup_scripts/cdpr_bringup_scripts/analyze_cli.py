@@ -101,12 +101,28 @@ def _flatten(msg: Any, prefix: str = '') -> dict[str, Any]:
     return out
 
 
+def _samples(msgtype: str, msg: Any) -> list[Any]:
+    """A chunk message's samples, one a tick (the attribute names of PlantState / TorqueCommand)."""
+    if msgtype == 'cdpr_msgs/msg/PlantStateChunk':
+        k = len(msg.braked)
+        return chunk_samples(msg, len(msg.joint_position) // k, len(msg.pose) // k) if k else []
+    return chunk_commands(msg, len(msg.torque) // len(msg.tick)) if len(msg.tick) else []
+
+
 def export_csv(bag: Path, out_dir: Path) -> list[Path]:
-    """One CSV per topic: log time (ns) then every field, arrays expanded to name[i] columns."""
+    """One CSV per topic: log time (ns) then every field, arrays expanded to name[i] columns.
+
+    A chunk topic (``plant_state_chunk``, ``torque_command_chunk``) gets a row per tick of its samples,
+    with the log time of the chunk that held it.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[dict[str, Any]]] = {}
-    for topic, _, t, msg in read_messages(bag):
-        rows.setdefault(topic, []).append({'log_time_ns': t, **_flatten(msg)})
+    for topic, msgtype, t, msg in read_messages(bag):
+        if msgtype in ('cdpr_msgs/msg/PlantStateChunk', 'cdpr_msgs/msg/TorqueCommandChunk'):
+            rows.setdefault(topic, []).extend({'log_time_ns': t, **_flatten(sample)}
+                                              for sample in _samples(msgtype, msg))
+        else:
+            rows.setdefault(topic, []).append({'log_time_ns': t, **_flatten(msg)})
     files = []
     for topic, items in rows.items():
         path = out_dir / (topic.strip('/').replace('/', '__') + '.csv')

@@ -2,9 +2,14 @@
 
 Subscribes (serialized, no deserialization cost) to every topic of its namespace plus ``/clock``, or to
 the ``topics`` listed, with a QoS compatible with each publisher's, and writes each message as received
-with its receive time and its publisher's source time. New topics are picked up every
-``discovery_period``. SIGINT and SIGTERM finish the bag (summary, footer, metadata.yaml); see
-:mod:`cdpr_bringup_scripts.bag_io` for what a SIGKILL loses and ``cdpr-bag-repair``.
+with its receive time and its publisher's source time. Of every topic it records the 1 kHz ones of the
+stack (``plant_state``, ``actuator_state``, ``torque_command``) only with ``per_tick``: their samples are in
+``plant_state_chunk`` and ``torque_command_chunk``, and each reader of a 1 kHz topic costs the loop's
+processes CPU at every tick. New topics are picked up every ``discovery_period``. Its ``recording``
+status reports, as JSON, the messages per topic and, for topics of ticks, the newest tick up to which
+every tick is in the bag (``through``, -1: not tick 0 yet). SIGINT and SIGTERM finish the bag
+(summary, footer, metadata.yaml); see :mod:`cdpr_bringup_scripts.bag_io` for what a SIGKILL loses and
+``cdpr-bag-repair``.
 """
 
 from __future__ import annotations
@@ -12,6 +17,8 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Sequence
+from typing import Any
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -19,14 +26,19 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from cdpr_bringup_scripts.bag_io import DEFAULT_CHUNK_SIZE, BagWriter, qos_dicts
 from cdpr_model.control.supervision import Event
 from cdpr_msgs.msg import Status
+from cdpr_ros.cdr import decode
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import Param, ParameterError, declare
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.status import StatusReporter
+from cdpr_ros.ticks import CHUNKED_BY, TICKED, TickCoverage, message_ticks
 
 PARAMS = [
     Param('output', '', 'bag directory to create (must not exist)'),
     Param('topics', [''], "topics to record ([''] = every topic of the namespace and /clock)"),
+    Param('per_tick', False, "with topics [''], also the 1 kHz topics of types PlantState, ActuatorState, "
+          'TorqueCommand, whose samples plant_state_chunk and torque_command_chunk hold too (each reader '
+          'of them costs the loop CPU every tick)'),
     Param(
         'chunk_size',
         DEFAULT_CHUNK_SIZE,
@@ -70,6 +82,7 @@ class Recorder(Node):
             raise ParameterError(f"parameter 'output': {exc}") from exc
         self.wanted = [t for t in self.p['topics'] if t]
         self.subs: dict[str, object] = {}
+        self.coverage: dict[str, tuple[str, Any, TickCoverage]] = {}     # topic -> type, class, ticks
         self.received = 0
         self.status = StatusReporter(self, values=lambda: {
             'output': self.p['output'], 'topics': len(self.subs), 'messages': self.received})
@@ -80,19 +93,10 @@ class Recorder(Node):
         self.create_timer(0.25, self._progress)
         self.status.report(Status.OK, Event.READY, f'recording to {self.p["output"]}')
 
-    def _in_scope(self, topic: str) -> bool:
-        if self.wanted:
-            return topic in self.wanted
-        ns = self.get_namespace().rstrip('/')
-        return (
-            topic == '/clock'
-            or topic.startswith(ns + '/')
-            and not topic.endswith(('/rosout', '/parameter_events'))
-        )
-
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.subs or not self._in_scope(topic) or topic in ('/rosout', '/parameter_events'):
+            if topic in self.subs or not records(topic, types[0], self.get_namespace(), self.wanted,
+                                                 bool(self.p['per_tick'])):
                 continue
             infos = self.get_publishers_info_by_topic(topic)
             if not infos:
@@ -112,6 +116,8 @@ class Recorder(Node):
             module, _, name = msgtype.replace('/msg/', '.msg/').partition('/')
             cls = getattr(__import__(module, fromlist=[name]), name)
             self.bag.add_topic(topic, msgtype, qos_dicts(offered), type_hash)
+            if msgtype in TICKED:
+                self.coverage[topic] = (msgtype, cls, TickCoverage())
             self.subs[topic] = self.polled.add(
                 cls,
                 topic,
@@ -123,14 +129,19 @@ class Recorder(Node):
 
     def _progress(self) -> None:
         self.polled.poll()      # counts that include everything received so far
-        # Message counts per topic, so a bring-up knows when the bag holds everything before stopping it.
-        counts = {t.name: t.count for t in self.bag.topics.values()}
-        self.status.report(Status.OK, Event.RECORDING, json.dumps(counts, sort_keys=True), quiet=True)
+        # What the bag holds, so a bring-up knows when it holds everything before stopping it.
+        report = {'messages': {t.name: t.count for t in self.bag.topics.values()},
+                  'through': {topic: c.through for topic, (_, _, c) in self.coverage.items()}}
+        self.status.report(Status.OK, Event.RECORDING, json.dumps(report, sort_keys=True), quiet=True)
 
     def _on(self, topic: str, raw: bytes, info: dict) -> None:
         now = time.time_ns()
         self.bag.write(topic, raw, now, int(info.get('source_timestamp', now)))
         self.received += 1
+        ticked = self.coverage.get(topic)
+        if ticked is not None:
+            type_name, cls, coverage = ticked
+            coverage.add(message_ticks(type_name, decode(raw, cls)))
 
     def destroy_node(self) -> None:
         """Close the bag, then the node."""
@@ -138,6 +149,22 @@ class Recorder(Node):
         self.bag.close()
         self.polled.destroy()
         super().destroy_node()
+
+
+def records(topic: str, type_name: str, namespace: str, wanted: Sequence[str], per_tick: bool) -> bool:
+    """Whether a recorder in ``namespace`` records ``topic`` of ``type_name`` ('pkg/msg/Name').
+
+    Listed topics (``wanted``) are recorded whatever their type. Otherwise every topic of the namespace
+    and ``/clock``, but not ``rosout`` and ``parameter_events``, and the 1 kHz types chunks carry too
+    (:data:`cdpr_ros.ticks.CHUNKED_BY`) only with ``per_tick``.
+    """
+    if wanted:
+        return topic in wanted
+    if topic in ('/rosout', '/parameter_events') or topic.endswith(('/rosout', '/parameter_events')):
+        return False
+    if type_name in CHUNKED_BY and not per_tick:
+        return False
+    return topic == '/clock' or topic.startswith(namespace.rstrip('/') + '/')
 
 
 def main(args: list[str] | None = None) -> int:

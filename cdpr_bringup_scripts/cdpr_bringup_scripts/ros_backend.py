@@ -95,22 +95,36 @@ class Monitor(Node):
 
 
 def bag_complete(reports: list[str], namespace: str, ticks: int, every_command: bool = True) -> bool:
-    """True once a recorder's last two progress reports (JSON counts by topic) agree and hold the run.
+    """True once a recorder's last two progress reports agree and its bag holds the run.
 
-    After run_complete nothing more is published on the per-tick topics, so counts that stopped growing
-    are final; they must cover all ``ticks`` (the monitor may have seen extra repeats of tick 0 from
-    before the recorder subscribed, so its own counts are no yardstick). In free-run the controller may
-    skip states, so only the plant's states count. The latched trajectory must be there too: the bag's
-    analysis starts from it, and a recorder that discovered its publisher late has it only later.
+    A report is the recorder's JSON: ``messages`` by topic, and ``through`` by topic of ticks (every tick
+    up to it is in the bag). After run_complete nothing more is published on the per-tick topics, so
+    counts that stopped growing are final. The plant's states must be there for all ``ticks`` (from
+    ``plant_state_chunk`` or, recorded per tick, ``plant_state``), in lockstep the commands too
+    (``torque_command_chunk`` or ``torque_command``; a free-run controller skips states). The latched
+    trajectory must be there too: the bag's analysis starts from it, and a recorder that discovered its
+    publisher late has it only later.
     """
     if len(reports) < 2:
         return False
     ns = namespace.rstrip('/')
     last, before = json.loads(reports[-1]), json.loads(reports[-2])
-    # (a free-run controller answers the stopped plant's repeated state again and again)
-    keys = [f'{ns}/plant_state', f'{ns}/torque_command'][: 2 if every_command else 1]
-    return last.get(f'{ns}/desired_trajectory', 0) >= 1 and \
-        all(last.get(k, 0) == before.get(k, 0) >= ticks for k in keys)
+    # (a free-run controller answers the stopped plant's repeated state again and again, and the
+    # recorder's own reports go to the bag: only the plant's states must have stopped growing)
+    states = [f'{ns}/plant_state', f'{ns}/plant_state_chunk']
+    if any(last['messages'].get(k, 0) != before['messages'].get(k, 0) for k in states):
+        return False
+    if last['messages'].get(f'{ns}/desired_trajectory', 0) < 1:
+        return False
+    return recorded_through(last, ns, 'plant_state') >= ticks - 1 and (
+        not every_command or recorded_through(last, ns, 'torque_command') >= ticks - 1)
+
+
+def recorded_through(report: dict[str, Any], namespace: str, name: str) -> int:
+    """The newest tick up to which a recorder's ``report`` has every tick of ``name`` (or its chunks)."""
+    ns = namespace.rstrip('/')
+    through = report.get('through', {})
+    return max(int(through.get(f'{ns}/{name}', -1)), int(through.get(f'{ns}/{name}_chunk', -1)))
 
 
 def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) -> dict[str, object]:
@@ -246,7 +260,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                         reports = [s.message for s in monitor.data.status if s.code == Event.RECORDING]
                         raise RunFailed(
                             f'the recorder did not catch up within 60 s with the {total} ticks: its last '
-                            f'counts {reports[-1] if reports else None}; last lines:\n{recorder.last_lines()}'
+                            f'report {reports[-1] if reports else None}; last lines:\n{recorder.last_lines()}'
                         )
                 group.stop_one(recorder)
                 if recorder.proc.returncode not in (0, -2):
@@ -287,12 +301,12 @@ def _start_when_matched(
         reports = [s for s in monitor.data.status if s.code == Event.RECORDING]
         if not reports:
             return False
-        counts = json.loads(reports[-1].message)
-        return counts.get(f'{ns}/plant_state', 0) >= 1 and counts.get(f'{ns}/torque_command', 0) >= 1
+        report = json.loads(reports[-1].message)
+        return recorded_through(report, ns, 'plant_state') >= 0 and \
+            recorded_through(report, ns, 'torque_command') >= 0
 
     while not (monitor.count_subscribers(f'{ns}/plant_state_chunk') >= listeners
-               and monitor.count_subscribers(f'{ns}/plant_state') >= listeners - 1
-               and monitor.count_subscribers(f'{ns}/torque_command') >= listeners
+               and monitor.count_subscribers(f'{ns}/torque_command') >= 1
                and monitor.count_subscribers(f'{ns}/torque_command_chunk') >= listeners
                and monitor.count_subscribers(f'{ns}/feedforward_reference') >= listeners
                and monitor.count_publishers(f'{ns}/torque_command') and client.service_is_ready()
