@@ -1,9 +1,9 @@
 """The node set at 1 kHz beside the middleware's floor: real-time factor, latency, CPU per node.
 
-Measured side by side in one run, medians: the bare floors (``bench_dds_floor.py``, lockstep and
-free-run), the lockstep loop with separate processes and composed in one process (run alternately), the
-free-run loop with the recorder on (and how many ticks its bag lacks); ``--all`` adds the other
-executors. The plant
+Measured side by side in one run, medians: the bare lockstep floor (``bench_dds_floor.py``), the
+lockstep loop with separate processes and composed in one process (run alternately), the free-run loop
+with the recorder on (and how many ticks its bag lacks) alternating with the bare free-run floor;
+``--all`` adds the other executors. The plant
 measures its own wall time from the first command to the last tick and the latency from publishing
 state k to receiving command k (its run_complete status). Issue 15's targets are printed as met or
 missed (a miss does not fail ``make bench``). ``--json`` prints one object keyed ``lockstep``,
@@ -96,6 +96,23 @@ def summary(runs: list[dict[str, Any] | str], record: bool = False) -> dict[str,
     return out
 
 
+def medians(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """The median of each number of ``rows`` (bench_dds_floor.py's figures), nested dicts too.
+
+    Anything else is taken from the first row.
+    """
+    out: dict[str, Any] = {'runs': len(rows)}
+    for key, value in rows[0].items():
+        if isinstance(value, dict):
+            out[key] = medians([row[key] for row in rows])
+            del out[key]['runs']
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            out[key] = statistics.median(row[key] for row in rows)
+        else:
+            out[key] = value
+    return out
+
+
 def _missing(sc: Scenario, bag: Path, ticks: int) -> dict[str, int]:
     """Distinct ticks of a run missing from its bag: ground truth, references, commands.
 
@@ -161,12 +178,8 @@ def main() -> None:
     say = (lambda text: print(text, file=sys.stderr)) if args.json else print
     say(f'ROS node set, CREATOR, 1 kHz, rigid model, 4 nodes + the experiment monitor on {os.cpu_count()} '
         'cores; medians; figures side by side in one run')
-    r: dict[str, dict[str, Any]] = {
-        'lockstep_floor': floor(50, True),
-        'free_run_floor': floor(50, False),
-    }
+    r: dict[str, dict[str, Any]] = {'lockstep_floor': floor(50, True)}
     say(line('lockstep floor (bare)', r['lockstep_floor']))
-    say(line('free-run floor (bare)', r['free_run_floor']))
     # separate and composed alternate, so that both see the same moments of a noisy machine
     pairs = [(one_run(sc, 'lockstep', 'hot_path+fifo', k), one_run(sc, 'lockstep', 'composed+fifo', k))
              for k in range(3)]
@@ -174,7 +187,15 @@ def main() -> None:
     say(line('lockstep', r['lockstep'], r['lockstep_floor']['real_time_factor']))
     r['composed'] = summary([p[1] for p in pairs])
     say(line('lockstep composed', r['composed'], r['lockstep_floor']['real_time_factor']))
-    r['free_run'] = measure(sc, 'free_run', 'hot_path+fifo', 2, record=True)
+    # the free-run floor and the loop alternate too: late ticks follow the machine's moment most of all
+    floors: list[dict[str, Any]] = []
+    runs: list[dict[str, Any] | str] = []
+    for k in range(3):
+        floors.append(floor(50, False))
+        runs.append(one_run(sc, 'free_run', 'hot_path+fifo', k, True))
+    r['free_run_floor'] = medians(floors)
+    say(line('free-run floor (bare)', r['free_run_floor']))
+    r['free_run'] = summary(runs, record=True)
     say(line('free-run, recorder on', r['free_run']))
     if args.all:
         for executor in ('hot_path', 'single_threaded'):

@@ -217,7 +217,9 @@ class PidControllerNode(Node):
         self.pub = intra.offer(self, self.create_publisher(
             Float64MultiArray if self.ros2_control else TorqueCommand, j.command_topic, CONTROL
         ))
-        self.request_pub = self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
+        self.request_pub = intra.offer(
+            self, self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
+        )
         # Every command, in chunks, for a log (the experiment's monitor): no second per-tick reader.
         self.chunk_pub = self.create_publisher(TorqueCommandChunk, 'torque_command_chunk', CONTROL)
         self.chunks = CommandChunks(self.n, int(p['command_chunk']), self.source_name)
@@ -281,7 +283,7 @@ class PidControllerNode(Node):
         if req is not None:
             msg = ReferenceRequest(present=req.present, needed=req.needed)
             msg.header.stamp = self.get_clock().now().to_msg()
-            self.request_pub.publish(msg)
+            intra.publish(self.request_pub, msg)
 
     def _on_reference(self, msg: FeedforwardReference) -> None:
         self._store_reference(msg)

@@ -59,6 +59,7 @@ from cdpr_ros.convert import (
     via_points_from_multidof,
     via_points_from_path,
 )
+from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import FRAME_ID, ROBOT, Param, declare, load_robot_param
 from cdpr_ros.qos import CONTROL, GOAL, LATCHED, REQUEST
@@ -108,7 +109,13 @@ class FeedforwardNode(Node):
             self, self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         )
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
-        self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST)
+        # Composed, the controller's requests come in-process, on the process's shared hot path: served by
+        # the executor only at housekeeping (every 50 ms), the lockstep loop at 3-4x real time ran out of
+        # references and slept about 22 ms of every 50 (measured 2026-12-17).
+        composed = intra.active() is not None
+        requests = self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST,
+                                            callback_group=hot_group(composed))
+        self.hot_path = HotPath(self, [(requests, each(self._on_request))]) if composed else None
         self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
         self.last_good: FeedforwardReference | None = None
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, GOAL)
