@@ -5,9 +5,9 @@ take and deserialise every message through the middleware. In a composition
 (:func:`cdpr_ros.node_main.run_nodes` with several nodes) a :class:`Bus` hands the per-tick messages
 (``actuator_state``, ``torque_command``, ``feedforward_reference``, ``reference_request``) from a node's
 publisher to the hot-path subscriptions of the same process directly, as Python objects, in publication
-order. The middleware
-still carries them to every subscriber outside the bus (a monitor, a recorder, ``ros2 topic echo``): a
-publisher writes to DDS whenever the graph shows a subscriber that the bus does not serve.
+order. The middleware still carries them to every subscriber outside the bus (a monitor, a recorder,
+``ros2 topic echo``): a publisher writes to DDS whenever the graph shows a subscriber that the bus does
+not serve.
 
 The in-process subscriptions then also receive those DDS copies. They take them serialized (no
 deserialisation), and :meth:`Bus.from_outside` tells them from messages of publishers outside the process
