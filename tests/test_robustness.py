@@ -339,7 +339,7 @@ def _wait_plant_time(probe, seconds, timeout=60.0):
 
 
 def _recording(probe, since=0):
-    """The recorder's message counts per topic, one dict per progress report after ``probe.status[since]``."""
+    """The recorder's progress reports after ``probe.status[since]``: messages and ticks through by topic."""
     return [json.loads(s.message) for s in probe.status[since:] if s.code == Event.RECORDING]
 
 
@@ -662,7 +662,7 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
         plant = _start(group, 'elastic_plant', ns, {'mode': 'free_run', 'robot': str(path), 'controller': ''})
         # the rogue goes once the plant has matched this process and the recorder has the plant's states
         assert probe.spin_for(60.0, until=lambda: probe.heard and any(
-            c.get(f'{ns}/plant_state', 0) > 0 for c in _recording(probe))), recorder.last_lines()
+            c['messages'].get(f'{ns}/plant_state', 0) > 0 for c in _recording(probe))), recorder.last_lines()
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             rogue.publish(TorqueCommand(tick=probe.newest_tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
