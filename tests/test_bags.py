@@ -269,3 +269,47 @@ def test_the_recorder_records_every_topic_of_its_namespace_and_the_1khz_ones_onl
     assert not records('/cdpr/rosout', 'rcl_interfaces/msg/Log', ns, [], True)
     assert not records('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', '/', [], True)
     assert not records('/cdpr/status', 'cdpr_msgs/msg/Status', ns, ['/cdpr/markers'], True)   # not listed
+
+
+@pytest.mark.ros_process
+def test_the_recorder_keeps_a_chunk_whose_ticks_it_cannot_read_says_so_and_counts_only_the_readable(
+    ros_context, tmp_path
+):
+    from rclpy.serialization import serialize_message
+
+    from cdpr_msgs.msg import Status
+    from cdpr_ros.cdr import decode
+    from cdpr_ros.qos import STATUS_MONITOR
+    bag = tmp_path / 'odd'
+    node = rclpy.create_node('cdpr_test_odd_chunks')
+    seen = []
+    node.create_subscription(Status, '/odd/status', seen.append, STATUS_MONITOR)
+    pub = node.create_publisher(PlantStateChunk, '/odd/plant_state_chunk', CONTROL)
+    good = serialize_message(PlantStateChunk(tick=0, braked=[False] * 5))
+    with NodeGroup() as group:
+        rec = group.start('cdpr_bringup_scripts', 'recorder', ros_args('/odd', {'output': str(bag)}))
+
+        def report():
+            reports = [json.loads(s.message) for s in seen if s.code == 'recording']
+            return reports[-1] if reports else {}
+
+        deadline = time.monotonic() + 60.0
+        while report().get('through', {}).get('/odd/plant_state_chunk', -1) < 4:
+            assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
+            pub.publish(good)                             # until the recorder has subscribed
+            rclpy.spin_once(node, timeout_sec=0.1)
+        pub.publish(good[:30])                            # cut inside its first array: no ticks to read
+        while not [s for s in seen if s.code == 'input_rejected']:
+            assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
+            rclpy.spin_once(node, timeout_sec=0.1)
+        rejected = next(s for s in seen if s.code == 'input_rejected')
+        assert '/odd/plant_state_chunk' in rejected.message and 'unreadable' in rejected.message
+        assert report()['through']['/odd/plant_state_chunk'] == 4
+        group.stop_one(rec)
+    node.destroy_node()
+    with open(mcap_file(bag), 'rb') as f:
+        kept = [bytes(m.data) for _, c, m in make_reader(f).iter_messages()
+                if c.topic == '/odd/plant_state_chunk']
+    # kept as received (the middleware pads a payload to 4 bytes)
+    assert kept[-1][:30] == good[:30] and len(kept[-1]) < 34
+    assert all(decode(k, PlantStateChunk) == decode(good, PlantStateChunk) for k in kept[:-1])

@@ -83,6 +83,7 @@ class Recorder(Node):
         self.wanted = [t for t in self.p['topics'] if t]
         self.subs: dict[str, object] = {}
         self.coverage: dict[str, tuple[str, Any, TickCoverage]] = {}     # topic -> type, class, ticks
+        self.unreadable: set[str] = set()      # topics of ticks with a message whose ticks were unreadable
         self.received = 0
         self.status = StatusReporter(self, values=lambda: {
             'output': self.p['output'], 'topics': len(self.subs), 'messages': self.received})
@@ -141,7 +142,13 @@ class Recorder(Node):
         ticked = self.coverage.get(topic)
         if ticked is not None:
             type_name, cls, coverage = ticked
-            coverage.add(message_ticks(type_name, decode(raw, cls)))
+            try:
+                coverage.add(message_ticks(type_name, decode(raw, cls)))
+            except ValueError as exc:       # recorded as received; its ticks do not count as in the bag
+                if topic not in self.unreadable:
+                    self.unreadable.add(topic)
+                    self.status.report(Status.WARN, Event.INPUT_REJECTED,
+                                       f'{topic}: a message recorded, but its ticks unreadable ({exc})')
 
     def destroy_node(self) -> None:
         """Close the bag, then the node."""
