@@ -296,6 +296,8 @@ class PlantSupervisor:
         self.foreign_sources: set[str] = set()
         self.saturated_ticks = 0                # winch-ticks clamped at torque_max
         self.saturated = np.zeros(settings.n, dtype=bool)
+        self._none_saturated = np.zeros(settings.n, dtype=bool)   # every tick without a clamp: shared
+        self._none_saturated.flags.writeable = False
         self.any_saturated = False              # self.saturated.any(), kept (asked every tick)
         self.slack: tuple[int, ...] = ()
         self.over: tuple[int, ...] = ()         # cables above tension_max
@@ -487,13 +489,15 @@ class PlantSupervisor:
                 self.zeta0 if src < 0 else self.held
         if self.estopped:
             torque = None
-        saturated = np.zeros(s.n, dtype=bool)
+        saturated = self._none_saturated
         any_saturated = False
         if torque is not None:
             # the actuators' physics, whoever commands them: a motor delivers at most its peak torque
-            saturated = np.abs(torque) > s.torque_max
-            any_saturated = bool(saturated.any())
+            # (element by element: numpy's abs, compare and any on 3-8 values cost six times more)
+            tmax = s.torque_max
+            any_saturated = any(abs(t) > tmax for t in torque.tolist())
             if any_saturated:
+                saturated = np.abs(torque) > tmax
                 requested = torque
                 torque = np.clip(torque, -s.torque_max, s.torque_max)
                 self.saturated_ticks += int(saturated.sum())
