@@ -27,6 +27,7 @@ from cdpr_model.study.experiment import ModelRun, first_natural_frequency
 from cdpr_model.study.scenario import SimSettings, build_scenario
 from cdpr_ros.command_chunks import chunk_commands
 from cdpr_ros.convert import trajectory_from_msg
+from cdpr_ros.ticks import CHUNKED_BY
 from cdpr_ros.truth import chunk_samples
 
 SETTINGS_KEYS = ('friction', 'model_friction', 'law', 'substeps', 'tension_method')
@@ -101,6 +102,9 @@ def _flatten(msg: Any, prefix: str = '') -> dict[str, Any]:
     return out
 
 
+CHUNK_TYPES = frozenset(CHUNKED_BY.values())
+
+
 def _samples(msgtype: str, msg: Any) -> list[Any]:
     """A chunk message's samples, one a tick (the attribute names of PlantState / TorqueCommand)."""
     if msgtype == 'cdpr_msgs/msg/PlantStateChunk':
@@ -118,7 +122,7 @@ def export_csv(bag: Path, out_dir: Path) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     rows: dict[str, list[dict[str, Any]]] = {}
     for topic, msgtype, t, msg in read_messages(bag):
-        if msgtype in ('cdpr_msgs/msg/PlantStateChunk', 'cdpr_msgs/msg/TorqueCommandChunk'):
+        if msgtype in CHUNK_TYPES:
             rows.setdefault(topic, []).extend({'log_time_ns': t, **_flatten(sample)}
                                               for sample in _samples(msgtype, msg))
         else:

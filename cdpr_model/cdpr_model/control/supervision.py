@@ -499,7 +499,7 @@ class PlantSupervisor:
             if any_saturated:
                 saturated = np.abs(torque) > tmax
                 requested = torque
-                torque = np.clip(torque, -s.torque_max, s.torque_max)
+                torque = np.clip(torque, -tmax, tmax)
                 self.saturated_ticks += int(saturated.sum())
                 if not self.any_saturated:
                     reports.append(
