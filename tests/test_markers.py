@@ -1,7 +1,5 @@
 """The plant's visualisation markers: cables from exit point to anchor, coloured by tension; the platform."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -20,14 +18,14 @@ def test_markers_follow_the_platform_and_colour_each_cable_by_its_tension(ros_co
     try:
         robot, n = node.robot, node.robot.n_cables
         tmax = float(np.max(robot.tension_max))
-        y = node.y
+        y = node.plant.y.copy()
         sent = []
         for k in range(3):              # at rest, fallen for 0.2 s, then with cable 1 slack
             out = plant_outputs(node.model, y)
             if k == 2:
                 tensions = out.tensions.copy()
                 tensions[1] = 0.0
-                out = dataclasses.replace(out, tensions=tensions, slack=tensions <= 0.0)
+                out = out._replace(tensions=tensions, slack=tensions <= 0.0)
             # what went on the wire, read back: the markers are updated in place between publications
             wire = serialize_message(node._markers(out, stamp(0.1 * k)))
             sent.append((out, stamp(0.1 * k), deserialize_message(wire, MarkerArray)))

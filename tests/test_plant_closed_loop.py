@@ -304,3 +304,42 @@ def test_a_controller_back_while_the_drums_still_turn_rejoins_with_every_cable_t
         assert log.tensions[lost:].min() > 0.5, outage               # N
         final = log.states[-1][2 * n:2 * n + 3]
         assert np.max(np.abs(final - robot.trajectory.goal)) < 1e-3  # m
+
+
+@pytest.mark.parametrize('name', ['creator', 'spatial8'])
+def test_the_stepper_is_actuate_and_plant_outputs_bit_for_bit_brakes_included(name):
+    from cdpr_model.simulation.plant import PlantStepper, actuate
+    robot = load_robot(name)
+    sc = build_scenario(robot, SimSettings())
+    plant, dt = sc.true_plant(), robot.control.dt_feedback
+    rng = np.random.default_rng(7)
+    stepper = PlantStepper(plant, sc.y0)
+    y = sc.y0.copy()
+    for k in range(400):
+        # motion, then the brakes for 40 ticks, then motors again
+        torque = None if 200 <= k < 240 else sc.zeta0 + rng.normal(0.0, 0.2, plant.n)
+        y, applied = actuate(plant, y, torque, 20.0, dt)
+        got = stepper.actuate(torque, 20.0, dt)
+        assert np.array_equal(stepper.y, y) and np.array_equal(got, applied)
+        want = plant_outputs(plant, y)
+        for field, value in zip(want._fields, want):
+            assert np.array_equal(getattr(stepper.outputs, field), value), (k, field)
+    assert not np.array_equal(stepper.y, sc.y0)                              # it moved
+    assert stepper.outputs.on_floor is False
+
+
+def test_the_stepper_rejects_a_torque_or_state_it_cannot_step():
+    from cdpr_model.simulation.plant import PlantStepper
+    robot = load_robot('creator')
+    sc = build_scenario(robot, SimSettings())
+    plant, dt = sc.true_plant(), robot.control.dt_feedback
+    stepper = PlantStepper(plant, sc.y0)
+    before = stepper.y.copy()
+    for bad in (np.zeros(plant.n + 1), np.zeros(plant.n, dtype=np.float32), np.zeros((plant.n, 1))):
+        with pytest.raises(ValueError, match='torque must be 3 float64 values'):
+            stepper.actuate(bad, 20.0, dt)
+    assert np.array_equal(stepper.y, before)                                 # nothing stepped
+    with pytest.raises(ValueError, match='finite numbers'):
+        PlantStepper(plant, np.full(plant.state_size, np.nan))
+    with pytest.raises(ValueError, match='finite numbers'):
+        PlantStepper(plant, sc.y0[:-1])

@@ -1,6 +1,6 @@
 """``ros2 run cdpr_sim elastic_plant``: the elastic CDPR plant; owns simulated time.
 
-Integrates actuators + elastic cables + end-effector (:func:`cdpr_model.simulation.plant.plant_advance`) under
+Integrates actuators + elastic cables + end-effector (:class:`cdpr_model.simulation.plant.PlantStepper`) under
 the motor torques of ``torque_command``, with the delay j_beta and zero-order hold of Sec. 3.1.2: over
 [k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
 one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a, every
@@ -54,11 +54,8 @@ from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.simulation.plant import (
     Friction,
     PlantOutputs,
-    actuate,
-    brake_advance,
+    PlantStepper,
     make_plant_model,
-    plant_advance,
-    plant_outputs,
 )
 from cdpr_model.study.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk, Status, TorqueCommand
@@ -203,13 +200,15 @@ class ElasticPlantNode(Node):
                 f"parameter 'initial_pose' must be {r.dof} finite numbers, got {pose.tolist()}"
             )
         try:
-            self.y, self.zeta0 = rest_at(r, self.model, pose)
+            y0, self.zeta0 = rest_at(r, self.model, pose)
         except ValueError as exc:
             raise ParameterError(f"parameter 'initial_pose': no elastic rest state: {exc}") from exc
         self.dt = r.control.dt_feedback
+        self.plant = PlantStepper(self.model, y0)
         # Compile (or load) the kernels now: a first call during a free-run tick would stall time.
-        brake_advance(self.model, self.y.copy(), self.p['brake_deceleration'], self.dt)
-        plant_advance(self.model, self.y.copy(), self.zeta0, self.dt)
+        warm = PlantStepper(self.model, y0)
+        warm.actuate(None, self.p['brake_deceleration'], self.dt)
+        warm.actuate(self.zeta0, self.p['brake_deceleration'], self.dt)
         self.mode = Mode(self.p['mode'])
         controller = self.p['controller']
         if controller and not controller.startswith('/'):
@@ -404,7 +403,7 @@ class ElasticPlantNode(Node):
     def _advance(self, step: PlantStep) -> None:
         """One tick under what the supervisor decided."""
         self.status.publish(step.reports)
-        self.y, self.applied = actuate(self.model, self.y, step.torque, self.p['brake_deceleration'], self.dt)
+        self.applied = self.plant.actuate(step.torque, self.p['brake_deceleration'], self.dt)
         self.braked = step.torque is None
         self.saturated = step.saturated
         self._publish()
@@ -432,7 +431,7 @@ class ElasticPlantNode(Node):
             t = stamp(self.k * self.dt)
             if self.k % self.p['clock_every'] == 0 or self.done:
                 self.clock_pub.publish(Clock(clock=t))
-        out = plant_outputs(self.model, self.y)
+        out = self.plant.outputs
         if self.ros2_control:
             order = self.joints.order
             js = JointState(
