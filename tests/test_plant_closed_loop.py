@@ -322,7 +322,7 @@ def test_the_stepper_is_actuate_and_plant_outputs_bit_for_bit_brakes_included(na
         got = stepper.actuate(torque, 20.0, dt)
         assert np.array_equal(stepper.y, y) and np.array_equal(got, applied)
         want = plant_outputs(plant, y)
-        for field, value in zip(want._fields, want):
+        for field, value in zip(want._fields, want, strict=True):
             assert np.array_equal(getattr(stepper.outputs, field), value), (k, field)
     assert not np.array_equal(stepper.y, sc.y0)                              # it moved
     assert stepper.outputs.on_floor is False

@@ -549,7 +549,9 @@ class PlantStepper:
         self._values = np.zeros((7, max(n, m)))
         self._flags = np.zeros((3, max(n, m)), dtype=np.bool_)
         v, f = self._values, self._flags
-        self._views = (v[0, :n], v[1, :n], v[2, :m], v[3, :m], v[4, :n], v[5, :n], v[6, :n], f[0, :n], f[1, :n])
+        # q, q', pose, twist, tau, l - chi q, chi q, slack, end stop: the fields of PlantOutputs
+        self._views = (v[0, :n], v[1, :n], v[2, :m], v[3, :m], v[4, :n], v[5, :n], v[6, :n],
+                       f[0, :n], f[1, :n])
         _outputs_into(self.y, model.kernel, self._scratch[1], self._scratch[2], v, f)
         self.outputs = PlantOutputs(*self._views, bool(f[2, 0]))
 
