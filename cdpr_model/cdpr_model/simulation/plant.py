@@ -580,7 +580,8 @@ class PlantStepper:
             # compiled code reads n float64 values whatever it is given: check before, not after
             if torque.shape != self._torque_shape or torque.dtype != np.float64:
                 raise ValueError(f'torque must be {self.model.n} float64 values, got {torque!r}')
-            _tick(self.y, torque, dt, p, *self._scratch, v, f)
+            stages, per_cable, vectors = self._scratch
+            _tick(self.y, torque, dt, p, stages, per_cable, vectors, v, f)
             applied = torque
         self.outputs = PlantOutputs(*self._views, bool(f[2, 0]))
         return applied
