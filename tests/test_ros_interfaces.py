@@ -254,3 +254,25 @@ def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_o
     finally:
         a.destroy_node()
         b.destroy_node()
+
+
+def test_readers_answer_from_the_last_look_until_its_period_has_passed(ros_context):
+    # the 1 kHz nodes ask "has it a reader?" of the middleware once a period, not once a tick
+    from cdpr_ros.qos import CONTROL
+    from cdpr_ros.readers import Readers
+    with pytest.raises(ValueError, match='period must be >= 0'):
+        Readers(None, float('nan'))  # type: ignore[arg-type]
+    node = rclpy.create_node('cdpr_test_readers')
+    try:
+        pub = node.create_publisher(msg.ActuatorState, 'readers', CONTROL)
+        readers = Readers(pub, period=10.0)
+        assert readers.any(100.0) is False                   # looked: nobody
+        node.create_subscription(msg.ActuatorState, 'readers', lambda _: None, CONTROL)
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert pub.get_subscription_count() == 1
+        assert readers.any(109.9) is False                   # the last look's answer, within its period
+        assert readers.any(110.0) is True                    # a new look
+    finally:
+        node.destroy_node()

@@ -62,6 +62,7 @@ from cdpr_ros.command_chunks import CommandChunks
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
+from cdpr_ros.readers import Readers
 from cdpr_ros.params import (
     HOT_PATH,
     INTERFACE_PARAMS,
@@ -222,6 +223,7 @@ class PidControllerNode(Node):
         )
         # Every command, in chunks, for a log (the experiment's monitor): no second per-tick reader.
         self.chunk_pub = self.create_publisher(TorqueCommandChunk, 'torque_command_chunk', CONTROL)
+        self.chunk_readers = Readers(self.chunk_pub)
         self.chunks = CommandChunks(self.n, int(p['command_chunk']), self.source_name)
         group = hot_group(p['hot_path'])
         self.state_sub = self.create_subscription(
@@ -252,6 +254,7 @@ class PidControllerNode(Node):
         self.status.report(Status.OK, Event.READY, f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
 
     def _emit(self, out: Outcome) -> None:
+        now = time.monotonic()
         for cmd in out.commands:
             stamp = cmd.stamp if cmd.stamp is not None else self.get_clock().now().to_msg()
             if self.ros2_control:
@@ -267,7 +270,7 @@ class PidControllerNode(Node):
                     source=self.source_name,
                 )
                 intra.publish(self.pub, msg)
-            if self.chunk_pub.get_subscription_count() > 0:
+            if self.chunk_readers.any(now):
                 chunk = self.chunks.add(cmd, stamp)
                 if chunk is not None:
                     self.chunk_pub.publish(chunk)

@@ -65,6 +65,7 @@ from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
+from cdpr_ros.readers import Readers
 from cdpr_ros.params import (
     FRAME_ID,
     HOT_PATH,
@@ -251,6 +252,7 @@ class ElasticPlantNode(Node):
         ))
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.chunk_pub = self.create_publisher(PlantStateChunk, 'plant_state_chunk', CONTROL)
+        self.truth_readers, self.chunk_readers = Readers(self.truth_pub), Readers(self.chunk_pub)
         self.chunks = TruthChunks(r.n_cables, r.dof, int(self.p['truth_chunk']), self.p['frame_id'])
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
         self.pose_pub = self.create_publisher(PoseStamped, 'platform_pose', POSE)
@@ -425,11 +427,12 @@ class ElasticPlantNode(Node):
             )
 
     def _publish(self) -> None:
+        k = self.sup.k
         if self.ros2_control:
             t = self.get_clock().now().to_msg()       # like hardware: stamped when measured, no /clock
         else:
-            t = stamp(self.k * self.dt)
-            if self.k % self.p['clock_every'] == 0 or self.done:
+            t = stamp(k * self.dt)
+            if k % self.p['clock_every'] == 0 or self.done:
                 self.clock_pub.publish(Clock(clock=t))
         out = self.plant.outputs
         if self.ros2_control:
@@ -444,35 +447,36 @@ class ElasticPlantNode(Node):
             intra.publish(self.state_pub, js)
         s = _ACTUATOR_STATE(
             header=_HEADER(stamp=t, frame_id=''),
-            tick=self.k,
+            tick=k,
             position=out.q.tolist(),
             velocity=out.qd.tolist(),
             applied_torque=self.applied.tolist(),
             braked=self.braked,
             saturated=self.saturated.tolist(),
         )
+        now = time.monotonic()
         if not self.ros2_control:
-            self.sent_at[self.k] = time.monotonic()
+            self.sent_at[k] = now
             intra.publish(self.state_pub, s)
-        self.recent[self.k] = s                 # published again while lockstep waits for its command
-        self.recent.pop(self.k - self.robot.control.delay_ticks - 1, None)
-        self.status.publish(self.sup.observe(self.k, out.slack, out.tensions, out.end_stop, out.on_floor))
+        self.recent[k] = s                 # published again while lockstep waits for its command
+        self.recent.pop(k - self.robot.control.delay_ticks - 1, None)
+        self.status.publish(self.sup.observe(k, out.slack, out.tensions, out.end_stop, out.on_floor))
         # Ground truth and visualisation are built only while someone subscribes: a reader that has not
         # matched yet would not get them anyway (volatile), and one that has is counted.
-        if self.truth_pub.get_subscription_count() > 0:
+        if self.truth_readers.any(now):
             self._publish_truth(s, out, t)
-        self._chunk_truth(out, t)
-        if self.k % self.marker_every == 0 and self.marker_pub.get_subscription_count() > 0:
+        self._chunk_truth(out, t, now)
+        if k % self.marker_every == 0 and self.marker_pub.get_subscription_count() > 0:
             self.marker_pub.publish(self._markers(out, t))
-        if self.pose_every and self.k % self.pose_every == 0:
+        if self.pose_every and k % self.pose_every == 0:
             if self.pose_pub.get_subscription_count() > 0:
                 self.pose_pub.publish(pose_stamped(out.pose, t, self.p['frame_id']))
             if self.twist_pub.get_subscription_count() > 0:
                 self.twist_pub.publish(twist_stamped(out.twist, t, self.p['frame_id']))
 
-    def _chunk_truth(self, out: PlantOutputs, t: Time) -> None:
+    def _chunk_truth(self, out: PlantOutputs, t: Time, now: float) -> None:
         # Tick 0 goes alone, as often as it is repeated before time starts; then full chunks.
-        if self.chunk_pub.get_subscription_count() == 0:
+        if not self.chunk_readers.any(now):
             self.chunks.clear()
             return
         if not self.started:

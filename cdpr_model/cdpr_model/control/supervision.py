@@ -12,8 +12,10 @@ simulated time. Every call returns what to do and a list of :class:`Report`; eac
 from __future__ import annotations
 
 import math
+import operator
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
+from itertools import compress
 from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
 from typing import Any
@@ -608,11 +610,13 @@ class PlantSupervisor:
         tensions, slack, end_stop = _as_list(tensions), _as_list(slack), _as_list(end_stop)
         if tensions:
             self.min_tension = min(self.min_tension, min(tensions))
+        # each set built only when not empty: on a usual tick every one is (any() stops at the first)
         now = {
-            'stops': tuple(i for i, v in enumerate(end_stop) if v),
+            'stops': tuple(compress(range(len(end_stop)), end_stop)) if any(end_stop) else (),
             'on_floor': on_floor,
-            'slack': tuple(i for i, v in enumerate(slack) if v),
-            'over': tuple(i for i, t in enumerate(tensions) if limit and t > limit[i]),
+            'slack': tuple(compress(range(len(slack)), slack)) if any(slack) else (),
+            'over': tuple(i for i, t in enumerate(tensions) if t > limit[i])
+            if limit and any(map(operator.gt, tensions, limit)) else (),
         }
         if now['slack']:
             self.slack_ticks += 1

@@ -53,6 +53,7 @@ class Friction(StrEnum):
     NEAR_DRY = 'near_dry'
 
 
+_FLOAT64 = np.dtype(np.float64)   # native float64: what the kernels read (compared by identity)
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
 
 
@@ -578,7 +579,7 @@ class PlantStepper:
             applied = step.torque
         else:
             # compiled code reads n float64 values whatever it is given: check before, not after
-            if torque.shape != self._torque_shape or torque.dtype != np.float64:
+            if torque.shape != self._torque_shape or torque.dtype is not _FLOAT64:
                 raise ValueError(f'torque must be {self.model.n} float64 values, got {torque!r}')
             stages, per_cable, vectors = self._scratch
             _tick(self.y, torque, dt, p, stages, per_cable, vectors, v, f)
