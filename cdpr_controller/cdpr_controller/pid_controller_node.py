@@ -62,7 +62,6 @@ from cdpr_ros.command_chunks import CommandChunks
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
-from cdpr_ros.readers import Readers
 from cdpr_ros.params import (
     HOT_PATH,
     INTERFACE_PARAMS,
@@ -74,6 +73,7 @@ from cdpr_ros.params import (
     load_robot_param,
 )
 from cdpr_ros.qos import CONTROL, REQUEST, per_tick_input
+from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
 

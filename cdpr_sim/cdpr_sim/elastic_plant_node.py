@@ -65,7 +65,6 @@ from cdpr_ros.convert import pose_stamped, stamp, twist_stamped
 from cdpr_ros.graph import known_node_names, node_name
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
-from cdpr_ros.readers import Readers
 from cdpr_ros.params import (
     FRAME_ID,
     HOT_PATH,
@@ -79,6 +78,7 @@ from cdpr_ros.params import (
     load_robot_param,
 )
 from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, POSE, per_tick_input
+from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
 from cdpr_ros.truth import TruthChunks

@@ -15,9 +15,9 @@ import math
 import operator
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
-from itertools import compress
 from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
+from itertools import compress
 from typing import Any
 
 import numpy as np
