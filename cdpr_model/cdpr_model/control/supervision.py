@@ -18,7 +18,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum, StrEnum
 from itertools import compress
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -650,9 +650,8 @@ class ControllerSettings:
     report_period: float = 1.0          # s of ticks: states_skipped at most this often, counts summed
 
 
-@dataclass(frozen=True)
-class Command:
-    """A torque command for the plant."""
+class Command(NamedTuple):
+    """A torque command for the plant (a tuple: one is built a tick)."""
 
     tick: int                   # the state's tick it answers (a safe stop: the last answered one)
     torque: np.ndarray          # N m
@@ -662,8 +661,7 @@ class Command:
     stamp: Any = None           # the answered state's stamp (None: a safe stop, stamped when sent)
 
 
-@dataclass(frozen=True)
-class _State:
+class _State(NamedTuple):
     tick: int
     q: np.ndarray
     qd: np.ndarray
@@ -672,8 +670,7 @@ class _State:
     stamp: Any
 
 
-@dataclass(frozen=True)
-class _Reference:
+class _Reference(NamedTuple):
     q_ref: np.ndarray
     qd_ref: np.ndarray
     qdd_rg: np.ndarray
@@ -760,9 +757,8 @@ class ControllerSupervisor:
             return out
         rows = [np.array(arrays[f], dtype=float).reshape(k, self.n)
                 for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')]
-        for j in range(k):
-            t = tick + j
-            ref = _Reference(*(r[j] for r in rows))
+        for t, parts in enumerate(zip(*rows, strict=True), start=tick):
+            ref = _Reference._make(parts)
             self.refs[t] = ref
             if t % self.ratio == 0 and t // self.ratio in self.pending:
                 st = self.pending[t // self.ratio]
@@ -1074,7 +1070,8 @@ class ControllerSupervisor:
                         st.tick,
                     )
                 )
-        err = float(np.abs(q_ref - st.q).max())       # the method: np.max's dispatch costs more here
+        # in Python: numpy's subtract, abs and max on 3-8 values cost three times more
+        err = max(map(abs, map(operator.sub, q_ref.tolist(), st.q.tolist())))
         if err > self.s.max_error:
             # e.g. a blocked platform: pulling harder would only load the cables more
             if self.stale is not Event.TRACKING_ERROR:
