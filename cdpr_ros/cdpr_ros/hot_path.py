@@ -177,9 +177,12 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
                 due._next_tick = now + due.period
             due.periodic()
             continue
-        if _deliver(local):
-            continue
         deadline = min([next_housekeeping] + [p._next_tick for p in paths if p._next_tick is not None])
+        if _deliver(local):
+            # the messages these callbacks publish in turn, until none is queued or something is due
+            while time.monotonic() < deadline and _deliver(local):
+                pass
+            continue
         timeout = max(0.0, deadline - time.monotonic())
         if wait_set is None:                       # everything comes in-process: nothing to wait on
             time.sleep(timeout)
