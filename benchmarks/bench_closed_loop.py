@@ -2,7 +2,8 @@
 
 The run is 6,000 ticks at 1 kHz, with the robot file's RK4 sub-steps per tick (CREATOR: 2, its poses
 within 0.01 nm of 40 sub-steps) and with 5 and 10 (the defaults before) side by side; the baseline steps
-the same plant tick by tick.
+the same plant tick by tick. The simulator node's tick (a step and its outputs) is timed both ways, as
+two calls (``plant_advance`` + ``plant_outputs``) and as ``PlantStepper.actuate``, alternating.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import time
 
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
-from cdpr_model.simulation.plant import plant_advance, plant_derivative_numpy
+from cdpr_model.simulation.plant import PlantStepper, plant_advance, plant_derivative_numpy, plant_outputs
 from cdpr_model.study.scenario import SimSettings, build_scenario, default_trajectory
 
 
@@ -60,6 +61,25 @@ def main() -> None:
         step_runs.append((time.perf_counter() - t0) / 1000 * 1e6)
     step_us = statistics.median(step_runs)
 
+    # the simulator's tick: the step and the outputs it publishes, two calls against one, alternating
+    stepper = PlantStepper(sc.plant, sc.y0)
+    stepper.actuate(zeta, 20.0, 1e-3)
+    plant_outputs(sc.plant, sc.y0)
+    two_runs, one_runs = [], []
+    for _ in range(7):
+        y = sc.y0
+        t0 = time.perf_counter()
+        for _ in range(1000):
+            y = plant_advance(sc.plant, y, zeta, 1e-3)
+            plant_outputs(sc.plant, y)
+        two_runs.append((time.perf_counter() - t0) / 1000 * 1e6)
+        stepper = PlantStepper(sc.plant, sc.y0)
+        t0 = time.perf_counter()
+        for _ in range(1000):
+            stepper.actuate(zeta, 20.0, 1e-3)
+        one_runs.append((time.perf_counter() - t0) / 1000 * 1e6)
+    two_us, one_us = statistics.median(two_runs), statistics.median(one_runs)
+
     base_runs = []
     y = sc.y0
     for _ in range(3):
@@ -77,6 +97,8 @@ def main() -> None:
     print(f'  ratio 5 / {own} sub-steps: {run_ms[5] / run_ms[own]:.2f}')
     print(f'  plant step per 1 ms tick (compiled, called from Python): {step_us:.1f} us')
     print(f'  plant step per 1 ms tick (numpy step-by-step baseline):  {base_us:.0f} us')
+    print(f'  simulator tick, step + outputs: plant_advance + plant_outputs {two_us:.1f} us, '
+          f'PlantStepper.actuate {one_us:.1f} us (ratio {two_us / one_us:.1f})')
     print(f'  ratio baseline / compiled step: {base_us / step_us:.0f}x; baseline run would take '
           f'{base_us * ticks / 1e6:.1f} s ({base_us * ticks / run_ms[own] / 1e3:.0f}x the compiled '
           'loop)')
