@@ -41,7 +41,7 @@ ARGS = ['--ros-args', '-p', 'mode:=lockstep', '-p', 'robot:=creator',
 
 
 def _plant_round(plant: ElasticPlantNode, commands: list[TorqueCommand]) -> float:
-    """us a tick of ``_on_command`` for the next ``TICKS`` commands."""
+    """Microseconds a tick of ``_on_command`` for the next ``TICKS`` commands."""
     first, delay = plant.k, plant.robot.control.delay_ticks
     t0 = time.perf_counter()
     for tick in range(first, first + TICKS):
@@ -54,7 +54,7 @@ def _plant_round(plant: ElasticPlantNode, commands: list[TorqueCommand]) -> floa
 
 def _controller_round(controller: PidControllerNode, states: list[ActuatorState],
                       references: dict[int, FeedforwardReference], first: int) -> float:
-    """us a tick of ``_on_states`` (and of ``_store_reference`` every ``SAMPLES`` ticks)."""
+    """Microseconds a tick of ``_on_states`` (and ``_store_reference`` every ``SAMPLES`` ticks)."""
     t0 = time.perf_counter()
     for tick in range(first, first + TICKS):
         ref = references.get(tick)
