@@ -91,9 +91,10 @@ def main() -> None:
                                 saturated=[False] * n) for t in range(total)]
         size = SAMPLES * n
         references = {
-            t: FeedforwardReference(tick=t * ratio, q_ref=q0 * SAMPLES, qd_ref=[0.0] * size, q_rg=q0 * SAMPLES,
-                                    qd_rg=[0.0] * size, qdd_rg=[0.0] * size, zeta_rg=zeta0 * SAMPLES,
-                                    zeta_f=[0.0] * size, tensions=[1.0] * size, feasible=True)
+            t: FeedforwardReference(tick=t * ratio, q_ref=q0 * SAMPLES, qd_ref=[0.0] * size,
+                                    q_rg=q0 * SAMPLES, qd_rg=[0.0] * size, qdd_rg=[0.0] * size,
+                                    zeta_rg=zeta0 * SAMPLES, zeta_f=[0.0] * size, tensions=[1.0] * size,
+                                    feasible=True)
             for t in range(0, total, SAMPLES // ratio)
         }
         plant._on_start(Trigger.Request(), Trigger.Response())
