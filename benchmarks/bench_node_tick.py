@@ -103,9 +103,9 @@ def main() -> None:
         figures: dict[str, list[float]] = {'plant': [], 'controller': []}
         _plant_round(plant, commands)
         _controller_round(controller, states, references, 0)
-        for r in range(1, rounds + 1):
+        for k in range(1, rounds + 1):
             figures['plant'].append(_plant_round(plant, commands))
-            figures['controller'].append(_controller_round(controller, states, references, r * TICKS))
+            figures['controller'].append(_controller_round(controller, states, references, k * TICKS))
     finally:
         plant.destroy_node()
         controller.destroy_node()
