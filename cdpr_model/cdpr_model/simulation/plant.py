@@ -515,8 +515,13 @@ def _outputs_into(y, p, per_cable, vectors, values, flags):  # type: ignore[no-u
 
 
 @numba.njit(cache=True)
-def _tick(y, zeta, dt, p, stages, per_cable, vectors, values, flags):  # type: ignore[no-untyped-def]  # numba
-    """One control period in place on y (:func:`_step`), then its outputs (:func:`_fill_outputs`)."""
+def _tick(y, zeta, dt, fields, stages, per_cable, vectors, values, flags):  # type: ignore[no-untyped-def]  # numba
+    """One control period in place on y (:func:`_step`), then its outputs (:func:`_fill_outputs`).
+
+    ``fields``: those of :class:`KernelParams` as a plain tuple, which numba's dispatch types in 1.1 us
+    against 2.5 for the named one (a tick of the simulator node calls this once).
+    """
+    p = KernelParams(*fields)
     _step(y, zeta, dt, p, stages, per_cable, vectors)
     _fill_outputs(y, p, per_cable, vectors, values, flags)
 
@@ -546,6 +551,7 @@ class PlantStepper:
             raise ValueError(f'a plant state is {model.state_size} finite numbers, got {self.y.tolist()}')
         n, m = model.n, model.dof
         self._torque_shape = (n,)
+        self._fields = tuple(model.kernel)
         self._scratch = _workspace(self.y.size, n)
         self._values = np.zeros((7, max(n, m)))
         self._flags = np.zeros((3, max(n, m)), dtype=np.bool_)
@@ -570,19 +576,18 @@ class PlantStepper:
         Raises:
             ValueError: a torque of the wrong size or type, a non-positive brake deceleration or period.
         """
-        p = self.model.kernel
         v, f = self._values, self._flags
         if torque is None:
             step = brake_advance(self.model, self.y, brake_deceleration, dt)
             self.y[:] = step.y
-            _outputs_into(self.y, p, self._scratch[1], self._scratch[2], v, f)
+            _outputs_into(self.y, self.model.kernel, self._scratch[1], self._scratch[2], v, f)
             applied = step.torque
         else:
             # compiled code reads n float64 values whatever it is given: check before, not after
             if torque.shape != self._torque_shape or torque.dtype is not _FLOAT64:
                 raise ValueError(f'torque must be {self.model.n} float64 values, got {torque!r}')
             stages, per_cable, vectors = self._scratch
-            _tick(self.y, torque, dt, p, stages, per_cable, vectors, v, f)
+            _tick(self.y, torque, dt, self._fields, stages, per_cable, vectors, v, f)
             applied = torque
         self.outputs = PlantOutputs(*self._views, bool(f[2, 0]))
         return applied
