@@ -30,9 +30,11 @@ from cdpr_msgs.msg import (
     TorqueCommand,
 )
 from cdpr_msgs.srv import LoadTrajectory
+from cdpr_ros.command_chunks import chunk_commands
 from cdpr_ros.convert import reference_ticks, trajectory_to_msg
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, REQUEST, STATUS_MONITOR
+from cdpr_ros.truth import chunk_samples
 
 NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -291,23 +293,24 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
 
 
 # ------------------------------------------------------------------------ a free-run node set under test
-# The probe reads only status and the plant's newest tick; a recorder process keeps every per-tick message
-# and the assertions read its bag once the run is over. A test process that read the 1 kHz topics itself
-# fell seconds behind on a loaded machine and acted late (docs/known-issues.md). The node set runs the
-# robot of tests/free_run_robot.py, CREATOR at a 4 ms loop: at 1 ms it overloads 2 cores.
+# The probe reads only status and the plant's newest tick; a recorder process keeps the run's ground truth
+# and commands, in chunks, and the assertions read its bag once the run is over. A test process that read
+# the 1 kHz topics itself fell seconds behind on a loaded machine and acted late (docs/known-issues.md).
+# The node set runs the robot of tests/free_run_robot.py, CREATOR at a 4 ms loop: at 1 ms it overloads 2
+# cores.
 
-RECORDED = ('plant_state', 'actuator_state', 'torque_command')
+RECORDED = ('plant_state_chunk', 'torque_command_chunk')
+TRUTH_CHUNK = 50           # ticks of ground truth a plant_state_chunk holds in these tests (0.2 s)
 # events that stop or hold the motion without the test asking for it (an overloaded machine's)
 OUTAGES = frozenset({'command_timeout', 'state_stale', 'state_gap', 'reference_stale', 'tracking_error'})
 
 
 @dataclasses.dataclass
 class Recorded:
-    """The per-tick messages of a run, from its bag, in the order the recorder received them."""
+    """The ticks of a run, from its bag's chunks: ground truth by tick, commands in the order sent."""
 
-    truth: list = dataclasses.field(default_factory=list)      # PlantState
-    states: list = dataclasses.field(default_factory=list)     # ActuatorState
-    cmds: list = dataclasses.field(default_factory=list)       # TorqueCommand
+    truth: list = dataclasses.field(default_factory=list)      # cdpr_ros.truth.TruthSample
+    cmds: list = dataclasses.field(default_factory=list)       # cdpr_ros.command_chunks.CommandSample
 
 
 def _watch(ns):
@@ -348,14 +351,18 @@ def _start_recorder(group, ns, bag, topics=RECORDED):
     return _start(group, 'recorder', ns, params)
 
 
-def _finish(probe, group, recorder, bag):
+def _finish(probe, group, recorder, bag, robot):
     """End the run and return what the recorder kept of it, up to the newest tick heard.
 
-    The other nodes stop together, then the plant (stopped first, it would leave the controller without
-    states: its safe-stop commands answer ticks before the cut); the recorder takes what is on its way,
-    then stops. What the plant does after the cut (its command timeout) is not in the record.
+    The plant sends ground truth ``TRUTH_CHUNK`` ticks a message: the one holding the cut goes by plant
+    tick cut + ``TRUTH_CHUNK``, and the controller has sent its commands of that time too (at its
+    watchdog period). Then the other nodes stop together, then the plant (stopped first, it would leave
+    the controller without states: its safe-stop commands answer ticks before the cut); the recorder takes
+    what is on its way, then stops. What the plant does after the cut (its command timeout) is not in the
+    record.
     """
     cut = probe.newest_tick
+    assert probe.spin_for(60.0, until=lambda: probe.newest_tick > cut + TRUTH_CHUNK), recorder.last_lines()
     plant = [n for n in group.nodes if n.label.endswith('/elastic_plant')]
     group.stop(10.0, [n for n in group.nodes if n is not recorder and n not in plant])
     for node in plant:
@@ -369,11 +376,12 @@ def _finish(probe, group, recorder, bag):
     group.stop_one(recorder)
     assert recorder.proc.returncode in (0, -signal.SIGINT), recorder.last_lines()
     rec = Recorded()
-    lists = {f'{probe.ns}/plant_state': rec.truth, f'{probe.ns}/actuator_state': rec.states,
-             f'{probe.ns}/torque_command': rec.cmds}
-    for topic, _, _, msg in read_messages(bag, set(lists)):
-        if msg.tick <= cut:
-            lists[topic].append(msg)
+    n, dof = robot.n_cables, robot.dof
+    for topic, _, _, msg in read_messages(bag, {f'{probe.ns}/{t}' for t in RECORDED}):
+        if topic.endswith('/plant_state_chunk'):
+            rec.truth += [m for m in chunk_samples(msg, n, dof) if m.tick <= cut]
+        else:
+            rec.cmds += [c for c in chunk_commands(msg, n) if c.tick <= cut]
     rec.truth.sort(key=lambda m: m.tick)
     return rec
 
@@ -407,12 +415,13 @@ def _start_free_run(group, ns, bag, robot, **plant_params):
 
     ``robot`` is the path of the robot file (tests/free_run_robot.py).
 
-    The recorder keeps 3 of the 4 per-tick topics (not the references: a lighter load on 2 cores) and may
-    miss the first ticks, which no test judges. Returns (plant, controller, recorder).
+    The recorder keeps the chunks of ground truth and commands (not the 1 kHz topics: a lighter load on 2
+    cores) and may miss the first ticks, which no test judges. Returns (plant, controller, recorder).
     """
     recorder = _start_recorder(group, ns, bag)
     common = {'use_sim_time': True, 'robot': str(robot)}
-    plant_args = {'mode': 'free_run', 'end_time': 0.0, 'robot': str(robot), **plant_params}
+    plant_args = {'mode': 'free_run', 'end_time': 0.0, 'robot': str(robot), 'truth_chunk': TRUTH_CHUNK,
+                  **plant_params}
     plant = _start(group, 'elastic_plant', ns, plant_args)
     ctl = _start(group, 'pid_controller', ns, {**common, 'mode': 'free_run'})
     feedforward = {**common, 'reference_model': 'elasto_static'}
@@ -483,7 +492,7 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp
         # (< 0.5 s here), then are held
         assert probe.spin_for(120.0, until=lambda: probe.newest_tick > killed_at + _ticks(robot, 3.5)), log()
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl), log()     # the others go on
-        rec = _finish(probe, group, recorder, bag)
+        rec = _finish(probe, group, recorder, bag, robot)
     assert any(s.code == 'command_timeout' for s in probe.status), log()
     braked = _braked_for_good(rec.truth)            # and nobody released them
     motion_end = _ticks(robot, robot.trajectory.settle + robot.trajectory.duration)
@@ -549,7 +558,7 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, 
         until = max(end_tick, joined) + _ticks(robot, 1.5)
         assert probe.spin_for(120.0, until=lambda: probe.newest_tick > until), log()
         assert group.dead() is None, group.dead().last_lines()
-        rec = _finish(probe, group, recorder, tmp_path / 'bag')
+        rec = _finish(probe, group, recorder, tmp_path / 'bag', robot)
     released = after_press('estop_reset')[0]
     truth = rec.truth
     assert truth[-1].tick > until, (truth[-1].tick, until)
@@ -579,7 +588,7 @@ def _rogue(probe, ns, robot, bag, plant_params, robot_file):
         until = _motion_ticks(robot) + _ticks(robot, 1.5)
         assert probe.spin_for(90.0, until=lambda: probe.newest_tick > until), log()
         assert group.dead() is None, group.dead().last_lines()
-        rec = _finish(probe, group, recorder, bag)
+        rec = _finish(probe, group, recorder, bag, robot)
     assert rec.truth[-1].tick > until, (rec.truth[-1].tick, until)
     return log, rec
 
@@ -593,8 +602,8 @@ def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env, tmp_pat
     log, rec = _rogue(probe, ns, robot, tmp_path / 'bag', {}, path)
     named = [s.message for s in probe.status if s.code == 'multiple_command_publishers']
     assert named and any('cdpr_test_probe' in m or 'an unnamed source' in m for m in named), log()
-    assert rec.states
-    assert max(abs(t) for m in rec.states for t in m.applied_torque) <= robot.actuator.torque_max
+    assert rec.truth
+    assert max(abs(t) for m in rec.truth for t in m.applied_torque) <= robot.actuator.torque_max
     _assert_nothing_ran_away(robot, rec.truth, probe.status, math.inf, log)
     final = rec.truth[-1]
     assert (
@@ -659,10 +668,12 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
 
     with NodeGroup() as group:
         recorder = _start_recorder(group, ns, bag)
-        plant = _start(group, 'elastic_plant', ns, {'mode': 'free_run', 'robot': str(path), 'controller': ''})
-        # the rogue goes once the plant has matched this process and the recorder has the plant's states
-        assert probe.spin_for(60.0, until=lambda: probe.heard and any(
-            c['messages'].get(f'{ns}/plant_state', 0) > 0 for c in _recording(probe))), recorder.last_lines()
+        plant = _start(group, 'elastic_plant', ns, {'mode': 'free_run', 'robot': str(path), 'controller': '',
+                                                    'truth_chunk': TRUTH_CHUNK})
+        # the rogue goes once the plant has matched this process and the recorder has the plant's tick 0
+        def recorded():
+            return any(c['through'].get(f'{ns}/plant_state_chunk', -1) >= 0 for c in _recording(probe))
+        assert probe.spin_for(60.0, until=lambda: probe.heard and recorded()), recorder.last_lines()
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             rogue.publish(TorqueCommand(tick=probe.newest_tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
@@ -674,11 +685,11 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
         ), plant.last_lines()
         assert group.dead() is None, group.dead().last_lines()
         tail = plant.last_lines()
-        rec = _finish(probe, group, recorder, bag)
+        rec = _finish(probe, group, recorder, bag, robot)
     codes = [s.code for s in probe.status]
     assert 'command_saturated' in codes and 'floor_contact' in codes, (codes, tail)
-    assert any(all(m.saturated) for m in rec.states)
-    driven = [t for m in rec.states if not m.braked for t in m.applied_torque]
+    assert any(all(m.saturated) for m in rec.truth)
+    driven = [t for m in rec.truth if not m.braked for t in m.applied_torque]
     assert max(abs(t) for t in driven) <= robot.actuator.torque_max
     z = np.array([m.pose[2] for m in rec.truth])
     last = rec.truth[-1]
@@ -730,7 +741,7 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         until = max(end_tick, new_rejoin()) + _ticks(robot, 1.5)
         assert probe.spin_for(90.0, until=lambda: probe.newest_tick > until), log()
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl), log()
-        rec = _finish(probe, group, recorder, bag)
+        rec = _finish(probe, group, recorder, bag, robot)
     rejoins = [s for s in probe.status[seen_before:] if s.code == 'rejoining']
     assert rejoins and 'rad from the reference' in rejoins[0].message
     after = [c for c in rec.cmds if c.tick > killed_at]
