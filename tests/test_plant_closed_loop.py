@@ -338,6 +338,8 @@ def test_the_stepper_rejects_a_torque_or_state_it_cannot_step():
     for bad in (np.zeros(plant.n + 1), np.zeros(plant.n, dtype=np.float32), np.zeros((plant.n, 1))):
         with pytest.raises(ValueError, match='torque must be 3 float64 values'):
             stepper.actuate(bad, 20.0, dt)
+    with pytest.raises(ValueError, match='dt must be positive'):
+        stepper.actuate(sc.zeta0, 20.0, 0.0)
     assert np.array_equal(stepper.y, before)                                 # nothing stepped
     with pytest.raises(ValueError, match='finite numbers'):
         PlantStepper(plant, np.full(plant.state_size, np.nan))

@@ -7,8 +7,8 @@ import math
 from rclpy.publisher import Publisher
 
 # s. rclpy's get_subscription_count costs about 1 us and the 1 kHz nodes ask it of several publishers a
-# tick (to build ground truth, chunks and markers only for someone); a reader matched since the last look
-# is seen within this time, shorter than discovery's own matching.
+# tick (to build ground truth and its chunks only for someone); a reader matched since the last look is
+# seen within this time, shorter than discovery's own matching.
 READERS_PERIOD = 0.01
 
 

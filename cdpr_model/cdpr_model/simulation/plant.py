@@ -530,8 +530,8 @@ class PlantStepper:
     """The plant one tick at a time, in buffers it owns: the simulator node's loop.
 
     The same step as :func:`actuate` and the same quantities as :func:`plant_outputs`, bit for bit, from
-    one compiled call a tick that allocates nothing. The two calls with their fresh arrays cost 13 us a
-    tick here, this one 4 us: a tenth of the composed lockstep loop's tick.
+    one compiled call a tick that allocates nothing (``benchmarks/bench_closed_loop.py`` times it against
+    the two calls).
 
     :attr:`outputs` describes :attr:`y`. Its arrays, and :attr:`y`, are the stepper's buffers, overwritten
     by the next :meth:`actuate`: copy what must outlive the tick.
@@ -576,6 +576,8 @@ class PlantStepper:
         Raises:
             ValueError: a torque of the wrong size or type, a non-positive brake deceleration or period.
         """
+        if not dt > 0.0:
+            raise ValueError(f'dt must be positive, got {dt}')
         v, f = self._values, self._flags
         if torque is None:
             step = brake_advance(self.model, self.y, brake_deceleration, dt)
