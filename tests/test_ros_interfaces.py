@@ -276,3 +276,40 @@ def test_readers_answer_from_the_last_look_until_its_period_has_passed(ros_conte
         assert readers.any(110.0) is True                    # a new look
     finally:
         node.destroy_node()
+
+
+def test_a_hot_path_tick_takes_what_arrived_before_it_when_the_previous_tick_overran(ros_context):
+    # A free-run plant's tick applies the newest command that arrived before it: one that came while the
+    # previous tick was still publishing (its markers, every 50 ticks) was applied a tick late.
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    from cdpr_ros.hot_path import HotPath, hot_group, spin_together
+    from cdpr_ros.qos import CONTROL
+    period = 0.02                                  # s
+    node = rclpy.create_node('cdpr_test_hot_tick')
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        got, seen = [], []
+        sub = node.create_subscription(msg.ActuatorState, 'hot_tick', lambda _: None, CONTROL,
+                                       callback_group=hot_group(True))
+        pub = node.create_publisher(msg.ActuatorState, 'hot_tick', CONTROL)
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+
+        def tick():
+            seen.append(len(got))                  # messages handed over before this tick
+            if len(seen) == 1:
+                pub.publish(msg.ActuatorState(tick=1))
+                time.sleep(1.5 * period)           # overran: the next tick is due as this one ends
+            elif len(seen) == 3:
+                rclpy.shutdown()
+        path = HotPath(node, [(sub, got.extend)], period=period, periodic=tick)
+        path.start_periodic()
+        with pytest.raises(ExternalShutdownException):
+            spin_together([path], executor)
+        assert seen == [0, 1, 1] and [m.tick for m in got] == [1]
+    finally:
+        executor.shutdown()
+        node.destroy_node()

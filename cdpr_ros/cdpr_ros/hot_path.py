@@ -172,6 +172,11 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
         due = next((p for p in paths if p._next_tick is not None and now >= p._next_tick), None)
         if due is not None:
             assert due.period is not None and due.periodic is not None     # start_periodic() checked both
+            # What arrived before the tick is its input: taken first, not after (a command that came
+            # while the previous tick published its markers was else applied one tick late).
+            _take(waited)
+            while _deliver(local):
+                pass
             due._next_tick = (due._next_tick or now) + due.period
             if due._next_tick < now:               # fell more than a period behind: skip, do not burst
                 due._next_tick = now + due.period
@@ -195,11 +200,16 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
             for sub, _ in waited:
                 wait_set.add_subscription(sub.handle)
             wait_set.wait(int(timeout * 1e9))
-        for sub, callback in waited:
-            batch = take_decoded(sub)
-            if batch:
-                callback(batch)
+        _take(waited)
     raise ExternalShutdownException()
+
+
+def _take(waited: Sequence[tuple[Subscription, Callable[[list], None]]]) -> None:
+    """Hand what waits in the middleware for each subscription to its callback (without waiting)."""
+    for sub, callback in waited:
+        batch = take_decoded(sub)
+        if batch:
+            callback(batch)
 
 
 def _deliver(local: Sequence[tuple[intra.LocalSubscription, Callable[[list], None]]]) -> bool:
