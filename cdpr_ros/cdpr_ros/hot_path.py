@@ -142,10 +142,10 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
     """Serve the hot paths of several nodes in one process with one wait set (composition).
 
     Every node is in ``executor``, which serves the rest of them as :meth:`HotPath.spin` does; each
-    path's ``periodic`` keeps its own grid. In a composition (:mod:`cdpr_ros.intra`) the in-process
-    messages are delivered first, in publication order; at housekeeping the middleware's copies of them
-    are dropped and messages of publishers outside the process delivered. Runs until the context shuts
-    down.
+    path's ``periodic`` keeps its own grid, and first gets what arrived for the hot paths before it. In a
+    composition (:mod:`cdpr_ros.intra`) the in-process messages are delivered first, in publication
+    order; at housekeeping the middleware's copies of them are dropped and messages of publishers outside
+    the process delivered. Runs until the context shuts down.
     """
     context = paths[0].node.context
     bus = intra.active()

@@ -509,12 +509,6 @@ def _outputs(y, p):  # type: ignore[no-untyped-def]  # numba types it
 
 
 @numba.njit(cache=True)
-def _outputs_into(y, p, per_cable, vectors, values, flags):  # type: ignore[no-untyped-def]  # numba types it
-    """:func:`_fill_outputs` on the caller's buffers."""
-    _fill_outputs(y, p, per_cable, vectors, values, flags)
-
-
-@numba.njit(cache=True)
 def _tick(y, zeta, dt, fields, stages, per_cable, vectors, values, flags):  # type: ignore[no-untyped-def]  # numba
     """One control period in place on y (:func:`_step`), then its outputs (:func:`_fill_outputs`).
 
@@ -559,7 +553,7 @@ class PlantStepper:
         # q, q', pose, twist, tau, l - chi q, chi q, slack, end stop: the fields of PlantOutputs
         self._views = (v[0, :n], v[1, :n], v[2, :m], v[3, :m], v[4, :n], v[5, :n], v[6, :n],
                        f[0, :n], f[1, :n])
-        _outputs_into(self.y, model.kernel, self._scratch[1], self._scratch[2], v, f)
+        _fill_outputs(self.y, model.kernel, self._scratch[1], self._scratch[2], v, f)
         self.outputs = PlantOutputs(*self._views, bool(f[2, 0]))
 
     def actuate(self, torque: np.ndarray | None, brake_deceleration: float, dt: float) -> np.ndarray:
@@ -582,7 +576,7 @@ class PlantStepper:
         if torque is None:
             step = brake_advance(self.model, self.y, brake_deceleration, dt)
             self.y[:] = step.y
-            _outputs_into(self.y, self.model.kernel, self._scratch[1], self._scratch[2], v, f)
+            _fill_outputs(self.y, self.model.kernel, self._scratch[1], self._scratch[2], v, f)
             applied = step.torque
         else:
             # compiled code reads n float64 values whatever it is given: check before, not after
