@@ -13,9 +13,9 @@ import statistics
 import time
 
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.reference.scenario import SimSettings, build_scenario, default_trajectory
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.simulation.plant import PlantStepper, plant_advance, plant_derivative_numpy, plant_outputs
-from cdpr_model.study.scenario import SimSettings, build_scenario, default_trajectory
 
 
 def _numpy_tick(robot, model, y, zeta, dt):

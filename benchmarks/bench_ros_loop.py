@@ -29,7 +29,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 from cdpr_bringup_scripts.bag_io import read_messages  # noqa: E402
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros, run_timing  # noqa: E402
 from cdpr_model.mechanics.robot import load_robot  # noqa: E402
-from cdpr_model.study.scenario import Scenario, SimSettings, build_scenario  # noqa: E402
+from cdpr_model.reference.scenario import Scenario, SimSettings, build_scenario  # noqa: E402
 from cdpr_ros.convert import reference_ticks  # noqa: E402
 from cdpr_ros.ticks import TICKED, message_ticks  # noqa: E402
 

@@ -9,8 +9,8 @@ import pytest
 from conftest import experiment_json
 
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.study.experiment import first_natural_frequency, run_experiment
-from cdpr_model.study.scenario import SimSettings, build_scenario
 
 MODELS = ['rigid', 'elasto_static', 'elasto_dynamic', 'elasto_dynamic_iterated']
 
@@ -32,7 +32,7 @@ def test_creator_reproduces_the_papers_ordering(creator_runs):
 
 
 def test_elasto_static_weight_differs_from_elasto_static_while_accelerating_and_equals_it_at_rest():
-    from cdpr_model.study.reference_models import reference_trajectory
+    from cdpr_model.reference.models import reference_trajectory
     sc = build_scenario(load_robot('creator'), SimSettings())
     dynamic = reference_trajectory(sc, 'elasto_static').q_ref
     weight = reference_trajectory(sc, 'elasto_static_weight').q_ref
@@ -131,8 +131,8 @@ def test_robot_info_cli_json_and_bad_pose():
 
 
 def test_monte_carlo_reports_median_and_90_percent_range():
+    from cdpr_model.reference.scenario import build_scenario
     from cdpr_model.study.experiment import monte_carlo
-    from cdpr_model.study.scenario import build_scenario
     sc = build_scenario(load_robot('creator'))
     out = monte_carlo(sc, ['rigid', 'elasto_static'], percent=10.0, samples=3, seed=1, workers=2)
     assert monte_carlo(sc, ['rigid', 'elasto_static'], percent=10.0, samples=3, seed=1, workers=1) == out

@@ -6,8 +6,8 @@ import pytest
 from cdpr_model.mechanics.goals import GoalLimits, quintic, quintic_to_rest, retarget, retarget_via
 from cdpr_model.mechanics.kinematics import euler_from_quaternion, orientation_quaternion
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.reference.scenario import SimSettings, build_scenario, default_trajectory
 from cdpr_model.study.experiment import run_model
-from cdpr_model.study.scenario import SimSettings, build_scenario, default_trajectory
 
 CREATOR = load_robot('creator')
 

@@ -3,7 +3,7 @@
 import ast
 from pathlib import Path
 
-LAYERS = ['mechanics', 'control', 'simulation', 'study']     # each may import the ones before it
+LAYERS = ['mechanics', 'control', 'simulation', 'reference', 'study']     # each may import the ones before it
 ROOT = Path(__file__).parents[1] / 'cdpr_model' / 'cdpr_model'      # the source tree
 
 

@@ -10,7 +10,7 @@ from cdpr_bringup_scripts.ros_backend import node_params as run_node_params
 from cdpr_model.control.feedforward import ReferenceModel
 from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.robot import load_robot
-from cdpr_model.study.scenario import SimSettings, build_scenario
+from cdpr_model.reference.scenario import SimSettings, build_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,6 +7,7 @@ from cdpr_model.control.controller import PidState, pid_torque
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.kinematics import cable_lengths
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.simulation.plant import (
     _derivative,
@@ -17,7 +18,6 @@ from cdpr_model.simulation.plant import (
     rest_state,
 )
 from cdpr_model.study.experiment import run_model
-from cdpr_model.study.scenario import SimSettings, build_scenario
 
 
 @pytest.mark.parametrize('name', ['creator', 'suspended4', 'spatial8'])
@@ -245,8 +245,8 @@ def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_ho
 def _outage(lost, back):
     """The restart scenario of tests/test_robustness.py without middleware (cdpr_model.study.outage)."""
     from cdpr_model.control.supervision import ControllerSettings, Mode, PlantSettings
+    from cdpr_model.reference.models import reference_trajectory
     from cdpr_model.study.outage import Faults, simulate_supervised
-    from cdpr_model.study.reference_models import reference_trajectory
     robot = load_robot('creator')
     sc = build_scenario(robot, SimSettings())
     inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)

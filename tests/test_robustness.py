@@ -20,7 +20,7 @@ from cdpr_bringup_scripts.parameters import NODES
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.robot import load_robot
-from cdpr_model.study.scenario import default_trajectory
+from cdpr_model.reference.scenario import default_trajectory
 from cdpr_msgs.msg import (
     ActuatorState,
     FeedforwardReference,

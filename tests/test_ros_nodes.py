@@ -19,9 +19,9 @@ from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_bringup_scripts.ros_backend import RunFailed, run_model_ros
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
+from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.plant import actuate
 from cdpr_model.study.experiment import run_model
-from cdpr_model.study.scenario import SimSettings, build_scenario
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS_MONITOR
 from cdpr_ros.ticks import message_ticks

@@ -19,10 +19,10 @@ from cdpr_model.control.supervision import (
     SafeBehaviour,
 )
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.reference.models import reference_trajectory
+from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.study.outage import Faults, simulate_supervised
-from cdpr_model.study.reference_models import reference_trajectory
-from cdpr_model.study.scenario import SimSettings, build_scenario
 
 ROBOT = load_robot('creator')
 SC = build_scenario(ROBOT, SimSettings())

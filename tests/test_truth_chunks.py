@@ -5,8 +5,8 @@ import pytest
 from builtin_interfaces.msg import Time
 
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.reference.scenario import rest_at
 from cdpr_model.simulation.plant import make_plant_model, plant_advance, plant_outputs
-from cdpr_model.study.scenario import rest_at
 from cdpr_ros.truth import TruthChunks, chunk_samples
 
 ROBOT = load_robot('creator')

@@ -23,8 +23,8 @@ from cdpr_bringup_scripts.bag_io import custom_data, read_messages
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures
 from cdpr_bringup_scripts.ros_backend import Collected, RunFailed, evaluate_messages
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
+from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.study.experiment import ModelRun, first_natural_frequency
-from cdpr_model.study.scenario import SimSettings, build_scenario
 from cdpr_ros.command_chunks import chunk_commands
 from cdpr_ros.convert import trajectory_from_msg
 from cdpr_ros.ticks import CHUNKED_BY

@@ -20,9 +20,9 @@ from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
+from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.plant import Friction
 from cdpr_model.study.experiment import first_natural_frequency, monte_carlo, run_model
-from cdpr_model.study.scenario import SimSettings, build_scenario
 
 EXIT_USAGE = 2
 

@@ -22,10 +22,10 @@ from cdpr_bringup_scripts.launcher import read_launch, shipped_launch_file, star
 from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, params_file, ros_args
 from cdpr_model.control.supervision import Event, Mode
+from cdpr_model.reference.models import reference_trajectory
+from cdpr_model.reference.scenario import Scenario
 from cdpr_model.simulation.closed_loop import ClosedLoopLog
 from cdpr_model.study.experiment import ModelRun, evaluate_run
-from cdpr_model.study.reference_models import reference_trajectory
-from cdpr_model.study.scenario import Scenario
 from cdpr_msgs.msg import PlantState, PlantStateChunk, Status, TorqueCommand, TorqueCommandChunk
 from cdpr_ros.command_chunks import CommandSample, chunk_commands
 from cdpr_ros.polling import PolledSubscriptions

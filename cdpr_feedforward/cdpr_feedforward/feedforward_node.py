@@ -11,9 +11,14 @@ selected reference model (all by cdpr_model), then streams its Delta t_b samples
 A rejected trajectory moves nothing: the reason goes to ``status`` and the log.
 
 A goal pose (``geometry_msgs/PoseStamped`` on ``goal_pose``, in the base frame) replaces the rest of
-the motion from the first sample not yet sent (:func:`cdpr_model.mechanics.goals.retarget`): checked
-like a trajectory; ``goal_accepted`` (``goal_preempted`` when it cut a motion short), then
-``goal_reached`` once the references reach it; a bad one is ``goal_rejected`` and changes nothing.
+the motion from a switch sample (:func:`cdpr_model.mechanics.goals.retarget`): checked like a
+trajectory; ``goal_accepted`` (``goal_preempted`` when it cut a motion short), then ``goal_reached`` once
+the references reach it; a bad one is ``goal_rejected`` and changes nothing. Its references are computed
+by :class:`cdpr_model.reference.generator.ReferenceGenerator` from a window before the switch, in a worker
+thread, while the motion in force is streamed up to the switch, chosen ahead of what the controller will
+have consumed by then (:class:`cdpr_model.control.goal_timing.SwitchPlanner`); a goal not ready in time
+is ``goal_deferred`` to a later switch. The node keeps about ``KEEP`` s of samples before the controller's
+present tick and the motion ahead: its memory does not grow with uptime.
 A ``nav_msgs/Path`` on ``goal_path`` or a one-joint ``trajectory_msgs/MultiDOFJointTrajectory`` on
 ``goal_trajectory`` does the same through via points, timed by their stamps / ``time_from_start`` from
 the first sample not yet sent (:func:`cdpr_model.mechanics.goals.retarget_via`).
@@ -27,28 +32,25 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
-from cdpr_model.control.streaming import (
-    LOOKAHEAD,
-    ReferenceRequest as Request,
-    ReferenceStream,
-    sample_chunks,
-)
+from cdpr_model.control.goal_timing import SwitchPlanner
+from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, ReferenceStream
 from cdpr_model.control.supervision import Event
-from cdpr_model.mechanics.goals import GoalLimits, end_sample, goal_vector, retarget, retarget_via
+from cdpr_model.mechanics.goals import GoalLimits, goal_vector, retarget, retarget_via
 from cdpr_model.mechanics.trajectory import SampledTrajectory
-from cdpr_model.simulation.closed_loop import reference_arrays
-from cdpr_model.study.reference_models import reference_trajectory
-from cdpr_model.study.scenario import build_scenario
+from cdpr_model.reference.generator import Motion, ReferenceGenerator
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequest, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros import intra
@@ -94,6 +96,23 @@ PARAMS = [
 ]
 
 
+POLL_PERIOD = 0.01      # s of wall time between looks at a goal being computed
+TRIM_PERIOD = 0.5       # s of wall time between two trims of the motion kept
+
+
+@dataclass
+class _Goal:
+    """A goal being computed in the worker thread."""
+
+    label: str
+    make: Callable[[SampledTrajectory, int], SampledTrajectory]
+    switch: int
+    old_end: int
+    future: Future[Motion]
+    started: float          # wall time, s
+    deferrals: int = 0
+
+
 class FeedforwardNode(Node):
     """Validates desired motions and streams the feed-forward references."""
 
@@ -122,11 +141,18 @@ class FeedforwardNode(Node):
         self.create_subscription(Path, 'goal_path', self._on_path, GOAL)
         self.create_subscription(MultiDOFJointTrajectory, 'goal_trajectory', self._on_multidof, GOAL)
         self.limits = GoalLimits(self.p['max_speed'], self.p['max_acceleration'], self.p['goal_duration'])
-        self.traj: SampledTrajectory | None = None          # the present motion
+        self.motion: Motion | None = None                   # the motion in force (a window of it)
+        self.generator: ReferenceGenerator | None = None    # of the motion in force (its model)
         self.goal: tuple[int, str] | None = None            # (sample where it is reached, its name)
+        self.pending: _Goal | None = None                   # a goal being computed
+        self.switches = SwitchPlanner()
+        self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix='goal')
+        self.last_request: Request | None = None
+        self.trimmed_at = 0.0
+        wall = Clock(clock_type=ClockType.STEADY_TIME)      # goal compute times: wall time, also on sim time
+        self.create_timer(POLL_PERIOD, self._poll, clock=wall)
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
-        self.samples: dict[str, np.ndarray] | None = None   # (K, n) per array of FeedforwardReference
         self.ready = False
         self.finished = False        # trajectory_finished reported for the present trajectory
         self.stream = ReferenceStream(self.p['lookahead'])
@@ -143,85 +169,143 @@ class FeedforwardNode(Node):
             self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
             return False, str(exc), float('nan')
         self.goal = None
-        return self._use(traj, Event.TRAJECTORY_ACCEPTED, Event.TRAJECTORY_REJECTED, restart=True)
+        return self._use(traj)
 
-    def _use(
-        self, traj: SampledTrajectory, accepted: Event, rejected: Event, restart: bool, label: str = ''
-    ) -> tuple[bool, str, float]:
-        """Check a motion along all of it and stream it (``restart``: from the present again)."""
+    def _use(self, traj: SampledTrajectory) -> tuple[bool, str, float]:
+        """Check a whole new motion along all of it and stream it from the controller's present on."""
         try:
-            sc = build_scenario(self.robot, self.settings, traj)
-            ref = reference_trajectory(sc, self.model)
+            generator = ReferenceGenerator(self.robot, self.settings, self.model)
+            motion = generator.start(traj)
         except (InfeasibleTrajectoryError, ValueError) as exc:
-            self.status.report(Status.ERROR, rejected, f'{label}{exc}')
+            self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
             return False, str(exc), float('nan')
-        inputs = sc.reference_samples(ref.q_ref, ref.setpoints)
-        r = sc.rigid
-        self.samples = reference_arrays(inputs, r.q_rg, r.qd_rg, r.tensions)
-        self.traj = traj
-        self.min_tension = r.min_tension
-        if restart:
-            self.stream.restart()
+        self._cancel_goal('a new trajectory replaced it')
+        self.generator, self.motion = generator, motion
+        self.min_tension = motion.min_tension
+        self.stream.restart()
         self.finished = False
-        info = ', '.join(f'{k} {v}' for k, v in ref.info.items() if isinstance(v, (int, float)))
-        text = f'{len(traj)} samples, model {self.model}, min tension {r.min_tension:.4g} N' + (
-            f', {info}' if info else ''
-        )
-        self.status.report(Status.OK, accepted, f'{label}{text}')
-        return True, text, r.min_tension
+        text = f'{len(traj)} samples, {self._describe(motion)}'
+        self.status.report(Status.OK, Event.TRAJECTORY_ACCEPTED, text)
+        return True, text, motion.min_tension
+
+    def _describe(self, motion: Motion) -> str:
+        info = ', '.join(f'{k} {v}' for k, v in motion.info.items())
+        return f'model {motion.model}, min tension {motion.min_tension:.4g} N' + (f', {info}' if info else '')
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        def motion(traj: SampledTrajectory, switch: int) -> SampledTrajectory:
+        def parse() -> Callable[[SampledTrajectory, int], SampledTrajectory]:
             frame = self.p['frame_id']
             if msg.header.frame_id != frame:
                 raise ValueError(f'frame {msg.header.frame_id!r} is not the robot base frame {frame!r}')
             p, q = msg.pose.position, msg.pose.orientation
             goal = goal_vector(self.robot.dof, np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w]))
-            return retarget(traj, switch, goal, self.limits)
+            return lambda traj, switch: retarget(traj, switch, goal, self.limits)
 
-        self._retarget('goal', msg.header.stamp, motion)
+        self._retarget('goal', msg.header.stamp, parse)
 
     def _on_path(self, msg: Path) -> None:
-        self._retarget('path', msg.header.stamp, lambda traj, switch: self._via(
-            traj, switch, *via_points_from_path(msg, self.p['frame_id'])))
+        self._retarget('path', msg.header.stamp,
+                       lambda: self._via(*via_points_from_path(msg, self.p['frame_id'])))
 
     def _on_multidof(self, msg: MultiDOFJointTrajectory) -> None:
-        self._retarget('trajectory', msg.header.stamp, lambda traj, switch: self._via(
-            traj, switch, *via_points_from_multidof(msg, self.p['frame_id'])))
+        self._retarget('trajectory', msg.header.stamp,
+                       lambda: self._via(*via_points_from_multidof(msg, self.p['frame_id'])))
 
-    def _via(self, traj: SampledTrajectory, switch: int, times: np.ndarray, positions: np.ndarray,
-             quaternions: np.ndarray) -> SampledTrajectory:
+    def _via(self, times: np.ndarray, positions: np.ndarray, quaternions: np.ndarray
+             ) -> Callable[[SampledTrajectory, int], SampledTrajectory]:
         dof = self.robot.dof
         poses = np.array([goal_vector(dof, p, q) for p, q in zip(positions, quaternions, strict=True)])
-        return retarget_via(traj, switch, times, poses, self.limits)
+        return lambda traj, switch: retarget_via(traj, switch, times, poses, self.limits)
 
     def _retarget(
-        self, kind: str, t: Time, motion: Callable[[SampledTrajectory, int], SampledTrajectory]
+        self, kind: str, t: Time, parse: Callable[[], Callable[[SampledTrajectory, int], SampledTrajectory]]
     ) -> None:
-        """A goal of any kind: the motion from the first sample not yet sent, checked along all of it."""
+        """A goal of any kind: checked here, computed in the worker thread from a window before its switch."""
         label = f'{kind} stamped {t.sec}.{t.nanosec:09d} s: '
-        if self.traj is None:
+        if self.motion is None or self.generator is None:
             self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{label}no present motion to start from')
             return
-        switch = self.stream.until        # the first sample not sent: what the controller holds stays
-        old_end = end_sample(self.traj)
         try:
-            traj = motion(self.traj, switch)
+            motion = parse()
         except ValueError as exc:
             self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{label}{exc}')
             return
-        ok, _, _ = self._use(traj, Event.GOAL_ACCEPTED, Event.GOAL_REJECTED, restart=False, label=label)
-        if not ok:
+        self._cancel_goal(f'superseded by the {label.rstrip(": ")}')
+        now = time.monotonic()
+        switch = self.switches.switch(self.stream.until, now)
+        self.pending = _Goal(label, motion, switch, self.motion.end, self._submit(switch, motion), now)
+
+    def _submit(self, switch: int, make: Callable[[SampledTrajectory, int], SampledTrajectory]
+                ) -> Future[Motion]:
+        assert self.motion is not None and self.generator is not None
+        return self.worker.submit(self.generator.plan, self.motion, switch, make)
+
+    def _cancel_goal(self, why: str) -> None:
+        """A goal still being computed is dropped (its result, when it comes, is not used)."""
+        if self.pending is None:
             return
-        if switch < old_end:
-            self.status.report(Status.OK, Event.GOAL_PREEMPTED, f'{label}the motion before it ends at sample '
-                               f'{switch} instead of {old_end}', switch)
-        self.goal = (end_sample(traj), label)
+        self.pending.future.cancel()
+        self.status.report(Status.WARN, Event.GOAL_REJECTED, f'{self.pending.label}{why} before it was ready')
+        self.pending = None
+
+    def _poll(self) -> None:
+        """A goal computed is switched to; one late is deferred; the motion kept is trimmed."""
+        goal, now = self.pending, time.monotonic()
+        if goal is not None and goal.future.done():
+            self.pending = None
+            self._switch(goal, now)
+        elif goal is not None and self.switches.late(goal.switch):
+            self._defer(goal, now)
+        if self.pending is None and self.motion is not None and self.generator is not None and \
+                self.last_request is not None and now - self.trimmed_at >= TRIM_PERIOD:
+            self.trimmed_at = now
+            self.motion = self.generator.advance(self.motion, self.last_request.present)
+
+    def _switch(self, goal: _Goal, now: float) -> None:
+        try:
+            motion = goal.future.result()
+        except (InfeasibleTrajectoryError, ValueError) as exc:
+            self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{goal.label}{exc}')
+            return
+        self.switches.measured(now - goal.started)
+        self.motion = motion
+        self.min_tension = motion.min_tension
+        self.finished = False
+        self.status.report(Status.OK, Event.GOAL_ACCEPTED, f'{goal.label}from sample {goal.switch} '
+                           f'(computed in {now - goal.started:.3f} s), {self._describe(motion)}', goal.switch)
+        if goal.switch < goal.old_end:
+            self.status.report(Status.OK, Event.GOAL_PREEMPTED, f'{goal.label}the motion before it ends at '
+                               f'sample {goal.switch} instead of {goal.old_end}', goal.switch)
+        self.goal = (motion.end, goal.label)
+        if self.last_request is not None:
+            self._send(self.last_request)        # the controller gets the new samples without asking again
+
+    def _defer(self, goal: _Goal, now: float) -> None:
+        """Not ready before the controller needs the switch sample: a later one, or refused."""
+        goal.future.cancel()
+        if goal.deferrals >= self.switches.s.max_deferrals:
+            self.pending = None
+            self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{goal.label}not computed in time after '
+                               f'{goal.deferrals} deferrals (planned {self.switches.cost():.3f} s a goal)')
+            return
+        self.switches.measured(now - goal.started)   # at least this long: the next lead covers it
+        switch = self.switches.switch(self.stream.until, now)
+        self.status.report(Status.WARN, Event.GOAL_DEFERRED,
+                           f'{goal.label}not ready {now - goal.started:.3f} s '
+                           f'after it came: switches at sample {switch} instead of {goal.switch}', switch)
+        self.pending = _Goal(goal.label, goal.make, switch, goal.old_end, self._submit(switch, goal.make),
+                             now, goal.deferrals + 1)
+
+    def destroy_node(self) -> None:
+        """Stop the worker thread (a goal being computed is dropped)."""
+        self.worker.shutdown(wait=False, cancel_futures=True)
+        super().destroy_node()
 
     def _diagnostic_values(self) -> dict[str, object]:
-        return {'reference model': self.model, 'trajectory samples': 0 if self.samples is None
-                else len(self.samples['q_ref']), 'minimum tension (N)': self.min_tension,
-                'finished': self.finished}
+        return {'reference model': self.model, 'samples kept': 0 if self.motion is None
+                else self.motion.retained_samples, 'minimum tension (N)': self.min_tension,
+                'finished': self.finished, 'goal being computed': self.pending is not None,
+                'goal compute time (s)': self.switches.cost()}
 
     def _on_trajectory(self, msg: Trajectory) -> None:
         self._accept(msg)
@@ -249,7 +333,7 @@ class FeedforwardNode(Node):
 
     def _on_sample(self, msg: EndEffectorSample) -> None:
         """A streamed set-point: checked like a trajectory; a bad one is dropped and the last good held."""
-        if self.samples is not None:
+        if self.motion is not None:
             return                      # a whole trajectory is being streamed: it has priority
         prev = self.last_good
         dt = self.robot.control.dt_feedforward
@@ -297,7 +381,10 @@ class FeedforwardNode(Node):
         self.last_good = m
 
     def _on_request(self, msg: ReferenceRequest) -> None:
-        self._send(Request(int(msg.present), int(msg.needed)))
+        request = Request(int(msg.present), int(msg.needed))
+        self.last_request = request
+        self.switches.observe(request.present, time.monotonic())
+        self._send(request)
 
     def _listeners_ready(self) -> bool:
         if self.ready:
@@ -311,27 +398,27 @@ class FeedforwardNode(Node):
     def _send(self, request: Request) -> None:
         # References are volatile: send only once the controller (and a recorder, if asked) subscribes,
         # or the first ones are lost to it; the controller asks again until it holds them.
-        if self.samples is None or not self._listeners_ready():
+        motion = self.motion
+        if motion is None or not self._listeners_ready():
             return
-        ticks = self.stream.on_request(request, time.monotonic())
+        limit = None if self.pending is None else self.pending.switch
+        ticks = self.stream.on_request(request, time.monotonic(), limit)
         if not ticks:
             return
-        total = len(self.samples['q_ref'])
         if self.goal is not None and ticks.stop > self.goal[0]:
             at = max(ticks.start, self.goal[0])
             self.status.report(Status.OK, Event.GOAL_REACHED,
                                f'{self.goal[1]}the references are at the goal from tick {at}', at)
             self.goal = None
-        if ticks.stop > total and not self.finished:
+        if ticks.stop > motion.stop and not self.finished:
             self.finished = True
-            self.status.report(
-                Status.OK, Event.TRAJECTORY_FINISHED, f'holding its last sample from tick {total}', total
-            )
+            self.status.report(Status.OK, Event.TRAJECTORY_FINISHED,
+                               f'holding its last sample from tick {motion.stop}', motion.stop)
         # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal under
         # the PID law instead of the controller's watchdog calling the references stale.
         dt = self.robot.control.dt_feedforward
-        for first, arrays in sample_chunks(self.samples, ticks):
-            intra.publish(self.pub, references_to_msg(first, arrays, self.model, stamp(first * dt)))
+        for first, arrays in motion.chunks(ticks):
+            intra.publish(self.pub, references_to_msg(first, arrays, motion.model, stamp(first * dt)))
 
 
 def main(args: list[str] | None = None) -> int:

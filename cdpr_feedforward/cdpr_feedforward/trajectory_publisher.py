@@ -12,7 +12,7 @@ from rclpy.node import Node
 
 from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
-from cdpr_model.study.scenario import default_trajectory
+from cdpr_model.reference.scenario import default_trajectory
 from cdpr_msgs.msg import EndEffectorSample, Status, Trajectory
 from cdpr_ros.convert import stamp, trajectory_to_msg
 from cdpr_ros.node_main import run_node

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.tension_distribution import TensionMethod
+from cdpr_model.reference.scenario import SimSettings
 from cdpr_model.simulation.plant import Friction
-from cdpr_model.study.scenario import SimSettings
 from cdpr_ros.params import Param
 
 MODEL_PARAMS = [

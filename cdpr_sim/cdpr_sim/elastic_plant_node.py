@@ -51,13 +51,13 @@ from cdpr_model.control.supervision import (
 )
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.reference.scenario import rest_at
 from cdpr_model.simulation.plant import (
     Friction,
     PlantOutputs,
     PlantStepper,
     make_plant_model,
 )
-from cdpr_model.study.scenario import rest_at
 from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk, Status, TorqueCommand
 from cdpr_ros import intra
 from cdpr_ros.builders import builder

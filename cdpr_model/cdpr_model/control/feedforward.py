@@ -3,7 +3,7 @@
 From the desired pose, twist and acceleration it computes: the tension distribution tau_rg (Eq. 5),
 the torque set-point zeta_rg = -chi tau_rg (pay-out positive torques), the rigid joint motion
 q_rg = l(x_rg) / chi (Eq. 2) with its derivatives, and the friction compensation zeta_f (Eq. 9).
-The reference models in :mod:`cdpr_model.study.reference_models` then give q_ref.
+The reference models in :mod:`cdpr_model.reference.models` then give q_ref.
 """
 
 from __future__ import annotations

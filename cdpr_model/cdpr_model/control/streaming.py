@@ -69,12 +69,12 @@ class ReferenceStream:
         self.sent.clear()
         self.until = 0
 
-    def on_request(self, request: ReferenceRequest, now: float) -> range:
+    def on_request(self, request: ReferenceRequest, now: float, limit: int | None = None) -> range:
         """The ticks to send now (oldest first) for ``request`` at wall time ``now`` (s).
 
-        What the controller lacks from its present tick up to ``lookahead`` ahead, but for what was
-        sent less than ``resend_after`` ago (on its way); after :meth:`restart`, everything from its
-        present tick.
+        What the controller lacks from its present tick up to ``lookahead`` ahead (and before ``limit``,
+        a goal's switch while its references are computed), but for what was sent less than
+        ``resend_after`` ago (on its way); after :meth:`restart`, everything from its present tick.
         """
         first = request.present if self.replaced else max(request.present, request.needed)
         self.replaced = False
@@ -85,7 +85,8 @@ class ReferenceStream:
                 first = self.until                  # on its way: not again
         for t in [t for t in self.sent if t < request.present - self.lookahead]:
             del self.sent[t]                        # long past: forget
-        out = range(first, request.present + self.lookahead)
+        stop = request.present + self.lookahead
+        out = range(first, stop if limit is None else min(stop, limit))
         if len(out):
             for t in [t for t in self.sent if first < t < out.stop]:
                 del self.sent[t]                    # sent again as one batch

@@ -128,6 +128,7 @@ class Event(StrEnum):
     GOAL_REJECTED = 'goal_rejected'
     GOAL_PREEMPTED = 'goal_preempted'
     GOAL_REACHED = 'goal_reached'
+    GOAL_DEFERRED = 'goal_deferred'         # its references were not ready in time: a later switch
     RECORDING = 'recording'
 
 

@@ -18,7 +18,10 @@ import numpy as np
 from cdpr_model.control.controller import PidGains, _pid, initial_controller_state
 from cdpr_model.simulation.plant import PlantModel, _cables, _step, _workspace
 
-__all__ = ['ClosedLoopLog', 'LoopInputs', 'reference_arrays', 'simulate_closed_loop']
+__all__ = [
+    'ClosedLoopLog', 'LoopInputs', 'LoopState', 'advance_prescribed', 'reference_arrays',
+    'simulate_closed_loop', 'simulate_closed_loop_from', 'start_state',
+]
 
 
 @dataclass(frozen=True)
@@ -39,6 +42,23 @@ def reference_arrays(
     """The (K, n) arrays of a motion's feed-forward references, by ``FeedforwardReference`` field."""
     return {'q_ref': inputs.q_ref, 'qd_ref': inputs.qd_ref, 'q_rg': q_rg, 'qd_rg': qd_rg,
             'qdd_rg': inputs.qdd_rg, 'zeta_rg': inputs.zeta_rg, 'zeta_f': inputs.zeta_f, 'tensions': tensions}
+
+
+@dataclass(frozen=True)
+class LoopState:
+    """Everything the loop carries from one tick to the next: a run resumed from it continues exactly."""
+
+    y: np.ndarray               # plant state [q, q', pose, twist] measured at the tick
+    integral: np.ndarray        # (n,) PID integral int e dt, rad s
+    history: np.ndarray         # (j_beta, n) commands of the j_beta ticks before, oldest first, N m
+
+
+def start_state(y0: np.ndarray, zeta0: np.ndarray, inputs: LoopInputs, gains: PidGains, delay_ticks: int
+                ) -> LoopState:
+    """The loop at rest before its first tick: ``zeta0`` held, the integrator bumpless (as nodes start)."""
+    zeta0 = np.asarray(zeta0, dtype=float)
+    integral = initial_controller_state(zeta0, inputs.zeta_rg[0], inputs.zeta_f[0], gains)
+    return LoopState(np.asarray(y0, dtype=float).copy(), integral, np.tile(zeta0, (int(delay_ticks), 1)))
 
 
 @dataclass(frozen=True)
@@ -76,11 +96,16 @@ def _tensions(states, p):  # type: ignore[no-untyped-def]  # numba types it
     return out
 
 
-@numba.njit(cache=True)
-def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,  # type: ignore[no-untyped-def]
+@numba.njit(cache=True, nogil=True)
+def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, history,  # type: ignore[no-untyped-def]
           kp, kd, ki, iact_ctl, tmax, dt, p):
-    """The whole run in one compiled call (numba types it): PID, delay and zero-order hold, plant."""
+    """The whole run in one compiled call (numba types it): PID, delay and zero-order hold, plant.
+
+    ``integral`` is updated in place; ``history`` holds the j_beta commands before the first tick.
+    The returned state is the plant's after the last tick's interval (the next tick's measurement).
+    """
     n = p.n
+    delay = history.shape[0]
     ticks = q_ref.shape[0]
     states = np.empty((ticks, y0.size))
     torques = np.empty((ticks, n))
@@ -96,11 +121,10 @@ def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, zeta0, delay,  #
                       kp, kd, ki, iact_ctl, tmax, dt, zeta, sat)
         torques[k] = zeta
         src = k - delay                       # controller.applied_command_tick
-        hold = zeta0 if src < 0 else torques[src]
+        hold = history[src + delay] if src < 0 else torques[src]
         applied[k] = hold
-        if k + 1 < ticks:
-            _step(y, hold, dt, p, stages, per_cable, vectors)
-    return states, torques, applied, count
+        _step(y, hold, dt, p, stages, per_cable, vectors)
+    return states, torques, applied, count, y
 
 
 def simulate_closed_loop(
@@ -127,10 +151,70 @@ def simulate_closed_loop(
     Returns:
         The log of the run.
     """
-    integral = initial_controller_state(zeta0, inputs.zeta_rg[0], inputs.zeta_f[0], gains)
-    states, torques, applied, count = _loop(
-        np.asarray(y0, dtype=float), inputs.q_ref, inputs.qd_ref, inputs.qdd_rg, inputs.zeta_rg,
-        inputs.zeta_f, integral, np.asarray(zeta0, dtype=float), int(delay_ticks),
-        gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt, plant.kernel,
+    state = start_state(y0, zeta0, inputs, gains, delay_ticks)
+    log, _ = simulate_closed_loop_from(plant, gains, inputs, state)
+    return log
+
+
+def simulate_closed_loop_from(
+    plant: PlantModel, gains: PidGains, inputs: LoopInputs, state: LoopState
+) -> tuple[ClosedLoopLog, LoopState]:
+    """Run the feedback loop over every tick of ``inputs`` from a carried ``state``.
+
+    Args:
+        plant: plant model.
+        gains: PID gains.
+        inputs: per-tick references, the first at the state's tick.
+        state: the loop at the first tick (:func:`start_state`, or the end of an earlier run).
+
+    Returns:
+        The log, and the loop's state at the tick after the last (a run from it continues this one).
+    """
+    integral = state.integral.copy()
+    states, torques, applied, count, y = _loop(
+        state.y, inputs.q_ref, inputs.qd_ref, inputs.qdd_rg, inputs.zeta_rg, inputs.zeta_f, integral,
+        state.history, gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt, plant.kernel,
     )
-    return ClosedLoopLog(inputs.time.copy(), states, torques, applied, int(count))
+    delay = state.history.shape[0]
+    history = np.concatenate([state.history, torques])[len(torques):] if delay else state.history
+    log = ClosedLoopLog(inputs.time.copy(), states, torques, applied, int(count))
+    return log, LoopState(y, integral, np.ascontiguousarray(history))
+
+
+@numba.njit(cache=True, nogil=True)
+def _prescribed_run(y0, q, qd, qdd, dt, p):  # type: ignore[no-untyped-def]  # numba types it
+    """The end-effector alone under winches that follow (q, q', q'') sample by sample (one compiled call)."""
+    n = p.n
+    steps = q.shape[0]
+    states = np.empty((steps, y0.size))
+    y = y0.copy()
+    stages, per_cable, vectors = _workspace(y.size, n)
+    for k in range(steps):
+        y[:n] = q[k]
+        y[n:2 * n] = qd[k]
+        states[k] = y
+        _step(y, qdd[k], dt, p, stages, per_cable, vectors)
+    return states, y
+
+
+def advance_prescribed(
+    plant: PlantModel, y: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The end-effector-only model (:func:`~cdpr_model.simulation.plant.prescribed_advance`) over K samples.
+
+    At sample k the winches are set to (q_k, q'_k) and held at q''_k over dt.
+
+    Args:
+        plant: plant parameters.
+        y: state at the first sample (its winch part is overwritten).
+        q: (K, n) winch angles, rad.
+        qd: (K, n) speeds, rad/s.
+        qdd: (K, n) accelerations, rad/s^2.
+        dt: sample period, s.
+
+    Returns:
+        (K, size) states at the samples, and the state after the last sample's interval.
+    """
+    y0 = np.asarray(y, dtype=float)
+    states, after = _prescribed_run(y0, q, qd, qdd, float(dt), plant.prescribed_kernel)
+    return states, after

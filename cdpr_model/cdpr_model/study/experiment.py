@@ -18,12 +18,12 @@ import numpy as np
 from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
 from cdpr_model.mechanics.kinematics import cable_geometry_batch
 from cdpr_model.mechanics.robot import Robot
+from cdpr_model.reference.models import IterationSettings, Reference, reference_trajectory
+from cdpr_model.reference.scenario import Scenario, SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import ClosedLoopLog, simulate_closed_loop
 from cdpr_model.simulation.plant import PlantModel, make_plant_model
-from cdpr_model.study.error_split import split_error
+from cdpr_model.study.error_split import SplitBasis, split_basis, split_error
 from cdpr_model.study.metrics import error_at, residual_vibration
-from cdpr_model.study.reference_models import IterationSettings, Reference, reference_trajectory
-from cdpr_model.study.scenario import Scenario, SimSettings, build_scenario
 
 __all__ = [
     'PAPER',
@@ -63,6 +63,13 @@ def first_natural_frequency(sc: Scenario) -> float:
     x0 = sc.trajectory.pose[0]
     l0 = unstrained_lengths_for(sc.robot, x0, sc.rigid.tensions[0], sc.plant.law)
     return float(natural_frequencies(sc.robot, x0, l0).frequencies_hz[0])
+
+
+def _split_basis(sc: Scenario) -> SplitBasis:
+    """The error split's basis along the desired motion at the feedback ticks (once per scenario)."""
+    basis: SplitBasis = sc.memo.get('split_basis') or sc.memo.setdefault(
+        'split_basis', split_basis(sc.robot, sc.trajectory.pose[:: sc.ratio]))
+    return basis
 
 
 def evaluate_run(
@@ -113,7 +120,7 @@ def evaluate_run(
         lengths, _ = cable_geometry_batch(sc.robot, poses)
         q_rg = sc.rigid.q_rg[:: sc.ratio][: len(t)]
         dl = lengths - sc.robot.actuator.chi * q
-        split = split_error(sc.robot, poses, desired, q, q_ref[: len(t)], q_rg, dl, sc.split_basis)
+        split = split_error(sc.robot, poses, desired, q, q_ref[: len(t)], q_rg, dl, _split_basis(sc))
         tracking = np.linalg.norm(split.tracking[:, :3], axis=1)
         cable = np.linalg.norm(split.cable[:, :3], axis=1)
         metrics.update({

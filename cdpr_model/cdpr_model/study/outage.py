@@ -29,9 +29,9 @@ from cdpr_model.control.supervision import (
     PlantSupervisor,
     Report,
 )
+from cdpr_model.reference.scenario import Scenario
 from cdpr_model.simulation.closed_loop import LoopInputs, reference_arrays
 from cdpr_model.simulation.plant import PlantModel, actuate, plant_outputs
-from cdpr_model.study.scenario import Scenario
 
 __all__ = ['Faults', 'SupervisedLog', 'simulate_supervised']
 

@@ -6,8 +6,8 @@ ROS nodes so that they all start from the same numbers.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cached_property
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +19,6 @@ from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.trajectory import SampledTrajectory, point_to_point
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.simulation.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, rest_state
-from cdpr_model.study.error_split import SplitBasis, split_basis
 
 __all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory', 'rest_at']
 
@@ -53,6 +52,7 @@ class Scenario:
     y0: np.ndarray              # rest state at the first tick (l0 = l_rg(start), sagged)
     zeta0: np.ndarray           # torque holding y0 at rest, N m
     ratio: int                  # Delta t_a / Delta t_b
+    memo: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)  # derived, cached by users
 
     def true_plant(self) -> PlantModel:
         """The simulated robot: the nominal robot with the plant friction of the settings."""
@@ -65,11 +65,6 @@ class Scenario:
     def trajectory(self) -> SampledTrajectory:
         """The desired motion."""
         return self.rigid.trajectory
-
-    @cached_property
-    def split_basis(self) -> SplitBasis:
-        """The error split's basis along the desired motion at the feedback ticks (once per scenario)."""
-        return split_basis(self.robot, self.trajectory.pose[:: self.ratio])
 
     @property
     def tick_time(self) -> np.ndarray:
@@ -161,7 +156,8 @@ def default_trajectory(robot: Robot) -> SampledTrajectory:
 
 
 def build_scenario(
-    robot: Robot, settings: SimSettings | None = None, trajectory: SampledTrajectory | None = None
+    robot: Robot, settings: SimSettings | None = None, trajectory: SampledTrajectory | None = None,
+    at_rest: bool = True,
 ) -> Scenario:
     """Prepare a run of ``robot`` along ``trajectory`` (default: the robot file's motion).
 
@@ -169,6 +165,8 @@ def build_scenario(
         robot: the robot (the controller's nominal model).
         settings: simulation settings.
         trajectory: desired motion sampled at Delta t_b, starting at rest.
+        at_rest: compute the rest state at the first pose (False: a window of a motion in progress,
+            whose state is carried from before; ``y0`` and ``zeta0`` are then empty).
 
     Returns:
         The scenario.
@@ -198,5 +196,7 @@ def build_scenario(
     )
     ratio = int(round(ctl.dt_feedback / ctl.dt_feedforward))
     scenario = Scenario(robot, settings, rigid, gains, plant, np.zeros(0), np.zeros(0), ratio)
+    if not at_rest:
+        return scenario
     y0, zeta0 = scenario.rest_of(plant)
     return Scenario(robot, settings, rigid, gains, plant, y0, zeta0, ratio)
