@@ -34,6 +34,7 @@ _ACTIVE: Bus | None = None
 # Messages written to DDS whose copy an in-process subscription has not yet taken, at most (a copy lost
 # to a best-effort reader leaves its entry, dropped once a later copy arrives or by this bound).
 UNMATCHED_COPIES = 1000
+QUEUE_DEPTH = 10000      # messages an in-process subscription holds at most (the CONTROL QoS depth)
 # s between two full looks at the graph (in between, only a change of a publisher's matched readers)
 LOOK_PERIOD = 1.0
 
@@ -45,7 +46,7 @@ class LocalSubscription:
     topic: str
     owner: str                                          # fully qualified name of the subscribing node
     msg_type: Any                                       # the message class
-    queue: deque[Any] = field(default_factory=deque)
+    queue: deque[Any] = field(default_factory=lambda: deque(maxlen=QUEUE_DEPTH))   # keep-last, as DDS
     copies: deque[bytes] = field(default_factory=lambda: deque(maxlen=UNMATCHED_COPIES))  # serialized
 
 

@@ -41,6 +41,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from cdpr_model.control.joint_interface import Interface, effort_command
+from cdpr_model.control.latency import LatencyHistogram
 from cdpr_model.control.supervision import (
     Event,
     ForeignCommands,
@@ -85,6 +86,7 @@ from cdpr_ros.truth import TruthChunks
 
 # per-tick messages, built without rosidl's __init__ (cdpr_ros.builders)
 _ACTUATOR_STATE, _PLANT_STATE, _HEADER = builder(ActuatorState), builder(PlantState), builder(Header)
+SENT_KEPT = 1000        # ticks a published state waits for its command in the latency statistics
 
 PARAMS = [
     ROBOT,
@@ -240,7 +242,7 @@ class ElasticPlantNode(Node):
         self.recent: dict[int, ActuatorState] = {}   # the newest j_beta + 1 states
         self.wall_start = time.monotonic()
         self.sent_at: dict[int, float] = {}     # wall time each state was published, for latency
-        self.latencies: list[float] = []        # state k published -> command k received, s
+        self.latencies = LatencyHistogram()      # state k published -> command k received, s (fixed size)
         self.marker_every = max(1, int(round(self.p['marker_period'] / self.dt)))
         self.marker_array: MarkerArray | None = None    # built on first use, then updated in place
         rate = self.p['pose_rate']
@@ -307,7 +309,7 @@ class ElasticPlantNode(Node):
         )
         sent = self.sent_at.pop(int(msg.tick), None)
         if sent is not None and self.started:
-            self.latencies.append(time.monotonic() - sent)
+            self.latencies.add(time.monotonic() - sent)
         self._maybe_start()
 
     def _on_effort(self, msg: Float64MultiArray) -> None:
@@ -416,7 +418,7 @@ class ElasticPlantNode(Node):
             if last is not None:
                 self.chunk_pub.publish(last)
             wall = time.monotonic() - self.wall_start
-            lat = np.percentile(self.latencies, [50, 99]) * 1e6 if self.latencies else [np.nan, np.nan]
+            lat = [self.latencies.quantile(0.5) * 1e6, self.latencies.quantile(0.99) * 1e6]
             self.status.report(
                 Status.OK,
                 Event.RUN_COMPLETE,
@@ -457,6 +459,7 @@ class ElasticPlantNode(Node):
         now = time.monotonic()
         if not self.ros2_control:
             self.sent_at[k] = now
+            self.sent_at.pop(k - SENT_KEPT, None)     # its command never came: no latency
             intra.publish(self.state_pub, s)
         self.recent[k] = s                 # published again while lockstep waits for its command
         self.recent.pop(k - self.robot.control.delay_ticks - 1, None)

@@ -687,6 +687,9 @@ class Outcome:
     reports: list[Report] = field(default_factory=list)
 
 
+MAX_REFERENCES_AHEAD = 100_000   # feed-forward samples the controller stores ahead of the next it needs
+
+
 class ControllerSupervisor:
     """The PID loop of Eq. (6)-(8) with its fault handling, one command per actuator state.
 
@@ -758,7 +761,10 @@ class ControllerSupervisor:
             return out
         rows = [np.array(arrays[f], dtype=float).reshape(k, self.n)
                 for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')]
+        ahead = self.ref_floor + MAX_REFERENCES_AHEAD
         for t, parts in enumerate(zip(*rows, strict=True), start=tick):
+            if not self.ref_floor <= t < ahead:
+                continue                        # used already, or beyond what is ever kept (bounded store)
             ref = _Reference._make(parts)
             self.refs[t] = ref
             if t % self.ratio == 0 and t // self.ratio in self.pending:

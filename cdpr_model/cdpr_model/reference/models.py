@@ -58,6 +58,7 @@ __all__ = [
     'reference_trajectory', 'window_reference',
 ]
 BLEND_FRACTION = 0.5   # share of the settle time over which the static correction is faded in
+ADVANCE_CHUNK = 20000  # samples a memory is moved on by in one compiled run at most (its log: a few MB)
 CLOSED_LOOP_MODELS = (ReferenceModel.ELASTO_DYNAMIC.value, ReferenceModel.ELASTO_DYNAMIC_ITERATED.value)
 
 
@@ -241,6 +242,14 @@ def advance_memory(sc: Scenario, memory: Memory, samples: int) -> Memory:
         raise ValueError(f'memory moves forward by whole feedback ticks, got {samples} samples')
     if samples == 0:
         return memory
+    step = max(sc.ratio, ADVANCE_CHUNK // sc.ratio * sc.ratio)
+    while samples > step:                      # in pieces: a run's log is kept while it runs
+        memory = _advance(sc, memory, step)
+        samples -= step
+    return _advance(sc, memory, samples)
+
+
+def _advance(sc: Scenario, memory: Memory, samples: int) -> Memory:
     if memory.loop is not None and memory.loop_inputs is not None:
         ticks = samples // sc.ratio
         run = _held(memory.loop_inputs, ticks)
