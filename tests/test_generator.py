@@ -60,7 +60,7 @@ def _goals(model):
 @pytest.mark.parametrize('model', list(ReferenceModel))
 def test_a_goal_computed_from_a_window_equals_the_whole_history_computation(model):
     for switch, motion, full in _goals(model.value):
-        assert motion.base <= switch and motion.stop == len(full['q_ref'])
+        assert motion.base <= motion.anchor <= switch and motion.stop == len(full['q_ref'])
         assert motion.end == switch + end_sample(slice_trajectory(motion.trajectory, switch - motion.first))
         for name, values in motion.arrays.items():
             got = values[switch - motion.base:]
@@ -79,7 +79,7 @@ def test_the_kept_window_does_not_grow_with_uptime_and_an_hours_rest_is_carried(
         motion = gen.advance(motion, present)
         sizes.append(motion.retained_samples)
     hour = gen.advance(motion, 3_600_000)
-    assert hour.base == 3_600_000 - gen.keep and hour.memory.loop is not None
+    assert hour.base == hour.anchor == 3_600_000 - gen.keep and hour.memory.loop is not None
     assert max(sizes[-50:]) == min(sizes[-50:]) <= 2 * gen.keep + 4 * gen.pad
     assert hour.retained_samples == sizes[-1]
     # an hour at rest leaves the reference loop where a minute left it (it settles within seconds)

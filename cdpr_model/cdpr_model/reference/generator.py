@@ -60,10 +60,11 @@ class Motion:
     model: str
     origin: float               # s: time of sample 0
     first: int                  # sample of the window's first row (the scenario's trajectory)
-    base: int                   # first sample with references (first + the pad)
+    anchor: int                 # sample of ``memory`` (first + the pad)
+    base: int                   # first sample with references (<= anchor: the motion before a goal's window)
     sc: Scenario                # over the window
     arrays: dict[str, np.ndarray]   # (K, n) per FeedforwardReference array, from ``base``
-    memory: Memory              # the reference model's at ``base``
+    memory: Memory              # the reference model's at ``anchor``
     end: int                    # sample at which the motion reaches its (last) goal
     min_tension: float          # N, lowest along the part computed last
     info: dict[str, Any] = field(default_factory=dict)
@@ -165,16 +166,21 @@ class ReferenceGenerator:
             InfeasibleTrajectoryError: tensions or torques out of bounds along the new part.
             ValueError: a switch the window no longer covers, or what ``make`` raises.
         """
-        if switch < motion.base:
-            raise ValueError(f'switch sample {switch} is before the motion kept (from sample {motion.base})')
-        base = max(motion.base, (switch - self.lead_in) // self.ratio * self.ratio)
-        memory = advance_memory(motion.sc, motion.memory, base - motion.base)
-        pad = min(self.pad, base - motion.first)
+        if switch < motion.anchor:
+            raise ValueError(f'switch sample {switch} is before the motion kept (from {motion.anchor})')
+        anchor = max(motion.anchor, (switch - self.lead_in) // self.ratio * self.ratio)
+        memory = advance_memory(motion.sc, motion.memory, anchor - motion.anchor)
+        pad = min(self.pad, anchor - motion.first)
         new = make(motion.trajectory, switch - motion.first)
         end = motion.first + end_sample(new)
-        window = slice_trajectory(new, base - pad - motion.first, end + self.tail + 1 - motion.first)
+        window = slice_trajectory(new, anchor - pad - motion.first, end + self.tail + 1 - motion.first)
         sc = build_scenario(self.robot, self.settings, window, at_rest=False)
-        return self._motion(sc, motion.origin, base - pad, pad, memory, end)
+        out = self._motion(sc, motion.origin, anchor - pad, pad, memory, end)
+        # the samples before the window stay the motion in force's: the stream may not have sent them yet
+        kept = anchor - motion.base
+        arrays = {k: np.concatenate([_held_rows(motion.arrays[k], 0, kept), v])
+                  for k, v in out.arrays.items()}
+        return replace(out, base=motion.base, arrays=arrays)
 
     def advance(self, motion: Motion, present: int) -> Motion:
         """The motion with what lies more than KEEP s before the controller's ``present`` sample dropped.
@@ -185,16 +191,18 @@ class ReferenceGenerator:
         base = (present - self.keep) // self.ratio * self.ratio
         if base <= motion.base:
             return motion
-        memory = advance_memory(motion.sc, motion.memory, base - motion.base)
+        rows = base - motion.base
+        arrays = {k: _held_rows(v, rows, max(len(v), rows + 1)) for k, v in motion.arrays.items()}
+        if base <= motion.anchor:
+            return replace(motion, base=base, arrays=arrays)
+        memory = advance_memory(motion.sc, motion.memory, base - motion.anchor)
         pad = min(self.pad, base - motion.first)
         cut = base - pad - motion.first
         # a window resting past its motion keeps rows for a goal's finite differences
         stop = max(len(motion.trajectory), cut + self.pad + 4)
         window = slice_trajectory(motion.trajectory, cut, stop)
         sc = replace(motion.sc, rigid=replace(_rigid_rows(motion.sc, cut, stop), trajectory=window))
-        rows = base - motion.base
-        arrays = {k: _held_rows(v, rows, max(len(v), rows + 1)) for k, v in motion.arrays.items()}
-        return replace(motion, first=base - pad, base=base, sc=sc, arrays=arrays, memory=memory)
+        return replace(motion, first=base - pad, anchor=base, base=base, sc=sc, arrays=arrays, memory=memory)
 
     def _motion(self, sc: Scenario, origin: float, first: int, pad: int, memory: Memory | None,
                 end: int) -> Motion:
@@ -203,7 +211,7 @@ class ReferenceGenerator:
         arrays = reference_arrays(sc.reference_samples(ref.q_ref, ref.setpoints), r.q_rg, r.qd_rg, r.tensions)
         arrays = {k: np.ascontiguousarray(v[pad:]) for k, v in arrays.items()}
         info = {k: v for k, v in ref.info.items() if isinstance(v, (int, float))}
-        return Motion(self.model, origin, first, first + pad, sc, arrays, ref.memory, end,
+        return Motion(self.model, origin, first, first + pad, first + pad, sc, arrays, ref.memory, end,
                       float(np.min(r.tensions[pad:])), info)
 
 
