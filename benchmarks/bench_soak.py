@@ -61,7 +61,7 @@ def soak(model: str, period: float, duration: float, mode: str, robot_name: str)
     ends = [np.asarray(spec.start, dtype=float), np.asarray(spec.goal, dtype=float)]
     params = str(Path(get_package_share_directory('cdpr_bringup_scripts')) / 'config' / 'creator.yaml')
     overrides = {'robot': robot_name, 'mode': mode}
-    per_node = {'elastic_plant': {**overrides, 'end_time': 0.0}, 'pid_controller': overrides,
+    per_node: dict[str, dict[str, Any]] = {'elastic_plant': {**overrides, 'end_time': 0.0}, 'pid_controller': overrides,
                 'feedforward': {'robot': robot_name, 'reference_model': model}, 'trajectory_publisher':
                 {'robot': robot_name}}
     rclpy.init()
@@ -70,11 +70,13 @@ def soak(model: str, period: float, duration: float, mode: str, robot_name: str)
     poses: list[tuple[float, float, np.ndarray]] = []       # (wall, sim time, position)
     watch.create_subscription(Status, f'{NS}/status', lambda m: seen.append((time.monotonic(), m)),
                               STATUS_MONITOR)
-    watch.create_subscription(
-        PoseStamped, f'{NS}/platform_pose',
-        lambda m: poses.append((time.monotonic(), m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
-                                np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z]))),
-        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+
+    def on_pose(m: PoseStamped) -> None:
+        poses.append((time.monotonic(), m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
+                      np.array([m.pose.position.x, m.pose.position.y, m.pose.position.z])))
+
+    watch.create_subscription(PoseStamped, f'{NS}/platform_pose', on_pose,
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     goal_pub = watch.create_publisher(PoseStamped, f'{NS}/goal_pose', GOAL)
     goals: list[dict[str, Any]] = []
     memory: dict[str, list[tuple[float, float]]] = {name: [] for _, name in NODES}

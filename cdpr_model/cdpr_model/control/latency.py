@@ -42,5 +42,5 @@ class LatencyHistogram:
         for i, c in enumerate(self.bins):
             seen += c
             if seen > rank:
-                return min(self.low * 10.0 ** ((i + 0.5) / self.per_decade), self.max)
+                return float(min(self.low * 10.0 ** ((i + 0.5) / self.per_decade), self.max))
         return self.max
