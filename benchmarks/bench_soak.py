@@ -61,7 +61,8 @@ def soak(model: str, period: float, duration: float, mode: str, robot_name: str)
     ends = [np.asarray(spec.start, dtype=float), np.asarray(spec.goal, dtype=float)]
     params = str(Path(get_package_share_directory('cdpr_bringup_scripts')) / 'config' / 'creator.yaml')
     overrides = {'robot': robot_name, 'mode': mode}
-    per_node: dict[str, dict[str, Any]] = {'elastic_plant': {**overrides, 'end_time': 0.0}, 'pid_controller': overrides,
+    per_node: dict[str, dict[str, Any]] = {
+        'elastic_plant': {**overrides, 'end_time': 0.0}, 'pid_controller': overrides,
                 'feedforward': {'robot': robot_name, 'reference_model': model}, 'trajectory_publisher':
                 {'robot': robot_name}}
     rclpy.init()
