@@ -130,3 +130,58 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
     assert abs(at_goal.z - 0.80) < 1e-3 and abs(at_goal.x - 0.299) < 1e-3
     assert abs(poses[-1].pose.position.z - 0.75) < 1e-3 and abs(poses[-1].pose.position.x - 0.299) < 1e-3
     assert max(p.pose.position.z for p in poses) > 0.84             # through the via point on its way
+
+
+def test_ten_goals_in_free_run_are_each_reached_without_a_watchdog_status(ros_context, tmp_path):
+    """The service wiring: each goal computed off the executor, switched ahead of the controller."""
+    motion = tmp_path / 'short.yaml'
+    motion.write_text(f'start: {START}\nsettle: 0.5\nsegments:\n  - {{goal: {PAUSE_AT}, duration: 1.0}}\n')
+    watch = rclpy.create_node('cdpr_test_goal_service')
+    seen, poses = [], []
+    watch.create_subscription(Status, f'{NS}/status', seen.append, STATUS_MONITOR)
+    watch.create_subscription(PoseStamped, f'{NS}/platform_pose', poses.append,
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    goals = watch.create_publisher(PoseStamped, f'{NS}/goal_pose', GOAL)
+
+    def codes(code):
+        return [s for s in seen if s.code == code]
+
+    def spin_until(predicate, timeout=60.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            rclpy.spin_once(watch, timeout_sec=0.05)
+            if predicate():
+                return True
+        return False
+
+    def log():
+        return [(s.node, s.tick, s.code, s.message) for s in seen]
+
+    robot = str(free_run_robot(tmp_path))
+    common = {'robot': robot, 'use_sim_time': True}
+    errors = []
+    with NodeGroup() as group:
+        group.start('cdpr_sim', 'elastic_plant', ros_args(NS, {'robot': robot, 'end_time': 0.0,
+                                                                'initial_pose': START, 'mode': 'free_run'}))
+        group.start('cdpr_controller', 'pid_controller', ros_args(NS, {**common, 'mode': 'free_run'}))
+        group.start('cdpr_feedforward', 'feedforward',
+                    ros_args(NS, {**common, 'reference_model': 'elasto_dynamic'}))
+        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(NS, {**common, 'trajectory_file':
+                                                                             str(motion)}))
+        assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0), log()
+        for i in range(10):
+            z = START[2] if i % 2 else PAUSE_AT[2] + 0.1
+            goals.publish(_goal(watch, z))
+            assert spin_until(lambda n=i: len(codes('goal_reached')) > n), log()
+            reached = codes('goal_reached')[-1]
+            settled = reached.tick * DT + 0.5
+            assert spin_until(lambda t=settled: poses and poses[-1].header.stamp.sec
+                              + 1e-9 * poses[-1].header.stamp.nanosec > t), log()
+            errors.append(abs(poses[-1].pose.position.z - z))
+        assert group.dead() is None, group.dead().last_lines()
+    watch.destroy_node()
+    assert len(codes('goal_accepted')) == 10, log()
+    faults = ('reference_stale', 'safe_stop', 'command_timeout', 'state_gap', 'rejoining', 'cable_slack',
+              'state_stale', 'goal_deferred', 'goal_rejected')
+    assert not [s for s in seen if s.code in faults], log()
+    assert max(errors) < 2e-3, errors
