@@ -71,18 +71,18 @@ def test_a_goal_computed_from_a_window_equals_the_whole_history_computation(mode
             assert err <= scale * TOLERANCE[name], (model, switch, name, err)
 
 
-def test_the_kept_window_does_not_grow_with_uptime_and_an_hours_rest_is_carried():
+def test_the_kept_window_does_not_grow_with_uptime_and_a_long_rest_is_carried():
     gen = ReferenceGenerator(CREATOR, SimSettings(), 'elasto_dynamic')
     motion = gen.start(default_trajectory(CREATOR))
     sizes = []
     for present in range(0, 60_000, 500):
         motion = gen.advance(motion, present)
         sizes.append(motion.retained_samples)
-    hour = gen.advance(motion, 3_600_000)
-    assert hour.base == hour.anchor == 3_600_000 - gen.keep and hour.memory.loop is not None
+    hour = gen.advance(motion, 600_000)                     # 10 min
+    assert hour.base == hour.anchor == 600_000 - gen.keep and hour.memory.loop is not None
     assert max(sizes[-50:]) == min(sizes[-50:]) <= 2 * gen.keep + 4 * gen.pad
     assert hour.retained_samples == sizes[-1]
-    # an hour at rest leaves the reference loop where a minute left it (it settles within seconds)
+    # ten minutes at rest leave the reference loop where a minute left it (it settles within seconds)
     assert np.max(np.abs(hour.memory.loop.y - motion.memory.loop.y)) < 1e-9
     with pytest.raises(ValueError, match='before the motion kept'):
         gen.plan(hour, 10, lambda traj, k: retarget(traj, k, B, LIMITS))

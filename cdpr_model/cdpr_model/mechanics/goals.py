@@ -28,6 +28,7 @@ __all__ = [
 ]
 
 _LONGER = 1.1           # duration factor per step of the search
+_COARSE = 16            # samples between the first look at a duration's peaks
 MAX_DURATION = 600.0    # s: a goal that needs longer is refused
 
 
@@ -175,10 +176,16 @@ def retarget(traj: SampledTrajectory, switch: int, goal: np.ndarray, limits: Goa
         speed_cap = max(limits.max_speed, float(np.max(np.abs(traj.twist[rest]), initial=0.0)))
         accel_cap = max(limits.max_acceleration, float(np.max(np.abs(traj.acceleration[rest]), initial=0.0)))
         duration = 4 * dt          # from short to long: with a start speed, longer is not always slower
+
+        def within(t: np.ndarray) -> bool:
+            _, v, a = quintic_to_rest(p0, v0, a0, goal, duration, t)
+            return bool(np.max(np.abs(v)) <= speed_cap * (1 + 1e-9)
+                        and np.max(np.abs(a)) <= accel_cap * (1 + 1e-9))
+
         while True:
             t = np.arange(int(np.ceil(duration / dt)) + 1) * dt
-            _, v, a = quintic_to_rest(p0, v0, a0, goal, duration, t)
-            if np.max(np.abs(v)) <= speed_cap * (1 + 1e-9) and np.max(np.abs(a)) <= accel_cap * (1 + 1e-9):
+            # every 16th sample first: a duration over the limits there is over them at every sample
+            if within(t[::_COARSE]) and within(t):
                 break
             duration *= _LONGER
             if duration > MAX_DURATION:
