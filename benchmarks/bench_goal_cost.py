@@ -62,7 +62,7 @@ def bench(model: str) -> dict[str, Any]:
     for i, k in enumerate(switches):
         for present in range(k - PERIOD + 500, k - 300, 500):
             motion = gen.advance(motion, present)
-        goal = ENDS[i % 2]
+        goal = ENDS[(i + 1) % 2]                  # the first goes back to the start: 1 m
 
         def make(traj: Any, s: int, g: np.ndarray = goal) -> Any:
             return retarget(traj, s, g, LIMITS)
@@ -72,13 +72,14 @@ def bench(model: str) -> dict[str, Any]:
         whole = slice_trajectory(new, 0, end_sample(new) + gen.tail + 1)
     last = switches[-1] + 4_000
     motion = gen.advance(motion, last)
-    out['10 min'] = _plan_cost(gen, motion, last + 300, ENDS[0])
-    out['whole history 10 min'] = _whole_cost(model, whole, last + 300, ENDS[0])
+    away = ENDS[(len(switches) + 1) % 2]          # 1 m from where the last goal left the robot
+    out['10 min'] = _plan_cost(gen, motion, last + 300, away)
+    out['whole history 10 min'] = _whole_cost(model, whole, last + 300, away)
     for label, sample in (('1 h', 3_600_000), ('10 h', 36_000_000)):
         t0 = time.thread_time()
         motion = gen.advance(motion, sample)
         out[f'carry to {label} (s of CPU)'] = time.thread_time() - t0
-        out[label] = _plan_cost(gen, motion, sample + 300, ENDS[0])
+        out[label] = _plan_cost(gen, motion, sample + 300, away)
     out['10 h / 10 s'] = out['10 h'] / out['10 s']
     out['samples kept at 10 h'] = motion.retained_samples
     return out
