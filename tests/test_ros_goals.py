@@ -46,29 +46,46 @@ def _path(node, points, frame='cdpr_base'):
     return msg
 
 
-def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_move_nothing(
-    ros_context, tmp_path
-):
-    motion = tmp_path / 'short.yaml'             # 0.1 m up, then at rest
-    motion.write_text(f'start: {START}\nsettle: 0.5\nsegments:\n  - {{goal: {PAUSE_AT}, duration: 1.0}}\n')
-    watch = rclpy.create_node('cdpr_test_goal_watch')
-    seen, poses = [], []
-    watch.create_subscription(Status, f'{NS}/status', seen.append, STATUS_MONITOR)
-    watch.create_subscription(PoseStamped, f'{NS}/platform_pose', poses.append,
-                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    goals = watch.create_publisher(PoseStamped, f'{NS}/goal_pose', GOAL)
-    paths = watch.create_publisher(Path, f'{NS}/goal_path', GOAL)
+class _Watch:
+    """The test's node: the robot's status and platform poses heard, goals sent."""
 
-    def codes(code):
-        return [s for s in seen if s.code == code]
+    def __init__(self, name):
+        self.node = rclpy.create_node(name)
+        self.seen, self.poses = [], []
+        self.node.create_subscription(Status, f'{NS}/status', self.seen.append, STATUS_MONITOR)
+        self.node.create_subscription(PoseStamped, f'{NS}/platform_pose', self.poses.append,
+                                      QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        self.goals = self.node.create_publisher(PoseStamped, f'{NS}/goal_pose', GOAL)
+        self.paths = self.node.create_publisher(Path, f'{NS}/goal_path', GOAL)
 
-    def spin_until(predicate, timeout=60.0):
+    def codes(self, code):
+        return [s for s in self.seen if s.code == code]
+
+    def spin_until(self, predicate, timeout=60.0):
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            rclpy.spin_once(watch, timeout_sec=0.05)
+            rclpy.spin_once(self.node, timeout_sec=0.05)
             if predicate():
                 return True
         return False
+
+    def log(self):
+        return [(s.node, s.tick, s.code, s.message) for s in self.seen]
+
+
+def _short_motion(tmp_path):
+    motion = tmp_path / 'short.yaml'             # 0.1 m up, then at rest
+    motion.write_text(f'start: {START}\nsettle: 0.5\nsegments:\n  - {{goal: {PAUSE_AT}, duration: 1.0}}\n')
+    return motion
+
+
+def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_move_nothing(
+    ros_context, tmp_path
+):
+    motion = _short_motion(tmp_path)
+    w = _Watch('cdpr_test_goal_watch')
+    watch, seen, poses, goals, paths = w.node, w.seen, w.poses, w.goals, w.paths
+    codes, spin_until, log = w.codes, w.spin_until, w.log
 
     def z():
         return poses[-1].pose.position.z
@@ -76,9 +93,6 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
     def one_second_after(status):       # the newest pose heard is 1 s of sim time after the status's tick
         t = poses[-1].header.stamp
         return t.sec + t.nanosec * 1e-9 > status.tick * DT + 1.0
-
-    def log():
-        return [(s.node, s.tick, s.code, s.message) for s in seen]
 
     robot = str(free_run_robot(tmp_path))
     common = {'robot': robot, 'use_sim_time': True}
@@ -134,28 +148,10 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
 
 def test_ten_goals_in_free_run_are_each_reached_without_a_watchdog_status(ros_context, tmp_path):
     """The service wiring: each goal computed off the executor, switched ahead of the controller."""
-    motion = tmp_path / 'short.yaml'
-    motion.write_text(f'start: {START}\nsettle: 0.5\nsegments:\n  - {{goal: {PAUSE_AT}, duration: 1.0}}\n')
-    watch = rclpy.create_node('cdpr_test_goal_service')
-    seen, poses = [], []
-    watch.create_subscription(Status, f'{NS}/status', seen.append, STATUS_MONITOR)
-    watch.create_subscription(PoseStamped, f'{NS}/platform_pose', poses.append,
-                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    goals = watch.create_publisher(PoseStamped, f'{NS}/goal_pose', GOAL)
-
-    def codes(code):
-        return [s for s in seen if s.code == code]
-
-    def spin_until(predicate, timeout=60.0):
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            rclpy.spin_once(watch, timeout_sec=0.05)
-            if predicate():
-                return True
-        return False
-
-    def log():
-        return [(s.node, s.tick, s.code, s.message) for s in seen]
+    motion = _short_motion(tmp_path)
+    w = _Watch('cdpr_test_goal_service')
+    watch, seen, poses, goals = w.node, w.seen, w.poses, w.goals
+    codes, spin_until, log = w.codes, w.spin_until, w.log
 
     robot = str(free_run_robot(tmp_path))
     common = {'robot': robot, 'use_sim_time': True}
