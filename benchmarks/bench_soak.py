@@ -124,9 +124,10 @@ def soak(model: str, period: float, duration: float, mode: str, robot_name: str)
                 switch_time = accepted[1].tick * dt
                 under = next((t for t, ts, _ in poses if t >= sent and ts >= switch_time), None)
                 window = [p for t, _, p in poses if t >= sent]
+                error = float(np.linalg.norm(window[-1] - target)) if window else float('nan')
                 record.update(accepted_s=accepted[0] - sent, switch_sample=int(accepted[1].tick),
-                              first_tick_s=None if under is None else under - sent,
-                              reached=bool(window) and float(np.linalg.norm(window[-1] - target)) < 2e-3)
+                              first_tick_s=None if under is None else under - sent, error_mm=1e3 * error,
+                              reached=error < 2e-3)
             goals.append(record)
             poses[:] = poses[-1:]
             i += 1
@@ -149,6 +150,8 @@ def soak(model: str, period: float, duration: float, mode: str, robot_name: str)
     return {
         'model': model, 'period_s': period, 'duration_s': duration, 'mode': mode, 'robot': robot_name,
         'goals': len(goals), 'reached': sum(bool(g.get('reached')) for g in goals),
+        'error_at_next_goal_mm_max': max((g.get('error_mm', float('nan')) for g in goals),
+                                         default=float('nan')),
         'accepted_median_s': statistics.median(accepted_s) if accepted_s else float('nan'),
         'accepted_worst_s': max(accepted_s) if accepted_s else float('nan'),
         'first_tick_median_s': statistics.median([g['first_tick_s'] for g in goals
@@ -175,8 +178,10 @@ def main(argv: list[str] | None = None) -> int:
         print()
         return 0
     print(f"{out['model']} {out['mode']}, a goal every {out['period_s']:g} s for {out['duration_s']:g} s: "
-          f"{out['reached']} of {out['goals']} reached within 2 mm; goal_accepted median "
-          f"{out['accepted_median_s']:.3f} s, worst {out['accepted_worst_s']:.3f} s; first tick under it "
+          f"{out['reached']} of {out['goals']} within 2 mm "
+          f"(worst {out['error_at_next_goal_mm_max']:.2f} mm); "
+          f"goal_accepted median {out['accepted_median_s']:.3f} s, worst {out['accepted_worst_s']:.3f} s; "
+          f"first tick under it "
           f"median {out['first_tick_median_s']:.3f} s")
     print(f"watchdog and goal faults: {out['watchdog_statuses'] or 'none'}; died: {out['node_died']}")
     for name, m in out['memory'].items():

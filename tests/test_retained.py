@@ -64,8 +64,8 @@ def test_no_node_keeps_more_after_100000_ticks_than_after_20000():
             if not _deliver(local):            # what the nodes' timers do while the loop waits
                 controller._request()
                 plant._check_wait()
-            if k // 100 != plant.k // 100:
-                ff._poll()
+            if k // 500 != plant.k // 500:
+                ff._trim()                     # its timer's period: 0.5 s
             if k // 6000 != plant.k // 6000:
                 g = PoseStamped()
                 g.header.frame_id = 'cdpr_base'

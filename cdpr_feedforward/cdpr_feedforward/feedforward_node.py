@@ -148,9 +148,10 @@ class FeedforwardNode(Node):
         self.switches = SwitchPlanner()
         self.worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix='goal')
         self.last_request: Request | None = None
-        self.trimmed_at = 0.0
         wall = Clock(clock_type=ClockType.STEADY_TIME)      # goal compute times: wall time, also on sim time
-        self.create_timer(POLL_PERIOD, self._poll, clock=wall)
+        self.poll_timer = self.create_timer(POLL_PERIOD, self._poll, clock=wall)   # while a goal is computed
+        self.poll_timer.cancel()
+        self.create_timer(TRIM_PERIOD, self._trim, clock=wall)
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.ready = False
@@ -234,6 +235,7 @@ class FeedforwardNode(Node):
         now = time.monotonic()
         switch = self.switches.switch(self.stream.until, now)
         self.pending = _Goal(label, motion, switch, self.motion.end, self._submit(switch, motion), now)
+        self.poll_timer.reset()
 
     def _submit(self, switch: int, make: Callable[[SampledTrajectory, int], SampledTrajectory]
                 ) -> Future[Motion]:
@@ -249,16 +251,20 @@ class FeedforwardNode(Node):
         self.pending = None
 
     def _poll(self) -> None:
-        """A goal computed is switched to; one late is deferred; the motion kept is trimmed."""
+        """A goal computed is switched to; one late is deferred."""
         goal, now = self.pending, time.monotonic()
         if goal is not None and goal.future.done():
             self.pending = None
             self._switch(goal, now)
         elif goal is not None and self.switches.late(goal.switch):
             self._defer(goal, now)
+        if self.pending is None:
+            self.poll_timer.cancel()
+
+    def _trim(self) -> None:
+        """The motion kept moves on with the controller (not while a goal is computed from it)."""
         if self.pending is None and self.motion is not None and self.generator is not None and \
-                self.last_request is not None and now - self.trimmed_at >= TRIM_PERIOD:
-            self.trimmed_at = now
+                self.last_request is not None:
             self.motion = self.generator.advance(self.motion, self.last_request.present)
 
     def _switch(self, goal: _Goal, now: float) -> None:
