@@ -129,6 +129,10 @@ def test_the_switch_planner_leads_by_the_progress_over_twice_the_slowest_goal():
     assert planner.late(500) and not planner.late(501)
     planner.measured(float('nan'))
     assert planner.cost() == 0.05
+    # late: deferred with a lead that covers the time it has taken so far, at most max_deferrals times
+    assert planner.rate() == pytest.approx(2000.0)
+    assert planner.defer(0, 0.4, 600, 0.2) == 600 + 1600 + 100    # 2 x 0.4 s at 2000 samples/s
+    assert planner.defer(s.max_deferrals, 0.4, 600, 0.2) is None
     with pytest.raises(ValueError):
         SwitchSettings(safety=0.5)
 

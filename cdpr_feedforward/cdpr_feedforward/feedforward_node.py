@@ -289,13 +289,12 @@ class FeedforwardNode(Node):
     def _defer(self, goal: _Goal, now: float) -> None:
         """Not ready before the controller needs the switch sample: a later one, or refused."""
         goal.future.cancel()
-        if goal.deferrals >= self.switches.s.max_deferrals:
+        switch = self.switches.defer(goal.deferrals, now - goal.started, self.stream.until, now)
+        if switch is None:
             self.pending = None
             self.status.report(Status.ERROR, Event.GOAL_REJECTED, f'{goal.label}not computed in time after '
                                f'{goal.deferrals} deferrals (planned {self.switches.cost():.3f} s a goal)')
             return
-        self.switches.measured(now - goal.started)   # at least this long: the next lead covers it
-        switch = self.switches.switch(self.stream.until, now)
         self.status.report(Status.WARN, Event.GOAL_DEFERRED,
                            f'{goal.label}not ready {now - goal.started:.3f} s '
                            f'after it came: switches at sample {switch} instead of {goal.switch}', switch)

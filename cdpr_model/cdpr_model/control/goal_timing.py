@@ -80,3 +80,17 @@ class SwitchPlanner:
     def late(self, switch: int) -> bool:
         """Whether the controller is too close to ``switch`` for a goal still being computed."""
         return self.present >= switch - self.s.guard
+
+    def defer(self, deferrals: int, elapsed: float, until: int, now: float) -> int | None:
+        """A late goal's new switch sample, or None when it has been deferred ``max_deferrals`` times already.
+
+        Args:
+            deferrals: how often it was deferred before.
+            elapsed: s it has been computed so far (at least its cost: the new lead covers it).
+            until: the first sample not sent.
+            now: wall time, s.
+        """
+        if deferrals >= self.s.max_deferrals:
+            return None
+        self.measured(elapsed)
+        return self.switch(until, now)

@@ -2,8 +2,8 @@
 
 Not in the paper, whose feed-forward is computed once for one motion (Sec. 3.2). A node that takes goals
 for hours keeps only a window of the motion in force (:class:`Motion`): the samples from a little before
-the controller's present tick on, their references, and the reference model's memory at the window's
-first sample (:class:`~cdpr_model.reference.models.Memory`). A goal (:meth:`ReferenceGenerator.plan`)
+the controller's present tick on, their references, and the reference model's memory at an anchor
+sample (:class:`~cdpr_model.reference.models.Memory`). A goal (:meth:`ReferenceGenerator.plan`)
 recomputes the references from :data:`PAD` samples before its switch (the iterated model from
 :data:`ITERATED_LEAD_IN` s before), with the memory carried there; :meth:`ReferenceGenerator.advance` moves
 the window on as the controller consumes it. Both cost what the samples they touch cost, whatever the uptime.
@@ -37,6 +37,7 @@ from cdpr_model.reference.models import (
     IterationSettings,
     Memory,
     advance_memory,
+    held_rows,
     window_reference,
 )
 from cdpr_model.reference.scenario import Scenario, SimSettings, build_scenario
@@ -178,7 +179,7 @@ class ReferenceGenerator:
         out = self._motion(sc, motion.origin, anchor - pad, pad, memory, end)
         # the samples before the window stay the motion in force's: the stream may not have sent them yet
         kept = anchor - motion.base
-        arrays = {k: np.concatenate([_held_rows(motion.arrays[k], 0, kept), v])
+        arrays = {k: np.concatenate([held_rows(motion.arrays[k], 0, kept), v])
                   for k, v in out.arrays.items()}
         return replace(out, base=motion.base, arrays=arrays)
 
@@ -192,7 +193,7 @@ class ReferenceGenerator:
         if base <= motion.base:
             return motion
         rows = base - motion.base
-        arrays = {k: _held_rows(v, rows, max(len(v), rows + 1)) for k, v in motion.arrays.items()}
+        arrays = {k: held_rows(v, rows, max(len(v), rows + 1)) for k, v in motion.arrays.items()}
         if base <= motion.anchor:
             return replace(motion, base=base, arrays=arrays)
         memory = advance_memory(motion.sc, motion.memory, base - motion.anchor)
@@ -215,17 +216,11 @@ class ReferenceGenerator:
                       float(np.min(r.tensions[pad:])), info)
 
 
-def _held_rows(a: np.ndarray, start: int, stop: int) -> np.ndarray:
-    idx = np.minimum(np.arange(start, stop), len(a) - 1)
-    out: np.ndarray = np.ascontiguousarray(a[idx])
-    return out
-
-
 def _rigid_rows(sc: Scenario, start: int, stop: int) -> Any:
     """The scenario's rigid feed-forward rows start..stop - 1, held (at rest) past its end."""
     r = sc.rigid
     fields = ('lengths', 'q_rg', 'qd_rg', 'qdd_rg', 'tensions', 'zeta_rg', 'zeta_f')
-    held = {f: _held_rows(getattr(r, f), start, stop) for f in fields}
+    held = {f: held_rows(getattr(r, f), start, stop) for f in fields}
     if stop > len(r.q_rg):                   # at rest: no speed, no acceleration
         moving = (np.arange(start, stop) < len(r.q_rg))[:, None]
         for f in ('qd_rg', 'qdd_rg'):

@@ -54,12 +54,11 @@ from cdpr_model.simulation.closed_loop import (
 )
 
 __all__ = [
-    'CLOSED_LOOP_MODELS', 'IterationSettings', 'Memory', 'Reference', 'advance_memory',
-    'reference_trajectory', 'window_reference',
+    'IterationSettings', 'Memory', 'Reference', 'advance_memory', 'held_rows', 'reference_trajectory',
+    'window_reference',
 ]
 BLEND_FRACTION = 0.5   # share of the settle time over which the static correction is faded in
 ADVANCE_CHUNK = 20000  # samples a memory is moved on by in one compiled run at most (its log: a few MB)
-CLOSED_LOOP_MODELS = (ReferenceModel.ELASTO_DYNAMIC.value, ReferenceModel.ELASTO_DYNAMIC_ITERATED.value)
 
 
 @dataclass(frozen=True)
@@ -77,7 +76,7 @@ class IterationSettings:
 class Memory:
     """A reference model's state at one sample and what moves it on from there.
 
-    The closed-loop models (:data:`CLOSED_LOOP_MODELS`) remember the reference loop driven by q_es;
+    ``elasto_dynamic`` and ``elasto_dynamic_iterated`` remember the reference loop driven by q_es;
     ``elasto_dynamic_ee`` the end-effector on its cables; the others nothing (``loop`` and ``ee`` None).
     Past the end of the drive arrays the motion rests at their last row.
     """
@@ -119,7 +118,7 @@ def _to_samples(sc: Scenario, tick_values: np.ndarray) -> np.ndarray:
 def _closed_loop_length_error(
     sc: Scenario, q_ref: np.ndarray, state: LoopState | None, skip: int
 ) -> tuple[np.ndarray, np.ndarray, LoopInputs, LoopState]:
-    """Dl = l(x) - l_rg of the closed loop driven by q_ref from sample ``skip`` (zero before), its error norm.
+    """Cable-space error l(x) - l_rg of the loop driven by q_ref from sample ``skip`` (0 before), its norm.
 
     Also returns the loop's inputs from there and its state at ``skip``.
     """
@@ -256,14 +255,14 @@ def _advance(sc: Scenario, memory: Memory, samples: int) -> Memory:
         _, state = simulate_closed_loop_from(sc.plant, sc.gains, run, memory.loop)
         return Memory(loop=state, loop_inputs=_held(memory.loop_inputs, None, ticks))
     if memory.ee is not None and memory.prescribed is not None:
-        q, qd, qdd = (_rows(a, 0, samples) for a in memory.prescribed)
+        q, qd, qdd = (held_rows(a, 0, samples) for a in memory.prescribed)
         _, y = advance_prescribed(sc.plant, memory.ee, q, qd, qdd, sc.trajectory.dt)
-        q, qd, qdd = (_rows(a, samples, max(len(a), samples + 1)) for a in memory.prescribed)
+        q, qd, qdd = (held_rows(a, samples, max(len(a), samples + 1)) for a in memory.prescribed)
         return Memory(ee=y, prescribed=(q, qd, qdd))
     return memory
 
 
-def _rows(a: np.ndarray, start: int, stop: int) -> np.ndarray:
+def held_rows(a: np.ndarray, start: int, stop: int) -> np.ndarray:
     """Rows start..stop - 1 of a, the last row held beyond its end (a fresh contiguous array)."""
     idx = np.minimum(np.arange(start, stop), len(a) - 1)
     out: np.ndarray = np.ascontiguousarray(a[idx])
@@ -277,7 +276,8 @@ def _held(inputs: LoopInputs, stop: int | None, start: int = 0) -> LoopInputs:
     last = len(inputs.time) - 1
     ticks = np.arange(start, end)
     time = inputs.time[np.minimum(ticks, last)] + np.maximum(ticks - last, 0) * dt
-    rest = (_rows(getattr(inputs, f), start, end) for f in ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f'))
+    fields = ('q_ref', 'qd_ref', 'qdd_rg', 'zeta_rg', 'zeta_f')
+    rest = (held_rows(getattr(inputs, f), start, end) for f in fields)
     return LoopInputs(time, *rest)
 
 
