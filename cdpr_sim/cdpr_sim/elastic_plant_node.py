@@ -291,7 +291,15 @@ class ElasticPlantNode(Node):
             self._check_wait,
             clock=self._wall_clock(),
         )
-        self._publish()
+        # Tick 0 goes out on the executor's first turn, once run_nodes has frozen the start-up heap: the
+        # controller's watchdog runs from its first answer, and a full collection of that heap after a
+        # compiling start held tick 1 back 0.45 s (state_stale, measured 2026-12-20).
+        self._first_state = self.create_timer(0.0, self._publish_first, clock=self._wall_clock())
+
+    def _publish_first(self) -> None:
+        self._first_state.cancel()
+        if not self.started:
+            self._publish()
 
     @property
     def k(self) -> int:
