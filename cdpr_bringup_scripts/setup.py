@@ -30,6 +30,7 @@ setup(
             'replay = cdpr_bringup_scripts.replay:main',
             'cdpr-analyze = cdpr_bringup_scripts.analyze_cli:main',
             'cdpr-bag-repair = cdpr_bringup_scripts.bag_repair_cli:main',
+            'cdpr-urdf = cdpr_bringup_scripts.urdf_cli:main',
         ],
     },
 )

@@ -9,6 +9,7 @@
 
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>cdpr_msgs</exec_depend>
   <exec_depend>cdpr_model</exec_depend>

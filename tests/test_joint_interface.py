@@ -62,7 +62,7 @@ def test_joint_states_are_matched_by_name_and_numbered_from_their_stamps():
 
 
 def test_a_missing_unknown_or_repeated_joint_a_short_array_and_a_bad_stamp_are_refused_by_name():
-    r = JointStateReader(ROBOT, 0.001, 0.1, report_period=0.0)       # every rejection reported
+    r = JointStateReader(ROBOT, 0.001, 0.1)                          # every rejection reported
     assert _read(r, list(ROBOT), 10.0, 10.0).tick == 0
     cases = [
         (['winch_1', 'winch_2'], 10.01, 10.01, Event.JOINT_MISSING, "lacks joints ['winch_3']"),
@@ -75,18 +75,43 @@ def test_a_missing_unknown_or_repeated_joint_a_short_array_and_a_bad_stamp_are_r
     for names, stamp, now, event, text in cases:
         got = r.read(names, [1.0] * len(names), [0.0] * len(names), [0.0] * len(names), stamp, now)
         assert isinstance(got, list) and len(got) == 1 and got[0].event is event and text in got[0].message
-    got = r.read(list(ROBOT), [1.0, 2.0, 3.0], [0.0] * 3, [], 10.01, 10.01)
-    assert got[0].event is Event.INPUT_REJECTED and 'effort has 0 values for 3 names' in got[0].message
-    assert r.tick == 0 and r.rejected == 7                              # nothing taken
+    got = r.read(list(ROBOT), [1.0, 2.0, 3.0], [0.0] * 3, [0.0, 0.0], 10.01, 10.01)
+    assert got[0].event is Event.INPUT_REJECTED and 'effort has 2 values for 3 names' in got[0].message
+    got = r.read(list(ROBOT), [1.0, 2.0], [0.0] * 3, [0.0] * 3, 10.01, 10.01)
+    assert got[0].event is Event.INPUT_REJECTED and 'position has 2 values for 3 names' in got[0].message
+    got = r.read(['winch_3', 'winch_1', 'winch_2'], [3.0, float('nan'), 2.0], [], [], 10.01, 10.01)
+    assert got[0].event is Event.INPUT_REJECTED and "position of ['winch_1'] is not finite" in got[0].message
+    assert r.tick == 0 and r.rejected == 9                              # nothing taken
 
 
-def test_a_fault_repeated_within_the_report_period_is_counted_then_reported_with_its_count():
-    r = JointStateReader(ROBOT, 0.001, 0.1, report_period=1.0)
-    first = _read(r, ['winch_1'], 10.0, 10.0)
-    assert first[0].event is Event.JOINT_MISSING and '(1 since the last such report)' in first[0].message
-    assert _read(r, ['winch_1'], 10.2, 10.2) == [] and _read(r, ['winch_1'], 10.9, 10.9) == []
-    again = _read(r, ['winch_1'], 11.1, 11.1)
-    assert again[0].event is Event.JOINT_MISSING and '(3 since the last such report)' in again[0].message
+@pytest.mark.parametrize('missing', ['nan', 'empty'])
+def test_velocities_the_hardware_does_not_export_are_estimated_from_the_positions_and_said_once(missing):
+    # joint_state_broadcaster publishes NaN for an interface the hardware lacks; newer ones may send none
+    r = JointStateReader(ROBOT, 0.001, 0.1)
+    none = [float('nan')] * 3 if missing == 'nan' else []
+    first = r.read(ROBOT, [1.0, 2.0, 3.0], none, [0.5] * 3, 10.0, 10.0)
+    assert isinstance(first, JointReading) and first.arrays['velocity'] == [0.0, 0.0, 0.0]
+    assert [x.event for x in first.reports] == [Event.VELOCITY_ESTIMATED]
+    assert 'backward difference' in first.reports[0].message and '0.0005 s' in first.reports[0].message
+    second = r.read(ROBOT, [1.002, 1.999, 3.0], none, [0.5] * 3, 10.002, 10.002)
+    assert np.allclose(second.arrays['velocity'], [1.0, -0.5, 0.0]) and second.reports == ()   # said once
+    # one joint only: its velocity estimated, the others taken as sent; the change said
+    third = r.read(ROBOT, [1.003, 1.999, 3.0], [7.0, float('nan'), 9.0], [0.5] * 3, 10.003, 10.003)
+    assert np.allclose(third.arrays['velocity'], [7.0, 0.0, 9.0])
+    assert "['winch_2']" in third.reports[0].message
+    assert r.read(ROBOT, [1.0] * 3, [0.0] * 3, [0.5] * 3, 10.004, 10.004).reports == ()    # back: nothing
+
+
+@pytest.mark.parametrize('missing', ['nan', 'empty', 'one nan'])
+def test_efforts_the_hardware_does_not_export_leave_the_applied_torque_to_the_supervisor_said_once(missing):
+    r = JointStateReader(ROBOT, 0.001, 0.1)
+    none = {'nan': [float('nan')] * 3, 'empty': [], 'one nan': [0.5, float('nan'), 0.5]}[missing]
+    first = r.read(ROBOT, [1.0, 2.0, 3.0], [0.0] * 3, none, 10.0, 10.0)
+    assert first.arrays['applied_torque'] is None
+    assert [x.event for x in first.reports] == [Event.EFFORT_UNAVAILABLE]
+    assert r.read(ROBOT, [1.0, 2.0, 3.0], [0.0] * 3, none, 10.001, 10.001).reports == ()
+    back = r.read(ROBOT, [1.0, 2.0, 3.0], [0.0] * 3, [0.5] * 3, 10.002, 10.002)
+    assert back.arrays['applied_torque'] == [0.5] * 3 and back.reports == ()
 
 
 def test_effort_commands_are_reordered_and_a_wrong_length_is_refused():
@@ -151,3 +176,31 @@ def test_over_ros2_control_topics_the_loop_tracks_the_motion_whatever_the_joint_
     print(f'ros2_control against cdpr: {apart.max() * 1e6:.1f} um apart at most, end {end * 1e6:.3f} um off')
     # measured 8.3 um: unnamed efforts apply from the next tick on, the cdpr commands j_beta ticks later
     assert apart.max() < 20e-6 and end < 1e-6 and mixed.slack_ticks.size == 0 and not mixed.braked.any()
+
+
+@pytest.mark.parametrize('unexported', [('effort',), ('velocity',), ('velocity', 'effort')])
+def test_hardware_that_exports_no_effort_or_no_velocity_is_driven_through_the_motion(unexported):
+    # joint_state_broadcaster's NaN for what the hardware lacks: the commands stand in for the efforts,
+    # a backward difference of the positions for the velocities
+    from test_supervision import DELAY, DT, INPUTS, PLANT, SC  # CREATOR, elasto-static
+
+    from cdpr_model.control.supervision import ControllerSettings
+    from cdpr_model.study.outage import Faults, simulate_supervised
+
+    orders = (JointOrder.of(ROBOT, ['winch_3', 'winch_1', 'winch_2']), JointOrder.of(ROBOT, ROBOT))
+    unnamed = PlantSettings(Mode.FREE_RUN, 3, DELAY, DT, named_commands=False)
+
+    def loop(missing):
+        return simulate_supervised(SC, PLANT, INPUTS, SC.y0, SC.zeta0, unnamed,
+                                   ControllerSettings(Mode.FREE_RUN), Faults(), joint_orders=orders,
+                                   unexported=missing)
+
+    full, log = loop(()), loop(unexported)
+    said = {'effort': Event.EFFORT_UNAVAILABLE, 'velocity': Event.VELOCITY_ESTIMATED}
+    assert sorted(r.event for _, r in log.reports) == sorted(said[u] for u in unexported)     # once each
+    poses = slice(2 * PLANT.n, 2 * PLANT.n + PLANT.dof)
+    apart = np.linalg.norm(log.states[:, poses] - full.states[:, poses], axis=1).max()
+    end = np.linalg.norm(log.states[-1, poses] - SC.trajectory.pose[-1])
+    print(f'{unexported}: {apart * 1e6:.2f} um from the full interface, end {end * 1e6:.4f} um off')
+    # measured 5.6 um (effort), 6.7 um (velocity, both): the estimate lags half a tick
+    assert apart < 20e-6 and end < 1e-6 and log.slack_ticks.size == 0 and log.tensions.min() > 0.0

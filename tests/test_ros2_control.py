@@ -72,7 +72,11 @@ class _Reports:
         return tracking and any(code == 'trajectory_finished' for code, _ in self.codes)
 
 
-def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros_context, tmp_path):
+# what joint_state_broadcaster publishes for hardware that exports no effort, or no velocity: NaN
+@pytest.mark.parametrize('unexported', [(), ('effort',), ('velocity',)],
+                         ids=['all', 'no_effort', 'no_velocity'])
+def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros_context, tmp_path,
+                                                                              unexported):
     # CREATOR at a 4 ms loop: at 1 ms the four processes overload 2 cores (tests/free_run_robot.py)
     robot = load_robot(str(free_run_robot(tmp_path)))
     traj = robot.trajectory
@@ -83,7 +87,7 @@ def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros
             [sys.executable, str(HELPERS / 'foreign_robot.py'), robot.source, '--out', str(out),
              '--namespace', NS,
              '--state-order', 'winch_3', 'winch_1', 'winch_2',
-             '--command-order', 'winch_2', 'winch_3', 'winch_1'],
+             '--command-order', 'winch_2', 'winch_3', 'winch_1', '--unexported', *unexported],
             'foreign_robot')
         controller = group.start('cdpr_controller', 'pid_controller', ros_args(NS, {
             **common, 'mode': 'free_run', 'interface': 'ros2_control',
@@ -108,6 +112,9 @@ def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros
         assert group.dead() in (None, hardware), group.dead().last_lines()
         print(f'the controller reported:\n{controller.last_lines()}')
     outages = reports.outages()
+    said = {'effort': 'effort_unavailable', 'velocity': 'velocity_estimated'}
+    notes = [code for code, _ in reports.codes if code in said.values()]
+    assert notes == [said[u] for u in unexported], reports.codes      # said once, the rest as it was
     result = json.loads(out.read_text())
     end_error = float(np.linalg.norm(np.array(result['pose']) - traj.goal))
     worst, shift = _tracking_error(np.array(result['log']), traj.start, traj.goal, traj.settle, traj.duration)
@@ -122,3 +129,124 @@ def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros
     # time (10.05 mm beside a busy process once, 2.2 mm alone): printed above, not judged here.
     assert end_error < 3e-3                                             # measured: 0.06-0.7 mm
     assert result['min_tension'] > 0.0                                  # every cable taut all along
+
+
+def test_the_controllers_estop_and_watchdog_put_the_brake_line_on_and_the_plant_brakes_on_it(
+        ros_context, tmp_path):
+    # The wiring: the rules are tested in simulated time (tests/test_brake_line.py). Our plant in
+    # ros2_control mode stands in for the hardware; the controller serves estop there.
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+    from std_srvs.srv import Trigger
+
+    from cdpr_msgs.msg import Status
+    from cdpr_ros.qos import BRAKE, STATUS_MONITOR
+
+    ns = '/brakes'
+    robot = free_run_robot(tmp_path)
+    probe = rclpy.create_node('cdpr_test_brake_line')
+    line, seen = [], []
+    probe.create_subscription(Float64MultiArray, f'{ns}/brake_controller/commands',
+                              lambda m: line.append(list(m.data)), BRAKE)
+    probe.create_subscription(Status, f'{ns}/status', seen.append, STATUS_MONITOR)
+    estop, reset = (probe.create_client(Trigger, f'{ns}/{name}') for name in ('estop', 'estop_reset'))
+
+    def spin_until(predicate, timeout=60.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not predicate():
+            rclpy.spin_once(probe, timeout_sec=0.05)
+        return predicate()
+
+    def said(node, code, after=0):
+        return [s for s in seen[after:] if s.node == f'{ns}/{node}' and s.code == code]
+
+    def call(client):
+        assert client.wait_for_service(timeout_sec=30.0)
+        fut = client.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(probe, fut, timeout_sec=30.0)
+        assert fut.result() is not None and fut.result().success
+
+    def log():
+        return '\n'.join(f'{s.node} tick {s.tick} {s.code}: {s.message}' for s in seen)
+
+    common = {'robot': str(robot), 'use_sim_time': False, 'mode': 'free_run', 'interface': 'ros2_control'}
+    with NodeGroup() as group:
+        group.start('cdpr_sim', 'elastic_plant', ros_args(ns, {**common, 'end_time': 0.0}))
+        group.start('cdpr_controller', 'pid_controller', ros_args(ns, common))
+        feedforward = group.start('cdpr_feedforward', 'feedforward', ros_args(ns, {
+            'robot': str(robot), 'reference_model': 'elasto_static'}))
+        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'robot': str(robot)}))
+        assert spin_until(lambda: said('feedforward', 'trajectory_finished') and line), log()
+        assert line[-1] == [0.0, 0.0, 0.0]                            # released, once a second
+        # the operator's e-stop, on the controller: 1.0 on the line, and the plant brakes on it
+        call(estop)
+        engaged = [1.0] * 3
+        assert spin_until(lambda: line[-1] == engaged and said('elastic_plant', 'brake_line_engaged')), log()
+        assert said('pid_controller', 'brake_line_engaged')[0].message.startswith('e-stop')
+        mark = len(seen)
+        call(reset)
+        assert spin_until(lambda: line[-1] == [0.0] * 3 and said('elastic_plant', 'brake_line_released', mark)
+                          and said('pid_controller', 'rejoined', mark)), log()
+        # the controller's watchdog: no reference for reference_timeout
+        mark = len(seen)
+        feedforward.proc.send_signal(signal.SIGSTOP)
+        try:
+            assert spin_until(lambda: said('pid_controller', 'reference_stale', mark) and line[-1] == engaged
+                              and said('elastic_plant', 'brake_line_engaged', mark)), log()
+        finally:
+            feedforward.proc.send_signal(signal.SIGCONT)
+        assert spin_until(lambda: line[-1] == [0.0] * 3 and said('pid_controller', 'resumed', mark)), log()
+        assert group.dead() is None, group.dead().last_lines()
+    probe.destroy_node()
+    assert not said('elastic_plant', 'cable_slack'), log()
+
+
+def test_ten_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_path):
+    # The throttle's rule is tested in simulated time (tests/test_throttle.py); here, that every status
+    # and log line of the controller goes through it. Position NaN: each state is rejected.
+    import rclpy
+    from sensor_msgs.msg import JointState
+
+    from cdpr_msgs.msg import Status
+    from cdpr_ros.qos import CONTROL, STATUS_MONITOR
+
+    ns = '/bad_states'
+    robot = free_run_robot(tmp_path)
+    probe = rclpy.create_node('cdpr_test_bad_states')
+    seen = []
+    probe.create_subscription(Status, f'{ns}/status', seen.append, STATUS_MONITOR)
+    states = probe.create_publisher(JointState, f'{ns}/joint_states', CONTROL)
+
+    def spin_until(predicate, timeout=60.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and not predicate():
+            rclpy.spin_once(probe, timeout_sec=0.05)
+        return predicate()
+
+    def rejected():
+        return [s for s in seen if s.code == 'input_rejected']
+
+    with NodeGroup() as group:
+        controller = group.start('cdpr_controller', 'pid_controller', ros_args(ns, {
+            'robot': str(robot), 'mode': 'free_run', 'interface': 'ros2_control'}))
+        assert spin_until(lambda: any(s.code == 'ready' for s in seen) and states.get_subscription_count())
+        before, start = controller.lines, time.monotonic()
+        for k in range(10_000):                                    # 1 kHz: a driver's rate
+            while time.monotonic() < start + 0.001 * k:
+                pass
+            msg = JointState(name=['winch_1', 'winch_2', 'winch_3'], position=[math.nan] * 3)
+            msg.header.stamp = probe.get_clock().now().to_msg()
+            states.publish(msg)
+            if k % 100 == 0:
+                rclpy.spin_once(probe, timeout_sec=0.0)
+        sent = time.monotonic() - start
+        assert spin_until(lambda: rejected() and time.monotonic() > start + sent + 1.5), seen
+        assert group.dead() is None, group.dead().last_lines()
+        lines = controller.lines - before
+    probe.destroy_node()
+    counts = [int(s.message.rsplit('[', 1)[1].split()[0]) if s.message.endswith(' s]') else 1
+              for s in rejected()]
+    print(f'{sent:.1f} s of bad states: {len(rejected())} statuses for {sum(counts)}, {lines} log lines')
+    assert "position of ['winch_1', 'winch_2', 'winch_3'] is not finite" in rejected()[0].message
+    assert len(rejected()) <= sent + 2 and lines <= sent + 4              # one a second, and the once-notes
+    assert 9_000 <= sum(counts) <= 10_000                                 # best effort: a few may be lost

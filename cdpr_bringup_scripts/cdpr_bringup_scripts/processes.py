@@ -102,6 +102,7 @@ class NodeProcess:
     proc: subprocess.Popen[str]
     tail: collections.deque[str] = field(default_factory=lambda: collections.deque(maxlen=40))
     reader: threading.Thread | None = None      # drains its output
+    lines: int = 0                              # how many lines it wrote so far
 
     def last_lines(self) -> str:
         """The newest lines the process wrote, for an error message."""
@@ -144,6 +145,7 @@ class NodeGroup:
         assert node.proc.stdout is not None
         for line in node.proc.stdout:
             node.tail.append(line)
+            node.lines += 1
             if echo:
                 print(f'[{node.label}] {line}', end='', flush=True)
 

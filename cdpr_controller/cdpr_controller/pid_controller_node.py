@@ -15,7 +15,10 @@ instead, matched by joint name and numbered as ticks from their stamps
 (:class:`cdpr_model.control.joint_interface.JointStateReader`, stamps against this node's clock), and
 publishes each command as a ``std_msgs/Float64MultiArray`` of efforts on ``effort_controller/commands``
 in ``joint_names`` order: what ``joint_state_broadcaster`` and an effort ``forward_command_controller``
-speak.
+speak. Velocities and efforts the hardware does not export (NaN or empty) are estimated or stood in
+for. There being no plant node on such a robot, this node then owns the brake line (``brake_topic``,
+:class:`cdpr_model.control.brake_line.BrakeLine`: sent on each change and once a second) and serves the
+operator's ``estop`` / ``estop_reset``.
 
 ``mode`` sets how actuator states are read: reliably and in order in lockstep (every tick is
 answered, as the offline loop does), best effort in free-run (only the newest state matters;
@@ -33,7 +36,9 @@ from rclpy.node import Node
 from rclpy.subscription import Subscription
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
+from std_srvs.srv import Trigger
 
+from cdpr_model.control.brake_line import BrakeLine
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
 from cdpr_model.control.joint_interface import Interface, JointReading, JointStateReader
 from cdpr_model.control.streaming import REQUEST_PERIOD
@@ -72,7 +77,7 @@ from cdpr_ros.params import (
     joint_interface,
     load_robot_param,
 )
-from cdpr_ros.qos import CONTROL, REQUEST, per_tick_input
+from cdpr_ros.qos import BRAKE, CONTROL, REQUEST, per_tick_input
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
@@ -248,6 +253,14 @@ class PidControllerNode(Node):
         else:
             self.create_timer(period, self._watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(1.0, self._check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.brakes = BrakeLine(self.n)
+        self.brake_pub = None
+        if self.ros2_control:
+            self.create_service(Trigger, 'estop', self._on_estop)
+            self.create_service(Trigger, 'estop_reset', self._on_estop_reset)
+            if j.brake_topic:
+                self.brake_pub = self.create_publisher(Float64MultiArray, j.brake_topic, BRAKE)
+                self._send_brakes()
         refused = make_realtime(int(p['realtime_priority']))
         if refused:
             self.status.report(Status.WARN, Event.REALTIME_UNAVAILABLE, refused)
@@ -275,6 +288,25 @@ class PidControllerNode(Node):
                 if chunk is not None:
                     self.chunk_pub.publish(chunk)
         self.status.publish(out.reports)
+        if self.ros2_control:
+            changed = self.brakes.update(self.sup)
+            if changed:
+                self._send_brakes()
+                self.status.publish(changed)
+
+    def _send_brakes(self) -> None:
+        if self.brake_pub is not None:
+            self.brake_pub.publish(Float64MultiArray(data=self.joints.order.from_robot(self.brakes.values)))
+
+    def _on_estop(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self._emit(Outcome(reports=self.sup.estop()))
+        response.success, response.message = True, 'brake line engaged until estop_reset'
+        return response
+
+    def _on_estop_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self._emit(Outcome(reports=self.sup.estop_reset()))
+        response.success, response.message = True, 'brake line released: rejoining'
+        return response
 
     def _flush_commands(self) -> None:
         chunk = self.chunks.flush()
@@ -330,6 +362,7 @@ class PidControllerNode(Node):
             got = self.reader.read(m.name, m.position, m.velocity, m.effort, stamp, now, engaged)
             if isinstance(got, JointReading):
                 states.append((got.tick, got.arrays, False, m.header.stamp))   # JointState has no brake flag
+                self.status.publish(got.reports)
             else:
                 self.status.publish(got)
         return states
@@ -340,6 +373,7 @@ class PidControllerNode(Node):
     def _check_publishers(self) -> None:
         names = known_node_names(self.get_publishers_info_by_topic(self.state_sub.topic_name))
         self.status.publish(self.sup.check_publishers(names))
+        self._send_brakes()              # once a second too: a brake controller started later hears it
 
     def _watchdog(self) -> None:
         # Data queued while this process was not scheduled is not stale: handle it before judging.

@@ -195,6 +195,12 @@ INTERFACE_PARAMS = [
         '',
         "the per-tick command topic ('': torque_command, or effort_controller/commands for ros2_control)",
     ),
+    Param(
+        'brake_topic',
+        'brake_controller/commands',
+        'ros2_control: the brake request (std_msgs/Float64MultiArray in joint_names order, 1.0 engage, '
+        "0.0 release), sent by the controller, honoured by the plant; '': none"
+    ),
 ]
 _TOPICS = {
     Interface.CDPR: ('actuator_state', 'torque_command'),
@@ -210,6 +216,7 @@ class JointInterface:
     order: JointOrder
     state_topic: str
     command_topic: str
+    brake_topic: str
 
 
 def joint_interface(values: dict[str, Any], robot: Robot) -> JointInterface:
@@ -229,7 +236,8 @@ def joint_interface(values: dict[str, Any], robot: Robot) -> JointInterface:
         raise ParameterError(f"parameter 'joint_names': {exc}") from exc
     state, command = _TOPICS[interface]
     return JointInterface(
-        interface, order, values['state_topic'] or state, values['command_topic'] or command
+        interface, order, values['state_topic'] or state, values['command_topic'] or command,
+        values['brake_topic'],
     )
 
 

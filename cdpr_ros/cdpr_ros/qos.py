@@ -74,3 +74,12 @@ MARKERS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Relia
 # learns where the plant is; rclpy's time source subscribes to /clock with a compatible profile.
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# The ros2_control brake line: reliable, a few, volatile, as a forward_command_controller subscribes
+# (system defaults); a change must arrive, and the controller repeats the line once a second.
+BRAKE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                   durability=DurabilityPolicy.VOLATILE)
+
+# robot_description: latched (transient local, newest only), as robot_state_publisher publishes it.
+DESCRIPTION = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)

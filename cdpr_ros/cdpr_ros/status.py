@@ -1,4 +1,8 @@
-"""Status reporting: every event goes to ``status``, to the node's log and into its ``/diagnostics``."""
+"""Status reporting: every event goes to ``status``, to the node's log and into its ``/diagnostics``.
+
+Repeated faults are throttled first (:class:`cdpr_model.control.throttle.ReportThrottle`), for the topic
+and the log alike: one of a kind a second, with the count it stands for.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +15,7 @@ from rclpy.node import Node
 
 from cdpr_model.control.health import Health
 from cdpr_model.control.supervision import Event, Level, Report
+from cdpr_model.control.throttle import THROTTLE_PERIOD, ReportThrottle
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import DIAGNOSTICS, STATUS
 
@@ -35,11 +40,24 @@ class StatusReporter:
         self._hardware_id = hardware_id
         self._values = values
         self._diag_pub = node.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
-        node.create_timer(DIAGNOSTICS_PERIOD, self._diagnose, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.throttle = ReportThrottle()
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        node.create_timer(DIAGNOSTICS_PERIOD, self._diagnose, clock=wall)
+        node.create_timer(THROTTLE_PERIOD / 4.0, self._flush, clock=wall)
 
     def report(self, level: int, code: Event, message: str, tick: int = 0, quiet: bool = False) -> None:
-        """Publish and log one event (``quiet``: publish only, for periodic progress reports)."""
-        self.health.note(Report(code, Level(min(level, Level.ERROR)), message, int(tick)), time.monotonic())
+        """Publish and log one event, unless it repeats a fault (``quiet``: publish only, for progress)."""
+        now = time.monotonic()
+        report = Report(code, Level(min(level, Level.ERROR)), message, int(tick))
+        self.health.note(report, now)
+        for r in self.throttle.offer(report, now):
+            self._send(max(level, int(r.level)), r.event, r.message, r.tick, quiet)
+
+    def _flush(self) -> None:
+        for r in self.throttle.flush(time.monotonic()):
+            self._send(int(r.level), r.event, r.message, r.tick, False)
+
+    def _send(self, level: int, code: Event, message: str, tick: int, quiet: bool) -> None:
         msg = Status(
             node=self._node.get_fully_qualified_name(),
             level=level,

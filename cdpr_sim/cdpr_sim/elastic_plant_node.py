@@ -19,6 +19,12 @@ With ``interface: ros2_control`` (free-run only) it stands in for ros2_control h
 ``sensor_msgs/JointState`` on ``joint_states`` (``joint_names`` order, stamped with this node's clock,
 effort = applied torque) instead of ``actuator_state``, takes ``std_msgs/Float64MultiArray`` efforts on
 ``effort_controller/commands`` (the newest applied from the next tick on), and publishes no ``/clock``.
+It honours the controller's brake line (``brake_topic``) and keeps its own ``command_timeout`` brake:
+the driver's side of the hardware contract (``docs/integration.md``). The ``estop`` services are then
+the controller's.
+
+The robot's URDF (:func:`cdpr_model.mechanics.description.urdf`) is published latched on
+``robot_description`` (``std_msgs/String``), as ``robot_state_publisher`` does.
 
 In both modes tick 0 is re-published every ``wait_period`` until the first command arrives; time starts then.
 Commands are read reliably in lockstep and best effort in free-run (:func:`cdpr_ros.qos.per_tick_input`).
@@ -36,7 +42,7 @@ from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import ColorRGBA, Float64MultiArray, Header
+from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -50,6 +56,7 @@ from cdpr_model.control.supervision import (
     PlantStep,
     PlantSupervisor,
 )
+from cdpr_model.mechanics.description import urdf
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.reference.scenario import rest_at
@@ -78,7 +85,7 @@ from cdpr_ros.params import (
     joint_interface,
     load_robot_param,
 )
-from cdpr_ros.qos import CLOCK, CONTROL, MARKERS, POSE, per_tick_input
+from cdpr_ros.qos import BRAKE, CLOCK, CONTROL, DESCRIPTION, MARKERS, POSE, per_tick_input
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import REALTIME_PRIORITY, make_realtime
 from cdpr_ros.status import StatusReporter
@@ -275,8 +282,16 @@ class ElasticPlantNode(Node):
         )
         self.enabled = bool(self.p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
-        self.create_service(Trigger, 'estop', self._on_estop)
-        self.create_service(Trigger, 'estop_reset', self._on_estop_reset)
+        if self.ros2_control:
+            if self.joints.brake_topic:
+                self.create_subscription(Float64MultiArray, self.joints.brake_topic, self._on_brake_line,
+                                         BRAKE)
+        else:
+            self.create_service(Trigger, 'estop', self._on_estop)
+            self.create_service(Trigger, 'estop_reset', self._on_estop_reset)
+        # latched, as robot_state_publisher's: a node started later gets it
+        self.description_pub = self.create_publisher(String, 'robot_description', DESCRIPTION)
+        self.description_pub.publish(String(data=urdf(r)))
         self.create_timer(1.0, self._check_publishers, clock=self._wall_clock())
         refused = make_realtime(int(self.p['realtime_priority']))
         if refused:
@@ -334,6 +349,12 @@ class ElasticPlantNode(Node):
         response.message = 'running' if self.started else 'starting on the first command'
         self._maybe_start()
         return response
+
+    def _on_brake_line(self, msg: Float64MultiArray) -> None:
+        values = list(msg.data)
+        if len(values) == len(self.joints.order.names):
+            values = self.joints.order.to_robot(values).tolist()
+        self.status.publish(self.sup.on_brake_line(values))
 
     def _on_estop(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.status.publish(self.sup.estop(time.monotonic()))

@@ -6,8 +6,11 @@ Eq. 13), simulated in wall-clock time, one tick per ``control.dt_feedback`` of t
 publishes ``sensor_msgs/JointState`` on ``joint_states`` with its joints in its own order, stamped
 with the system clock, and applies the newest ``std_msgs/Float64MultiArray`` on
 ``effort_controller/commands`` (in ``--command-order``) from the next tick on, clamped at the
-actuators' torque limit. The drums are held until the first command. Its loop runs under SCHED_FIFO
-50 when the system allows it, as ros2_control's controller manager does.
+actuators' torque limit. The drums are held until the first command, and while the newest
+``brake_controller/commands`` asks for the brakes (any value >= 0.5). ``--unexported velocity effort``
+publishes NaN for those, as ``joint_state_broadcaster`` does for interfaces the hardware does not
+export. Its loop runs under SCHED_FIFO 50 when the system allows it, as ros2_control's controller
+manager does.
 On SIGUSR1 it writes what happened to ``--out`` (JSON) and exits.
 
     python foreign_robot.py ROBOT_YAML --out result.json --namespace /ns \\
@@ -67,6 +70,9 @@ class ForeignRobot(Node):
         self.qd = np.zeros(3)
         self.torque = -self.chi * tensions          # N m that hold the drums at rest
         self.commanded = False
+        self.braked = False
+        self.brake_changes = 0
+        self.unexported = set(opts.unexported)
         self.commands = 0
         self.rejected = 0
         self.min_tension = math.inf
@@ -75,6 +81,15 @@ class ForeignRobot(Node):
         self.pub = self.create_publisher(JointState, 'joint_states', QoSProfile(depth=10))
         self.create_subscription(Float64MultiArray, 'effort_controller/commands', self._on_command,
                                  QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        self.create_subscription(Float64MultiArray, 'brake_controller/commands', self._on_brake,
+                                 QoSProfile(depth=10))
+
+    def _on_brake(self, msg: Float64MultiArray) -> None:
+        braked = any(v >= 0.5 for v in msg.data)
+        if braked != self.braked:
+            self.braked, self.brake_changes = braked, self.brake_changes + 1
+            if braked:
+                self.qd = np.zeros(3)
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != len(self.names) or not all(map(math.isfinite, msg.data)):
@@ -99,7 +114,7 @@ class ForeignRobot(Node):
         h = self.dt / self.substeps
         for _ in range(self.substeps):
             tau, u = self.tensions()
-            if self.commanded:
+            if self.commanded and not self.braked:
                 friction = self.dry * np.tanh(self.qd / FRICTION_EPS)
                 qdd = (self.torque + self.chi * tau - friction) / self.inertia
                 self.qd = self.qd + h * qdd
@@ -114,9 +129,11 @@ class ForeignRobot(Node):
     def publish(self) -> None:
         order = [self.names.index(n) for n in self.state_order]
         tau, _ = self.tensions()
+        nan = [math.nan] * len(order)
+        velocity = nan if 'velocity' in self.unexported else [float(self.qd[i]) for i in order]
+        effort = nan if 'effort' in self.unexported else [float(self.torque[i]) for i in order]
         msg = JointState(name=list(self.state_order), position=[float(self.q[i]) for i in order],
-                         velocity=[float(self.qd[i]) for i in order],
-                         effort=[float(self.torque[i]) for i in order])
+                         velocity=velocity, effort=effort)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.pub.publish(msg)
 
@@ -129,6 +146,7 @@ def main() -> None:
     parser.add_argument('--namespace', default='')
     parser.add_argument('--state-order', nargs='+', required=True)
     parser.add_argument('--command-order', nargs='+', required=True)
+    parser.add_argument('--unexported', nargs='*', default=[], choices=['velocity', 'effort'])
     opts = parser.parse_args()
     with open(opts.robot_yaml) as f:
         spec = yaml.safe_load(f)
@@ -165,6 +183,7 @@ def main() -> None:
     with open(opts.out, 'w') as f:
         json.dump({'pose': robot.p.tolist(), 'tensions': tau.tolist(), 'min_tension': robot.min_tension,
                    'commands': robot.commands, 'rejected': robot.rejected, 'ticks': ticks,
+                   'brake_changes': robot.brake_changes,
                    'wall_s': time.monotonic() - start, 'log': robot.log}, f)
     robot.destroy_node()
     rclpy.try_shutdown()

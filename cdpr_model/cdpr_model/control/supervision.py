@@ -111,6 +111,10 @@ class Event(StrEnum):
     JOINT_UNKNOWN = 'joint_unknown'         # ros2_control interface: joint_states names a joint not ours
     JOINT_MISSING = 'joint_missing'         # ... lacks one of ours, or repeats one
     STATE_TOO_OLD = 'state_too_old'         # ... stamped more than max_state_age off this node's clock
+    EFFORT_UNAVAILABLE = 'effort_unavailable'   # ... carries no (finite) efforts: the commands stand in
+    VELOCITY_ESTIMATED = 'velocity_estimated'   # ... carries no (finite) velocities: from the positions
+    BRAKE_LINE_ENGAGED = 'brake_line_engaged'   # ros2_control: 1.0 sent (controller) or taken (plant)
+    BRAKE_LINE_RELEASED = 'brake_line_released'
     TRACKING_ERROR = 'tracking_error'
     REJOINING = 'rejoining'
     REJOINED = 'rejoined'
@@ -289,6 +293,7 @@ class PlantSupervisor:
         self.override: np.ndarray | None = None
         self.braked = False                     # free-run brakes after command_timeout
         self.estopped = False
+        self.line_braked = False          # ros2_control: the brake line asks for the brakes
         self.last_command = now
         self.last_progress = now                # last advance or republish
         self.waiting_since = now
@@ -376,16 +381,15 @@ class PlantSupervisor:
         ):
             # From a controller that was held up: far too late to apply, and no sign that it is back in time.
             self.too_old += 1
-            if self.too_old == 1 or self.too_old % 1000 == 0:
-                reports.append(
-                    Report(
-                        Event.COMMAND_TOO_OLD,
-                        Level.WARN,
-                        f'command for tick {tick} at tick {self.k}, more '
-                        f'than command_timeout late: dropped ({self.too_old} so far)',
-                        self.k,
-                    )
+            reports.append(
+                Report(
+                    Event.COMMAND_TOO_OLD,
+                    Level.WARN,
+                    f'command for tick {tick} at tick {self.k}, more '
+                    f'than command_timeout late: dropped ({self.too_old} so far)',
+                    self.k,
                 )
+            )
             return reports
         if self.override is not None:
             self.override = None
@@ -490,7 +494,7 @@ class PlantSupervisor:
                     del self.commands[t]
             torque = None if self.braked else self.override if self.override is not None else \
                 self.zeta0 if src < 0 else self.held
-        if self.estopped:
+        if self.estopped or self.line_braked:
             torque = None
         saturated = self._none_saturated
         any_saturated = False
@@ -566,6 +570,24 @@ class PlantSupervisor:
                 self.k,
             )
         ]
+
+    def on_brake_line(self, values: Sequence[float]) -> list[Report]:
+        """ros2_control: a brake request, one value per joint (>= 0.5 engage): the plant as hardware.
+
+        Its brakes hold all drums together: any joint's request engages them, all released releases them.
+        """
+        if len(values) != self.s.n or not all(map(math.isfinite, values)):
+            return [Report(Event.COMMAND_REJECTED, Level.ERROR, f'brake request must be {self.s.n} finite '
+                           f'numbers (1.0 engage, 0.0 release), got {list(values)}: not applied', self.k)]
+        engage = any(v >= 0.5 for v in values)
+        if engage == self.line_braked:
+            return []
+        self.line_braked = engage
+        if engage:
+            return [Report(Event.BRAKE_LINE_ENGAGED, Level.WARN,
+                           f'brake request {list(values)} at tick {self.k}: winch brakes engaged', self.k)]
+        return [Report(Event.BRAKE_LINE_RELEASED, Level.OK, f'brake request released at tick {self.k}',
+                       self.k)]
 
     def estop_reset(self, now: float) -> list[Report]:
         """Release the e-stop: commands drive the winches again (the controller rejoins from the drums)."""
@@ -666,7 +688,7 @@ class _State(NamedTuple):
     tick: int
     q: np.ndarray
     qd: np.ndarray
-    applied: np.ndarray
+    applied: np.ndarray | None    # None: the state carries no efforts (the torque last commanded stands in)
     braked: bool
     stamp: Any
 
@@ -730,10 +752,12 @@ class ControllerSupervisor:
         self.pending_since: float | None = None
         self.newest_state = -1
         self.last: Command | None = None
+        self.commanded: np.ndarray | None = None    # N m, the torque of the newest command (safe ones too)
         self.recent: deque[Command] = deque(maxlen=delay + 1)   # sent again for a repeated state
         self.last_state_time: float | None = None
         self.stale: Event | None = None  # STATE_STALE, REFERENCE_STALE or TRACKING_ERROR while not tracking
         self.was_braked = False
+        self.estopped = False            # ros2_control: this controller's own e-stop (the brake line's)
         self.hold_torque = np.zeros(n)
         self.state_publishers: tuple[str, ...] = ()
         self.report_ticks = max(1, round(settings.report_period / gains.dt))
@@ -776,9 +800,12 @@ class ControllerSupervisor:
         return out
 
     def on_states(
-        self, states: Sequence[tuple[int, Mapping[str, Sequence[float]], bool, Any]], now: float
+        self, states: Sequence[tuple[int, Mapping[str, Sequence[float] | None], bool, Any]], now: float
     ) -> Outcome:
         """Actuator states, oldest first: (tick, arrays of :data:`STATE_ARRAYS`, braked, stamp) each.
+
+        ``applied_torque`` may be None (hardware that exports no effort): the torque this controller
+        commanded last stands in for it, and before its first command the reference's zeta_rg.
 
         The plant applies the command of state k over [k + j_beta, k + j_beta + 1]: one for an older
         state than the newest j_beta + 1 would come after its interval and close the loop on stale
@@ -788,7 +815,13 @@ class ControllerSupervisor:
         out = Outcome()
         valid = []
         for tick, arrays, braked, stamp in states:
-            bad = check_arrays('actuator state', tick, arrays, self.n)
+            effort = arrays['applied_torque']        # alone of the three, it may be None
+            given = {k: v for k, v in arrays.items() if v is not None}
+            if len(given) < len(arrays) - (effort is None):
+                bad: Report | None = Report(Event.INPUT_REJECTED, Level.ERROR,
+                                            f'actuator state tick {tick}: no position or velocity', tick)
+            else:
+                bad = check_arrays('actuator state', tick, given, self.n)
             if bad is not None:
                 out.reports.append(bad)
                 continue
@@ -797,7 +830,7 @@ class ControllerSupervisor:
                     tick,
                     np.array(arrays['position'], dtype=float),
                     np.array(arrays['velocity'], dtype=float),
-                    np.array(arrays['applied_torque'], dtype=float),
+                    np.array(effort, dtype=float) if effort is not None else None,
                     bool(braked),
                     stamp,
                 )
@@ -854,6 +887,27 @@ class ControllerSupervisor:
                 out,
             )
         return out
+
+    def estop(self) -> list[Report]:
+        """ros2_control: the operator's e-stop, served by the controller (there is no plant node).
+
+        The brake line engages (:class:`cdpr_model.control.brake_line.BrakeLine`), and each state is
+        answered with the torque applied, as while the plant's brakes hold the drums.
+        """
+        if self.estopped:
+            return []
+        self.estopped = True
+        tick = self.newest_state if self.newest_state >= 0 else 0
+        return [Report(Event.ESTOP, Level.WARN,
+                       f'e-stop at tick {tick}: brake line engaged until estop_reset', tick)]
+
+    def estop_reset(self) -> list[Report]:
+        """Release this controller's e-stop: the brake line releases, and the next state engages afresh."""
+        if not self.estopped:
+            return []
+        self.estopped = False
+        tick = max(self.newest_state, 0)
+        return [Report(Event.ESTOP_RESET, Level.OK, f'e-stop released at tick {tick}: rejoining', tick)]
 
     def check_publishers(self, names: Sequence[str]) -> list[Report]:
         """The graph's publishers of actuator states: a report when more than one node publishes them."""
@@ -956,8 +1010,15 @@ class ControllerSupervisor:
 
     def _send(self, cmd: Command, out: Outcome) -> None:
         self.last = cmd
+        self.commanded = cmd.torque
         self.recent.append(cmd)
         out.commands.append(cmd)
+
+    def _applied(self, st: _State, ref: _Reference) -> np.ndarray:
+        """What the winches apply at ``st``: its efforts, else the torque commanded last, else zeta_rg."""
+        if st.applied is not None:
+            return st.applied
+        return self.commanded if self.commanded is not None else ref.zeta_rg
 
     def _safe(self, event: Event, why: str, tick: int | None, out: Outcome) -> None:
         if self.stale is not event:
@@ -979,6 +1040,7 @@ class ControllerSupervisor:
         if event is Event.TRACKING_ERROR:
             self._send(cmd, out)                 # it answers a state: the tick is accounted for
         else:
+            self.commanded = cmd.torque
             out.commands.append(cmd)
 
     def _engage(self, st: _State, ref: _Reference, out: Outcome) -> None:
@@ -986,7 +1048,7 @@ class ControllerSupervisor:
         self.ramp, integral = engage(
             st.q,
             ref.q_ref,
-            st.applied,
+            self._applied(st, ref),
             ref.zeta_rg,
             ref.zeta_f,
             self.gains,
@@ -1026,16 +1088,17 @@ class ControllerSupervisor:
                     st.tick,
                 )
             )
-        if st.braked:
+        if st.braked or self.estopped:
             # The brakes hold the drums (e-stop, or no command for command_timeout): command the torque they
             # apply, so that their release is bumpless, and engage afresh on the first free tick.
             self.was_braked = True
-            sat = np.abs(st.applied) > g.torque_max
+            applied = self._applied(st, ref)
+            sat = np.abs(applied) > g.torque_max
             self.hold_torque = ref.zeta_rg
             self._send(
                 Command(
                     st.tick,
-                    np.clip(st.applied, -g.torque_max, g.torque_max),
+                    np.clip(applied, -g.torque_max, g.torque_max),
                     sat,
                     self.saturations,
                     stamp=st.stamp,

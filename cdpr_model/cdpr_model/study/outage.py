@@ -14,6 +14,8 @@ by dt_a per plant tick in free-run, and by dt_a per tick or per wait in lockstep
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,6 +92,7 @@ def simulate_supervised(
     lookahead: int = LOOKAHEAD,
     joint_orders: tuple[JointOrder, JointOrder] | None = None,
     max_state_age: float = 0.1,
+    unexported: tuple[str, ...] = (),
 ) -> SupervisedLog:
     """Run the supervised loop over the inputs (held at their last sample past the end).
 
@@ -110,6 +113,8 @@ def simulate_supervised(
             states and of the effort commands; states are stamped when published and numbered by a
             :class:`JointStateReader`; commands carry no tick. None: the cdpr messages.
         max_state_age: ros2_control: the reader's, s.
+        unexported: ros2_control: the joint state fields ('velocity', 'effort') the hardware does not
+            export, NaN in every state as ``joint_state_broadcaster`` publishes them.
 
     Returns:
         The log (shorter than ``ticks`` if the time limit stopped a lockstep plant that waited).
@@ -196,17 +201,22 @@ def simulate_supervised(
 
     def take(
         batch: list[tuple[int, dict[str, list[float]], bool, float]], t: float
-    ) -> list[tuple[int, dict[str, list[float]], bool, None]]:
+    ) -> list[tuple[int, Mapping[str, list[float] | None], bool, None]]:
         """The states as the controller takes them (through the joint-state reader for ros2_control)."""
         if joint_orders is None:
             return [(k, a, b, None) for k, a, b, _ in batch]
         assert ctl is not None and reader is not None
-        order, states = joint_orders[0], []
+        order = joint_orders[0]
+        states: list[tuple[int, Mapping[str, list[float] | None], bool, None]] = []
+        nan = [math.nan] * len(order.names)
         for _, a, _, stamp in batch:                  # JointState: no tick, no brake flag
-            got = reader.read(order.names, order.from_robot(a['position']), order.from_robot(a['velocity']),
-                              order.from_robot(a['applied_torque']), stamp, t, ctl.last is not None)
+            velocity = nan if 'velocity' in unexported else order.from_robot(a['velocity'])
+            effort = nan if 'effort' in unexported else order.from_robot(a['applied_torque'])
+            got = reader.read(order.names, order.from_robot(a['position']), velocity, effort, stamp, t,
+                              ctl.last is not None)
             if isinstance(got, JointReading):
                 states.append((got.tick, got.arrays, False, None))
+                reports.extend(('controller', r) for r in got.reports)
             else:
                 reports.extend(('controller', r) for r in got)
         return states

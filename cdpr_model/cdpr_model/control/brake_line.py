@@ -1,0 +1,50 @@
+"""The ros2_control brake line: what the controller asks of the winch brakes where no plant node runs."""
+
+from __future__ import annotations
+
+from cdpr_model.control.supervision import ControllerSupervisor, Event, Level, Report
+
+ENGAGE, RELEASE = 1.0, 0.0     # the value per joint on the line
+# the supervisor's safe stops that holding a torque cannot cover: nothing to close the loop on
+BRAKING = (Event.STATE_STALE, Event.REFERENCE_STALE, Event.TRACKING_ERROR)
+
+
+class BrakeLine:
+    """Engaged while the controller's e-stop is on, or while it safe-stops for one of :data:`BRAKING`.
+
+    It is what a ``forward_command_controller`` on a ``brake`` command interface per joint takes
+    (``std_msgs/Float64MultiArray``, :data:`ENGAGE` or :data:`RELEASE` for every joint). It releases by
+    itself when the supervisor tracks again (the state or reference is back, the error under
+    ``max_error``); the e-stop holds it until ``estop_reset``.
+    """
+
+    def __init__(self, n: int) -> None:
+        """Released, for ``n`` joints."""
+        self.n = n
+        self.engaged = False
+        self.reason = ''
+
+    @property
+    def values(self) -> list[float]:
+        """The line's message: one value per joint."""
+        return [ENGAGE if self.engaged else RELEASE] * self.n
+
+    def update(self, sup: ControllerSupervisor) -> list[Report]:
+        """Follow the supervisor after each of its outcomes: a report when the line changes."""
+        if sup.estopped:
+            reason = 'e-stop'
+        elif sup.stale in BRAKING:
+            assert sup.stale is not None
+            reason = sup.stale.value
+        else:
+            reason = ''
+        if bool(reason) == self.engaged:
+            return []
+        self.engaged, was = bool(reason), self.reason
+        self.reason = reason
+        tick = max(sup.newest_state, 0)
+        if self.engaged:
+            return [Report(Event.BRAKE_LINE_ENGAGED, Level.WARN, f'{reason}: brakes requested (1.0 on the '
+                           'brake line)', tick)]
+        return [Report(Event.BRAKE_LINE_RELEASED, Level.OK, f'{was} over: brakes released (0.0 on the brake '
+                       'line)', tick)]

@@ -1,0 +1,58 @@
+"""Repeated faults are throttled once, upstream of status and log, in simulated time."""
+
+import math
+
+from cdpr_model.control.joint_interface import JointStateReader
+from cdpr_model.control.supervision import Event, Level, Report
+from cdpr_model.control.throttle import ReportThrottle
+
+ROBOT = ('winch_1', 'winch_2', 'winch_3')
+
+
+def _count(report):
+    """How many reports one that went out stands for."""
+    if '[' in report.message and report.message.endswith(' s]'):
+        return int(report.message.rsplit('[', 1)[1].split()[0])
+    return 1
+
+
+def test_a_fault_goes_out_at_once_then_at_most_once_a_period_with_the_count_it_stands_for():
+    t = ReportThrottle(1.0)
+    bad = Report(Event.INPUT_REJECTED, Level.ERROR, 'bad', 0)
+    assert t.offer(bad, 10.0) == [bad]                                 # the first at once, as it is
+    assert t.offer(bad, 10.2) == [] and t.offer(bad, 10.5) == [] and t.flush(10.9) == []
+    [out] = t.flush(11.0)
+    assert out.message == 'bad [2 such reports in 1.0 s]' and out.level is Level.ERROR
+    assert t.flush(12.5) == [] and t.offer(bad, 12.5) == [bad]          # quiet since: at once again
+
+
+def test_the_newest_of_a_kind_goes_out_at_the_highest_level_kinds_apart_and_ok_never_held():
+    t = ReportThrottle(1.0)
+    t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'first', 1), 0.0)
+    t.offer(Report(Event.INPUT_REJECTED, Level.ERROR, 'second', 2), 0.1)
+    t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'third', 3), 0.2)
+    other = Report(Event.JOINT_MISSING, Level.ERROR, 'other', 4)
+    assert t.offer(other, 0.3) == [other]                                # another kind: its own period
+    ok = Report(Event.REJOINED, Level.OK, 'ok', 5)
+    assert [t.offer(ok, 0.4), t.offer(ok, 0.5)] == [[ok], [ok]]
+    # a fault arriving after the period carries what was held
+    [out] = t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'fourth', 6), 1.0)
+    assert (out.message, out.level, out.tick) == ('fourth [3 such reports in 1.0 s]', Level.ERROR, 6)
+    assert t.suppressed == 0
+
+
+def test_ten_thousand_bad_joint_states_make_at_most_one_report_a_second_and_none_is_uncounted():
+    # what the controller node does with each joint_states: the reader's rejection, then the throttle
+    reader, throttle = JointStateReader(ROBOT, 0.001, 0.1), ReportThrottle()
+    out = []
+    for k in range(10_000):                                            # 10 s at 1 kHz, NaN positions
+        now = 100.0 + 0.001 * k
+        for r in reader.read(ROBOT, [math.nan] * 3, [], [], now, now):
+            out += throttle.offer(r, now)
+        if k % 250 == 0:
+            out += throttle.flush(now)                                 # the node's 0.25 s flush timer
+    out += throttle.flush(100.0 + 10.0 + 1.0)
+    assert reader.rejected == 10_000
+    assert 10 <= len(out) <= 12 and {r.event for r in out} == {Event.INPUT_REJECTED}
+    assert sum(map(_count, out)) == 10_000 and throttle.suppressed == 0
+    assert 'position of' in out[-1].message and 'is not finite' in out[-1].message
