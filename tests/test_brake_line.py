@@ -49,10 +49,18 @@ def test_the_line_engages_on_estop_and_on_a_safe_stop_torque_cannot_cover_and_re
     assert events(c.check(0.5).reports) == [Event.STATE_STALE]
     [r] = line.update(c)
     assert r.event is Event.BRAKE_LINE_ENGAGED and 'state_stale' in r.message
-    c.on_reference(3, ref(), 0.0)
-    assert Event.RESUMED in events(c.on_states([_no_effort(3)], 0.5).reports)
+    # engaged already, the e-stop is pressed: said, the line unchanged; released only after the reset
+    c.estop()
     [r] = line.update(c)
-    assert r.event is Event.BRAKE_LINE_RELEASED and 'state_stale over' in r.message
+    assert r.event is Event.BRAKE_LINE_ENGAGED and r.message.startswith('e-stop') and line.engaged
+    c.on_reference(3, ref(), 0.0)
+    c.on_states([_no_effort(3)], 0.5)
+    assert line.update(c) == [] and line.engaged
+    c.estop_reset()
+    c.on_reference(4, ref(), 0.0)
+    assert Event.RESUMED in events(c.on_states([_no_effort(4)], 0.5 + DT).reports)
+    [r] = line.update(c)
+    assert r.event is Event.BRAKE_LINE_RELEASED and 'e-stop over' in r.message
 
 
 def test_the_plant_as_hardware_brakes_on_the_line_and_refuses_a_bad_request():

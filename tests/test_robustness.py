@@ -14,6 +14,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from free_run_robot import DT as FREE_RUN_DT, free_run_robot
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from test_throttle import stands_for
 
 from cdpr_bringup_scripts.bag_io import read_messages
 from cdpr_bringup_scripts.parameters import NODES
@@ -808,6 +809,9 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
     def codes(code):
         return [s for s in probe.status if s.code == code]
 
+    def said(code):
+        return sum(stands_for(s.message) for s in codes(code))     # a fault repeated is said with its count
+
     with NodeGroup() as group:
         feedforward = {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}
         _start(group, 'feedforward', ns, feedforward)
@@ -851,9 +855,11 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
                 values[1] = value
                 setattr(s, field, values)
                 sample_pub.publish(s)
-        assert probe.spin_for(10.0, until=lambda: len(codes('sample_rejected')) >= 9)
+        # the same fault three times within a second: said once at once, then once with its count
+        assert probe.spin_for(10.0, until=lambda: said('sample_rejected') >= 9)
         for field in ('pose', 'twist', 'acceleration'):
-            assert sum(f'{field} is not finite' in s.message for s in codes('sample_rejected')) == 3, field
+            assert sum(stands_for(s.message) for s in codes('sample_rejected')
+                       if f'{field} is not finite' in s.message) == 3, field
 
         # FeedforwardReference and ActuatorState (controller): every array, one field at a time so that
         # the status history (depth 50) never overflows before the probe reads it
@@ -890,7 +896,7 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         # TorqueCommand (plant): the torque array; the plant does not start on a rejected command
         for _, value in FLOAT_SPECIALS:
             cmd_pub.publish(TorqueCommand(tick=0, torque=[-0.2, value, -0.2], saturated=[False] * 3))
-        assert probe.spin_for(10.0, until=lambda: len(codes('command_rejected')) >= 3)
+        assert probe.spin_for(10.0, until=lambda: said('command_rejected') >= 3)
         assert all('torque must be 3 finite numbers' in s.message for s in codes('command_rejected'))
 
         probe.spin_for(0.5)

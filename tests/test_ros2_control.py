@@ -136,16 +136,18 @@ def test_the_controllers_estop_and_watchdog_put_the_brake_line_on_and_the_plant_
     # The wiring: the rules are tested in simulated time (tests/test_brake_line.py). Our plant in
     # ros2_control mode stands in for the hardware; the controller serves estop there.
     import rclpy
-    from std_msgs.msg import Float64MultiArray
+    from std_msgs.msg import Float64MultiArray, String
     from std_srvs.srv import Trigger
+    from urdf_parser_py.urdf import URDF
 
     from cdpr_msgs.msg import Status
-    from cdpr_ros.qos import BRAKE, STATUS_MONITOR
+    from cdpr_ros.qos import BRAKE, DESCRIPTION, STATUS_MONITOR
 
     ns = '/brakes'
     robot = free_run_robot(tmp_path)
     probe = rclpy.create_node('cdpr_test_brake_line')
-    line, seen = [], []
+    line, seen, description = [], [], []
+    probe.create_subscription(String, f'{ns}/robot_description', description.append, DESCRIPTION)
     probe.create_subscription(Float64MultiArray, f'{ns}/brake_controller/commands',
                               lambda m: line.append(list(m.data)), BRAKE)
     probe.create_subscription(Status, f'{ns}/status', seen.append, STATUS_MONITOR)
@@ -177,12 +179,18 @@ def test_the_controllers_estop_and_watchdog_put_the_brake_line_on_and_the_plant_
             'robot': str(robot), 'reference_model': 'elasto_static'}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(ns, {'robot': str(robot)}))
         assert spin_until(lambda: said('feedforward', 'trajectory_finished') and line), log()
-        assert line[-1] == [0.0, 0.0, 0.0]                            # released, once a second
-        # the operator's e-stop, on the controller: 1.0 on the line, and the plant brakes on it
+        assert spin_until(lambda: line[-1] == [0.0, 0.0, 0.0]), log()   # released, once a second
+        assert spin_until(lambda: description), log()                 # latched: heard after the fact
+        assert [j.name for j in URDF.from_xml_string(description[0].data).joints] == ['winch_1', 'winch_2',
+                                                                                    'winch_3']
+        # the operator's e-stop, on the controller: 1.0 on the line, and the plant brakes on it (a stall
+        # of this loaded machine may have put it on already: the controller then says the new reason)
+        mark = len(seen)
         call(estop)
         engaged = [1.0] * 3
-        assert spin_until(lambda: line[-1] == engaged and said('elastic_plant', 'brake_line_engaged')), log()
-        assert said('pid_controller', 'brake_line_engaged')[0].message.startswith('e-stop')
+        assert spin_until(lambda: line[-1] == engaged and said('elastic_plant', 'brake_line_engaged')
+                          and any(s.message.startswith('e-stop')
+                                  for s in said('pid_controller', 'brake_line_engaged', mark))), log()
         mark = len(seen)
         call(reset)
         assert spin_until(lambda: line[-1] == [0.0] * 3 and said('elastic_plant', 'brake_line_released', mark)

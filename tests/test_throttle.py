@@ -4,16 +4,20 @@ import math
 
 from cdpr_model.control.joint_interface import JointStateReader
 from cdpr_model.control.supervision import Event, Level, Report
-from cdpr_model.control.throttle import ReportThrottle
+from cdpr_model.control.throttle import ReportThrottle, kind_of
 
 ROBOT = ('winch_1', 'winch_2', 'winch_3')
 
 
-def _count(report):
-    """How many reports one that went out stands for."""
-    if '[' in report.message and report.message.endswith(' s]'):
-        return int(report.message.rsplit('[', 1)[1].split()[0])
+def stands_for(message):
+    """How many reports a status message that went out stands for (the throttle's count, else 1)."""
+    if message.endswith(' s]') and ' such reports in ' in message:
+        return int(message.rsplit('[', 1)[1].split()[0])
     return 1
+
+
+def _count(report):
+    return stands_for(report.message)
 
 
 def test_a_fault_goes_out_at_once_then_at_most_once_a_period_with_the_count_it_stands_for():
@@ -23,22 +27,34 @@ def test_a_fault_goes_out_at_once_then_at_most_once_a_period_with_the_count_it_s
     assert t.offer(bad, 10.2) == [] and t.offer(bad, 10.5) == [] and t.flush(10.9) == []
     [out] = t.flush(11.0)
     assert out.message == 'bad [2 such reports in 1.0 s]' and out.level is Level.ERROR
+    numbers = Report(Event.INPUT_REJECTED, Level.ERROR, "tick 12: winch_2 got [1.5e+06, -3, nan]", 12)
+    assert kind_of(numbers) == (Event.INPUT_REJECTED, 'tick #: winch_# got [#, #, nan]')
     assert t.flush(12.5) == [] and t.offer(bad, 12.5) == [bad]          # quiet since: at once again
 
 
 def test_the_newest_of_a_kind_goes_out_at_the_highest_level_kinds_apart_and_ok_never_held():
     t = ReportThrottle(1.0)
-    t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'first', 1), 0.0)
-    t.offer(Report(Event.INPUT_REJECTED, Level.ERROR, 'second', 2), 0.1)
-    t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'third', 3), 0.2)
-    other = Report(Event.JOINT_MISSING, Level.ERROR, 'other', 4)
-    assert t.offer(other, 0.3) == [other]                                # another kind: its own period
+    t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'tick 1: q_ref is nan', 1), 0.0)
+    t.offer(Report(Event.INPUT_REJECTED, Level.ERROR, 'tick 2: q_ref is nan', 2), 0.1)   # same kind: the
+    t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'tick 3: q_ref is nan', 3), 0.2)    # numbers aside
+    for other in (Report(Event.JOINT_MISSING, Level.ERROR, 'tick 4: q_ref is nan', 4),   # another event
+                  Report(Event.INPUT_REJECTED, Level.ERROR, 'tick 4: qd_ref is nan', 4),  # another field
+                  Report(Event.INPUT_REJECTED, Level.ERROR, 'tick 4: q_ref is inf', 4)):  # another value
+        assert t.offer(other, 0.3) == [other]                            # each its own kind and period
     ok = Report(Event.REJOINED, Level.OK, 'ok', 5)
     assert [t.offer(ok, 0.4), t.offer(ok, 0.5)] == [[ok], [ok]]
     # a fault arriving after the period carries what was held
-    [out] = t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'fourth', 6), 1.0)
-    assert (out.message, out.level, out.tick) == ('fourth [3 such reports in 1.0 s]', Level.ERROR, 6)
+    [out] = t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'tick 6: q_ref is nan', 6), 1.0)
+    assert out.message == 'tick 6: q_ref is nan [3 such reports in 1.0 s]'
+    assert (out.level, out.tick) == (Level.ERROR, 6)
     assert t.suppressed == 0
+
+
+def test_the_answer_to_each_request_goes_out_at_once():
+    t = ReportThrottle(1.0)
+    for k in range(5):
+        bad = Report(Event.GOAL_REJECTED, Level.WARN, f'goal {k}: unreachable', 0)
+        assert t.offer(bad, 0.01 * k) == [bad]
 
 
 def test_ten_thousand_bad_joint_states_make_at_most_one_report_a_second_and_none_is_uncounted():

@@ -30,7 +30,7 @@ class BrakeLine:
         return [ENGAGE if self.engaged else RELEASE] * self.n
 
     def update(self, sup: ControllerSupervisor) -> list[Report]:
-        """Follow the supervisor after each of its outcomes: a report when the line changes."""
+        """Follow the supervisor after each of its outcomes: a report when the line or its reason changes."""
         if sup.estopped:
             reason = 'e-stop'
         elif sup.stale in BRAKING:
@@ -38,12 +38,12 @@ class BrakeLine:
             reason = sup.stale.value
         else:
             reason = ''
-        if bool(reason) == self.engaged:
+        if reason == self.reason:
             return []
         self.engaged, was = bool(reason), self.reason
         self.reason = reason
         tick = max(sup.newest_state, 0)
-        if self.engaged:
+        if self.engaged:                  # on, or on for another reason now (the line is unchanged then)
             return [Report(Event.BRAKE_LINE_ENGAGED, Level.WARN, f'{reason}: brakes requested (1.0 on the '
                            'brake line)', tick)]
         return [Report(Event.BRAKE_LINE_RELEASED, Level.OK, f'{was} over: brakes released (0.0 on the brake '

@@ -2,11 +2,20 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, replace
 
 from cdpr_model.control.supervision import Event, Level, Report
 
 THROTTLE_PERIOD = 1.0      # s between two reports of one kind of fault
+# Each answers one request (a service call, a goal message) and names what was wrong with it: never held.
+ANSWERS = frozenset({Event.TRAJECTORY_REJECTED, Event.GOAL_REJECTED, Event.MODEL_REJECTED})
+_NUMBER = re.compile(r'[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?')
+
+
+def kind_of(report: Report) -> tuple[Event, str]:
+    """A report's kind: its event and its text with the numbers taken out (ticks, values, stamps)."""
+    return report.event, _NUMBER.sub('#', report.message)
 
 
 @dataclass
@@ -19,12 +28,12 @@ class _Held:
 
 
 class ReportThrottle:
-    """Lets a fault (``warn`` and ``error``) of one kind through at most once a ``period``.
+    """Lets a fault (``warn`` and ``error``) of one kind (:func:`kind_of`) through at most once a ``period``.
 
     The first of a kind goes out at once. Those that follow within the period are counted, and the
     newest is kept: :meth:`flush` sends it once the period is over, its message followed by how many
     reports it stands for, at the highest level among them. Nothing is lost but repetition. ``ok``
-    reports (state changes, answers) always go out at once.
+    reports (state changes) and :data:`ANSWERS` always go out at once.
     """
 
     def __init__(self, period: float = THROTTLE_PERIOD) -> None:
@@ -34,15 +43,15 @@ class ReportThrottle:
             period: the shortest time between two reports of one kind, s (0: no throttling).
         """
         self.period = period
-        self._sent: dict[Event, float] = {}     # when the last report of each kind went out
-        self._held: dict[Event, _Held] = {}
+        self._sent: dict[tuple[Event, str], float] = {}     # when the last report of each kind went out
+        self._held: dict[tuple[Event, str], _Held] = {}
         self.suppressed = 0                     # reports kept back so far and not yet counted out
 
     def offer(self, report: Report, now: float) -> list[Report]:
         """What goes out now for ``report`` at time ``now`` (s): itself, or nothing (kept back)."""
-        if report.level < Level.WARN or self.period <= 0.0:
+        if report.level < Level.WARN or report.event in ANSWERS or self.period <= 0.0:
             return [report]
-        kind = report.event
+        kind = kind_of(report)
         sent = self._sent.get(kind)
         if sent is None or now - sent >= self.period:
             self._sent[kind] = now
