@@ -36,7 +36,7 @@ import rclpy  # noqa: E402
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from cdpr_model.control.supervision import Mode  # noqa: E402
+from cdpr_model.control.events import Mode  # noqa: E402
 from cdpr_msgs.msg import ActuatorState, PlantStateChunk, TorqueCommand, TorqueCommandChunk  # noqa: E402
 from cdpr_ros.hot_path import HotPath, each  # noqa: E402
 from cdpr_ros.qos import CONTROL, per_tick_input  # noqa: E402

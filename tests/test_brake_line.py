@@ -4,7 +4,7 @@ import numpy as np
 from test_supervision import DT, N, controller, events, ref, running
 
 from cdpr_model.control.brake_line import ENGAGE, RELEASE, BrakeLine
-from cdpr_model.control.supervision import Event, Mode
+from cdpr_model.control.events import Event, Mode
 
 
 def _no_effort(tick, q=40.0):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 
-from cdpr_model.control.supervision import Command
+from cdpr_model.control.controller_io import Command
 from cdpr_ros.command_chunks import CommandChunks, chunk_commands
 
 N = 3

@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from cdpr_model.control.events import Event, Level, Mode, Report
 from cdpr_model.control.health import CONDITIONS, HOLD, Health
-from cdpr_model.control.supervision import Event, Level, Mode, PlantSettings, PlantSupervisor, Report
+from cdpr_model.control.plant_supervisor import PlantSettings, PlantSupervisor
 from cdpr_model.mechanics.robot import load_robot
 
 ROBOT = load_robot('creator')

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from cdpr_model.control.events import Event, Mode
 from cdpr_model.control.joint_interface import (
     JointNamesError,
     JointOrder,
@@ -10,7 +11,7 @@ from cdpr_model.control.joint_interface import (
     JointStateReader,
     effort_command,
 )
-from cdpr_model.control.supervision import Event, ForeignCommands, Mode, PlantSettings, PlantSupervisor
+from cdpr_model.control.plant_supervisor import ForeignCommands, PlantSettings, PlantSupervisor
 from cdpr_model.mechanics.robot import RobotFileError, load_robot, robot_from_dict
 
 ROBOT = ('winch_1', 'winch_2', 'winch_3')
@@ -155,7 +156,7 @@ def test_over_ros2_control_topics_the_loop_tracks_the_motion_whatever_the_joint_
     # joint_states and unnamed efforts is judged here, where no scheduler decides which tick is late.
     from test_supervision import DELAY, DT, INPUTS, PLANT, SC  # CREATOR, elasto-static
 
-    from cdpr_model.control.supervision import ControllerSettings
+    from cdpr_model.control.controller_io import ControllerSettings
     from cdpr_model.study.outage import Faults, simulate_supervised
 
     def loop(state_order, command_order):
@@ -184,7 +185,7 @@ def test_hardware_that_exports_no_effort_or_no_velocity_is_driven_through_the_mo
     # a backward difference of the positions for the velocities
     from test_supervision import DELAY, DT, INPUTS, PLANT, SC  # CREATOR, elasto-static
 
-    from cdpr_model.control.supervision import ControllerSettings
+    from cdpr_model.control.controller_io import ControllerSettings
     from cdpr_model.study.outage import Faults, simulate_supervised
 
     orders = (JointOrder.of(ROBOT, ['winch_3', 'winch_1', 'winch_2']), JointOrder.of(ROBOT, ROBOT))

@@ -33,7 +33,7 @@ def test_the_shipped_file_starts_the_four_nodes_with_the_arguments_after_the_par
     plant, controller, feedforward, _ = nodes
     assert plant.params[1:] == [{'robot': 'creator'}, {'mode': 'free_run'}, {'interface': 'cdpr'}]
     assert controller.params[-1] == {'use_sim_time': False}              # typed as YAML, as launch_ros does
-    assert feedforward.params[1:] == [{'robot': 'creator'}, {'reference_model': 'elasto_dynamic'},
+    assert feedforward.params[1:] == [{'robot': 'creator'}, {'reference_model': 'elasto_static_consistent'},
                                       {'use_sim_time': False}]
     args = node_arguments(plant, tmp_path)
     files = [args[i + 1] for i, a in enumerate(args) if a == '--params-file']

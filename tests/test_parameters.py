@@ -7,8 +7,8 @@ import yaml
 
 from cdpr_bringup_scripts.parameters import NODES, STACK, check_params, check_params_file, node_params, render
 from cdpr_bringup_scripts.ros_backend import node_params as run_node_params
+from cdpr_model.control.events import Mode
 from cdpr_model.control.feedforward import ReferenceModel
-from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.scenario import SimSettings, build_scenario
 

@@ -4,19 +4,19 @@ import numpy as np
 import pytest
 
 from cdpr_model.control.controller import PidState, pid_torque
-from cdpr_model.control.supervision import Event
+from cdpr_model.control.events import Event
 from cdpr_model.mechanics.kinematics import cable_lengths
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.simulation.plant import (
-    _derivative,
     make_plant_model,
     plant_advance,
     plant_derivative_numpy,
     plant_outputs,
     rest_state,
 )
+from cdpr_model.simulation.plant_kernels import _derivative
 from cdpr_model.study.experiment import run_model
 
 
@@ -244,7 +244,9 @@ def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_ho
 
 def _outage(lost, back):
     """The restart scenario of tests/test_robustness.py without middleware (cdpr_model.study.outage)."""
-    from cdpr_model.control.supervision import ControllerSettings, Mode, PlantSettings
+    from cdpr_model.control.controller_io import ControllerSettings
+    from cdpr_model.control.events import Mode
+    from cdpr_model.control.plant_supervisor import PlantSettings
     from cdpr_model.reference.models import reference_trajectory
     from cdpr_model.study.outage import Faults, simulate_supervised
     robot = load_robot('creator')

@@ -19,7 +19,7 @@ from test_throttle import stands_for
 from cdpr_bringup_scripts.bag_io import read_messages
 from cdpr_bringup_scripts.parameters import NODES
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
-from cdpr_model.control.supervision import Event
+from cdpr_model.control.events import Event
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.scenario import default_trajectory
 from cdpr_msgs.msg import (

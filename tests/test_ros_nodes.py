@@ -230,7 +230,7 @@ def test_shipped_params_file_starts_the_nodes(ros_context):
 
         assert watch.wait_for(ready, 60.0, group)
         assert watch.wait_for(lambda seen: any(s.code == 'trajectory_accepted' for s in seen), 60.0, group)
-        assert 'model elasto_dynamic' in next(
+        assert 'model elasto_static_consistent' in next(
             s.message for s in watch.seen if s.code == 'trajectory_accepted'
         )
     watch.destroy_node()

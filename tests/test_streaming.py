@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from test_supervision import DT, INPUTS, N, controller, events, ref, run, state
 
+from cdpr_model.control.events import Event, Mode
 from cdpr_model.control.streaming import (
     LOOKAHEAD,
     MAX_SAMPLES,
@@ -14,7 +15,7 @@ from cdpr_model.control.streaming import (
     RequestPacer,
     sample_chunks,
 )
-from cdpr_model.control.supervision import REFERENCE_ARRAYS, Event, Mode
+from cdpr_model.control.validation import REFERENCE_ARRAYS
 from cdpr_model.simulation.closed_loop import reference_arrays
 from cdpr_model.study.outage import Faults
 

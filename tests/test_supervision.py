@@ -5,19 +5,12 @@ import math
 import numpy as np
 import pytest
 
+from cdpr_model.control.controller_io import ControllerSettings, SafeBehaviour
+from cdpr_model.control.controller_supervisor import ControllerSupervisor
+from cdpr_model.control.events import Event, Level, Mode
 from cdpr_model.control.health import HOLD as HEALTH_HOLD, Health
-from cdpr_model.control.supervision import (
-    REFERENCE_ARRAYS,
-    ControllerSettings,
-    ControllerSupervisor,
-    Event,
-    ForeignCommands,
-    Level,
-    Mode,
-    PlantSettings,
-    PlantSupervisor,
-    SafeBehaviour,
-)
+from cdpr_model.control.plant_supervisor import ForeignCommands, PlantSettings, PlantSupervisor
+from cdpr_model.control.validation import REFERENCE_ARRAYS
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.models import reference_trajectory
 from cdpr_model.reference.scenario import SimSettings, build_scenario
@@ -113,6 +106,17 @@ def test_free_run_holds_the_newest_older_command_for_a_late_one_and_counts_it():
     assert p.tick(0.002).torque.tolist() == [0.1] * N and p.late == 1   # command 1 is late: 0 is held
     p.on_command(2, [0.2] * N, False, 0.0025)
     assert p.tick(0.003).torque.tolist() == [0.2] * N and p.late == 1
+
+
+def test_free_run_of_two_late_commands_arriving_in_one_tick_the_newer_is_held():
+    p = running(Mode.FREE_RUN)
+    p.tick(0.001)                                               # tick 1 applies command 0
+    for t in (0.002, 0.003):                                    # commands 1 and 2 late: 0 held
+        assert p.tick(t).torque.tolist() == [0.1] * N
+    p.on_command(1, [0.15] * N, False, 0.0031)                  # both arrive within tick 3
+    p.on_command(2, [0.2] * N, False, 0.0032)
+    assert p.tick(0.004).torque.tolist() == [0.2] * N and p.late == 3   # 3 is late: the newest, 2
+    assert p.commands == {}                                     # the older one is never applied
 
 
 def test_free_run_brakes_after_command_timeout_and_a_command_releases_them():

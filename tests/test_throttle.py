@@ -2,8 +2,8 @@
 
 import math
 
+from cdpr_model.control.events import Event, Level, Report
 from cdpr_model.control.joint_interface import JointStateReader
-from cdpr_model.control.supervision import Event, Level, Report
 from cdpr_model.control.throttle import ReportThrottle, kind_of
 
 ROBOT = ('winch_1', 'winch_2', 'winch_3')

@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from cdpr_bringup_scripts.report import format_table, results_dict, write_figures, write_results
+from cdpr_model.control.events import Mode
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel
-from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file

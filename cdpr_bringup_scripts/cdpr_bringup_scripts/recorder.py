@@ -24,7 +24,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.bag_io import DEFAULT_CHUNK_SIZE, BagWriter, qos_dicts
-from cdpr_model.control.supervision import Event
+from cdpr_model.control.events import Event
 from cdpr_msgs.msg import Status
 from cdpr_ros.cdr import decode
 from cdpr_ros.node_main import run_node

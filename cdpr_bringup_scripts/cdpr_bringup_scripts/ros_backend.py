@@ -21,7 +21,7 @@ from std_srvs.srv import Trigger
 from cdpr_bringup_scripts.launcher import read_launch, shipped_launch_file, start_launch
 from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, params_file, ros_args
-from cdpr_model.control.supervision import Event, Mode
+from cdpr_model.control.events import Event, Mode
 from cdpr_model.reference.models import reference_trajectory
 from cdpr_model.reference.scenario import Scenario
 from cdpr_model.simulation.closed_loop import ClosedLoopLog
@@ -170,7 +170,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         sc: the scenario (the plant friction of its settings is the simulated one).
         model: reference model name.
         namespace: ROS namespace of the robot.
-        mode: plant and controller mode (:class:`cdpr_model.control.supervision.Mode`).
+        mode: plant and controller mode (:class:`cdpr_model.control.events.Mode`).
         trajectory_file: via-point file for the trajectory publisher ('' = robot file motion).
         timeout: wall-clock limit, s.
         record: bag directory to record the run to (None: no bag).

@@ -15,7 +15,7 @@
   ros__parameters:
     robot: creator
     use_sim_time: true
-    reference_model: elasto_dynamic   # rigid | elasto_static | elasto_dynamic | elasto_dynamic_ee | elasto_dynamic_iterated
+    reference_model: elasto_static_consistent   # the best here, 1 ms a motion (docs/reference-models.md); elasto_static: the paper's
     lookahead: 200          # samples sent ahead of the controller's present tick
     law: eq13
     substeps: 0

@@ -21,8 +21,8 @@ launch:
     description: lockstep (the plant waits for each command) | free_run (the wall clock)
 - arg:
     name: reference_model
-    default: elasto_dynamic
-    description: the feed-forward's model of Sec. 3.2 (rigid, elasto_static, elasto_dynamic, ...)
+    default: elasto_static_consistent
+    description: the feed-forward's model of Sec. 3.2 (elasto_static_consistent, the best here; elasto_static, the paper's; rigid, ...)
 - arg:
     name: interface
     default: cdpr

@@ -2,13 +2,13 @@
 
 On each ``actuator_state`` (tick beta) it takes the feed-forward reference of that tick from
 ``feedforward_reference`` (held per tick, Sec. 3.1.3; asked for ahead on ``reference_request``,
-:mod:`cdpr_model.control.streaming`) and publishes a ``TorqueCommand`` for tick
-beta; the plant applies it j_beta ticks later. What to command, and every fault rule (bad input,
-stale data in free-run, state gaps, tracking errors, braked drums, rejoin ramps), is
-:class:`cdpr_model.control.supervision.ControllerSupervisor`'s; this node converts messages, calls it,
-publishes its commands and its events on ``status``. While someone subscribes, the same commands go
-in ``torque_command_chunk`` too, up to ``command_chunk`` a message (:mod:`cdpr_ros.command_chunks`): a
-log of every command without a second per-tick reader.
+:mod:`cdpr_model.control.streaming`) and publishes a ``TorqueCommand`` for tick beta; the plant applies
+it j_beta ticks later. What to command, and every fault rule (bad input, stale data in free-run, state
+gaps, tracking errors, braked drums, rejoin ramps), is
+:class:`cdpr_model.control.controller_supervisor.ControllerSupervisor`'s; this node converts messages,
+calls it, publishes its commands and its events on ``status``. While someone subscribes, the same
+commands go in ``torque_command_chunk`` too, up to ``command_chunk`` a message
+(:mod:`cdpr_ros.command_chunks`): a log of every command without a second per-tick reader.
 
 With ``interface: ros2_control`` (free-run only) it reads ``sensor_msgs/JointState`` on ``joint_states``
 instead, matched by joint name and numbered as ticks from their stamps
@@ -40,18 +40,12 @@ from std_srvs.srv import Trigger
 
 from cdpr_model.control.brake_line import BrakeLine
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
+from cdpr_model.control.controller_io import ControllerSettings, Outcome, SafeBehaviour
+from cdpr_model.control.controller_supervisor import ControllerSupervisor
+from cdpr_model.control.events import Event, Mode
 from cdpr_model.control.joint_interface import Interface, JointReading, JointStateReader
 from cdpr_model.control.streaming import REQUEST_PERIOD
-from cdpr_model.control.supervision import (
-    REFERENCE_ARRAYS,
-    STATE_ARRAYS,
-    ControllerSettings,
-    ControllerSupervisor,
-    Event,
-    Mode,
-    Outcome,
-    SafeBehaviour,
-)
+from cdpr_model.control.validation import REFERENCE_ARRAYS, STATE_ARRAYS
 from cdpr_msgs.msg import (
     ActuatorState,
     FeedforwardReference,

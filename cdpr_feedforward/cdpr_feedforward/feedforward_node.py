@@ -44,10 +44,10 @@ from rclpy.node import Node
 from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from cdpr_model.control.events import Event
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel, sample_feedforward
 from cdpr_model.control.goal_timing import SwitchPlanner
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest as Request, ReferenceStream
-from cdpr_model.control.supervision import Event
 from cdpr_model.mechanics.goals import GoalLimits, goal_vector, retarget, retarget_via
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_model.reference.generator import Motion, ReferenceGenerator
@@ -72,8 +72,9 @@ PARAMS = [
     ROBOT,
     Param(
         'reference_model',
-        'elasto_dynamic',
-        'reference model giving q_ref (Sec. 3.2)',
+        'elasto_static_consistent',
+        'reference model giving q_ref (Sec. 3.2); the default: the best here at a millisecond a motion '
+        '(docs/reference-models.md), elasto_static is the paper\'s',
         choices=tuple(ReferenceModel),
     ),
     Param('wait_for', ['pid_controller'], 'node names that must subscribe before references are sent'),

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from cdpr_model.control.supervision import Event
+from cdpr_model.control.events import Event
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
 from cdpr_model.reference.scenario import default_trajectory
 from cdpr_msgs.msg import EndEffectorSample, Status, Trajectory

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from builtin_interfaces.msg import Time
 
-from cdpr_model.control.supervision import Command
+from cdpr_model.control.controller_io import Command
 from cdpr_msgs.msg import TorqueCommandChunk
 from cdpr_ros.convert import float64_array
 

@@ -20,8 +20,8 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 
+from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface, JointNamesError, JointOrder
-from cdpr_model.control.supervision import Mode
 from cdpr_model.mechanics.robot import Robot, RobotFileError, load_robot
 
 

@@ -2,7 +2,7 @@
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from cdpr_model.control.supervision import Mode
+from cdpr_model.control.events import Mode
 
 # Per-tick control data (states, references, commands): reliable, with 10 s of history at 1 kHz so
 # a reader has to fall 10 s behind before a tick is overwritten. (Keep-all was measured slower: its

@@ -13,8 +13,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from cdpr_model.control.events import Event, Level, Report
 from cdpr_model.control.health import Health
-from cdpr_model.control.supervision import Event, Level, Report
 from cdpr_model.control.throttle import THROTTLE_PERIOD, ReportThrottle
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import DIAGNOSTICS, STATUS
@@ -82,7 +82,7 @@ class StatusReporter:
             log.fatal(text)
 
     def publish(self, reports: Iterable[Report]) -> None:
-        """Report what a supervisor (:mod:`cdpr_model.control.supervision`) said, event by event."""
+        """Report what a supervisor (:mod:`cdpr_model.control.plant_supervisor`, ...) said, event by event."""
         for r in reports:
             self.report(int(r.level), r.event, r.message, r.tick)
 

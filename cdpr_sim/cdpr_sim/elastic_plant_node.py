@@ -8,12 +8,12 @@ one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k 
 ``plant_state`` (ground truth), ``plant_state_chunk`` (the same, ``truth_chunk`` ticks a message),
 ``markers``, ``platform_pose`` and ``platform_twist``.
 
-Fault handling is :class:`cdpr_model.control.supervision.PlantSupervisor`'s: in ``lockstep`` a tick advances
-only once its command has arrived, and a wait longer than ``wait_period`` publishes ``/clock`` and the
-state again (``waiting_for_command`` after ``wait_report``); in ``free_run`` ticks follow the wall
-clock, late commands are counted, too-old ones dropped, and ``command_timeout`` without a command
-engages the brakes (:func:`cdpr_model.simulation.plant.brake_advance`). Services ``estop`` / ``estop_reset``
-(``std_srvs/Trigger``) engage and release the brakes in either mode.
+Fault handling is :class:`cdpr_model.control.plant_supervisor.PlantSupervisor`'s: in ``lockstep`` a tick
+advances only once its command has arrived, and a wait longer than ``wait_period`` publishes ``/clock``
+and the state again (``waiting_for_command`` after ``wait_report``); in ``free_run`` ticks follow the
+wall clock, late commands are counted, too-old ones dropped, and ``command_timeout`` without a command
+engages the brakes (:func:`cdpr_model.simulation.plant.brake_advance`). Services ``estop`` /
+``estop_reset`` (``std_srvs/Trigger``) engage and release the brakes in either mode.
 
 With ``interface: ros2_control`` (free-run only) it stands in for ros2_control hardware: it publishes
 ``sensor_msgs/JointState`` on ``joint_states`` (``joint_names`` order, stamped with this node's clock,
@@ -46,16 +46,10 @@ from std_msgs.msg import ColorRGBA, Float64MultiArray, Header, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
+from cdpr_model.control.events import Event, Mode
 from cdpr_model.control.joint_interface import Interface, effort_command
 from cdpr_model.control.latency import LatencyHistogram
-from cdpr_model.control.supervision import (
-    Event,
-    ForeignCommands,
-    Mode,
-    PlantSettings,
-    PlantStep,
-    PlantSupervisor,
-)
+from cdpr_model.control.plant_supervisor import ForeignCommands, PlantSettings, PlantStep, PlantSupervisor
 from cdpr_model.mechanics.description import urdf
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.kinematics import cable_geometry

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from cdpr_model.control.supervision import ControllerSupervisor, Event, Level, Report
+from cdpr_model.control.controller_supervisor import ControllerSupervisor
+from cdpr_model.control.events import Event, Level, Report
 
 ENGAGE, RELEASE = 1.0, 0.0     # the value per joint on the line
 # the supervisor's safe stops that holding a torque cannot cover: nothing to close the loop on

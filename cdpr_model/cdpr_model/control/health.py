@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
-from cdpr_model.control.supervision import Event, Level, Report
+from cdpr_model.control.events import Event, Level, Report
 
 # event that starts a condition -> the events that end it
 CONDITIONS: dict[Event, frozenset[Event]] = {
@@ -23,7 +23,7 @@ CONDITIONS: dict[Event, frozenset[Event]] = {
     Event.TENSION_LIMIT: frozenset({Event.TENSIONS_WITHIN_LIMIT}),
     Event.DRUM_END_STOP: frozenset({Event.DRUMS_OFF_END_STOPS}),
     Event.FLOOR_CONTACT: frozenset({Event.OFF_THE_FLOOR}),
-    # the controller: every disengagement ends in one 'rejoined' (cdpr_model.control.supervision)
+    # the controller: every disengagement ends in one 'rejoined' (cdpr_model.control.controller_supervisor)
     Event.STATE_STALE: frozenset({Event.REJOINED}),
     Event.REFERENCE_STALE: frozenset({Event.REJOINED}),
     Event.STATE_GAP: frozenset({Event.REJOINED}),

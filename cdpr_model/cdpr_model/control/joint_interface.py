@@ -5,8 +5,8 @@ velocities and efforts in any order, stamped, with no tick; an effort ``forward_
 takes a ``std_msgs/Float64MultiArray`` in its ``joints`` order. :class:`JointOrder` maps between such
 an order and the robot file's cable order; :class:`JointStateReader` checks each state (every robot
 joint present once, no other joint, stamp age) and numbers the accepted ones as feedback ticks from
-their stamps, so :class:`cdpr_model.control.supervision.ControllerSupervisor` runs on them unchanged;
-velocities and efforts the hardware does not export are estimated or stood in for.
+their stamps, so :class:`cdpr_model.control.controller_supervisor.ControllerSupervisor` runs on
+them unchanged; velocities and efforts the hardware does not export are estimated or stood in for.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from functools import cached_property
 
 import numpy as np
 
-from cdpr_model.control.supervision import Event, Level, Report
+from cdpr_model.control.events import Event, Level, Report
 
 
 class Interface(StrEnum):
@@ -103,7 +103,7 @@ class JointStateReader:
       their stamps, (q_k - q_k-1) / (t_k - t_k-1): first order, it lags half a sample period (dt / 2),
       and the first state's is 0;
     - effort (any one missing): ``applied_torque`` is None, and the supervisor takes the torque it
-      commanded last instead (:class:`cdpr_model.control.supervision.ControllerSupervisor`).
+      commanded last instead (:class:`cdpr_model.control.controller_supervisor.ControllerSupervisor`).
 
     Each is said once when it starts (``velocity_estimated``, ``effort_unavailable``), and again if it
     stops and starts again. The node's status reporter throttles repeated rejections.

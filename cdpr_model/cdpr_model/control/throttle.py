@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, replace
 
-from cdpr_model.control.supervision import Event, Level, Report
+from cdpr_model.control.events import Event, Level, Report
 
 THROTTLE_PERIOD = 1.0      # s between two reports of one kind of fault
 # Each answers one request (a service call, a goal message) and names what was wrong with it: never held.

@@ -16,7 +16,8 @@ import numba
 import numpy as np
 
 from cdpr_model.control.controller import PidGains, _pid, initial_controller_state
-from cdpr_model.simulation.plant import PlantModel, _cables, _step, _workspace
+from cdpr_model.simulation.plant import PlantModel
+from cdpr_model.simulation.plant_kernels import _cables, _step, _workspace
 
 __all__ = [
     'ClosedLoopLog', 'LoopInputs', 'LoopState', 'advance_prescribed', 'reference_arrays',

@@ -21,14 +21,21 @@ from enum import StrEnum
 from functools import cached_property
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
 from cdpr_model.mechanics.elastic import CableLaw, cable_tensions, static_equilibrium
-from cdpr_model.mechanics.kinematics import angular_velocity_map, cable_geometry, euler_rotation
+from cdpr_model.mechanics.kinematics import angular_velocity_map, cable_geometry
 from cdpr_model.mechanics.robot import Robot
+from cdpr_model.simulation.plant_kernels import (
+    KernelParams,
+    _advance,
+    _fill_outputs,
+    _outputs,
+    _tick,
+    _workspace,
+)
 
 __all__ = [
     'BrakeStep',
@@ -55,30 +62,6 @@ class Friction(StrEnum):
 
 _FLOAT64 = np.dtype(np.float64)   # native float64: what the kernels read (compared by identity)
 NEAR_DRY_VELOCITY = 0.01   # rad/s: tanh(q'/eps) reaches 76 % of zeta_d at 0.5 mm/s of cable
-
-
-class KernelParams(NamedTuple):
-    """The plant's parameters as the compiled kernels take them (one argument instead of nineteen)."""
-
-    n: int
-    dof: int
-    b: np.ndarray           # exit points, (n, 3), m
-    a: np.ndarray           # anchor points, (n, 3), m, platform frame
-    es: np.ndarray          # (n,), N
-    chi: float              # m/rad
-    iact: float             # kg m^2; <= 0: the winches follow a prescribed acceleration
-    dry: float              # N m
-    visc: float             # N m s/rad
-    eps: float              # rad/s
-    mass: float             # kg
-    iinv: np.ndarray        # (3, 3), 1/(kg m^2)
-    ip: np.ndarray          # (3, 3), kg m^2
-    g: np.ndarray           # (3,), m/s^2
-    law: int                # 0: Eq. (13), 1: Hooke
-    substeps: int
-    qmin: np.ndarray        # (n,), rad
-    qmax: np.ndarray        # (n,), rad
-    floor: float            # m
 
 
 @dataclass(frozen=True)
@@ -175,163 +158,6 @@ def make_plant_model(
         q_max=np.array([c.length_max for c in robot.cables]) / a.chi,
         floor_z=float(robot.floor_z),
     )
-
-
-@numba.njit(cache=True, inline='always')
-def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba types it
-    """Fill cable lengths, unit vectors, rotated anchors and tensions (Eq. 1, 3, 13)."""
-    n, dof, b, a, es, chi, law = p.n, p.dof, p.b, p.a, p.es, p.chi, p.law
-    off = 2 * n
-    if dof == 6:
-        r = euler_rotation(y[off + 3], y[off + 4], y[off + 5])
-    for i in range(n):
-        if dof == 6:
-            for k in range(3):
-                anchors_b[i, k] = r[k, 0] * a[i, 0] + r[k, 1] * a[i, 1] + r[k, 2] * a[i, 2]
-        else:
-            for k in range(3):
-                anchors_b[i, k] = 0.0
-        v0 = b[i, 0] - y[off] - anchors_b[i, 0]
-        v1 = b[i, 1] - y[off + 1] - anchors_b[i, 1]
-        v2 = b[i, 2] - y[off + 2] - anchors_b[i, 2]
-        length = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-        lengths[i] = length
-        units[i, 0] = v0 / length
-        units[i, 1] = v1 / length
-        units[i, 2] = v2 / length
-        l0 = chi * y[i]
-        dl = length - l0
-        if dl > 0.0:
-            tau[i] = es[i] * dl / (length if law == 0 else l0)
-        else:
-            tau[i] = 0.0
-
-
-@numba.njit(cache=True, inline='always')
-def _derivative(y, zeta, p, out, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba
-    """The plant's right-hand side y' at y under the held torque zeta, into out.
-
-    ``lengths`` (n,), ``units`` (n, 3), ``anchors_b`` (n, 3) and ``tau`` (n,) are scratch arrays it fills
-    (allocated once per tick by the caller, not once per evaluation).
-    """
-    n, dof, chi, iact, dry, visc, eps = p.n, p.dof, p.chi, p.iact, p.dry, p.visc, p.eps
-    mass, iinv, ip, g = p.mass, p.iinv, p.ip, p.g
-    _cables(y, p, lengths, units, anchors_b, tau)
-    for i in range(n):
-        qd = y[n + i]
-        out[i] = qd
-        if iact > 0.0:
-            out[n + i] = (zeta[i] + chi * tau[i] - dry * np.tanh(qd / eps) - visc * qd) / iact
-        else:
-            out[n + i] = zeta[i]               # prescribed winch acceleration (end-effector-only model)
-    off = 2 * n
-    fx = mass * g[0]
-    fy = mass * g[1]
-    fz = mass * g[2]
-    for i in range(n):
-        fx += tau[i] * units[i, 0]
-        fy += tau[i] * units[i, 1]
-        fz += tau[i] * units[i, 2]
-    out[off] = y[off + dof]
-    out[off + 1] = y[off + dof + 1]
-    out[off + 2] = y[off + dof + 2]
-    out[off + dof] = fx / mass
-    out[off + dof + 1] = fy / mass
-    out[off + dof + 2] = fz / mass
-    if dof == 6:
-        phi, theta = y[off + 3], y[off + 4]
-        wx, wy, wz = y[off + 9], y[off + 10], y[off + 11]
-        mx = 0.0
-        my = 0.0
-        mz = 0.0
-        for i in range(n):
-            # moment of tau_i d_i about P: (R a_i) x d_i, Eq. (3)
-            mx += tau[i] * (anchors_b[i, 1] * units[i, 2] - anchors_b[i, 2] * units[i, 1])
-            my += tau[i] * (anchors_b[i, 2] * units[i, 0] - anchors_b[i, 0] * units[i, 2])
-            mz += tau[i] * (anchors_b[i, 0] * units[i, 1] - anchors_b[i, 1] * units[i, 0])
-        r = euler_rotation(phi, theta, y[off + 5])
-        ib = r @ ip @ r.T
-        ibinv = r @ iinv @ r.T
-        hx = ib[0, 0] * wx + ib[0, 1] * wy + ib[0, 2] * wz
-        hy = ib[1, 0] * wx + ib[1, 1] * wy + ib[1, 2] * wz
-        hz = ib[2, 0] * wx + ib[2, 1] * wy + ib[2, 2] * wz
-        # Euler's equation in the base frame: I_b w' = moment - w x (I_b w)
-        ex = mx - (wy * hz - wz * hy)
-        ey = my - (wz * hx - wx * hz)
-        ez = mz - (wx * hy - wy * hx)
-        out[off + 9] = ibinv[0, 0] * ex + ibinv[0, 1] * ey + ibinv[0, 2] * ez
-        out[off + 10] = ibinv[1, 0] * ex + ibinv[1, 1] * ey + ibinv[1, 2] * ez
-        out[off + 11] = ibinv[2, 0] * ex + ibinv[2, 1] * ey + ibinv[2, 2] * ez
-        c1, s1 = np.cos(phi), np.sin(phi)
-        c2, s2 = np.cos(theta), np.sin(theta)
-        psid = (c1 * wz - s1 * wy) / c2        # inverse of omega = E(o) o'
-        out[off + 3] = wx - s2 * psid
-        out[off + 4] = c1 * wy + s1 * wz
-        out[off + 5] = psid
-
-
-@numba.njit(cache=True, inline='always')
-def _limits(out, p):  # type: ignore[no-untyped-def]  # numba types it
-    """Hard stops after a sub-step: a drum at its end stop stays there, P rests on the floor."""
-    n, dof, qmin, qmax, floor = p.n, p.dof, p.qmin, p.qmax, p.floor
-    for i in range(n):
-        if out[i] > qmax[i]:
-            out[i] = qmax[i]
-            if out[n + i] > 0.0:
-                out[n + i] = 0.0
-        elif out[i] < qmin[i]:
-            out[i] = qmin[i]
-            if out[n + i] < 0.0:
-                out[n + i] = 0.0
-    off = 2 * n
-    if out[off + 2] < floor:
-        out[off + 2] = floor
-        for k in range(3):             # an inelastic landing, held by friction
-            out[off + dof + k] = 0.0
-
-
-@numba.njit(cache=True)
-def _workspace(size, n):  # type: ignore[no-untyped-def]  # numba types it
-    """Scratch of _step: RK4 stages (5, size), lengths and tensions (2, n), units, anchors (2, n, 3)."""
-    return np.empty((5, size)), np.empty((2, n)), np.empty((2, n, 3))
-
-
-@numba.njit(cache=True, inline='always')
-def _step(out, zeta, dt, p, stages, per_cable, vectors):  # type: ignore[no-untyped-def]  # numba types it
-    """One control period dt under the held torque zeta, in place on ``out``.
-
-    RK4 sub-steps, each followed by the hard stops; the scratch comes from :func:`_workspace`, so a loop
-    allocates nothing per tick.
-    """
-    substeps = p.substeps
-    size = out.size
-    h = dt / substeps
-    k1, k2, k3, k4, tmp = stages[0], stages[1], stages[2], stages[3], stages[4]
-    lengths, tau = per_cable[0], per_cable[1]
-    units, anchors_b = vectors[0], vectors[1]
-    for _ in range(substeps):
-        _derivative(out, zeta, p, k1, lengths, units, anchors_b, tau)
-        for j in range(size):
-            tmp[j] = out[j] + 0.5 * h * k1[j]
-        _derivative(tmp, zeta, p, k2, lengths, units, anchors_b, tau)
-        for j in range(size):
-            tmp[j] = out[j] + 0.5 * h * k2[j]
-        _derivative(tmp, zeta, p, k3, lengths, units, anchors_b, tau)
-        for j in range(size):
-            tmp[j] = out[j] + h * k3[j]
-        _derivative(tmp, zeta, p, k4, lengths, units, anchors_b, tau)
-        for j in range(size):
-            out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
-        _limits(out, p)
-
-
-@numba.njit(cache=True)
-def _advance(y, zeta, dt, p):  # type: ignore[no-untyped-def]  # numba types it
-    """One control period dt under the held torque zeta (:func:`_step` on a copy of y)."""
-    stages, per_cable, vectors = _workspace(y.size, p.n)
-    out = y.copy()
-    _step(out, zeta, dt, p, stages, per_cable, vectors)
-    return out
 
 
 def prescribed_advance(model: PlantModel, y: np.ndarray, qdd: np.ndarray, dt: float) -> np.ndarray:
@@ -471,53 +297,6 @@ def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
         end_stop=flags[1, :n],
         on_floor=bool(flags[2, 0]),
     )
-
-
-@numba.njit(cache=True, inline='always')
-def _fill_outputs(y, p, per_cable, vectors, values, flags):  # type: ignore[no-untyped-def]  # numba types it
-    """The values of :func:`plant_outputs` (Eq. 1, Eq. 13) into ``values`` (7, w) and ``flags`` (3, w).
-
-    Rows q, q', pose, twist, tau, l - chi q, chi q (their first n or dof entries), and flags slack and
-    end stop (per cable), on the floor ([2, 0]); the other entries are left as they are.
-    """
-    n, dof = p.n, p.dof
-    lengths, tau = per_cable[0], per_cable[1]
-    _cables(y, p, lengths, vectors[0], vectors[1], tau)
-    for i in range(n):
-        l0 = p.chi * y[i]
-        values[0, i] = y[i]
-        values[1, i] = y[n + i]
-        values[4, i] = tau[i]
-        values[5, i] = lengths[i] - l0
-        values[6, i] = l0
-        flags[0, i] = tau[i] <= 0.0
-        flags[1, i] = y[i] >= p.qmax[i] or y[i] <= p.qmin[i]
-    for j in range(dof):
-        values[2, j] = y[2 * n + j]
-        values[3, j] = y[2 * n + dof + j]
-    flags[2, 0] = y[2 * n + 2] <= p.floor
-
-
-@numba.njit(cache=True)
-def _outputs(y, p):  # type: ignore[no-untyped-def]  # numba types it
-    """The values of :func:`plant_outputs`, in fresh arrays (:func:`_fill_outputs`)."""
-    width = max(p.n, p.dof)
-    values = np.zeros((7, width))
-    flags = np.zeros((3, width), dtype=np.bool_)
-    _fill_outputs(y, p, np.empty((2, p.n)), np.empty((2, p.n, 3)), values, flags)
-    return values, flags
-
-
-@numba.njit(cache=True)
-def _tick(y, zeta, dt, fields, stages, per_cable, vectors, values, flags):  # type: ignore[no-untyped-def]  # numba
-    """One control period in place on y (:func:`_step`), then its outputs (:func:`_fill_outputs`).
-
-    ``fields``: those of :class:`KernelParams` as a plain tuple, which numba's dispatch types in 1.1 us
-    against 2.5 for the named one (a tick of the simulator node calls this once).
-    """
-    p = KernelParams(*fields)
-    _step(y, zeta, dt, p, stages, per_cable, vectors)
-    _fill_outputs(y, p, per_cable, vectors, values, flags)
 
 
 class PlantStepper:

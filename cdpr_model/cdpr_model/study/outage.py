@@ -1,6 +1,7 @@
 """Offline: the node set's loop with injected faults, through the nodes' supervisors, in simulated time.
 
-Not in the paper. The plant and the controller are the :mod:`cdpr_model.control.supervision` objects of
+Not in the paper. The plant and the controller are the supervisors
+(:mod:`cdpr_model.control.plant_supervisor`, :mod:`cdpr_model.control.controller_supervisor`) of
 ``cdpr_sim`` and ``cdpr_controller`` with the same physics and PID kernels; only the middleware is
 replaced by a perfect one (carrying the ``cdpr`` messages or, given joint orders, ros2_control's
 ``joint_states`` and unnamed effort commands) that can be told to lose a message, to hold the
@@ -20,17 +21,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cdpr_model.control.controller_io import ControllerSettings, Outcome
+from cdpr_model.control.controller_supervisor import ControllerSupervisor
+from cdpr_model.control.events import Event, Report
 from cdpr_model.control.joint_interface import JointOrder, JointReading, JointStateReader, effort_command
+from cdpr_model.control.plant_supervisor import PlantSettings, PlantSupervisor
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, ReferenceStream, sample_chunks
-from cdpr_model.control.supervision import (
-    ControllerSettings,
-    ControllerSupervisor,
-    Event,
-    Outcome,
-    PlantSettings,
-    PlantSupervisor,
-    Report,
-)
 from cdpr_model.reference.scenario import Scenario
 from cdpr_model.simulation.closed_loop import LoopInputs, reference_arrays
 from cdpr_model.simulation.plant import PlantModel, actuate, plant_outputs
