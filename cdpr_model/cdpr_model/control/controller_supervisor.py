@@ -149,12 +149,12 @@ class ControllerSupervisor:
         valid = []
         for tick, arrays, braked, stamp in states:
             effort = arrays['applied_torque']        # alone of the three, it may be None
-            given = {k: v for k, v in arrays.items() if v is not None}
+            given = arrays if effort is not None else {k: v for k, v in arrays.items() if v is not None}
             if len(given) < len(arrays) - (effort is None):
                 bad: Report | None = Report(Event.INPUT_REJECTED, Level.ERROR,
                                             f'actuator state tick {tick}: no position or velocity', tick)
             else:
-                bad = check_arrays('actuator state', tick, given, self.n)
+                bad = check_arrays('actuator state', tick, given, self.n)    # type: ignore[arg-type]
             if bad is not None:
                 out.reports.append(bad)
                 continue
