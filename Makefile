@@ -40,8 +40,11 @@ lint: build
 docs: build
 	$(ENV) python -m cdpr_bringup_scripts.parameters docs/parameters.md
 
+# the tests that start no ROS on both cores (pytest-xdist: 155 -> 94 s, 2026-12-20), then the ROS process
+# tests one at a time (they judge timing: a second worker beside them would be a busy machine)
 test: lint
-	$(ENV) python -m pytest tests --durations=12
+	$(ENV) python -m pytest tests -m 'not ros_process' -n 2 --durations=5 && \
+	  python -m pytest tests -m ros_process --durations=12
 
 demo: build
 	$(ENV) cdpr-demo
