@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from free_run_robot import free_run_robot
+from test_throttle import stands_for
 
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.mechanics.robot import load_robot
@@ -252,8 +253,7 @@ def test_ten_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_pat
         assert group.dead() is None, group.dead().last_lines()
         lines = controller.lines - before
     probe.destroy_node()
-    counts = [int(s.message.rsplit('[', 1)[1].split()[0]) if s.message.endswith(' s]') else 1
-              for s in rejected()]
+    counts = [stands_for(s.message) for s in rejected()]
     print(f'{sent:.1f} s of bad states: {len(rejected())} statuses for {sum(counts)}, {lines} log lines')
     assert "position of ['winch_1', 'winch_2', 'winch_3'] is not finite" in rejected()[0].message
     assert len(rejected()) <= sent + 2 and lines <= sent + 4              # one a second, and the once-notes

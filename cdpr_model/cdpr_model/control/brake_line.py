@@ -34,8 +34,7 @@ class BrakeLine:
         """Follow the supervisor after each of its outcomes: a report when the line or its reason changes."""
         if sup.estopped:
             reason = 'e-stop'
-        elif sup.stale in BRAKING:
-            assert sup.stale is not None
+        elif sup.stale is not None and sup.stale in BRAKING:
             reason = sup.stale.value
         else:
             reason = ''
