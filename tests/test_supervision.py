@@ -462,16 +462,21 @@ def test_braking_anywhere_in_the_motion_stops_every_drum_within_v_over_a_holds_i
     assert len(log.events(event)) == 1
 
 
-@pytest.mark.parametrize('outage', [0.3, 0.7, 1.5])
-def test_a_stalled_or_restarted_controller_rejoins_without_slack_and_reaches_the_goal(outage):
-    for faults in (Faults(stall=(2.6, outage)), Faults(lost_at=2.6, back_at=2.6 + outage)):
+# A stall or a restart lands where the scheduler puts it: across the motion (2 s to 5 s), short of
+# command_timeout (the winches hold the last torque) and past it (braked). At rejoin_speed 2 rad/s a
+# stall of 0.27 s at 2.0 or 2.25 s slackened a cable after the catch-up (4 of 90 stalls and restarts
+# from 2.0 s to 5.0 s, 2026-12-20); at the default 1 rad/s none did.
+@pytest.mark.parametrize('at', [2.0, 2.25, 2.6, 3.5])
+@pytest.mark.parametrize('outage', [0.27, 0.7, 1.5])
+def test_a_stalled_or_restarted_controller_rejoins_without_slack_and_reaches_the_goal(at, outage):
+    for faults in (Faults(stall=(at, outage)), Faults(lost_at=at, back_at=at + outage)):
         log = run(Mode.FREE_RUN, faults)
         assert log.braked.any() == (outage > 0.5)                  # command_timeout
         assert bool(log.events(Event.BRAKES_RELEASED)) == (outage > 0.5)
         assert log.events(Event.REJOINING) and log.events(Event.REJOINED)
         if faults.stall is not None:
             assert log.events(Event.STATE_GAP)                      # it noticed it was held up
-        assert log.slack_ticks.size == 0 and log.tensions.min() > 0.5
+        assert log.slack_ticks.size == 0 and log.tensions.min() > 0.5, (faults, log.tensions.min())
         final = log.states[-1][2 * N:2 * N + 3]
         assert np.max(np.abs(final - ROBOT.trajectory.goal)) < 1e-3, faults
 

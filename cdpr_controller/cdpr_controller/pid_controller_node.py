@@ -148,7 +148,7 @@ PARAMS = [
     ),
     Param(
         'rejoin_speed',
-        2.0,
+        1.0,
         'engaging away from the reference: peak joint speed at which the offset is removed',
         'rad/s',
         low=1e-6,

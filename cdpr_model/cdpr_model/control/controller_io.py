@@ -27,7 +27,7 @@ class ControllerSettings:
     state_timeout: float = 0.25         # s
     reference_timeout: float = 0.5      # s
     max_error: float = 2.0              # rad
-    rejoin_speed: float = 2.0           # rad/s
+    rejoin_speed: float = 1.0           # rad/s
     rejoin_tolerance: float = 1e-3      # rad
     rejoin_deceleration: float = 5.0    # rad/s^2
     safe_behaviour: SafeBehaviour = SafeBehaviour.HOLD
