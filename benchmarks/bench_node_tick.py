@@ -4,7 +4,7 @@ Both nodes run in this process in lockstep, as in a composition (:mod:`cdpr_ros.
 of their own, so nothing they publish is read or written to DDS: what is timed is a node's own work for
 one tick, from the callback its hot path calls to the messages it hands on.
 
-- plant: ``_on_command`` with the command of the previous tick (the supervisor, one step of the plant,
+- plant: ``port.on_command`` with the command of the previous tick (the supervisor, one step of the plant,
   the state, the checks of ``observe``): it advances one tick;
 - controller: ``_on_states`` with the state of a tick (checks, the PID law, the command, the request),
   and ``_store_reference`` with a message of 100 samples every 100 ticks.
@@ -41,11 +41,11 @@ ARGS = ['--ros-args', '-p', 'mode:=lockstep', '-p', 'robot:=creator',
 
 
 def _plant_round(plant: ElasticPlantNode, commands: list[TorqueCommand]) -> float:
-    """Microseconds a tick of ``_on_command`` for the next ``TICKS`` commands."""
+    """Microseconds a tick of ``port.on_command`` for the next ``TICKS`` commands."""
     first, delay = plant.k, plant.robot.control.delay_ticks
     t0 = time.perf_counter()
     for tick in range(first, first + TICKS):
-        plant._on_command(commands[applied_command_tick(tick, delay)])   # the one tick k waits for
+        plant.port.on_command(commands[applied_command_tick(tick, delay)])   # the one tick k waits for
     wall = time.perf_counter() - t0
     if plant.k != first + TICKS:
         raise RuntimeError(f'the plant went from tick {first} to {plant.k}, not by {TICKS}')
@@ -98,7 +98,7 @@ def main() -> None:
             for t in range(0, total, SAMPLES // ratio)
         }
         plant._on_start(Trigger.Request(), Trigger.Response())
-        plant._on_command(commands[0])          # time starts (the first j_beta ticks hold zeta0)
+        plant.port.on_command(commands[0])          # time starts (the first j_beta ticks hold zeta0)
         # one round each to warm up, then alternating
         figures: dict[str, list[float]] = {'plant': [], 'controller': []}
         _plant_round(plant, commands)

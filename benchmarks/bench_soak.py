@@ -37,6 +37,7 @@ from cdpr_bringup_scripts.processes import NodeGroup, ros_args  # noqa: E402
 from cdpr_model.mechanics.robot import load_robot  # noqa: E402
 from cdpr_msgs.msg import Status  # noqa: E402
 from cdpr_ros.qos import GOAL, STATUS_MONITOR  # noqa: E402
+from cdpr_ros.status import figures  # noqa: E402
 
 NS = '/soak'
 WATCHDOG = ('reference_stale', 'safe_stop', 'command_timeout', 'state_gap', 'rejoining', 'cable_slack',
@@ -106,7 +107,8 @@ def soak(model: str, period: float, duration: float, mode: str, robot_name: str)
             msg.header.stamp = watch.get_clock().now().to_msg()
             msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in target)
             msg.pose.orientation.w = 1.0
-            label = f'goal stamped {msg.header.stamp.sec}.{msg.header.stamp.nanosec:09d} s: '
+            stamp = {'goal_stamp_sec': float(msg.header.stamp.sec),
+                     'goal_stamp_nanosec': float(msg.header.stamp.nanosec)}
             sent = time.monotonic()
             first_status = len(seen)
             goal_pub.publish(msg)
@@ -116,7 +118,8 @@ def soak(model: str, period: float, duration: float, mode: str, robot_name: str)
                     next_sample += 10.0
                     for name, proc in procs.items():
                         memory[name].append((time.monotonic() - t0, _rss_mb(proc.proc.pid)))
-            mine = [(t, s) for t, s in seen[first_status:] if s.message.startswith(label)]
+            mine = [(t, s) for t, s in seen[first_status:]
+                    if {k: v for k, v in figures(s).items() if k in stamp} == stamp]
             accepted = next(((t, s) for t, s in mine if s.code == 'goal_accepted'), None)
             record: dict[str, Any] = {'goal': i, 'target': target.tolist(),
                                       'outcome': [s.code for _, s in mine]}

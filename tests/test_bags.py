@@ -16,10 +16,11 @@ from rosbags.rosbag2 import Reader
 
 from cdpr_bringup_scripts.bag_io import custom_data, mcap_file, read_messages, repair_bag, typestore
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
+from cdpr_bringup_scripts.progress import RecordingProgress, bag_complete
 from cdpr_bringup_scripts.recorder import records
-from cdpr_bringup_scripts.ros_backend import bag_complete
 from cdpr_msgs.msg import PlantStateChunk
 from cdpr_ros.qos import CONTROL
+from cdpr_ros.status import figures
 from cdpr_ros.ticks import message_ticks
 
 
@@ -160,8 +161,8 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_co
     bag = tmp_path / 'killed'
     watch = rclpy.create_node('cdpr_test_killbag_watch')
     progress = []         # the recorder's 'recording' reports
-    watch.create_subscription(Status, '/killbag/status', lambda s: progress.append(json.loads(s.message))
-                              if s.code == 'recording' else None, STATUS_MONITOR)
+    watch.create_subscription(Status, '/killbag/status', lambda s: progress.append(
+        RecordingProgress.from_figures(figures(s))) if s.code == 'recording' else None, STATUS_MONITOR)
     with NodeGroup() as group:
         group.start('cdpr_sim', 'elastic_plant', ros_args('/killbag', {'end_time': 0.0, 'mode': 'free_run'}))
         group.start(
@@ -188,7 +189,7 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_co
         # killed once 3 s of the loop are recorded (by its counts, not a fixed time: the start takes
         # longer on a loaded machine; the latched trajectory alone is 4 chunks)
         deadline = time.monotonic() + 120.0
-        while not progress or progress[-1]['messages'].get('/killbag/plant_state', 0) < 3000:
+        while not progress or progress[-1].messages.get('/killbag/plant_state', 0) < 3000:
             assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
             rclpy.spin_once(watch, timeout_sec=0.05)
         watch.destroy_node()
@@ -233,13 +234,14 @@ def test_models_run_two_at_a_time_each_in_its_own_domain_with_the_offline_result
 def test_a_bag_is_complete_once_its_states_stop_growing_hold_every_tick_and_the_trajectory_is_in():
     def report(states, commands, trajectory=1, status=7, chunks=True):
         suffix = '_chunk' if chunks else ''
-        return json.dumps({
+        progress = RecordingProgress(
             # tick 0 alone, then ticks 1.. in chunks of 100
-            'messages': {f'/r/plant_state{suffix}': 1 + (-(-states // 100) if chunks else states),
-                         f'/r/torque_command{suffix}': commands, '/r/desired_trajectory': trajectory,
-                         '/r/status': status},
-            'through': {f'/r/plant_state{suffix}': states, f'/r/torque_command{suffix}': commands},
-        })
+            {f'/r/plant_state{suffix}': 1 + (-(-states // 100) if chunks else states),
+             f'/r/torque_command{suffix}': commands, '/r/desired_trajectory': trajectory,
+             '/r/status': status},
+            {f'/r/plant_state{suffix}': states, f'/r/torque_command{suffix}': commands},
+        )
+        return RecordingProgress.from_figures(progress.values())        # as a status carries it
 
     for chunks in (True, False):
         def two(first, second, chunks=chunks):
@@ -290,11 +292,11 @@ def test_the_recorder_keeps_a_chunk_whose_ticks_it_cannot_read_says_so_and_count
         rec = group.start('cdpr_bringup_scripts', 'recorder', ros_args('/odd', {'output': str(bag)}))
 
         def report():
-            reports = [json.loads(s.message) for s in seen if s.code == 'recording']
-            return reports[-1] if reports else {}
+            reports = [RecordingProgress.from_figures(figures(s)) for s in seen if s.code == 'recording']
+            return reports[-1] if reports else RecordingProgress()
 
         deadline = time.monotonic() + 60.0
-        while report().get('through', {}).get('/odd/plant_state_chunk', -1) < 4:
+        while report().through.get('/odd/plant_state_chunk', -1) < 4:
             assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
             pub.publish(good)                             # until the recorder has subscribed
             rclpy.spin_once(node, timeout_sec=0.1)
@@ -304,7 +306,7 @@ def test_the_recorder_keeps_a_chunk_whose_ticks_it_cannot_read_says_so_and_count
             rclpy.spin_once(node, timeout_sec=0.1)
         rejected = next(s for s in seen if s.code == 'input_rejected')
         assert '/odd/plant_state_chunk' in rejected.message and 'unreadable' in rejected.message
-        assert report()['through']['/odd/plant_state_chunk'] == 4
+        assert report().through['/odd/plant_state_chunk'] == 4
         group.stop_one(rec)
     node.destroy_node()
     with open(mcap_file(bag), 'rb') as f:

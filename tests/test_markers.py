@@ -14,7 +14,9 @@ def test_markers_follow_the_platform_and_colour_each_cable_by_its_tension(ros_co
     from cdpr_model.simulation.plant import plant_advance, plant_outputs
     from cdpr_ros.convert import stamp
     from cdpr_sim.elastic_plant_node import ElasticPlantNode
+    from cdpr_sim.markers import CableMarkers
     node = ElasticPlantNode()
+    markers = CableMarkers(node.robot, node.p['frame_id'])
     try:
         robot, n = node.robot, node.robot.n_cables
         tmax = float(np.max(robot.tension_max))
@@ -27,7 +29,7 @@ def test_markers_follow_the_platform_and_colour_each_cable_by_its_tension(ros_co
                 tensions[1] = 0.0
                 out = out._replace(tensions=tensions, slack=tensions <= 0.0)
             # what went on the wire, read back: the markers are updated in place between publications
-            wire = serialize_message(node._markers(out, stamp(0.1 * k)))
+            wire = serialize_message(markers.update(out.pose, out.tensions, out.slack, stamp(0.1 * k)))
             sent.append((out, stamp(0.1 * k), deserialize_message(wire, MarkerArray)))
             for _ in range(200):
                 y = plant_advance(node.model, y, 0.5 * node.zeta0, node.dt)

@@ -283,7 +283,7 @@ def test_a_controller_lost_mid_motion_braked_and_restarted_rejoins_with_every_ca
         )
         ramp = log.events(Event.REJOINING)
         assert (
-            len(ramp) == 1 and float(ramp[0].message.split('over ')[1].split(' s')[0]) > 1.0
+            len(ramp) == 1 and ramp[0].figures()['ramp_s'] > 1.0
         )  # a real rejoin
         assert log.slack_ticks.size == 0, (outage, log.slack_ticks[:5])
         assert log.tensions[lost:].min() > 1.0                    # N, with margin

@@ -33,8 +33,9 @@ GOALS = [(0.299, -0.047, 1.0), (0.299, -0.047, 0.7)]     # m, one every 6,000 ti
 
 
 def _sizes(plant, controller, ff):
-    return {'plant sent_at': len(plant.sent_at), 'plant recent': len(plant.recent),
-            'plant latency bins': len(plant.latencies.bins), 'controller refs': len(controller.sup.refs),
+    return {'plant sent_at': len(plant.port.latency), 'plant recent': len(plant.recent),
+            'plant latency bins': len(plant.port.latency.histogram.bins),
+            'controller refs': len(controller.sup.refs),
             'controller pending': len(controller.sup.pending),
             'feedforward samples': ff.motion.retained_samples}
 
@@ -73,7 +74,7 @@ def test_no_node_keeps_more_after_100000_ticks_than_after_20000():
                 g.pose.orientation.w = 1.0
                 goals += 1
                 ff._on_goal(g)
-                while ff.pending is not None:      # as a slow process would: the loop waits for it
+                while ff.desk.pending is not None:     # as a slow process would: the loop waits for it
                     time.sleep(0.002)
                     ff._poll()
             if k < CHECK <= plant.k:

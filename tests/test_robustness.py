@@ -1,7 +1,6 @@
 """Bad input, stale data and malformed messages against the real node processes."""
 
 import dataclasses
-import json
 import math
 import os
 import signal
@@ -19,6 +18,7 @@ from test_throttle import stands_for
 from cdpr_bringup_scripts.bag_io import read_messages
 from cdpr_bringup_scripts.parameters import NODES
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
+from cdpr_bringup_scripts.progress import RecordingProgress
 from cdpr_model.control.events import Event
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.scenario import default_trajectory
@@ -35,6 +35,7 @@ from cdpr_ros.command_chunks import chunk_commands
 from cdpr_ros.convert import reference_ticks, trajectory_to_msg
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, REQUEST, STATUS_MONITOR
+from cdpr_ros.status import figures
 from cdpr_ros.truth import chunk_samples
 
 NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -342,7 +343,8 @@ def _wait_plant_time(probe, seconds, timeout=60.0):
 
 def _recording(probe, since=0):
     """The recorder's progress reports after ``probe.status[since]``: messages and ticks through by topic."""
-    return [json.loads(s.message) for s in probe.status[since:] if s.code == Event.RECORDING]
+    return [RecordingProgress.from_figures(figures(s))
+            for s in probe.status[since:] if s.code == Event.RECORDING]
 
 
 def _start_recorder(group, ns, bag, topics=RECORDED):
@@ -667,7 +669,7 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
                                                     'truth_chunk': TRUTH_CHUNK})
         # the rogue goes once the plant has matched this process and the recorder has the plant's tick 0
         def recorded():
-            return any(c['through'].get(f'{ns}/plant_state_chunk', -1) >= 0 for c in _recording(probe))
+            return any(c.through.get(f'{ns}/plant_state_chunk', -1) >= 0 for c in _recording(probe))
         assert probe.spin_for(60.0, until=lambda: probe.heard and recorded()), recorder.last_lines()
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
@@ -804,7 +806,7 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         return [s for s in probe.status if s.code == code]
 
     def said(code):
-        return sum(stands_for(s.message) for s in codes(code))     # a fault repeated is said with its count
+        return sum(stands_for(s) for s in codes(code))     # a fault repeated is said with its count
 
     with NodeGroup() as group:
         feedforward = {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}
@@ -852,7 +854,7 @@ def test_nan_and_inf_in_every_float_field_are_rejected_by_name_and_move_nothing(
         # the same fault three times within a second: said once at once, then once with its count
         assert probe.spin_for(10.0, until=lambda: said('sample_rejected') >= 9)
         for field in ('pose', 'twist', 'acceleration'):
-            assert sum(stands_for(s.message) for s in codes('sample_rejected')
+            assert sum(stands_for(s) for s in codes('sample_rejected')
                        if f'{field} is not finite' in s.message) == 3, field
 
         # FeedforwardReference and ActuatorState (controller): every array, one field at a time so that

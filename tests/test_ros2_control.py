@@ -256,7 +256,7 @@ def test_ten_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_pat
         assert group.dead() is None, group.dead().last_lines()
         lines = controller.lines - before
     probe.destroy_node()
-    counts = [stands_for(s.message) for s in rejected()]
+    counts = [stands_for(s) for s in rejected()]
     print(f'{sent:.1f} s of bad states: {len(rejected())} statuses for {sum(counts)}, {lines} log lines')
     assert "position of ['winch_1', 'winch_2', 'winch_3'] is not finite" in rejected()[0].message
     assert len(rejected()) <= sent + 2 and lines <= sent + 4              # one a second, and the once-notes

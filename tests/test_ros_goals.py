@@ -18,6 +18,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import GOAL, STATUS_MONITOR
+from cdpr_ros.status import figures
 
 pytestmark = pytest.mark.ros_process  # DDS entities in the test: a forked child (conftest)
 
@@ -131,8 +132,13 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
         goals.publish(_goal(watch, 0.923))
         assert spin_until(lambda: codes('goal_accepted'))
         assert spin_until(lambda: z() > PAUSE_AT[2] + 0.01), z()
-        goals.publish(_goal(watch, 0.80))
+        second = _goal(watch, 0.80)
+        goals.publish(second)
         assert spin_until(lambda: codes('goal_preempted') and len(codes('goal_reached')) >= 1), log()
+        # each report names its goal by stamp, in figures a program matches on (here: the second goal's)
+        stamp = {'goal_stamp_sec': second.header.stamp.sec, 'goal_stamp_nanosec': second.header.stamp.nanosec}
+        assert [figures(s) for s in (codes('goal_accepted')[-1], codes('goal_preempted')[-1],
+                                     codes('goal_reached')[-1])] == [stamp] * 3, log()
         reached = codes('goal_reached')[-1]
         assert spin_until(lambda: one_second_after(reached)), log()
         at_goal = poses[-1].pose.position

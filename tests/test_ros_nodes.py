@@ -1,7 +1,6 @@
 """The node set over real topics: discovery, lockstep equals offline, free-run, two robots, a killed node."""
 
 import os
-import re
 import subprocess
 import threading
 import time
@@ -24,6 +23,7 @@ from cdpr_model.simulation.plant import actuate
 from cdpr_model.study.experiment import run_model
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS_MONITOR
+from cdpr_ros.status import figures
 from cdpr_ros.ticks import message_ticks
 from cdpr_sim.elastic_plant_node import PARAMS as PLANT_PARAMS
 
@@ -124,7 +124,7 @@ def test_free_run_completes_and_its_plant_replays_the_offline_physics_exactly(sh
         sc, 'rigid', namespace='/freerun', mode='free_run', trajectory_file=str(short_motion), timeout=120
     )
     done = next(s for s in data.status if s.code == 'run_complete')
-    late = int(re.search(r'(\d+) late commands', done.message).group(1))
+    late = int(figures(done)['late_commands'])
     assert 0 <= late < done.tick
     assert done.tick == round(2.0 / r.control.dt_feedback)
     assert time.monotonic() - t0 >= 2.0  # free-run follows the wall clock

@@ -344,9 +344,10 @@ def test_skipped_states_are_reported_at_once_then_summed_once_per_report_period(
     for k in range(2400, 3100):                     # then none skipped; the remainder still comes out
         reports += [r for r in c.on_states([state(k)], 0.0).reports if r.event is Event.STATES_SKIPPED]
     assert [r.tick for r in reports] == [3, 1003, 2003, 3003]
-    counts = [int(r.message.split()[0]) for r in reports]
+    counts = [int(r.figures()['states']) for r in reports]
     assert counts[0] == 2 and sum(counts) == 2 * 600      # every skipped state counted once
-    assert '(ticks 4..1001)' in reports[1].message
+    assert (reports[1].figures()['first_tick'], reports[1].figures()['last_tick']) == (4, 1001)
+    assert reports[0].message.startswith('2 queued actuator states (ticks 0..1) skipped')   # for people
 
 
 def test_a_tracking_error_gives_the_safe_torque_until_the_error_is_back_under():

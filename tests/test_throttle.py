@@ -9,15 +9,15 @@ from cdpr_model.control.throttle import ReportThrottle, kind_of
 ROBOT = ('winch_1', 'winch_2', 'winch_3')
 
 
-def stands_for(message):
-    """How many reports a status message that went out stands for (the throttle's count, else 1)."""
-    if message.endswith(' s]') and ' such reports in ' in message:
-        return int(message.rsplit('[', 1)[1].split()[0])
-    return 1
+def stands_for(report):
+    """How many reports a Report or a Status that went out stands for (its ``reports`` figure, else 1)."""
+    if isinstance(report, Report):
+        return int(report.figures().get('reports', 1))
+    return int(dict(zip(report.keys, report.values, strict=True)).get('reports', 1))
 
 
 def _count(report):
-    return stands_for(report.message)
+    return stands_for(report)
 
 
 def test_a_fault_goes_out_at_once_then_at_most_once_a_period_with_the_count_it_stands_for():
@@ -27,6 +27,7 @@ def test_a_fault_goes_out_at_once_then_at_most_once_a_period_with_the_count_it_s
     assert t.offer(bad, 10.2) == [] and t.offer(bad, 10.5) == [] and t.flush(10.9) == []
     [out] = t.flush(11.0)
     assert out.message == 'bad [2 such reports in 1.0 s]' and out.level is Level.ERROR
+    assert out.figures() == {'reports': 2.0, 'over_s': 1.0}          # the same, for programs
     numbers = Report(Event.INPUT_REJECTED, Level.ERROR, "tick 12: winch_2 got [1.5e+06, -3, nan]", 12)
     assert kind_of(numbers) == (Event.INPUT_REJECTED, 'tick #: winch_# got [#, #, nan]')
     assert t.flush(12.5) == [] and t.offer(bad, 12.5) == [bad]          # quiet since: at once again

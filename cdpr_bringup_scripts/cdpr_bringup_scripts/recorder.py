@@ -24,6 +24,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from cdpr_bringup_scripts.bag_io import DEFAULT_CHUNK_SIZE, BagWriter, qos_dicts
+from cdpr_bringup_scripts.progress import RecordingProgress
 from cdpr_model.control.events import Event
 from cdpr_msgs.msg import Status
 from cdpr_ros.cdr import decode
@@ -131,9 +132,9 @@ class Recorder(Node):
     def _progress(self) -> None:
         self.polled.poll()      # counts that include everything received so far
         # What the bag holds, so a bring-up knows when it holds everything before stopping it.
-        report = {'messages': {t.name: t.count for t in self.bag.topics.values()},
-                  'through': {topic: c.through for topic, (_, _, c) in self.coverage.items()}}
-        self.status.report(Status.OK, Event.RECORDING, json.dumps(report, sort_keys=True), quiet=True)
+        progress = RecordingProgress({t.name: t.count for t in self.bag.topics.values()},
+                                     {topic: c.through for topic, (_, _, c) in self.coverage.items()})
+        self.status.report(Status.OK, Event.RECORDING, progress.text(), quiet=True, values=progress.values())
 
     def _on(self, topic: str, raw: bytes, info: dict) -> None:
         now = time.time_ns()

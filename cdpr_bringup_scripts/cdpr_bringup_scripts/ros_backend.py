@@ -6,7 +6,6 @@ Metrics come from the messages they exchanged (the same functions as the offline
 from __future__ import annotations
 
 import json
-import re
 import tempfile
 import time
 from dataclasses import asdict, dataclass
@@ -21,7 +20,9 @@ from std_srvs.srv import Trigger
 from cdpr_bringup_scripts.launcher import read_launch, shipped_launch_file, start_launch
 from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, params_file, ros_args
+from cdpr_bringup_scripts.progress import RecordingProgress, bag_complete
 from cdpr_model.control.events import Event, Mode
+from cdpr_model.control.run_summary import RunSummary
 from cdpr_model.reference.models import reference_trajectory
 from cdpr_model.reference.scenario import Scenario
 from cdpr_model.simulation.closed_loop import ClosedLoopLog
@@ -30,6 +31,7 @@ from cdpr_msgs.msg import PlantState, PlantStateChunk, Status, TorqueCommand, To
 from cdpr_ros.command_chunks import CommandSample, chunk_commands
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
+from cdpr_ros.status import figures
 from cdpr_ros.truth import TruthSample, chunk_samples
 
 # s without an answer from the plant's start service before the request is sent again
@@ -86,45 +88,16 @@ class Monitor(Node):
 
     def recorder_caught_up(self, namespace: str, ticks: int, every_command: bool = True) -> bool:
         """True once the recorder's progress reports say its bag is complete (:func:`bag_complete`)."""
-        reports = [s.message for s in self.data.status if s.code == Event.RECORDING]
-        return bag_complete(reports, namespace, ticks, every_command)
+        return bag_complete(self.progress(), namespace, ticks, every_command)
+
+    def progress(self) -> list[RecordingProgress]:
+        """The recorders' progress reports so far, read from their figures."""
+        return [RecordingProgress.from_figures(figures(s))
+                for s in self.data.status if s.code == Event.RECORDING]
 
     def has(self, code: Event) -> Status | None:
         """The first status received with this code, if any."""
         return next((s for s in self.data.status if s.code == code), None)
-
-
-def bag_complete(reports: list[str], namespace: str, ticks: int, every_command: bool = True) -> bool:
-    """True once a recorder's last two progress reports agree and its bag holds the run.
-
-    A report is the recorder's JSON: ``messages`` by topic, and ``through`` by topic of ticks (every tick
-    up to it is in the bag). After run_complete nothing more is published on the per-tick topics, so
-    counts that stopped growing are final. The plant's states must be there for all ``ticks`` (from
-    ``plant_state_chunk`` or, recorded per tick, ``plant_state``), in lockstep the commands too
-    (``torque_command_chunk`` or ``torque_command``; a free-run controller skips states). The latched
-    trajectory must be there too: the bag's analysis starts from it, and a recorder that discovered its
-    publisher late has it only later.
-    """
-    if len(reports) < 2:
-        return False
-    ns = namespace.rstrip('/')
-    last, before = json.loads(reports[-1]), json.loads(reports[-2])
-    # (a free-run controller answers the stopped plant's repeated state again and again, and the
-    # recorder's own reports go to the bag: only the plant's states must have stopped growing)
-    states = [f'{ns}/plant_state', f'{ns}/plant_state_chunk']
-    if any(last['messages'].get(k, 0) != before['messages'].get(k, 0) for k in states):
-        return False
-    if last['messages'].get(f'{ns}/desired_trajectory', 0) < 1:
-        return False
-    return recorded_through(last, ns, 'plant_state') >= ticks - 1 and (
-        not every_command or recorded_through(last, ns, 'torque_command') >= ticks - 1)
-
-
-def recorded_through(report: dict[str, Any], namespace: str, name: str) -> int:
-    """The newest tick up to which a recorder's ``report`` has every tick of ``name`` (or its chunks)."""
-    ns = namespace.rstrip('/')
-    through = report.get('through', {})
-    return max(int(through.get(f'{ns}/{name}', -1)), int(through.get(f'{ns}/{name}_chunk', -1)))
 
 
 def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) -> dict[str, object]:
@@ -257,7 +230,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 while not monitor.recorder_caught_up(namespace, total, Mode(mode) is Mode.LOCKSTEP):
                     monitor.spin_once()
                     if time.monotonic() > end:
-                        reports = [s.message for s in monitor.data.status if s.code == Event.RECORDING]
+                        reports = monitor.progress()
                         raise RunFailed(
                             f'the recorder did not catch up within 60 s with the {total} ticks: its last '
                             f'report {reports[-1] if reports else None}; last lines:\n{recorder.last_lines()}'
@@ -298,12 +271,9 @@ def _start_when_matched(
             return False
         if listeners < 2:
             return True
-        reports = [s for s in monitor.data.status if s.code == Event.RECORDING]
-        if not reports:
-            return False
-        report = json.loads(reports[-1].message)
-        return recorded_through(report, ns, 'plant_state') >= 0 and \
-            recorded_through(report, ns, 'torque_command') >= 0
+        reports = monitor.progress()
+        return bool(reports) and reports[-1].recorded_through(ns, 'plant_state') >= 0 and \
+            reports[-1].recorded_through(ns, 'torque_command') >= 0
 
     while not (monitor.count_subscribers(f'{ns}/plant_state_chunk') >= listeners
                and monitor.count_subscribers(f'{ns}/torque_command') >= 1
@@ -340,24 +310,22 @@ def _start_when_matched(
         _fail_if_dead(group)
 
 
-# the plant's run_complete report (cdpr_sim.elastic_plant_node); p50/p99 are 'nan' with no latency
-RUN_COMPLETE = re.compile(r'(\d+) ticks in ([\d.]+) s wall \(real-time factor ([\d.]+)\), (\d+) late '
-                          r'commands, state-to-command latency p50 (\S+) us p99 (\S+) us')
-
-
 def run_timing(data: Collected) -> dict[str, Any]:
     """A run's speed: the plant's run_complete figures and the CPU seconds of each process.
 
     Raises:
-        RunFailed: no run_complete report, or one this function cannot read.
+        RunFailed: no run_complete report, or one without this version's figures.
     """
     done = next((s for s in data.status if s.code == Event.RUN_COMPLETE), None)
-    m = RUN_COMPLETE.search(done.message) if done is not None else None
-    if m is None:
-        raise RunFailed(f'no readable run_complete report: {done.message if done else None!r}')
-    ticks, wall, rtf, late, p50, p99 = m.groups()
-    return {'ticks': int(ticks), 'wall_s': float(wall), 'real_time_factor': float(rtf),
-            'late_ticks': int(late), 'latency_p50_us': float(p50), 'latency_p99_us': float(p99),
+    if done is None:
+        raise RunFailed('no run_complete report')
+    try:
+        summary = RunSummary.from_figures(figures(done))
+    except (KeyError, ValueError) as exc:
+        raise RunFailed(f'a run_complete report without its figures ({exc}): {done.message!r}') from exc
+    return {'ticks': summary.ticks, 'wall_s': summary.wall_s, 'real_time_factor': summary.real_time_factor,
+            'late_ticks': summary.late_commands, 'latency_p50_us': summary.latency_p50_s * 1e6,
+            'latency_p99_us': summary.latency_p99_s * 1e6,
             'cpu_s': {label.rsplit('/', 1)[-1]: sec for label, sec in (data.cpu_seconds or {}).items()}}
 
 

@@ -45,25 +45,40 @@ class StatusReporter:
         node.create_timer(DIAGNOSTICS_PERIOD, self._diagnose, clock=wall)
         node.create_timer(THROTTLE_PERIOD / 4.0, self._flush, clock=wall)
 
-    def report(self, level: int, code: Event, message: str, tick: int = 0, quiet: bool = False) -> None:
-        """Publish and log one event, unless it repeats a fault (``quiet``: publish only, for progress)."""
+    def report(self, level: int, code: Event, message: str, tick: int = 0, quiet: bool = False,
+               values: Mapping[str, float] | None = None) -> None:
+        """Publish and log one event, unless it repeats a fault (``quiet``: publish only, for progress).
+
+        ``values`` are the event's figures for programs (``Status.keys`` and ``values``), each key ending
+        in its unit; the message is for people.
+        """
         now = time.monotonic()
-        report = Report(code, Level(min(level, Level.ERROR)), message, int(tick))
+        figures = tuple((k, float(v)) for k, v in (values or {}).items())
+        self.submit(Report(code, Level(min(level, Level.ERROR)), message, int(tick), figures), quiet, now,
+                    level)
+
+    def submit(self, report: Report, quiet: bool = False, now: float | None = None,
+               level: int | None = None) -> None:
+        """Publish and log a supervisor's report (throttled like :meth:`report`)."""
+        now = time.monotonic() if now is None else now
         self.health.note(report, now)
         for r in self.throttle.offer(report, now):
-            self._send(max(level, int(r.level)), r.event, r.message, r.tick, quiet)
+            self._send(r, max(int(r.level) if level is None else level, int(r.level)), quiet)
 
     def _flush(self) -> None:
         for r in self.throttle.flush(time.monotonic()):
-            self._send(int(r.level), r.event, r.message, r.tick, False)
+            self._send(r, int(r.level), False)
 
-    def _send(self, level: int, code: Event, message: str, tick: int, quiet: bool) -> None:
+    def _send(self, report: Report, level: int, quiet: bool) -> None:
+        code, message = report.event, report.message
         msg = Status(
             node=self._node.get_fully_qualified_name(),
             level=level,
             code=code.value,
             message=message,
-            tick=int(tick),
+            tick=int(report.tick),
+            keys=[k for k, _ in report.values],
+            values=[v for _, v in report.values],
         )
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
@@ -84,7 +99,7 @@ class StatusReporter:
     def publish(self, reports: Iterable[Report]) -> None:
         """Report what a supervisor (:mod:`cdpr_model.control.plant_supervisor`, ...) said, event by event."""
         for r in reports:
-            self.report(int(r.level), r.event, r.message, r.tick)
+            self.submit(r)
 
     def _diagnose(self) -> None:
         level, message = self.health.status(time.monotonic())
@@ -100,6 +115,11 @@ class StatusReporter:
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._diag_pub.publish(msg)
+
+
+def figures(status: Status) -> dict[str, float]:
+    """A received status's figures by key (``Status.keys`` and ``values``)."""
+    return dict(zip(status.keys, status.values, strict=True))
 
 
 def _text(value: object) -> str:

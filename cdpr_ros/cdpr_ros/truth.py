@@ -1,4 +1,4 @@
-"""Ground truth in chunks: the plant's ``PlantStateChunk`` builder and the samples its readers get back."""
+"""Ground truth: the plant's ``PlantState`` and ``PlantStateChunk`` builders and what readers get back."""
 
 from __future__ import annotations
 
@@ -6,15 +6,30 @@ from dataclasses import dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from std_msgs.msg import Header
 
 from cdpr_model.simulation.plant import PlantOutputs
-from cdpr_msgs.msg import PlantStateChunk
+from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk
+from cdpr_ros.builders import builder
 from cdpr_ros.convert import float64_array
+
+# per-tick messages, built without rosidl's __init__ (cdpr_ros.builders)
+_PLANT_STATE, _HEADER = builder(PlantState), builder(Header)
 
 # Per-cable / per-winch float fields and per-pose ones, in the message's order.
 _PER_WINCH = ('joint_position', 'joint_velocity', 'tensions', 'elongations', 'unstrained_lengths',
               'applied_torque')
 _PER_POSE = ('pose', 'twist')
+
+
+def plant_state(s: ActuatorState, out: PlantOutputs, braked: bool, frame_id: str) -> PlantState:
+    """The ground truth of the tick whose actuator state is ``s`` (its stamp, tick, joints and torques)."""
+    return _PLANT_STATE(
+        header=_HEADER(stamp=s.header.stamp, frame_id=frame_id), tick=s.tick, joint_position=s.position,
+        joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(),
+        tensions=out.tensions.tolist(), elongations=out.elongations.tolist(),
+        unstrained_lengths=out.unstrained.tolist(), applied_torque=s.applied_torque,
+        slack=out.slack.tolist(), saturated=s.saturated, braked=braked)
 
 
 @dataclass(frozen=True)

@@ -195,6 +195,8 @@ class ControllerSupervisor:
                 f'{self.skipped} queued actuator states (ticks {self.skipped_first}..{self.skipped_last}) '
                 'skipped: commands from them would come too late',
                 tick,
+                (('states', float(self.skipped)), ('first_tick', float(self.skipped_first)),
+                 ('last_tick', float(self.skipped_last))),
             )
         )
         self.skipped = 0
@@ -395,6 +397,7 @@ class ControllerSupervisor:
                     f'engaging at tick {st.tick} {worst:.4f} rad from the '
                     f'reference: joining it over {self.ramp.ticks * self.gains.dt:.3f} s',
                     st.tick,
+                    (('offset_rad', worst), ('ramp_s', self.ramp.ticks * self.gains.dt)),
                 )
             )
 

@@ -92,3 +92,8 @@ class Report:
     level: Level
     message: str
     tick: int = 0
+    values: tuple[tuple[str, float], ...] = ()   # figures for programs (key naming its unit, value)
+
+    def figures(self) -> dict[str, float]:
+        """The report's figures by key."""
+        return dict(self.values)

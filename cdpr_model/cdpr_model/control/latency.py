@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ['LatencyHistogram']
+__all__ = ['LatencyHistogram', 'StateLatency']
 
 
 class LatencyHistogram:
@@ -44,3 +44,31 @@ class LatencyHistogram:
             if seen > rank:
                 return float(min(self.low * 10.0 ** ((i + 0.5) / self.per_decade), self.max))
         return self.max
+
+
+class StateLatency:
+    """State-to-command latency: when each state went out, until its command comes (or ``kept`` ticks pass).
+
+    Memory is the ``kept`` newest send times and the histogram, whatever the uptime.
+    """
+
+    def __init__(self, kept: int = 1000) -> None:
+        """Nothing sent yet; a state waits ``kept`` ticks for its command, then counts for nothing."""
+        self.kept = kept
+        self.histogram = LatencyHistogram()
+        self._sent: dict[int, float] = {}
+
+    def __len__(self) -> int:
+        """States waiting for their command (at most ``kept``)."""
+        return len(self._sent)
+
+    def sent(self, tick: int, now: float) -> None:
+        """The state of ``tick`` went out at ``now`` (s)."""
+        self._sent[tick] = now
+        self._sent.pop(tick - self.kept, None)            # its command never came: no latency
+
+    def answered(self, tick: int, now: float, count: bool = True) -> None:
+        """The command of ``tick`` came at ``now`` (s): counted (if ``count``) if its state still waits."""
+        sent = self._sent.pop(tick, None)
+        if sent is not None and count:
+            self.histogram.add(now - sent)

@@ -80,6 +80,8 @@ class ReportThrottle:
 
 
 def _counted(report: Report, count: int, level: Level, span: float) -> Report:
+    """The newest report of a kind, standing for ``count`` over ``span`` s (text; ``reports``, ``over_s``)."""
     if count == 1:
         return replace(report, level=level)
-    return replace(report, level=level, message=f'{report.message} [{count} such reports in {span:.1f} s]')
+    return replace(report, level=level, message=f'{report.message} [{count} such reports in {span:.1f} s]',
+                   values=(*report.values, ('reports', float(count)), ('over_s', span)))
