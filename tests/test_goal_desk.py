@@ -87,7 +87,8 @@ def test_a_second_goal_supersedes_one_still_computed_whose_result_is_never_used(
     desk.offer(_name(4), _held(first), motion, gen, 1000, 0.0)
     [r] = desk.offer(_name(5), _held(second), motion, gen, 1000, 0.0)
     assert r.event is Event.GOAL_REJECTED and r.level is Level.WARN
-    assert r.message == 'goal stamped 4.000000005 s: superseded by the goal stamped 5.000000005 s before it was ready'
+    assert r.message == ('goal stamped 4.000000005 s: superseded by the goal stamped 5.000000005 s '
+                         'before it was ready')
     first.set()
     second.set()
     _, reports = _poll_until_switched(desk, gen, motion, 1000)
