@@ -43,7 +43,7 @@ def _both(**params: object) -> dict[str, dict[str, object]]:
 EXECUTORS: dict[str, tuple[dict[str, dict[str, object]], bool]] = {
     'hot_path+fifo': ({}, False),
     'hot_path': (_both(realtime_priority=0), False),
-    'single_threaded': (_both(realtime_priority=0, hot_path=False), False),
+    'single_threaded': (_both(realtime_priority=0, transport='rclpy'), False),
     'composed+fifo': ({}, True),
 }
 

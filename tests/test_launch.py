@@ -137,3 +137,25 @@ def test_cdpr_launch_runs_the_stack_from_the_file_and_stops_it_on_ctrl_c(ros_con
     assert '[/launched/elastic_plant]' in out                       # each node's output, labelled
     left = subprocess.run(['pgrep', '-f', '__ns:=/launched'], capture_output=True, text=True).stdout.split()
     assert left == []
+
+
+def test_every_bring_up_makes_its_command_line_from_one_node_spec():
+    from cdpr_bringup_scripts.processes import NodeSpec, params_document, ros_args
+
+    spec = NodeSpec('cdpr_bringup_scripts', 'composed', '/r1', params_files=('a.yaml', 'b.yaml'),
+                    params={'mode': 'free_run', 'end_time': 2, 'initial_pose': [0, 1.5], 'autostart': False,
+                            'wait_for': ['pid_controller']},
+                    arguments=('elastic_plant', 'pid_controller'), extra=('--log-level', 'warn'))
+    assert spec.label == '/r1/composed'
+    assert spec.argv() == [
+        'elastic_plant', 'pid_controller', '--ros-args', '-r', '__ns:=/r1', '--params-file', 'a.yaml',
+        '--params-file', 'b.yaml', '-p', "mode:='free_run'", '-p', 'end_time:=2', '-p',
+        'initial_pose:=[0.0, 1.5]', '-p', 'autostart:=false', '-p', "wait_for:=['pid_controller']",
+        '--log-level', 'warn']
+    assert ros_args('/r1', {'mode': 'lockstep'}, 'plant') == [
+        '--ros-args', '-r', '__ns:=/r1', '-r', '__node:=plant', '-p', "mode:='lockstep'"]
+    # the same values in a parameter file: numbers in a list as doubles, as a ROS parameter's type is fixed
+    doc = yaml.safe_load(params_document({'/r1/elastic_plant': spec.params}))
+    assert doc == {'/r1/elastic_plant': {'ros__parameters': {
+        'mode': 'free_run', 'end_time': 2, 'initial_pose': [0.0, 1.5], 'autostart': False,
+        'wait_for': ['pid_controller']}}}

@@ -225,23 +225,45 @@ def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_o
         sent = msg.ActuatorState(tick=1)
         intra.publish(pub, sent)
         written = serialize_message(sent)                   # the object in-process, its bytes to DDS
-        assert list(side.queue) == [sent] and list(side.copies) == [written]
+        assert list(side.queue) == [sent] and [(c.number, c.data) for c in side.copies] == [(1, written)]
         while not outside and time.monotonic() < deadline:
             rclpy.spin_once(c, timeout_sec=0.05)
         assert [m.tick for m in outside] == [1]
         copies = []
         while not copies and time.monotonic() < deadline:
-            copies = [m for m, _ in take_waiting(sub, raw=True)]        # serialized: not deserialised
-        assert copies == [written] and bus.from_outside(side, copies) == [] and not side.copies
+            copies = take_waiting(sub, raw=True)                          # serialized: not deserialised
+        assert [m for m, _ in copies] == [written]
+        assert bus.from_outside(side, copies) == [] and not side.copies
         foreign = c.create_publisher(msg.ActuatorState, '/bus_test', CONTROL)     # not on the bus
         while foreign.get_subscription_count() < 1 and time.monotonic() < deadline:
             time.sleep(0.01)
         foreign.publish(msg.ActuatorState(tick=7))
         taken = []
         while not taken and time.monotonic() < deadline:
-            taken = [m for m, _ in take_waiting(sub, raw=True)]
+            taken = take_waiting(sub, raw=True)
         assert [m.tick for m in bus.from_outside(side, taken)] == [7]     # deserialised, not a copy
-        assert path.pending(sub) == [sent] and path.pending(sub) == []   # once
+        # An outside message byte for byte the same as a copy the bus still awaits (its copy lost, as to a
+        # best-effort reader), the second of its writer as the copy is the bus writer's second, is heard:
+        # it was not written in the bus's call. By its bytes alone it was taken for the copy and dropped.
+        same = msg.ActuatorState(tick=3)
+        intra.publish(pub, same)
+        assert [(c.number, c.data) for c in side.copies] == [(2, serialize_message(same))]
+        lost = []
+        while not lost and time.monotonic() < deadline:
+            lost = take_waiting(sub, raw=True)                       # the copy, not handed to the bus
+        foreign.publish(serialize_message(msg.ActuatorState(tick=3)))    # its bytes, padding and all
+        taken = []
+        while not taken and time.monotonic() < deadline:
+            taken = take_waiting(sub, raw=True)
+        assert taken[0][0] == lost[0][0] and taken[0][1]['publication_sequence_number'] == 2
+        assert [m.tick for m in bus.from_outside(side, taken)] == [3] and len(side.copies) == 1
+        intra.publish(pub, msg.ActuatorState(tick=4))                # its copy arrives: the lost one goes
+        taken = []
+        while not taken and time.monotonic() < deadline:
+            taken = take_waiting(sub, raw=True)
+        assert bus.from_outside(side, taken) == [] and not side.copies
+        assert [m.tick for m in path.pending(sub)] == [1, 3, 4]           # the bus's own, once each
+        assert path.pending(sub) == []
         c.destroy_node()
         while (a.count_subscribers('/bus_test') > 1 or pub.get_subscription_count() > 1) and \
                 time.monotonic() < deadline:

@@ -90,9 +90,11 @@ def test_every_node_executable_is_found_like_ros2_run_and_starts(ros_context):
 
 # one node per process, and the four composed in one process (cdpr_bringup_scripts composed) with the
 # recorder joining them (as make demo runs)
-@pytest.mark.parametrize('robot, model, composed', [('creator', 'elasto_dynamic', False),
-                                                     ('suspended4', 'elasto_static_consistent', True)])
-def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_motion, tmp_path):
+# (and the stock rclpy data path, cdpr_ros.transport)
+@pytest.mark.parametrize('robot, model, composed, transport', [
+    ('creator', 'elasto_dynamic', False, 'fast'), ('suspended4', 'elasto_static_consistent', True, 'fast'),
+    ('creator', 'elasto_static', False, 'rclpy')])
+def test_lockstep_run_equals_the_offline_loop(robot, model, composed, transport, short_motion, tmp_path):
     r = load_robot(robot)
     if robot == 'creator':
         sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
@@ -101,8 +103,10 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_moti
         sc = build_scenario(r, SimSettings())
         motion = ''
     bag = tmp_path / 'bag' if composed else None
+    chosen = {'transport': transport}
     run, data = run_model_ros(sc, model, namespace=f'/eq_{robot}', trajectory_file=motion, timeout=240,
-                              composed=composed, record=bag)
+                              composed=composed, record=bag,
+                              overrides={'elastic_plant': chosen, 'pid_controller': chosen})
     processes = [label.rsplit('/', 1)[1] for label in data.cpu_seconds]
     assert processes == (['composed'] if composed else [name for _, name in STACK])
     if bag is not None:                          # the bag, finished when the process stopped, has every tick
@@ -111,6 +115,10 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, short_moti
         assert set(ticks) == set(range(max(ticks) + 1)) and max(ticks) + 1 >= len(run.log.time)
     offline = run_model(sc, model)
     assert run.log.states.shape == offline.log.states.shape
+    assert np.array_equal(run.log.states, offline.log.states)                       # bit for bit
+    differ = {k: (run.metrics[k], v) for k, v in offline.metrics.items() if isinstance(v, float)
+              and run.metrics[k] != v and not (np.isnan(v) and np.isnan(run.metrics[k]))}
+    assert not differ, differ                                                       # to the last digit
     assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6  # m
     for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'min_tension_n', 'tracking_part_max_mm'):
         assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key  # 1e-6 m

@@ -19,7 +19,7 @@ from ament_index_python.packages import get_package_share_directory
 from rclpy.node import Node
 
 from cdpr_bringup_scripts.parameters import STACK
-from cdpr_bringup_scripts.processes import NodeGroup
+from cdpr_bringup_scripts.processes import NodeGroup, NodeSpec
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS_MONITOR
 
@@ -38,11 +38,8 @@ def one_run(namespace: str, timeout: float, extra: list[str]) -> tuple[bool, flo
     try:
         with NodeGroup() as group:
             for package, name in STACK:
-                group.start(
-                    package,
-                    name,
-                    ['--ros-args', '-r', f'__ns:={namespace}', '--params-file', params_file(), *extra],
-                )
+                group.start_node(NodeSpec(package, name, namespace, params_files=(params_file(),),
+                                          extra=tuple(extra)))
             while time.monotonic() - t0 < timeout:
                 rclpy.spin_once(watch, timeout_sec=0.05)
                 done = next((s for s in seen if s.code == 'run_complete'), None)

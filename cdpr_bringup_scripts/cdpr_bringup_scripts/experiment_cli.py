@@ -93,6 +93,8 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--record', type=Path, help='record each model run to the bag DIR/<model> (--backend ros)')
     p.add_argument('--composed', action='store_true',
                    help='the four nodes in one process, one executor (--backend ros; ROS composition)')
+    p.add_argument('--transport', choices=('fast', 'rclpy'), default='fast',
+                   help="the plant's and the controller's per-tick data path (--backend ros)")
     p.add_argument('--no-plots', action='store_true', help='skip the PNG figures')
     return p
 
@@ -141,8 +143,10 @@ def run(args: argparse.Namespace) -> int:
         from concurrent.futures.process import BrokenProcessPool
 
         from cdpr_bringup_scripts.ros_backend import RunFailed
+        transport = {'transport': args.transport}
         ros = {'namespace': args.namespace, 'mode': args.mode, 'trajectory_file': str(args.trajectory or ''),
-               'composed': args.composed}
+               'composed': args.composed,
+               'overrides': {'elastic_plant': transport, 'pid_controller': transport}}
         jobs = min(args.ros_jobs, len(models))
         try:
             if jobs == 1:

@@ -23,7 +23,7 @@ from typing import Any
 import yaml
 from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
-from cdpr_bringup_scripts.processes import NodeGroup, NodeProcess
+from cdpr_bringup_scripts.processes import NodeGroup, NodeProcess, NodeSpec, params_document
 
 PACKAGE = 'cdpr_bringup_scripts'
 LAUNCH_FILE = 'cdpr.launch.yaml'
@@ -100,26 +100,30 @@ def read_launch(path: Path, given: Mapping[str, str]) -> list[LaunchNode]:
     return nodes
 
 
-def node_arguments(node: LaunchNode, scratch: Path) -> list[str]:
-    """``--ros-args`` for one node: namespace, name, then one parameter file per ``param`` entry."""
-    args = ['--ros-args']
-    if node.namespace:
-        args += ['-r', f'__ns:={node.namespace}']
-    if node.name:
-        args += ['-r', f'__node:={node.name}']
+def node_spec(node: LaunchNode, scratch: Path) -> NodeSpec:
+    """The node to start: one parameter file per ``param`` entry, in order.
+
+    A later file wins, as in launch_ros; ``{name: value}`` entries are written to ``scratch``.
+    """
+    files = []
     for i, entry in enumerate(node.params):
         if isinstance(entry, str):
-            args += ['--params-file', entry]
+            files.append(entry)
         else:
             f = scratch / f'{node.label.strip("/").replace("/", "_")}_{i}.yaml'
-            f.write_text(yaml.safe_dump({'/**': {'ros__parameters': entry}}, sort_keys=False))
-            args += ['--params-file', str(f)]
-    return args
+            f.write_text(params_document({'/**': entry}))
+            files.append(str(f))
+    return NodeSpec(node.package, node.executable, node.namespace, node.name, params_files=tuple(files))
+
+
+def node_arguments(node: LaunchNode, scratch: Path) -> list[str]:
+    """``--ros-args`` for one node (:func:`node_spec`)."""
+    return node_spec(node, scratch).argv()
 
 
 def start_launch(group: NodeGroup, nodes: Sequence[LaunchNode], scratch: Path) -> list[NodeProcess]:
     """Start every node of a launch file in ``group`` (labels ``namespace/name``)."""
-    return [group.start(n.package, n.executable, node_arguments(n, scratch), label=n.label) for n in nodes]
+    return [group.start_node(node_spec(n, scratch)) for n in nodes]
 
 
 def _items(path: Path) -> list[tuple[str, LaunchArg | dict[str, Any]]]:

@@ -9,7 +9,7 @@ import signal
 import subprocess
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,44 +38,89 @@ def executable(package: str, name: str) -> Path:
     return path
 
 
-def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: str | None = None) -> list[str]:
-    """``--ros-args`` for a namespace, a node name and parameters (lists and bools in YAML form)."""
-    args = ['--ros-args']
-    if namespace:
-        args += ['-r', f'__ns:={namespace}']
-    if name:
-        args += ['-r', f'__node:={name}']
-    for key, value in (params or {}).items():
-        if isinstance(value, bool):
-            text = 'true' if value else 'false'
-        elif isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value) and value:
-            text = '[' + ', '.join("'" + v.replace("'", "''") + "'" for v in value) + ']'
-        elif isinstance(value, (list, tuple)):
-            text = '[' + ', '.join(repr(float(v)) for v in value) + ']'
-        elif isinstance(value, str):
-            text = "'" + value.replace("'", "''") + "'"       # YAML single-quoted: always a string
-        else:
-            text = str(value)
-        args += ['-p', f'{key}:={text}']
-    return args
+def _yaml_value(v: Any) -> Any:
+    """A parameter value as ROS reads it: numbers in lists as floats, an enum member as its value.
 
-
-def params_file(namespace: str, params: dict[str, dict[str, Any]]) -> str:
-    """A ``--params-file`` document giving each named node of ``namespace`` its parameters.
-
-    Numbers in lists become floats, as in :func:`ros_args` (a ROS parameter's type is fixed); enum
-    members their values.
+    A ROS parameter's type is fixed, so ``[1, 2.5]`` must be a double array.
     """
-    def value(v: Any) -> Any:
-        if isinstance(v, (list, tuple)) and not all(isinstance(x, str) for x in v):
-            return [float(x) for x in v]
-        if isinstance(v, str):
-            return str(v)                   # a StrEnum member as its plain value
-        return [str(x) for x in v] if isinstance(v, (list, tuple)) else v
-    ns = namespace.rstrip('/')
-    doc = {f'{ns}/{name}': {'ros__parameters': {k: value(v) for k, v in p.items()}}
-           for name, p in params.items()}
+    if isinstance(v, (list, tuple)) and not all(isinstance(x, str) for x in v):
+        return [float(x) for x in v]
+    if isinstance(v, (list, tuple)):
+        return [str(x) for x in v]
+    if isinstance(v, str):
+        return str(v)
+    return v
+
+
+def _ros_text(v: Any) -> str:
+    """A value in ``-p NAME:=VALUE`` form (YAML: lists and bools too; strings always strings)."""
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, (list, tuple)) and v and all(isinstance(x, str) for x in v):
+        return '[' + ', '.join("'" + x.replace("'", "''") + "'" for x in v) + ']'
+    if isinstance(v, (list, tuple)):
+        return '[' + ', '.join(repr(float(x)) for x in v) + ']'
+    if isinstance(v, str):
+        return "'" + v.replace("'", "''") + "'"       # YAML single-quoted: always a string
+    return str(v)
+
+
+def params_document(params: Mapping[str, Mapping[str, Any]]) -> str:
+    """A ``--params-file`` document: for each node pattern (``/ns/name``, ``/**``) its parameters."""
+    doc = {pattern: {'ros__parameters': {k: _yaml_value(v) for k, v in p.items()}}
+           for pattern, p in params.items()}
     return yaml.safe_dump(doc, sort_keys=False)
+
+
+def params_file(namespace: str, params: Mapping[str, Mapping[str, Any]]) -> str:
+    """A ``--params-file`` document giving each named node of ``namespace`` its parameters."""
+    ns = namespace.rstrip('/')
+    return params_document({f'{ns}/{name}': p for name, p in params.items()})
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node to start as ``ros2 run`` does: the one place its command line is made.
+
+    The launcher, the composition, the experiment's ROS backend and ``tools/run_by_hand.py`` start their
+    nodes from these.
+    """
+
+    package: str
+    executable: str
+    namespace: str = ''
+    name: str = ''                                   # '': the executable's own node name
+    params: Mapping[str, Any] = field(default_factory=dict)     # -p NAME:=VALUE each, after the files
+    params_files: tuple[str, ...] = ()               # --params-file each, in order
+    arguments: tuple[str, ...] = ()                  # before --ros-args (a composition's node names)
+    extra: tuple[str, ...] = ()                      # more --ros-args (remaps, log levels)
+
+    @property
+    def label(self) -> str:
+        """``namespace/name`` of the node, for messages."""
+        return f'{self.namespace.rstrip("/")}/{self.name or self.executable}'
+
+    def ros_args(self) -> list[str]:
+        """``--ros-args``: namespace, name, parameter files, parameters, the rest."""
+        args = ['--ros-args']
+        if self.namespace:
+            args += ['-r', f'__ns:={self.namespace}']
+        if self.name:
+            args += ['-r', f'__node:={self.name}']
+        for path in self.params_files:
+            args += ['--params-file', path]
+        for key, value in self.params.items():
+            args += ['-p', f'{key}:={_ros_text(value)}']
+        return [*args, *self.extra]
+
+    def argv(self) -> list[str]:
+        """Everything after the executable."""
+        return [*self.arguments, *self.ros_args()]
+
+
+def ros_args(namespace: str = '', params: dict[str, Any] | None = None, name: str | None = None) -> list[str]:
+    """``--ros-args`` for a namespace, a node name and parameters (:meth:`NodeSpec.ros_args`)."""
+    return NodeSpec('', '', namespace, name or '', params or {}).ros_args()
 
 
 PR_SET_PDEATHSIG = 1             # <linux/prctl.h>
@@ -127,6 +172,10 @@ class NodeGroup:
     def start(self, package: str, name: str, args: Sequence[str], label: str | None = None) -> NodeProcess:
         """Start ``package``/``name`` with ``args`` in its own process group."""
         return self.start_command([str(executable(package, name)), *args], label or f'{package}/{name}')
+
+    def start_node(self, spec: NodeSpec) -> NodeProcess:
+        """Start the node ``spec`` describes, labelled ``namespace/name``."""
+        return self.start(spec.package, spec.executable, spec.argv(), spec.label)
 
     def start_command(self, argv: Sequence[str], label: str) -> NodeProcess:
         """Start any command line in its own process group, stopped with the others."""

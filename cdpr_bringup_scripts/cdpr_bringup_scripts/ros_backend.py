@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 
 from cdpr_bringup_scripts.launcher import read_launch, shipped_launch_file, start_launch
 from cdpr_bringup_scripts.parameters import STACK
-from cdpr_bringup_scripts.processes import NodeGroup, params_file, ros_args
+from cdpr_bringup_scripts.processes import NodeGroup, NodeSpec, params_file
 from cdpr_bringup_scripts.progress import RecordingProgress, bag_complete
 from cdpr_model.control.events import Event, Mode
 from cdpr_model.control.run_summary import RunSummary
@@ -147,7 +147,7 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
         trajectory_file: via-point file for the trajectory publisher ('' = robot file motion).
         timeout: wall-clock limit, s.
         record: bag directory to record the run to (None: no bag).
-        overrides: extra parameters per node name, e.g. ``{'pid_controller': {'hot_path': False}}``.
+        overrides: extra parameters per node name, e.g. ``{'pid_controller': {'transport': 'rclpy'}}``.
         composed: the four nodes in one process (``composed`` executable) instead of one each.
 
     Returns:
@@ -167,8 +167,8 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
             recording: dict[str, object] = {} if record is None else {
                 'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}
             if record is not None and not composed:
-                recorder = group.start('cdpr_bringup_scripts', 'recorder', ros_args(namespace, recording),
-                                       label=f'{namespace}/recorder')
+                recorder = group.start_node(NodeSpec('cdpr_bringup_scripts', 'recorder', namespace,
+                                                     params=recording))
             stack: dict[str, dict[str, object]] = {}
             for package, name in STACK:
                 params = {**node_params(sc, model, mode, package, name), **(overrides or {}).get(name, {})}
@@ -190,9 +190,9 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
                 if record is not None:
                     stack['recorder'] = recording
                     params_path.write_text(params_file(namespace, stack))
-                args = [*stack, '--ros-args', '-r', f'__ns:={namespace}', '--params-file', str(params_path)]
-                recorder = group.start('cdpr_bringup_scripts', 'composed', args,
-                                       label=f'{namespace}/composed')
+                composition = NodeSpec('cdpr_bringup_scripts', 'composed', namespace,
+                                       params_files=(str(params_path),), arguments=tuple(stack))
+                recorder = group.start_node(composition)
             deadline = time.monotonic() + timeout
             _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
             while monitor.has(Event.RUN_COMPLETE) is None:

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 from cdpr_model.control.controller_io import SafeBehaviour
 from cdpr_model.control.events import Mode
-from cdpr_ros.params import HOT_PATH, INTERFACE_PARAMS, MODE, ROBOT, Param
+from cdpr_ros.params import INTERFACE_PARAMS, MODE, ROBOT, TRANSPORT, Param
 from cdpr_ros.realtime import REALTIME_PRIORITY
 
 PARAMS = [
     ROBOT,
     MODE,
-    HOT_PATH,
+    TRANSPORT,
     REALTIME_PRIORITY,
     *INTERFACE_PARAMS,
     Param(

@@ -44,16 +44,17 @@ from cdpr_model.control.streaming import REQUEST_PERIOD
 from cdpr_model.control.validation import REFERENCE_ARRAYS
 from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommandChunk
 from cdpr_ros import intra
-from cdpr_ros.cdr import take_decoded
 from cdpr_ros.command_chunks import CommandChunks
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import declare, joint_interface, load_robot_param
+from cdpr_ros.polling import take_waiting
 from cdpr_ros.qos import CONTROL, REQUEST
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
 from cdpr_ros.status import StatusReporter
+from cdpr_ros.transport import fast_transport
 
 
 class PidControllerNode(Node):
@@ -78,6 +79,7 @@ class PidControllerNode(Node):
             settings, gains, self.n, c.delay_ticks, int(round(c.dt_feedback / c.dt_feedforward))
         )
         self.status = StatusReporter(self, robot.name, lambda: self.sup.diagnostic_values(time.monotonic()))
+        self.fast = fast_transport(p['transport'], self.status)       # the per-tick data path
         self.request_pub = intra.offer(
             self, self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
         )
@@ -88,13 +90,13 @@ class PidControllerNode(Node):
         self.port = make_port(self, self.joints.interface is Interface.ROS2_CONTROL)
         self.ref_sub = self.create_subscription(
             FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL,
-            callback_group=hot_group(p['hot_path']))
+            callback_group=hot_group(self.fast))
         # Lockstep has no wall-clock watchdog: the periodic call only asks again for references while nothing
         # moves. With a hot path it runs there, on its own grid: as an executor timer it made the executor
         # rebuild the node's whole wait set every 20 ms in free-run.
         period = p['watchdog_period'] if settings.mode is Mode.FREE_RUN else REQUEST_PERIOD / 2.0
         self.hot_path: HotPath | None = None
-        if p['hot_path']:
+        if self.fast:
             inputs = [(self.port.states, self._on_states), (self.ref_sub, each(self._store_reference))]
             self.hot_path = HotPath(self, inputs, period, self._watchdog)
             self.hot_path.start_periodic()
@@ -144,7 +146,7 @@ class PidControllerNode(Node):
         # what waits for sub now, in-process messages of a composition included (cdpr_ros.intra)
         if self.hot_path is not None:
             return self.hot_path.pending(sub)
-        return take_decoded(sub)
+        return [m for m, _ in take_waiting(sub, raw=False)]          # rclpy's take, deserialised
 
     def _store_reference(self, msg: FeedforwardReference) -> None:
         arrays = {f: getattr(msg, f) for f in REFERENCE_ARRAYS}

@@ -61,7 +61,7 @@ class CdprPort:
         self.pub = intra.offer(node, node.create_publisher(TorqueCommand, node.joints.command_topic, CONTROL))
         self.states = node.create_subscription(ActuatorState, node.joints.state_topic, node.on_state,
                                                per_tick_input(node.sup.s.mode),
-                                               callback_group=hot_group(node.p['hot_path']))
+                                               callback_group=hot_group(node.fast))
 
     def read(self, batch: list) -> list[State]:
         """Every field as the message has it (the supervisor validates)."""
@@ -100,7 +100,7 @@ class Ros2ControlPort:
         self.pub = intra.offer(node, node.create_publisher(Float64MultiArray, j.command_topic, CONTROL))
         self.states = node.create_subscription(JointState, j.state_topic, node.on_state,
                                                per_tick_input(node.sup.s.mode),
-                                               callback_group=hot_group(node.p['hot_path']))
+                                               callback_group=hot_group(node.fast))
         self.brakes = BrakeLine(node.n)
         self.brake_pub = (node.create_publisher(Float64MultiArray, j.brake_topic, BRAKE)
                           if j.brake_topic else None)

@@ -126,7 +126,7 @@ class HotPath:
             if entry_sub is sub and local is not None and bus is not None:
                 batch = list(local.queue)
                 local.queue.clear()
-                return batch + bus.from_outside(local, [raw for raw, _ in take_waiting(sub, raw=True)])
+                return batch + bus.from_outside(local, take_waiting(sub, raw=True))
         return take_decoded(sub)
 
     def spin(self, executor: Executor) -> None:
@@ -165,7 +165,7 @@ def spin_together(paths: Sequence[HotPath], executor: Executor) -> None:
             if bus is not None:
                 bus.refresh(now)
                 for sub, callback, side in own:
-                    outside = bus.from_outside(side, [raw for raw, _ in take_waiting(sub, raw=True)])
+                    outside = bus.from_outside(side, take_waiting(sub, raw=True))
                     if outside:                # a publisher outside the process on this topic
                         callback(outside)
             next_housekeeping = now + housekeeping_period(executor.get_nodes())

@@ -10,14 +10,18 @@ order. The middleware still carries them to every subscriber outside the bus (a 
 not serve.
 
 The in-process subscriptions then also receive those DDS copies. They take them serialized (no
-deserialisation), and :meth:`Bus.from_outside` tells them from messages of publishers outside the process
-(the same bytes as a message written, in order: a copy), which are deserialised and delivered as
-before, late by up to one housekeeping period. A publisher must not change a message
-after publishing it: the subscribers hold the same object.
+deserialisation), and :meth:`Bus.from_outside` tells them from messages of publishers outside the process.
+Jazzy's rclpy gives no publisher GID in the message info (Rolling added it: ros2/rclpy#1466, 2025-06), so
+a copy is recognised by what the info does give: the same bytes, the bus writer's publication sequence
+number (DDS numbers each writer's samples 1, 2, ...) and a source timestamp taken during the bus's write
+call (2,000 of 2,000 were, Fast DDS, 2026-12-20). A byte-identical message of another publisher is heard.
+Messages of outside publishers are deserialised and delivered as before, late by up to one housekeeping
+period. A publisher must not change a message after publishing it: the subscribers hold the same object.
 """
 
 from __future__ import annotations
 
+import time
 from collections import Counter, deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -39,6 +43,22 @@ QUEUE_DEPTH = 10000      # messages an in-process subscription holds at most (th
 LOOK_PERIOD = 1.0
 
 
+@dataclass(frozen=True)
+class Copy:
+    """A message the bus wrote to DDS, as its copy will come back."""
+
+    number: int             # the writer's publication sequence number
+    written_from: int       # ns (system clock) just before the write call
+    written_to: int         # ns just after it
+    data: bytes             # serialized
+
+    def is_copy(self, raw: bytes, info: dict) -> bool:
+        """Whether a message taken with its info is this one (what the rmw leaves out is not judged)."""
+        number, stamp = info.get('publication_sequence_number'), info.get('source_timestamp')
+        return raw == self.data and (number is None or number == self.number) and (
+            not stamp or self.written_from <= stamp <= self.written_to)
+
+
 @dataclass
 class LocalSubscription:
     """An in-process subscription: its queue, and the messages written to DDS whose copies it awaits."""
@@ -47,7 +67,7 @@ class LocalSubscription:
     owner: str                                          # fully qualified name of the subscribing node
     msg_type: Any                                       # the message class
     queue: deque[Any] = field(default_factory=lambda: deque(maxlen=QUEUE_DEPTH))   # keep-last, as DDS
-    copies: deque[bytes] = field(default_factory=lambda: deque(maxlen=UNMATCHED_COPIES))  # serialized
+    copies: deque[Copy] = field(default_factory=lambda: deque(maxlen=UNMATCHED_COPIES))
 
 
 class Bus:
@@ -59,6 +79,7 @@ class Bus:
         self._topics: dict[Publisher, str] = {}       # offered publisher -> its topic (asking costs a lock)
         self._outside: dict[str, bool] = {}          # topic -> a subscriber the bus does not serve exists
         self._matched: dict[str, int] = {}           # topic -> its publisher's readers at the last look
+        self._written: dict[str, int] = {}           # topic -> messages its publisher wrote to DDS
         self._next_look = 0.0                        # monotonic s: the graph is read again by then anyway
 
     def subscribe(self, topic: str, owner: str, msg_type: Any) -> LocalSubscription:
@@ -73,6 +94,7 @@ class Bus:
         self._topics[pub] = pub.topic_name
         self._outside[pub.topic_name] = True          # until the first look at the graph
         self._matched[pub.topic_name] = -1
+        self._written[pub.topic_name] = 0
 
     def own_topic(self, topic: str) -> bool:
         """True if a node of this process publishes on ``topic`` through the bus."""
@@ -84,21 +106,28 @@ class Bus:
         if topic is None:                            # not offered: the middleware only
             pub.publish(msg)
             return
-        written = self._outside[topic]
-        data = serialize_message(msg) if written else b''
-        for sub in self._subs.get(topic, ()):
+        subs = self._subs.get(topic, ())
+        for sub in subs:
             sub.queue.append(msg)
-            if written:
-                sub.copies.append(data)
-        if written:
-            pub.publish(data)
+        if not self._outside[topic]:
+            return
+        data = serialize_message(msg)
+        self._written[topic] += 1
+        before = time.time_ns()
+        pub.publish(data)
+        copy = Copy(self._written[topic], before, time.time_ns(), data)
+        for sub in subs:
+            sub.copies.append(copy)
 
-    def from_outside(self, sub: LocalSubscription, taken: Sequence[bytes]) -> list[Any]:
-        """Of the serialized messages ``sub`` took from DDS, those not copies of this bus's, deserialised."""
+    def from_outside(self, sub: LocalSubscription, taken: Sequence[tuple[bytes, dict]]) -> list[Any]:
+        """The messages ``sub`` took from DDS (serialized, with their info) that are not this bus's copies.
+
+        Returned deserialised, in order.
+        """
         out = []
-        for raw in taken:
+        for raw, info in taken:
             for i, sent in enumerate(sub.copies):
-                if sent == raw:                      # copies arrive in order: earlier ones were lost
+                if sent.is_copy(raw, info):          # copies arrive in order: earlier ones were lost
                     for _ in range(i + 1):
                         sub.copies.popleft()
                     break

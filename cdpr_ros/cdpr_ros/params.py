@@ -23,6 +23,7 @@ from rclpy.node import Node
 from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface, JointNamesError, JointOrder
 from cdpr_model.mechanics.robot import Robot, RobotFileError, load_robot
+from cdpr_ros.transport import Transport
 
 
 class ParameterError(ValueError):
@@ -164,11 +165,13 @@ MODE = Param(
     'and in order) or free_run (wall-clock ticks; per-tick inputs best effort, newest wins; cdpr_ros.qos)',
     choices=tuple(m.value for m in Mode),
 )
-HOT_PATH = Param(
-    'hot_path',
-    True,
-    'serve the per-tick topics with a lean wait loop, the rest with the executor '
-    '(false: the SingleThreadedExecutor alone; cdpr_ros.hot_path)',
+TRANSPORT = Param(
+    'transport',
+    Transport.FAST.value,
+    'per-tick data path: fast (a lean wait loop, serialized takes, in-process hand-over; checked at '
+    'start-up, else rclpy and status transport_fallback) or rclpy (its executor, take and publish; '
+    'cdpr_ros.transport)',
+    choices=tuple(t.value for t in Transport),
 )
 
 # The ros2_control joint interface of the plant and the controller (cdpr_model.control.joint_interface).

@@ -9,10 +9,8 @@ one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k 
 
 Fault handling is :class:`cdpr_model.control.plant_supervisor.PlantSupervisor`'s: lockstep waits for each
 command; free-run follows the wall clock, counts late commands and brakes after ``command_timeout``.
-Tick 0 is re-published every ``wait_period`` until the first command arrives; time starts then. With
-``interface: ros2_control`` it stands in for ros2_control hardware (``joint_states``, unnamed efforts, the
-brake line). The interfaces are :mod:`cdpr_sim.ports`, the parameters :mod:`cdpr_sim.params`; topics and
-rules: ``docs/integration.md``.
+Tick 0 is re-published every ``wait_period`` until the first command arrives; time starts then. The
+interfaces (``cdpr``; ``ros2_control``, standing in for hardware) are :mod:`cdpr_sim.ports`.
 """
 
 from __future__ import annotations
@@ -46,6 +44,7 @@ from cdpr_ros.qos import CONTROL, DESCRIPTION, MARKERS, POSE
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
 from cdpr_ros.status import StatusReporter
+from cdpr_ros.transport import fast_transport
 from cdpr_ros.truth import TruthChunks, plant_state
 from cdpr_sim.markers import CableMarkers
 from cdpr_sim.params import PARAMS, start_pose
@@ -100,6 +99,7 @@ class ElasticPlantNode(Node):
         self.markers: CableMarkers | None = None     # built on first use
         self.pose_every = max(1, int(round(1.0 / (p['pose_rate'] * self.dt)))) if p['pose_rate'] > 0.0 else 0
         self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
+        self.fast = fast_transport(p['transport'], self.status)       # the per-tick data path
         self.port = make_port(self, ros2_control)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.chunk_pub = self.create_publisher(PlantStateChunk, 'plant_state_chunk', CONTROL)
@@ -109,7 +109,7 @@ class ElasticPlantNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, 'platform_pose', POSE)
         self.twist_pub = self.create_publisher(TwistStamped, 'platform_twist', POSE)
         self.hot_path = HotPath(self, [(self.port.commands, each(self.port.on_command))], self.dt,
-                                self._free_run_tick) if p['hot_path'] else None
+                                self._free_run_tick) if self.fast else None
         self.enabled = bool(p['autostart'])
         self.create_service(Trigger, 'start', self._on_start)
         # latched, as robot_state_publisher's: a node started later gets it

@@ -12,12 +12,12 @@ from cdpr_model.control.plant_supervisor import ForeignCommands
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.simulation.plant import Friction
-from cdpr_ros.params import FRAME_ID, HOT_PATH, INTERFACE_PARAMS, MODE, ROBOT, Param, ParameterError
+from cdpr_ros.params import FRAME_ID, INTERFACE_PARAMS, MODE, ROBOT, TRANSPORT, Param, ParameterError
 from cdpr_ros.realtime import REALTIME_PRIORITY
 
 PARAMS = [
     ROBOT,
-    HOT_PATH,
+    TRANSPORT,
     REALTIME_PRIORITY,
     MODE,
     *INTERFACE_PARAMS,

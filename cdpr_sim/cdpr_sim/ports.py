@@ -72,7 +72,7 @@ class CdprPort:
         self.state_pub = intra.offer(node, publisher)
         self.commands = node.create_subscription(TorqueCommand, node.joints.command_topic, self.on_command,
                                                  per_tick_input(node.mode),
-                                                 callback_group=hot_group(node.p['hot_path']))
+                                                 callback_group=hot_group(node.fast))
         node.create_service(Trigger, 'estop', self._on_estop)
         node.create_service(Trigger, 'estop_reset', self._on_estop_reset)
 
@@ -149,7 +149,7 @@ class Ros2ControlPort:
         self.state_pub = intra.offer(node, publisher)
         self.commands = node.create_subscription(
             Float64MultiArray, node.joints.command_topic, self.on_command, per_tick_input(node.mode),
-            callback_group=hot_group(node.p['hot_path']))
+            callback_group=hot_group(node.fast))
         if node.joints.brake_topic:
             node.create_subscription(Float64MultiArray, node.joints.brake_topic, self._on_brake_line, BRAKE)
 

@@ -69,6 +69,7 @@ class Event(StrEnum):
     # node life cycle and inputs (reported by the nodes themselves)
     READY = 'ready'
     REALTIME_UNAVAILABLE = 'realtime_unavailable'
+    TRANSPORT_FALLBACK = 'transport_fallback'   # the fast data path cannot run here: stock rclpy instead
     LOCKSTEP_BEST_EFFORT_READER = 'lockstep_best_effort_reader'
     RUN_COMPLETE = 'run_complete'
     TRAJECTORY_ACCEPTED = 'trajectory_accepted'
