@@ -106,15 +106,18 @@ def write_figures(out_dir: Path, runs: Sequence[ModelRun], t_f: float) -> list[P
 
     out_dir.mkdir(parents=True, exist_ok=True)
     files = []
-    fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    # the third on a log scale (floored at 1e-7 mm): the models other than rigid lie 10-1000 times lower
+    fig, ax = plt.subplots(3, 1, figsize=(9, 9.5), sharex=True)
     for r in runs:
         t = r.series['time']
         keep = t >= 0.0
         ax[0].plot(t[keep], 1e3 * r.series['dp'][keep, 2], label=r.model)
         ax[1].plot(t[keep], 1e3 * r.series['dp_norm'][keep], label=r.model)
+        ax[2].semilogy(t[keep], np.maximum(1e3 * r.series['dp_norm'][keep], 1e-7), label=r.model)
     ax[0].set_ylabel('dz (mm)')
     ax[1].set_ylabel('|dp| (mm)')
-    ax[1].set_xlabel('time (s)')
+    ax[2].set_ylabel('|dp| (mm, log)')
+    ax[2].set_xlabel('time (s)')
     for a in ax:
         a.axvline(t_f, color='k', lw=0.5)
         a.grid(True, alpha=0.3)
