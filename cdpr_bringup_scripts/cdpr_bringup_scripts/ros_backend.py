@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ from std_srvs.srv import Trigger
 
 from cdpr_bringup_scripts.launcher import read_launch, shipped_launch_file, start_launch
 from cdpr_bringup_scripts.parameters import STACK
-from cdpr_bringup_scripts.processes import NodeGroup, NodeSpec, params_file
+from cdpr_bringup_scripts.processes import NodeGroup, NodeProcess, NodeSpec, params_file
 from cdpr_bringup_scripts.progress import RecordingProgress, bag_complete
 from cdpr_model.control.events import Event, Mode
 from cdpr_model.control.run_summary import RunSummary
@@ -159,93 +159,146 @@ def run_model_ros(sc: Scenario, model: str, namespace: str = '/cdpr', mode: str 
     own_context = not rclpy.ok()
     if own_context:
         rclpy.init()
-    monitor = Monitor(namespace, sc.robot.n_cables, sc.robot.dof)
+    run = _Run(sc, model, namespace, Mode(mode), trajectory_file, timeout, record, overrides or {}, composed)
     try:
         with NodeGroup() as group, tempfile.TemporaryDirectory(prefix='cdpr_run_') as tmp:
-            scratch = Path(tmp)
-            recorder = None
-            recording: dict[str, object] = {} if record is None else {
-                'output': str(record), 'run_info': json.dumps(run_info(sc, model, namespace, mode))}
-            if record is not None and not composed:
-                recorder = group.start_node(NodeSpec('cdpr_bringup_scripts', 'recorder', namespace,
-                                                     params=recording))
-            stack: dict[str, dict[str, object]] = {}
-            for package, name in STACK:
-                params = {**node_params(sc, model, mode, package, name), **(overrides or {}).get(name, {})}
-                if name == 'trajectory_publisher' and trajectory_file:
-                    params['trajectory_file'] = trajectory_file
-                if name == 'feedforward' and record is not None:
-                    params['wait_for'] = ['pid_controller', 'recorder']
-                stack[name] = params
-            params_path = scratch / 'params.yaml'
-            params_path.write_text(params_file(namespace, stack))
-            if not composed:
-                # the shipped launch file with this run's parameters: what `ros2 launch` would start
-                launch_args = {'namespace': namespace, 'params_file': str(params_path), 'mode': str(mode),
-                               'robot': str(stack['elastic_plant']['robot']), 'reference_model': model}
-                start_launch(group, read_launch(shipped_launch_file(), launch_args), scratch)
-            else:
-                # composed, the recorder joins the process: no discovery between it and the nodes it records
-                # (a new process is heard about 2 s late here, docs/known-issues.md)
-                if record is not None:
-                    stack['recorder'] = recording
-                    params_path.write_text(params_file(namespace, stack))
-                composition = NodeSpec('cdpr_bringup_scripts', 'composed', namespace,
-                                       params_files=(str(params_path),), arguments=tuple(stack))
-                recorder = group.start_node(composition)
-            deadline = time.monotonic() + timeout
-            _start_when_matched(monitor, namespace, group, deadline, 1 if record is None else 2)
-            while monitor.has(Event.RUN_COMPLETE) is None:
-                monitor.spin_once()
-                _fail_if_dead(group)
-                bad = next((s for s in monitor.data.status if s.level >= Status.ERROR), None)
-                if bad is not None:
-                    raise RunFailed(f'{bad.node} reported {bad.code}: {bad.message}')
-                if time.monotonic() > deadline:
-                    tails = '\n'.join(f'--- {n.label}:\n{n.last_lines()}' for n in group.nodes)
-                    raise RunFailed(f'run did not complete within {timeout} s; newest plant tick seen '
-                                    f'{max(monitor.data.truth, default=None)}, newest command '
-                                    f'{max(monitor.data.commands, default=None)}; last lines:\n{tails}')
-            monitor.data.cpu_seconds = {n.label: n.cpu_seconds() for n in group.nodes}
-            complete = monitor.has(Event.RUN_COMPLETE)
-            assert complete is not None                 # the loop above ends only on it
-            total = int(complete.tick) + 1
-            end = time.monotonic() + 10.0
-            # every tick's state and (lockstep) command is on its way; a free-run controller may have
-            # skipped states, so there the commands are complete once their count stops growing
-            every_command = Mode(mode) is Mode.LOCKSTEP
-            count, still = -1, time.monotonic()
-            while time.monotonic() < end:
-                if len(monitor.data.truth) >= total and (
-                    len(monitor.data.commands) >= total
-                    or not every_command and time.monotonic() - still > 0.3
-                ):
-                    break
-                monitor.spin_once()
-                if len(monitor.data.commands) != count:
-                    count, still = len(monitor.data.commands), time.monotonic()
-            if record is not None:
-                assert recorder is not None
-                end = time.monotonic() + 60.0
-                while not monitor.recorder_caught_up(namespace, total, Mode(mode) is Mode.LOCKSTEP):
-                    monitor.spin_once()
-                    if time.monotonic() > end:
-                        reports = monitor.progress()
-                        raise RunFailed(
-                            f'the recorder did not catch up within 60 s with the {total} ticks: its last '
-                            f'report {reports[-1] if reports else None}; last lines:\n{recorder.last_lines()}'
-                        )
-                group.stop_one(recorder)
-                if recorder.proc.returncode not in (0, -2):
-                    raise RunFailed(
-                        f'recorder exited with {recorder.proc.returncode}:\n{recorder.last_lines()}'
-                    )
+            run.bring_up(group, Path(tmp))        # 1. the nodes (the launch file, or one composition)
+            run.start(group)                      # 2. every listener matched, then the plant's start
+            total = run.until_complete(group)     # 3. the loop, until the plant's run_complete
+            run.drain(total)                      # 4. the last ticks' messages
+            run.close_recording(group, total)     # 5. the bag complete, the recorder stopped
     finally:
-        data = monitor.data
-        monitor.destroy_node()
+        data = run.monitor.data
+        run.monitor.destroy_node()
         if own_context:
             rclpy.try_shutdown()
     return evaluate_messages(sc, model, data), data
+
+
+@dataclass
+class _Run:
+    """One model's run through the nodes, phase by phase (:func:`run_model_ros`)."""
+
+    sc: Scenario
+    model: str
+    namespace: str
+    mode: Mode
+    trajectory_file: str
+    timeout: float
+    record: Path | None
+    overrides: dict[str, dict[str, object]]
+    composed: bool
+    monitor: Monitor = field(init=False)
+    recorder: NodeProcess | None = field(init=False, default=None)
+    deadline: float = field(init=False, default=0.0)
+
+    def __post_init__(self) -> None:
+        self.monitor = Monitor(self.namespace, self.sc.robot.n_cables, self.sc.robot.dof)
+
+    def _stack(self) -> dict[str, dict[str, object]]:
+        """Each node's parameters: the scenario's, the overrides, the motion file, who must listen."""
+        stack: dict[str, dict[str, object]] = {}
+        for package, name in STACK:
+            params = {**node_params(self.sc, self.model, self.mode, package, name),
+                      **self.overrides.get(name, {})}
+            if name == 'trajectory_publisher' and self.trajectory_file:
+                params['trajectory_file'] = self.trajectory_file
+            if name == 'feedforward' and self.record is not None:
+                params['wait_for'] = ['pid_controller', 'recorder']
+            stack[name] = params
+        return stack
+
+    def bring_up(self, group: NodeGroup, scratch: Path) -> None:
+        """Start the recorder (if any) and the four nodes: the shipped launch file, or one composition."""
+        ns = self.namespace
+        recording: dict[str, object] = {} if self.record is None else {
+            'output': str(self.record), 'run_info': json.dumps(run_info(self.sc, self.model, ns, self.mode))}
+        stack = self._stack()
+        params_path = scratch / 'params.yaml'
+        if not self.composed:
+            if self.record is not None:
+                self.recorder = group.start_node(NodeSpec('cdpr_bringup_scripts', 'recorder', ns,
+                                                          params=recording))
+            params_path.write_text(params_file(ns, stack))
+            # the shipped launch file with this run's parameters: what `ros2 launch` would start
+            launch_args = {'namespace': ns, 'params_file': str(params_path), 'mode': str(self.mode),
+                           'robot': str(stack['elastic_plant']['robot']), 'reference_model': self.model}
+            start_launch(group, read_launch(shipped_launch_file(), launch_args), scratch)
+            return
+        # composed, the recorder joins the process: no discovery between it and the nodes it records
+        # (a new process is heard about 2 s late here, docs/known-issues.md)
+        if self.record is not None:
+            stack['recorder'] = recording
+        params_path.write_text(params_file(ns, stack))
+        self.recorder = group.start_node(NodeSpec('cdpr_bringup_scripts', 'composed', ns,
+                                                  params_files=(str(params_path),), arguments=tuple(stack)))
+
+    def start(self, group: NodeGroup) -> None:
+        """Once the monitor (and the recorder) hear tick 0, the plant's start service."""
+        self.deadline = time.monotonic() + self.timeout
+        listeners = 1 if self.record is None else 2
+        _start_when_matched(self.monitor, self.namespace, group, self.deadline, listeners)
+
+    def until_complete(self, group: NodeGroup) -> int:
+        """Spin until the plant's run_complete; a dead node, an error status or the deadline fail the run.
+
+        Returns:
+            The run's tick count.
+        """
+        monitor = self.monitor
+        while monitor.has(Event.RUN_COMPLETE) is None:
+            monitor.spin_once()
+            _fail_if_dead(group)
+            bad = next((s for s in monitor.data.status if s.level >= Status.ERROR), None)
+            if bad is not None:
+                raise RunFailed(f'{bad.node} reported {bad.code}: {bad.message}')
+            if time.monotonic() > self.deadline:
+                tails = '\n'.join(f'--- {n.label}:\n{n.last_lines()}' for n in group.nodes)
+                raise RunFailed(f'run did not complete within {self.timeout} s; newest plant tick seen '
+                                f'{max(monitor.data.truth, default=None)}, newest command '
+                                f'{max(monitor.data.commands, default=None)}; last lines:\n{tails}')
+        monitor.data.cpu_seconds = {n.label: n.cpu_seconds() for n in group.nodes}
+        complete = monitor.has(Event.RUN_COMPLETE)
+        assert complete is not None                 # the loop above ends only on it
+        return int(complete.tick) + 1
+
+    def drain(self, total: int) -> None:
+        """The last ticks' states and (lockstep) commands, on their way at run_complete.
+
+        A free-run controller may have skipped states, so there the commands are complete once their
+        count stops growing.
+        """
+        monitor = self.monitor
+        end = time.monotonic() + 10.0
+        every_command = self.mode is Mode.LOCKSTEP
+        count, still = -1, time.monotonic()
+        while time.monotonic() < end:
+            if len(monitor.data.truth) >= total and (
+                len(monitor.data.commands) >= total or not every_command and time.monotonic() - still > 0.3
+            ):
+                break
+            monitor.spin_once()
+            if len(monitor.data.commands) != count:
+                count, still = len(monitor.data.commands), time.monotonic()
+
+    def close_recording(self, group: NodeGroup, total: int) -> None:
+        """With a recorder: wait until its bag holds the run, then stop it (the composition with it)."""
+        if self.record is None:
+            return
+        recorder = self.recorder
+        assert recorder is not None
+        end = time.monotonic() + 60.0
+        while not self.monitor.recorder_caught_up(self.namespace, total, self.mode is Mode.LOCKSTEP):
+            self.monitor.spin_once()
+            if time.monotonic() > end:
+                reports = self.monitor.progress()
+                raise RunFailed(
+                    f'the recorder did not catch up within 60 s with the {total} ticks: its last '
+                    f'report {reports[-1] if reports else None}; last lines:\n{recorder.last_lines()}'
+                )
+        group.stop_one(recorder)
+        if recorder.proc.returncode not in (0, -2):
+            raise RunFailed(f'recorder exited with {recorder.proc.returncode}:\n{recorder.last_lines()}')
 
 
 def _fail_if_dead(group: NodeGroup) -> None:
