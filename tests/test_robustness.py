@@ -740,7 +740,8 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl), log()
         rec = _finish(probe, group, recorder, bag, robot)
     rejoins = [s for s in probe.status[seen_before:] if s.code == 'rejoining']
-    assert rejoins and 'rad from the reference' in rejoins[0].message
+    ramp = figures(rejoins[0]) if rejoins else {}
+    assert ramp and ramp['offset_rad'] > 1e-3 and ramp['ramp_s'] > 0.0          # a real ramp, not a step
     after = [c for c in rec.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
