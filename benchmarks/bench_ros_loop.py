@@ -38,12 +38,13 @@ def _both(**params: object) -> dict[str, dict[str, object]]:
     return {'elastic_plant': dict(params), 'pid_controller': dict(params)}
 
 
-# The shipped defaults first, then without real-time scheduling, then without the hot path either;
-# last the four nodes composed in one process (defaults). Name -> (parameter overrides, composed).
+# The shipped defaults first, then without real-time scheduling, then on stock rclpy too (transport:
+# rclpy, cdpr_ros.transport); last the four nodes composed in one process (defaults).
+# Name -> (parameter overrides, composed).
 EXECUTORS: dict[str, tuple[dict[str, dict[str, object]], bool]] = {
     'hot_path+fifo': ({}, False),
     'hot_path': (_both(realtime_priority=0), False),
-    'single_threaded': (_both(realtime_priority=0, transport='rclpy'), False),
+    'rclpy': (_both(realtime_priority=0, transport='rclpy'), False),
     'composed+fifo': ({}, True),
 }
 
@@ -198,7 +199,7 @@ def main() -> None:
     r['free_run'] = summary(runs, record=True)
     say(line('free-run, recorder on', r['free_run']))
     if args.all:
-        for executor in ('hot_path', 'single_threaded'):
+        for executor in ('hot_path', 'rclpy'):
             for mode in ('lockstep', 'free_run'):
                 say(line(f'{mode} {executor}', measure(sc, mode, executor, 2)))
     for text in targets(r):
