@@ -3,9 +3,8 @@
 import math
 
 from cdpr_bringup_scripts.progress import RecordingProgress, bag_complete
-from cdpr_model.control.events import Event
 from cdpr_model.control.latency import LatencyHistogram, StateLatency
-from cdpr_model.control.run_summary import RunSummary
+from cdpr_model.control.run_summary import RunEvent, RunSummary
 
 
 def test_the_run_summary_reads_back_from_its_figures_and_says_the_same_in_words():
@@ -14,7 +13,7 @@ def test_the_run_summary_reads_back_from_its_figures_and_says_the_same_in_words(
         latencies.add(us * 1e-6)
     summary = RunSummary.of(8000, 2.5, 0.001, 7, latencies)
     report = summary.report()
-    assert report.event is Event.RUN_COMPLETE and report.tick == 8000
+    assert report.event is RunEvent.RUN_COMPLETE and report.tick == 8000
     assert RunSummary.from_figures(report.figures()) == summary
     assert report.figures()['real_time_factor'] == 8000 * 0.001 / 2.5
     assert report.message.startswith('8000 ticks in 2.500 s wall (real-time factor 3.20), 7 late commands')

@@ -5,12 +5,12 @@ import threading
 import numpy as np
 import pytest
 
-from cdpr_model.control.events import Event, Level
+from cdpr_model.control.events import Level
 from cdpr_model.control.goal_timing import SwitchPlanner, SwitchSettings
 from cdpr_model.mechanics.goals import GoalLimits, retarget
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.generator import ReferenceGenerator
-from cdpr_model.reference.goal_desk import GoalDesk, GoalName
+from cdpr_model.reference.goal_desk import GoalDesk, GoalEvent, GoalName
 from cdpr_model.reference.scenario import SimSettings, default_trajectory
 
 CREATOR = load_robot('creator')
@@ -51,7 +51,7 @@ def test_a_goal_without_a_motion_or_with_a_bad_message_is_rejected_naming_it_and
     gen, motion = started
     desk = GoalDesk()
     [r] = desk.offer(_name(1), _held(threading.Event()), None, None, 0, 0.0)
-    assert (r.event, r.level) == (Event.GOAL_REJECTED, Level.ERROR) and 'no present motion' in r.message
+    assert (r.event, r.level) == (GoalEvent.GOAL_REJECTED, Level.ERROR) and 'no present motion' in r.message
 
     def bad():
         raise ValueError("frame 'map' is not the robot base frame 'cdpr_base'")
@@ -71,12 +71,13 @@ def test_a_goal_is_switched_to_once_computed_preempting_the_motion_and_reached_l
     assert desk.poll(gen, motion, 1000, 0.0) == (None, [])         # not ready, not late
     release.set()
     new, reports = _poll_until_switched(desk, gen, motion, 1000)
-    assert [r.event for r in reports] == [Event.GOAL_ACCEPTED, Event.GOAL_PREEMPTED]   # the motion ran on
+    # the motion ran on
+    assert [r.event for r in reports] == [GoalEvent.GOAL_ACCEPTED, GoalEvent.GOAL_PREEMPTED]
     assert all(r.figures() == {'goal_stamp_sec': 3.0, 'goal_stamp_nanosec': 5.0} for r in reports)
     assert reports[0].tick == switch and new.end > switch and desk.pending is None
     assert desk.reached(range(switch, new.end)) == []             # not there yet
     [r] = desk.reached(range(new.end - 5, new.end + 95))
-    assert r.event is Event.GOAL_REACHED and r.tick == new.end and r.figures()['goal_stamp_sec'] == 3.0
+    assert r.event is GoalEvent.GOAL_REACHED and r.tick == new.end and r.figures()['goal_stamp_sec'] == 3.0
     assert desk.reached(range(new.end + 95, new.end + 195)) == []    # said once
     desk.close()
 
@@ -86,7 +87,7 @@ def test_a_second_goal_supersedes_one_still_computed_whose_result_is_never_used(
     desk, first, second = GoalDesk(), threading.Event(), threading.Event()
     desk.offer(_name(4), _held(first), motion, gen, 1000, 0.0)
     [r] = desk.offer(_name(5), _held(second), motion, gen, 1000, 0.0)
-    assert r.event is Event.GOAL_REJECTED and r.level is Level.WARN
+    assert r.event is GoalEvent.GOAL_REJECTED and r.level is Level.WARN
     assert r.message == ('goal stamped 4.000000005 s: superseded by the goal stamped 5.000000005 s '
                          'before it was ready')
     first.set()
@@ -106,7 +107,7 @@ def test_a_goal_late_for_its_switch_is_deferred_then_refused_after_max_deferrals
         planner.observe(desk.limit, float(step + 1))
         _, reports = desk.poll(gen, motion, desk.limit, float(step + 1))
         events += [(r.event, r.level) for r in reports]
-    assert events == [(Event.GOAL_DEFERRED, Level.WARN)] * 2 + [(Event.GOAL_REJECTED, Level.ERROR)]
+    assert events == [(GoalEvent.GOAL_DEFERRED, Level.WARN)] * 2 + [(GoalEvent.GOAL_REJECTED, Level.ERROR)]
     assert desk.pending is None
     release.set()
     desk.close()

@@ -12,6 +12,7 @@ from cdpr_model.control.events import Event, Level, Mode, Report
 from cdpr_model.control.health import CONDITIONS, HOLD, Health
 from cdpr_model.control.plant_supervisor import PlantSettings, PlantSupervisor
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_ros.status import NodeEvent
 
 ROBOT = load_robot('creator')
 N = ROBOT.n_cables
@@ -20,7 +21,7 @@ DT = ROBOT.control.dt_feedback
 
 def test_a_condition_lasts_until_its_end_event_and_a_one_off_fault_for_hold_seconds():
     h = Health()
-    h.note(Report(Event.READY, Level.OK, 'up'), 0.0)
+    h.note(Report(NodeEvent.READY, Level.OK, 'up'), 0.0)
     assert h.status(0.0) == (Level.OK, 'ok')
     h.note(Report(Event.COMMAND_TIMEOUT, Level.WARN, 'no command for 0.5 s', 10), 1.0)
     assert h.status(100.0)[0] is Level.WARN                       # however long: the brakes still hold

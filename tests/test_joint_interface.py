@@ -5,6 +5,7 @@ import pytest
 
 from cdpr_model.control.events import Event, Mode
 from cdpr_model.control.joint_interface import (
+    JointEvent,
     JointNamesError,
     JointOrder,
     JointReading,
@@ -66,12 +67,13 @@ def test_a_missing_unknown_or_repeated_joint_a_short_array_and_a_bad_stamp_are_r
     r = JointStateReader(ROBOT, 0.001, 0.1)                          # every rejection reported
     assert _read(r, list(ROBOT), 10.0, 10.0).tick == 0
     cases = [
-        (['winch_1', 'winch_2'], 10.01, 10.01, Event.JOINT_MISSING, "lacks joints ['winch_3']"),
-        (['winch_1', 'winch_2', 'winch_2'], 10.01, 10.01, Event.JOINT_MISSING, "repeats joints ['winch_2']"),
-        (['winch_1', 'winch_2', 'winch_3', 'gripper'], 10.01, 10.01, Event.JOINT_UNKNOWN, "['gripper']"),
-        (list(ROBOT), 9.5, 10.01, Event.STATE_TOO_OLD, '0.510 s old'),
-        (list(ROBOT), 10.5, 10.01, Event.STATE_TOO_OLD, 'ahead of this node'),
-        (list(ROBOT), 10.0, 10.01, Event.STATE_TOO_OLD, 'not newer'),
+        (['winch_1', 'winch_2'], 10.01, 10.01, JointEvent.JOINT_MISSING, "lacks joints ['winch_3']"),
+        (['winch_1', 'winch_2', 'winch_2'], 10.01, 10.01, JointEvent.JOINT_MISSING,
+         "repeats joints ['winch_2']"),
+        (['winch_1', 'winch_2', 'winch_3', 'gripper'], 10.01, 10.01, JointEvent.JOINT_UNKNOWN, "['gripper']"),
+        (list(ROBOT), 9.5, 10.01, JointEvent.STATE_TOO_OLD, '0.510 s old'),
+        (list(ROBOT), 10.5, 10.01, JointEvent.STATE_TOO_OLD, 'ahead of this node'),
+        (list(ROBOT), 10.0, 10.01, JointEvent.STATE_TOO_OLD, 'not newer'),
     ]
     for names, stamp, now, event, text in cases:
         got = r.read(names, [1.0] * len(names), [0.0] * len(names), [0.0] * len(names), stamp, now)
@@ -92,7 +94,7 @@ def test_velocities_the_hardware_does_not_export_are_estimated_from_the_position
     none = [float('nan')] * 3 if missing == 'nan' else []
     first = r.read(ROBOT, [1.0, 2.0, 3.0], none, [0.5] * 3, 10.0, 10.0)
     assert isinstance(first, JointReading) and first.arrays['velocity'] == [0.0, 0.0, 0.0]
-    assert [x.event for x in first.reports] == [Event.VELOCITY_ESTIMATED]
+    assert [x.event for x in first.reports] == [JointEvent.VELOCITY_ESTIMATED]
     assert 'backward difference' in first.reports[0].message and '0.0005 s' in first.reports[0].message
     second = r.read(ROBOT, [1.002, 1.999, 3.0], none, [0.5] * 3, 10.002, 10.002)
     assert np.allclose(second.arrays['velocity'], [1.0, -0.5, 0.0]) and second.reports == ()   # said once
@@ -109,7 +111,7 @@ def test_efforts_the_hardware_does_not_export_leave_the_applied_torque_to_the_su
     none = {'nan': [float('nan')] * 3, 'empty': [], 'one nan': [0.5, float('nan'), 0.5]}[missing]
     first = r.read(ROBOT, [1.0, 2.0, 3.0], [0.0] * 3, none, 10.0, 10.0)
     assert first.arrays['applied_torque'] is None
-    assert [x.event for x in first.reports] == [Event.EFFORT_UNAVAILABLE]
+    assert [x.event for x in first.reports] == [JointEvent.EFFORT_UNAVAILABLE]
     assert r.read(ROBOT, [1.0, 2.0, 3.0], [0.0] * 3, none, 10.001, 10.001).reports == ()
     back = r.read(ROBOT, [1.0, 2.0, 3.0], [0.0] * 3, [0.5] * 3, 10.002, 10.002)
     assert back.arrays['applied_torque'] == [0.5] * 3 and back.reports == ()
@@ -197,7 +199,7 @@ def test_hardware_that_exports_no_effort_or_no_velocity_is_driven_through_the_mo
                                    unexported=missing)
 
     full, log = loop(()), loop(unexported)
-    said = {'effort': Event.EFFORT_UNAVAILABLE, 'velocity': Event.VELOCITY_ESTIMATED}
+    said = {'effort': JointEvent.EFFORT_UNAVAILABLE, 'velocity': JointEvent.VELOCITY_ESTIMATED}
     assert sorted(r.event for _, r in log.reports) == sorted(said[u] for u in unexported)     # once each
     poses = slice(2 * PLANT.n, 2 * PLANT.n + PLANT.dof)
     apart = np.linalg.norm(log.states[:, poses] - full.states[:, poses], axis=1).max()

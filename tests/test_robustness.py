@@ -19,7 +19,6 @@ from cdpr_bringup_scripts.bag_io import read_messages
 from cdpr_bringup_scripts.parameters import NODES
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_bringup_scripts.progress import RecordingProgress
-from cdpr_model.control.events import Event
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.scenario import default_trajectory
 from cdpr_msgs.msg import (
@@ -35,7 +34,7 @@ from cdpr_ros.command_chunks import chunk_commands
 from cdpr_ros.convert import reference_ticks, trajectory_to_msg
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, REQUEST, STATUS_MONITOR
-from cdpr_ros.status import figures
+from cdpr_ros.status import NodeEvent, figures
 from cdpr_ros.truth import chunk_samples
 
 NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -344,7 +343,7 @@ def _wait_plant_time(probe, seconds, timeout=60.0):
 def _recording(probe, since=0):
     """The recorder's progress reports after ``probe.status[since]``: messages and ticks through by topic."""
     return [RecordingProgress.from_figures(figures(s))
-            for s in probe.status[since:] if s.code == Event.RECORDING]
+            for s in probe.status[since:] if s.code == NodeEvent.RECORDING]
 
 
 def _start_recorder(group, ns, bag, topics=RECORDED):
@@ -403,7 +402,7 @@ def _failure_log(probe, plant, controller):
 
     def log():
         return '\n'.join(
-            [f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status if s.code != Event.RECORDING]
+            [f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status if s.code != NodeEvent.RECORDING]
             + [f'probe: newest plant tick {probe.newest_tick}', '--- plant:', plant.last_lines(),
                '--- controller:', controller.last_lines()]
         )

@@ -7,7 +7,7 @@ import pytest
 
 from cdpr_model.control.controller_io import ControllerSettings, SafeBehaviour
 from cdpr_model.control.controller_supervisor import ControllerSupervisor
-from cdpr_model.control.events import Event, Level, Mode
+from cdpr_model.control.events import Code, Event, Level, Mode
 from cdpr_model.control.health import HOLD as HEALTH_HOLD, Health
 from cdpr_model.control.plant_supervisor import ForeignCommands, PlantSettings, PlantSupervisor
 from cdpr_model.control.validation import REFERENCE_ARRAYS
@@ -58,10 +58,17 @@ def state(tick, q=40.0, braked=False, applied=HOLD):
     return (tick, {'position': [q] * N, 'velocity': [0.0] * N, 'applied_torque': list(applied)}, braked, None)
 
 
-def test_event_values_are_the_status_codes_and_levels_the_status_levels():
+def test_every_emitters_codes_are_distinct_status_codes_and_levels_the_status_levels():
+    from cdpr_model.control.joint_interface import JointEvent
+    from cdpr_model.control.run_summary import RunEvent
+    from cdpr_model.reference.goal_desk import GoalEvent
     from cdpr_msgs.msg import Status
+    from cdpr_ros.status import NodeEvent
     assert [int(v) for v in Level] == [Status.OK, Status.WARN, Status.ERROR]
-    assert len({e.value for e in Event}) == len(Event) and all(e.value == e.value.lower() for e in Event)
+    kinds = {Event, JointEvent, RunEvent, GoalEvent, NodeEvent}
+    assert set(Code.__subclasses__()) == kinds          # each emitter's codes, and no other
+    codes = [c.value for kind in kinds for c in kind]
+    assert len(set(codes)) == len(codes) and all(c == c.lower() for c in codes)
 
 
 # ----------------------------------------------------------------------------------------------- plant

@@ -3,8 +3,9 @@
 import math
 
 from cdpr_model.control.events import Event, Level, Report
-from cdpr_model.control.joint_interface import JointStateReader
+from cdpr_model.control.joint_interface import JointEvent, JointStateReader
 from cdpr_model.control.throttle import ReportThrottle, kind_of
+from cdpr_model.reference.goal_desk import GoalEvent
 
 ROBOT = ('winch_1', 'winch_2', 'winch_3')
 
@@ -38,7 +39,7 @@ def test_the_newest_of_a_kind_goes_out_at_the_highest_level_kinds_apart_and_ok_n
     t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'tick 1: q_ref is nan', 1), 0.0)
     t.offer(Report(Event.INPUT_REJECTED, Level.ERROR, 'tick 2: q_ref is nan', 2), 0.1)   # same kind: the
     t.offer(Report(Event.INPUT_REJECTED, Level.WARN, 'tick 3: q_ref is nan', 3), 0.2)    # numbers aside
-    for other in (Report(Event.JOINT_MISSING, Level.ERROR, 'tick 4: q_ref is nan', 4),   # another event
+    for other in (Report(JointEvent.JOINT_MISSING, Level.ERROR, 'tick 4: q_ref is nan', 4),   # another event
                   Report(Event.INPUT_REJECTED, Level.ERROR, 'tick 4: qd_ref is nan', 4),  # another field
                   Report(Event.INPUT_REJECTED, Level.ERROR, 'tick 4: q_ref is inf', 4)):  # another value
         assert t.offer(other, 0.3) == [other]                            # each its own kind and period
@@ -52,10 +53,12 @@ def test_the_newest_of_a_kind_goes_out_at_the_highest_level_kinds_apart_and_ok_n
 
 
 def test_the_answer_to_each_request_goes_out_at_once():
-    t = ReportThrottle(1.0)
+    t = ReportThrottle(1.0, answers={GoalEvent.GOAL_REJECTED})
     for k in range(5):
-        bad = Report(Event.GOAL_REJECTED, Level.WARN, f'goal {k}: unreachable', 0)
+        bad = Report(GoalEvent.GOAL_REJECTED, Level.WARN, f'goal {k}: unreachable', 0)
         assert t.offer(bad, 0.01 * k) == [bad]
+    plain = ReportThrottle(1.0)                       # not an answer there: a repeated fault is held
+    assert plain.offer(bad, 0.0) == [bad] and plain.offer(bad, 0.01) == []
 
 
 def test_ten_thousand_bad_joint_states_make_at_most_one_report_a_second_and_none_is_uncounted():

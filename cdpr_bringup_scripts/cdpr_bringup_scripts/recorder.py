@@ -31,7 +31,7 @@ from cdpr_ros.cdr import decode
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import Param, ParameterError, declare
 from cdpr_ros.polling import PolledSubscriptions
-from cdpr_ros.status import StatusReporter
+from cdpr_ros.status import NodeEvent, StatusReporter
 from cdpr_ros.ticks import CHUNKED_BY, TICKED, TickCoverage, message_ticks
 
 PARAMS = [
@@ -93,7 +93,7 @@ class Recorder(Node):
         self.create_timer(self.p['discovery_period'], self._discover)
         self.create_timer(self.p['poll_period'], self.polled.poll)
         self.create_timer(0.25, self._progress)
-        self.status.report(Status.OK, Event.READY, f'recording to {self.p["output"]}')
+        self.status.report(Status.OK, NodeEvent.READY, f'recording to {self.p["output"]}')
 
     def _discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -134,7 +134,8 @@ class Recorder(Node):
         # What the bag holds, so a bring-up knows when it holds everything before stopping it.
         progress = RecordingProgress({t.name: t.count for t in self.bag.topics.values()},
                                      {topic: c.through for topic, (_, _, c) in self.coverage.items()})
-        self.status.report(Status.OK, Event.RECORDING, progress.text(), quiet=True, values=progress.values())
+        self.status.report(Status.OK, NodeEvent.RECORDING, progress.text(), quiet=True,
+                           values=progress.values())
 
     def _on(self, topic: str, raw: bytes, info: dict) -> None:
         now = time.time_ns()

@@ -21,8 +21,8 @@ from cdpr_bringup_scripts.launcher import read_launch, shipped_launch_file, star
 from cdpr_bringup_scripts.parameters import STACK
 from cdpr_bringup_scripts.processes import NodeGroup, NodeProcess, NodeSpec, params_file
 from cdpr_bringup_scripts.progress import RecordingProgress, bag_complete
-from cdpr_model.control.events import Event, Mode
-from cdpr_model.control.run_summary import RunSummary
+from cdpr_model.control.events import Code, Mode
+from cdpr_model.control.run_summary import RunEvent, RunSummary
 from cdpr_model.reference.models import reference_trajectory
 from cdpr_model.reference.scenario import Scenario
 from cdpr_model.simulation.closed_loop import ClosedLoopLog
@@ -31,7 +31,7 @@ from cdpr_msgs.msg import PlantState, PlantStateChunk, Status, TorqueCommand, To
 from cdpr_ros.command_chunks import CommandSample, chunk_commands
 from cdpr_ros.polling import PolledSubscriptions
 from cdpr_ros.qos import CONTROL, STATUS_MONITOR
-from cdpr_ros.status import figures
+from cdpr_ros.status import NodeEvent, figures
 from cdpr_ros.truth import TruthSample, chunk_samples
 
 # s without an answer from the plant's start service before the request is sent again
@@ -93,9 +93,9 @@ class Monitor(Node):
     def progress(self) -> list[RecordingProgress]:
         """The recorders' progress reports so far, read from their figures."""
         return [RecordingProgress.from_figures(figures(s))
-                for s in self.data.status if s.code == Event.RECORDING]
+                for s in self.data.status if s.code == NodeEvent.RECORDING]
 
-    def has(self, code: Event) -> Status | None:
+    def has(self, code: Code) -> Status | None:
         """The first status received with this code, if any."""
         return next((s for s in self.data.status if s.code == code), None)
 
@@ -246,7 +246,7 @@ class _Run:
             The run's tick count.
         """
         monitor = self.monitor
-        while monitor.has(Event.RUN_COMPLETE) is None:
+        while monitor.has(RunEvent.RUN_COMPLETE) is None:
             monitor.spin_once()
             _fail_if_dead(group)
             bad = next((s for s in monitor.data.status if s.level >= Status.ERROR), None)
@@ -258,7 +258,7 @@ class _Run:
                                 f'{max(monitor.data.truth, default=None)}, newest command '
                                 f'{max(monitor.data.commands, default=None)}; last lines:\n{tails}')
         monitor.data.cpu_seconds = {n.label: n.cpu_seconds() for n in group.nodes}
-        complete = monitor.has(Event.RUN_COMPLETE)
+        complete = monitor.has(RunEvent.RUN_COMPLETE)
         assert complete is not None                 # the loop above ends only on it
         return int(complete.tick) + 1
 
@@ -369,7 +369,7 @@ def run_timing(data: Collected) -> dict[str, Any]:
     Raises:
         RunFailed: no run_complete report, or one without this version's figures.
     """
-    done = next((s for s in data.status if s.code == Event.RUN_COMPLETE), None)
+    done = next((s for s in data.status if s.code == RunEvent.RUN_COMPLETE), None)
     if done is None:
         raise RunFailed('no run_complete report')
     try:

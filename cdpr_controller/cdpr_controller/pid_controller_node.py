@@ -38,7 +38,7 @@ from cdpr_controller.ports import make_port
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
 from cdpr_model.control.controller_io import ControllerSettings, Outcome, SafeBehaviour
 from cdpr_model.control.controller_supervisor import ControllerSupervisor
-from cdpr_model.control.events import Event, Mode
+from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface
 from cdpr_model.control.streaming import REQUEST_PERIOD
 from cdpr_model.control.validation import REFERENCE_ARRAYS
@@ -53,7 +53,7 @@ from cdpr_ros.polling import take_waiting
 from cdpr_ros.qos import CONTROL, REQUEST
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
-from cdpr_ros.status import StatusReporter
+from cdpr_ros.status import NodeEvent, StatusReporter
 from cdpr_ros.transport import fast_transport
 
 
@@ -105,8 +105,8 @@ class PidControllerNode(Node):
         self.create_timer(1.0, self._check_publishers, clock=Clock(clock_type=ClockType.STEADY_TIME))
         refused = make_realtime(int(p['realtime_priority']))
         if refused:
-            self.status.report(Status.WARN, Event.REALTIME_UNAVAILABLE, refused)
-        self.status.report(Status.OK, Event.READY, f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
+            self.status.report(Status.WARN, NodeEvent.REALTIME_UNAVAILABLE, refused)
+        self.status.report(Status.OK, NodeEvent.READY, f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
 
     def emit(self, out: Outcome) -> None:
         """Publish a supervisor's outcome: its commands (and their log chunks), its reports."""

@@ -29,13 +29,12 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from cdpr_feedforward.goal_messages import multidof_goal, path_goal, pose_goal
 from cdpr_feedforward.params import PARAMS
 from cdpr_feedforward.samples import held_reference, sample_reference
-from cdpr_model.control.events import Event
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel
 from cdpr_model.control.streaming import ReferenceRequest as Request, ReferenceStream
 from cdpr_model.mechanics.goals import GoalLimits
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_model.reference.generator import Motion, ReferenceGenerator
-from cdpr_model.reference.goal_desk import GoalDesk, GoalName, Make, describe
+from cdpr_model.reference.goal_desk import GoalDesk, GoalEvent, GoalName, Make, describe
 from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, ReferenceRequest, Status, Trajectory
 from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros import intra
@@ -45,7 +44,7 @@ from cdpr_ros.node_main import run_node
 from cdpr_ros.params import declare, load_robot_param
 from cdpr_ros.qos import CONTROL, GOAL, LATCHED, REQUEST
 from cdpr_ros.settings import sim_settings
-from cdpr_ros.status import StatusReporter
+from cdpr_ros.status import ANSWERS, NodeEvent, StatusReporter
 
 POLL_PERIOD = 0.01      # s of wall time between looks at a goal being computed
 TRIM_PERIOD = 0.5       # s of wall time between two trims of the motion kept
@@ -61,7 +60,8 @@ class FeedforwardNode(Node):
         self.settings = sim_settings(self.p)
         self.model = self.p['reference_model']
         self.min_tension = float('nan')     # N, along the present trajectory
-        self.status = StatusReporter(self, self.robot.name, self._diagnostic_values)
+        self.status = StatusReporter(self, self.robot.name, self._diagnostic_values,
+                                     ANSWERS | {GoalEvent.GOAL_REJECTED})
         publisher = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.pub = intra.offer(self, publisher)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
@@ -91,7 +91,7 @@ class FeedforwardNode(Node):
         self.ready = False
         self.finished = False        # trajectory_finished reported for the present trajectory
         self.stream = ReferenceStream(self.p['lookahead'])
-        self.status.report(Status.OK, Event.READY, f'robot {self.robot.name}, model {self.model}')
+        self.status.report(Status.OK, NodeEvent.READY, f'robot {self.robot.name}, model {self.model}')
 
     def _accept(self, msg: Trajectory) -> tuple[bool, str, float]:
         """A whole trajectory (topic or service): (accepted, why, its lowest tension in N)."""
@@ -102,7 +102,7 @@ class FeedforwardNode(Node):
                     f'trajectory has dof {traj.pose.shape[1]}, robot {self.robot.name!r} has {self.robot.dof}'
                 )
         except ValueError as exc:
-            self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
+            self.status.report(Status.ERROR, NodeEvent.TRAJECTORY_REJECTED, str(exc))
             return False, str(exc), float('nan')
         self.desk.target = None
         return self._use(traj)
@@ -113,7 +113,7 @@ class FeedforwardNode(Node):
             generator = ReferenceGenerator(self.robot, self.settings, self.model)
             motion = generator.start(traj)
         except (InfeasibleTrajectoryError, ValueError) as exc:
-            self.status.report(Status.ERROR, Event.TRAJECTORY_REJECTED, str(exc))
+            self.status.report(Status.ERROR, NodeEvent.TRAJECTORY_REJECTED, str(exc))
             return False, str(exc), float('nan')
         self.status.publish(self.desk.cancel('a new trajectory replaced it'))
         self.generator, self.motion = generator, motion
@@ -121,7 +121,7 @@ class FeedforwardNode(Node):
         self.stream.restart()
         self.finished = False
         text = f'{len(traj)} samples, {describe(motion)}'
-        self.status.report(Status.OK, Event.TRAJECTORY_ACCEPTED, text)
+        self.status.report(Status.OK, NodeEvent.TRAJECTORY_ACCEPTED, text)
         return True, text, motion.min_tension
 
     def _on_goal(self, msg: PoseStamped) -> None:
@@ -183,7 +183,7 @@ class FeedforwardNode(Node):
         if not response.success:
             known = ', '.join(ReferenceModel)
             response.message = f'unknown reference model {request.model!r}; known: {known}'
-            self.status.report(Status.WARN, Event.MODEL_REJECTED, response.message)
+            self.status.report(Status.WARN, NodeEvent.MODEL_REJECTED, response.message)
             return response
         self.model = request.model
         response.message = f'reference model {self.model} for the next trajectory'
@@ -197,7 +197,7 @@ class FeedforwardNode(Node):
             m = sample_reference(self.robot, msg, self.model, self.last_good,
                                  self.settings.model_friction_scale)
         except (InfeasibleTrajectoryError, ValueError) as exc:
-            self.status.report(Status.WARN, Event.SAMPLE_REJECTED, f'sample tick {msg.tick}: {exc}',
+            self.status.report(Status.WARN, NodeEvent.SAMPLE_REJECTED, f'sample tick {msg.tick}: {exc}',
                                int(msg.tick))
             if self.last_good is not None:
                 intra.publish(self.pub, held_reference(self.last_good, msg))
@@ -232,7 +232,7 @@ class FeedforwardNode(Node):
         self.status.publish(self.desk.reached(ticks))
         if ticks.stop > motion.stop and not self.finished:
             self.finished = True
-            self.status.report(Status.OK, Event.TRAJECTORY_FINISHED,
+            self.status.report(Status.OK, NodeEvent.TRAJECTORY_FINISHED,
                                f'holding its last sample from tick {motion.stop}', motion.stop)
         # Past its end the motion's last sample (at rest) is held, so the robot stays at the goal under
         # the PID law instead of the controller's watchdog calling the references stale.

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from rclpy.node import Node
 
-from cdpr_model.control.events import Event
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
 from cdpr_model.reference.scenario import default_trajectory
 from cdpr_msgs.msg import EndEffectorSample, Status, Trajectory
@@ -18,7 +17,7 @@ from cdpr_ros.convert import stamp, trajectory_to_msg
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import FRAME_ID, ROBOT, Param, ParameterError, declare, load_robot_param
 from cdpr_ros.qos import CONTROL, LATCHED
-from cdpr_ros.status import StatusReporter
+from cdpr_ros.status import NodeEvent, StatusReporter
 
 PARAMS = [
     ROBOT,
@@ -51,7 +50,9 @@ class TrajectoryPublisher(Node):
         msg = trajectory_to_msg(traj, path or f'{robot.name}_default', self.p['frame_id'])
         self.create_publisher(Trajectory, 'desired_trajectory', LATCHED).publish(msg)
         self.status.report(
-            Status.OK, Event.READY, f'published {len(traj)} samples ({traj.time[-1] - traj.time[0]:.3f} s)'
+            Status.OK,
+            NodeEvent.READY,
+            f'published {len(traj)} samples ({traj.time[-1] - traj.time[0]:.3f} s)',
         )
         if self.p['sampled']:
             self.sample_pub = self.create_publisher(EndEffectorSample, 'desired_sample', CONTROL)

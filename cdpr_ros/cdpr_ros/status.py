@@ -7,18 +7,36 @@ and the log alike: one of a kind a second, with the count it stands for.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from cdpr_model.control.events import Event, Level, Report
+from cdpr_model.control.events import Code, Level, Report
 from cdpr_model.control.health import Health
 from cdpr_model.control.throttle import THROTTLE_PERIOD, ReportThrottle
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import DIAGNOSTICS, STATUS
 
+
+class NodeEvent(Code):
+    """What the nodes report themselves: their life cycle, and the feed-forward's trajectories."""
+
+    READY = 'ready'
+    REALTIME_UNAVAILABLE = 'realtime_unavailable'
+    TRANSPORT_FALLBACK = 'transport_fallback'   # the fast data path cannot run here: stock rclpy instead
+    LOCKSTEP_BEST_EFFORT_READER = 'lockstep_best_effort_reader'
+    TRAJECTORY_ACCEPTED = 'trajectory_accepted'
+    TRAJECTORY_REJECTED = 'trajectory_rejected'
+    TRAJECTORY_FINISHED = 'trajectory_finished'
+    SAMPLE_REJECTED = 'sample_rejected'
+    MODEL_REJECTED = 'model_rejected'
+    RECORDING = 'recording'
+
+
+# Each answers one request (a service call, a goal message) and names what was wrong with it: never held.
+ANSWERS = frozenset({NodeEvent.TRAJECTORY_REJECTED, NodeEvent.MODEL_REJECTED})
 DIAGNOSTICS_PERIOD = 1.0       # s of wall time between /diagnostics messages (diagnostic_updater's rate)
 
 
@@ -32,20 +50,25 @@ class StatusReporter:
     """
 
     def __init__(
-        self, node: Node, hardware_id: str = '', values: Callable[[], Mapping[str, object]] | None = None
+        self,
+        node: Node,
+        hardware_id: str = '',
+        values: Callable[[], Mapping[str, object]] | None = None,
+        answers: Collection[Code] = ANSWERS,
     ) -> None:
+        """Publish on ``status`` and ``/diagnostics``; ``answers`` go out unthrottled (ReportThrottle)."""
         self._node = node
         self._pub = node.create_publisher(Status, 'status', STATUS)
         self.health = Health()
         self._hardware_id = hardware_id
         self._values = values
         self._diag_pub = node.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
-        self.throttle = ReportThrottle()
+        self.throttle = ReportThrottle(answers=answers)
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(DIAGNOSTICS_PERIOD, self._diagnose, clock=wall)
         node.create_timer(THROTTLE_PERIOD / 4.0, self._flush, clock=wall)
 
-    def report(self, level: int, code: Event, message: str, tick: int = 0, quiet: bool = False,
+    def report(self, level: int, code: Code, message: str, tick: int = 0, quiet: bool = False,
                values: Mapping[str, float] | None = None) -> None:
         """Publish and log one event, unless it repeats a fault (``quiet``: publish only, for progress).
 

@@ -18,7 +18,8 @@ from collections.abc import Mapping
 from enum import StrEnum
 from typing import TYPE_CHECKING
 
-from cdpr_model.control.events import Event, Level
+from cdpr_model.control.events import Level
+from cdpr_ros.status import NodeEvent
 
 if TYPE_CHECKING:
     from cdpr_ros.status import StatusReporter
@@ -116,6 +117,6 @@ def fast_transport(requested: str, status: StatusReporter) -> bool:
     """
     transport, refused = select(Transport(requested))
     if refused:
-        status.report(int(Level.WARN), Event.TRANSPORT_FALLBACK,
+        status.report(int(Level.WARN), NodeEvent.TRANSPORT_FALLBACK,
                       f'transport fast refused: {refused}; running on rclpy')
     return transport is Transport.FAST

@@ -26,7 +26,7 @@ from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from cdpr_model.control.events import Event, Mode
+from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface
 from cdpr_model.control.plant_supervisor import ForeignCommands, PlantSettings, PlantStep, PlantSupervisor
 from cdpr_model.control.run_summary import RunSummary
@@ -43,7 +43,7 @@ from cdpr_ros.params import ParameterError, declare, joint_interface, load_robot
 from cdpr_ros.qos import CONTROL, DESCRIPTION, MARKERS, POSE
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
-from cdpr_ros.status import StatusReporter
+from cdpr_ros.status import NodeEvent, StatusReporter
 from cdpr_ros.transport import fast_transport
 from cdpr_ros.truth import TruthChunks, plant_state
 from cdpr_sim.markers import CableMarkers
@@ -118,8 +118,8 @@ class ElasticPlantNode(Node):
         self.create_timer(1.0, self._check_publishers, clock=_wall_clock())
         refused = make_realtime(int(p['realtime_priority']))
         if refused:
-            self.status.report(Status.WARN, Event.REALTIME_UNAVAILABLE, refused)
-        self.status.report(Status.OK, Event.READY,
+            self.status.report(Status.WARN, NodeEvent.REALTIME_UNAVAILABLE, refused)
+        self.status.report(Status.OK, NodeEvent.READY,
                            f'robot {r.name}, mode {p["mode"]}, friction {p["friction"]}')
         # Tick 0 is repeated until the first command arrives (the controller is up and has its
         # references); only then does time start to run. In lockstep a wait is repeated the same way.

@@ -18,7 +18,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
-from cdpr_model.control.events import Event, Level, Mode, Report
+from cdpr_model.control.events import Level, Mode, Report
 from cdpr_model.control.joint_interface import effort_command
 from cdpr_model.control.latency import StateLatency
 from cdpr_model.simulation.plant import PlantOutputs
@@ -28,6 +28,7 @@ from cdpr_ros.convert import stamp
 from cdpr_ros.graph import node_name
 from cdpr_ros.hot_path import hot_group
 from cdpr_ros.qos import BRAKE, CLOCK, CONTROL, per_tick_input
+from cdpr_ros.status import NodeEvent
 
 if TYPE_CHECKING:
     from cdpr_sim.elastic_plant_node import ElasticPlantNode
@@ -114,7 +115,7 @@ class CdprPort:
                         if i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT})
         if lossy:
             self.node.status.publish([Report(
-                Event.LOCKSTEP_BEST_EFFORT_READER, Level.WARN,
+                NodeEvent.LOCKSTEP_BEST_EFFORT_READER, Level.WARN,
                 f'{", ".join(lossy)} read actuator_state best effort: a lost state would stall lockstep '
                 '(start a controller with mode:=lockstep)', self.node.k)])
 

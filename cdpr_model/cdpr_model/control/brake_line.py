@@ -34,8 +34,8 @@ class BrakeLine:
         """Follow the supervisor after each of its outcomes: a report when the line or its reason changes."""
         if sup.estopped:
             reason = 'e-stop'
-        elif sup.stale is not None and sup.stale in BRAKING:
-            reason = sup.stale.value
+        elif sup.outage is not None and sup.outage in BRAKING:
+            reason = sup.outage.value
         else:
             reason = ''
         if reason == self.reason:

@@ -18,8 +18,10 @@ import numpy as np
 
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
 from cdpr_model.control.controller_io import Command, ControllerSettings, Outcome, SafeBehaviour
+from cdpr_model.control.controller_phase import ENGAGING, Observer, Phase, PhaseMachine, Stimulus
 from cdpr_model.control.events import Event, Level, Mode, Report
 from cdpr_model.control.rejoin import RejoinRamp, engage, rejoin_inputs
+from cdpr_model.control.skipped_states import SkippedStates
 from cdpr_model.control.streaming import ReferenceRequest, RequestPacer
 from cdpr_model.control.tick_rate import TickRate
 from cdpr_model.control.validation import check_arrays, check_samples
@@ -43,6 +45,7 @@ class _Reference(NamedTuple):
 
 
 MAX_REFERENCES_AHEAD = 100_000   # feed-forward samples the controller stores ahead of the next it needs
+WATCHDOG_EVENTS = frozenset({Event.STATE_STALE, Event.REFERENCE_STALE})
 
 
 class ControllerSupervisor:
@@ -56,10 +59,19 @@ class ControllerSupervisor:
     so that releasing them is bumpless. Free-run only, the watchdog (:meth:`check`): no state for
     ``state_timeout`` or a state waiting ``reference_timeout`` for its reference gives the safe torque.
     A joint error above ``max_error`` gives it too, until the error is back under.
+
+    What it commands is its :attr:`phase`, moved only along the table of
+    :mod:`cdpr_model.control.controller_phase`.
     """
 
     def __init__(
-        self, settings: ControllerSettings, gains: PidGains, n: int, delay: int, ratio: int = 1
+        self,
+        settings: ControllerSettings,
+        gains: PidGains,
+        n: int,
+        delay: int,
+        ratio: int = 1,
+        observer: Observer | None = None,
     ) -> None:
         """Start before the first state.
 
@@ -69,6 +81,7 @@ class ControllerSupervisor:
             n: winches.
             delay: j_beta, ticks.
             ratio: Delta t_a / Delta t_b (state tick k reads reference tick k ratio).
+            observer: hears each phase transition (from, stimulus, to).
         """
         self.s = settings
         self.gains = gains
@@ -78,8 +91,9 @@ class ControllerSupervisor:
         # States this far past the last command mean this process was held up for longer than a
         # stale state would be tolerated: the plant may have braked meanwhile.
         self.gap_ticks = math.ceil(settings.state_timeout / gains.dt)
-        self.pid: PidState | None = None
-        self.ramp: RejoinRamp | None = None
+        self.machine = PhaseMachine(observer)
+        self.pid: PidState | None = None         # from the first engagement on
+        self.ramp: RejoinRamp | None = None      # REJOINING (and SAFE on a tracking error during the ramp)
         self.refs: dict[int, _Reference] = {}
         self.pending: dict[int, _State] = {}
         self.pending_since: float | None = None
@@ -88,16 +102,13 @@ class ControllerSupervisor:
         self.commanded: np.ndarray | None = None    # N m, the torque of the newest command (safe ones too)
         self.recent: deque[Command] = deque(maxlen=delay + 1)   # sent again for a repeated state
         self.last_state_time: float | None = None
-        self.stale: Event | None = None  # STATE_STALE, REFERENCE_STALE or TRACKING_ERROR while not tracking
-        self.was_braked = False
+        # SAFE's cause (STATE_STALE, REFERENCE_STALE or TRACKING_ERROR), kept through BRAKED until the
+        # PID law runs again, when RESUMED is said
+        self.outage: Event | None = None
         self.estopped = False            # ros2_control: this controller's own e-stop (the brake line's)
         self.hold_torque = np.zeros(n)
         self.state_publishers: tuple[str, ...] = ()
-        self.report_ticks = max(1, round(settings.report_period / gains.dt))
-        self.skipped = 0                     # states skipped since the last states_skipped report
-        self.skipped_first = 0               # the first of them
-        self.skipped_last = 0                # the newest of them
-        self.skip_reported: int | None = None   # tick of the last states_skipped report
+        self.skipped = SkippedStates(max(1, round(settings.report_period / gains.dt)))
         self.pacer = RequestPacer()
         self.ref_floor = 0                   # references before this tick were used or are too old
         self.rate = TickRate()
@@ -170,37 +181,12 @@ class ControllerSupervisor:
             )
         keep = self.delay + 1
         if len(valid) > keep:
-            old = valid[:-keep]
-            if self.skipped == 0:
-                self.skipped_first = old[0].tick
-            self.skipped += len(old)
-            self.skipped_last = old[-1].tick
-        if valid:
-            self._report_skipped(valid[-1].tick, out)
+            self.skipped.skip(valid[0].tick, valid[-keep - 1].tick, len(valid) - keep)
+        if valid and (skipped := self.skipped.report(valid[-1].tick)) is not None:
+            out.reports.append(skipped)
         for st in valid[-keep:]:
             self._handle_state(st, now, out)
         return out
-
-    def _report_skipped(self, tick: int, out: Outcome) -> None:
-        # The first skip after a quiet period at once, later ones summed once per report_period: a
-        # loaded controller skips states every few ticks, and a report each time flooded status.
-        if self.skipped == 0:
-            return
-        if self.skip_reported is not None and tick - self.skip_reported < self.report_ticks:
-            return
-        out.reports.append(
-            Report(
-                Event.STATES_SKIPPED,
-                Level.WARN,
-                f'{self.skipped} queued actuator states (ticks {self.skipped_first}..{self.skipped_last}) '
-                'skipped: commands from them would come too late',
-                tick,
-                (('states', float(self.skipped)), ('first_tick', float(self.skipped_first)),
-                 ('last_tick', float(self.skipped_last))),
-            )
-        )
-        self.skipped = 0
-        self.skip_reported = tick
 
     def check(self, now: float) -> Outcome:
         """The free-run watchdog (call it periodically, after taking every queued input)."""
@@ -258,8 +244,9 @@ class ControllerSupervisor:
         return {
             'mode': self.s.mode.value, 'newest state tick': self.newest_state,
             'tick rate (1/s)': self.rate.update(self.newest_state, now),
-            'tracking': self.pid is not None and self.stale is None and self.ramp is None,
-            'outage': self.stale.value if self.stale is not None else '', 'rejoining': self.ramp is not None,
+            'phase': self.phase.value, 'tracking': self.phase is Phase.TRACKING,
+            'outage': self.outage.value if self.outage is not None else '',
+            'rejoining': self.phase is Phase.REJOINING,
             'references held': len(self.refs),
             'saturation count': int(self.last.saturation_count) if self.last is not None else 0,
         }
@@ -286,6 +273,11 @@ class ControllerSupervisor:
         while needed in self.refs:
             needed += 1
         return ReferenceRequest(present * self.ratio, needed)
+
+    @property
+    def phase(self) -> Phase:
+        """What this controller commands now."""
+        return self.machine.phase
 
     @property
     def saturations(self) -> int:
@@ -350,8 +342,9 @@ class ControllerSupervisor:
         return self.commanded if self.commanded is not None else ref.zeta_rg
 
     def _safe(self, event: Event, why: str, tick: int | None, out: Outcome) -> None:
-        if self.stale is not event:
-            self.stale = event
+        self.machine.go(Stimulus.ERROR_OVER if event is Event.TRACKING_ERROR else Stimulus.WATCHDOG)
+        if self.outage is not event:
+            self.outage = event
             out.reports.append(
                 Report(
                     event,
@@ -388,6 +381,7 @@ class ControllerSupervisor:
             self.s.rejoin_deceleration,
         )
         self.pid = PidState(integral, count)
+        self.machine.go(Stimulus.ENGAGE_ON if self.ramp is None else Stimulus.ENGAGE_AWAY)
         if self.ramp is not None:
             worst = float(np.max(np.abs(self.ramp.offset)))
             out.reports.append(
@@ -403,7 +397,7 @@ class ControllerSupervisor:
 
     def _compute(self, st: _State, ref: _Reference, now: float, out: Outcome) -> None:
         g = self.gains
-        gap = (self.stale is None and self.pid is not None and self.last is not None
+        gap = (self.outage is None and self.pid is not None and self.last is not None
                and st.tick - self.last.tick > self.gap_ticks)
         if gap:
             assert self.last is not None
@@ -421,7 +415,7 @@ class ControllerSupervisor:
         if st.braked or self.estopped:
             # The brakes hold the drums (e-stop, or no command for command_timeout): command the torque they
             # apply, so that their release is bumpless, and engage afresh on the first free tick.
-            self.was_braked = True
+            self.machine.go(Stimulus.BRAKED)
             applied = self._applied(st, ref)
             sat = np.abs(applied) > g.torque_max
             self.hold_torque = ref.zeta_rg
@@ -436,14 +430,8 @@ class ControllerSupervisor:
                 out,
             )
             return
-        if (
-            self.pid is None
-            or gap
-            or self.was_braked
-            or self.stale in (Event.STATE_STALE, Event.REFERENCE_STALE)
-        ):
+        if gap or self.phase in ENGAGING or self.outage in WATCHDOG_EVENTS:
             again = self.pid is not None                 # not the first engagement of this process
-            self.was_braked = False
             self._engage(st, ref, out)
             if again and self.ramp is None:
                 # on the reference already: tracking again at once (each disengagement ends in one
@@ -462,6 +450,7 @@ class ControllerSupervisor:
             q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f = b.q_ref, b.qd_ref, b.qdd_rg, b.zeta_rg, b.zeta_f
             if self.ramp.finished(st.tick):
                 self.ramp = None
+                self.machine.go(Stimulus.RAMP_DONE)
                 out.reports.append(
                     Report(
                         Event.REJOINED,
@@ -473,7 +462,7 @@ class ControllerSupervisor:
         err = max(map(abs, map(operator.sub, q_ref.tolist(), st.q.tolist())))
         if err > self.s.max_error:
             # e.g. a blocked platform: pulling harder would only load the cables more
-            if self.stale is not Event.TRACKING_ERROR:
+            if self.outage is not Event.TRACKING_ERROR:
                 self.hold_torque = zeta_rg
             self._safe(
                 Event.TRACKING_ERROR,
@@ -482,11 +471,13 @@ class ControllerSupervisor:
                 out,
             )
             return
-        if self.stale is not None:
+        if self.outage is not None:
             out.reports.append(
                 Report(Event.RESUMED, Level.OK, f'fresh data at tick {st.tick}: PID law again', st.tick)
             )
-            self.stale = None
+            self.outage = None
+        if self.phase is Phase.SAFE:                     # a tracking error's: the error is back under
+            self.machine.go(Stimulus.ERROR_UNDER if self.ramp is None else Stimulus.ERROR_UNDER_RAMPING)
         self.pending_since = now if self.pending else None
         self.hold_torque = zeta_rg
         assert self.pid is not None

@@ -1,7 +1,8 @@
-"""The stack's vocabulary: how the plant steps time, severities, events and the reports that carry them.
+"""The stack's vocabulary: how the plant steps time, severities, status codes and the reports that carry them.
 
-Each :class:`Event` value is the ``code`` of a ``cdpr_msgs/Status``; each :class:`Report` is one such
-status as a supervisor (or a node) says it.
+Each :class:`Code` value is the ``code`` of a ``cdpr_msgs/Status``; each :class:`Report` is one such
+status as a supervisor (or a node) says it. The supervisors' codes are :class:`Event`; every other
+emitter defines its own subclass of :class:`Code` beside the code that emits it.
 """
 
 from __future__ import annotations
@@ -25,8 +26,12 @@ class Level(IntEnum):
     ERROR = 2
 
 
-class Event(StrEnum):
-    """Every ``Status.code`` of the stack, each defined once: what the supervisors and the nodes report."""
+class Code(StrEnum):
+    """A ``Status.code``: the base of each emitter's codes (no two share a value)."""
+
+
+class Event(Code):
+    """The supervisors' codes: what the plant and the controller supervisors report."""
 
     # plant
     COMMAND_REJECTED = 'command_rejected'
@@ -56,40 +61,18 @@ class Event(StrEnum):
     REFERENCE_STALE = 'reference_stale'
     STATE_GAP = 'state_gap'
     MULTIPLE_STATE_PUBLISHERS = 'multiple_state_publishers'
-    JOINT_UNKNOWN = 'joint_unknown'         # ros2_control interface: joint_states names a joint not ours
-    JOINT_MISSING = 'joint_missing'         # ... lacks one of ours, or repeats one
-    STATE_TOO_OLD = 'state_too_old'         # ... stamped more than max_state_age off this node's clock
-    EFFORT_UNAVAILABLE = 'effort_unavailable'   # ... carries no (finite) efforts: the commands stand in
-    VELOCITY_ESTIMATED = 'velocity_estimated'   # ... carries no (finite) velocities: from the positions
     BRAKE_LINE_ENGAGED = 'brake_line_engaged'   # ros2_control: 1.0 sent (controller) or taken (plant)
     BRAKE_LINE_RELEASED = 'brake_line_released'
     TRACKING_ERROR = 'tracking_error'
     REJOINING = 'rejoining'
     REJOINED = 'rejoined'
-    # node life cycle and inputs (reported by the nodes themselves)
-    READY = 'ready'
-    REALTIME_UNAVAILABLE = 'realtime_unavailable'
-    TRANSPORT_FALLBACK = 'transport_fallback'   # the fast data path cannot run here: stock rclpy instead
-    LOCKSTEP_BEST_EFFORT_READER = 'lockstep_best_effort_reader'
-    RUN_COMPLETE = 'run_complete'
-    TRAJECTORY_ACCEPTED = 'trajectory_accepted'
-    TRAJECTORY_REJECTED = 'trajectory_rejected'
-    TRAJECTORY_FINISHED = 'trajectory_finished'
-    SAMPLE_REJECTED = 'sample_rejected'
-    MODEL_REJECTED = 'model_rejected'
-    GOAL_ACCEPTED = 'goal_accepted'
-    GOAL_REJECTED = 'goal_rejected'
-    GOAL_PREEMPTED = 'goal_preempted'
-    GOAL_REACHED = 'goal_reached'
-    GOAL_DEFERRED = 'goal_deferred'         # its references were not ready in time: a later switch
-    RECORDING = 'recording'
 
 
 @dataclass(frozen=True)
 class Report:
     """One event, as the node publishes it on ``status``."""
 
-    event: Event
+    event: Code
     level: Level
     message: str
     tick: int = 0

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
-from cdpr_model.control.events import Event, Level, Report
+from cdpr_model.control.events import Code, Event, Level, Report
 
 # event that starts a condition -> the events that end it
 CONDITIONS: dict[Event, frozenset[Event]] = {
@@ -30,7 +30,7 @@ CONDITIONS: dict[Event, frozenset[Event]] = {
     Event.TRACKING_ERROR: frozenset({Event.REJOINED}),
     Event.REJOINING: frozenset({Event.REJOINED}),
 }
-_ENDS: dict[Event, set[Event]] = {}
+_ENDS: dict[Code, set[Event]] = {}
 for _start, _ends in CONDITIONS.items():
     for _end in _ends:
         _ENDS.setdefault(_end, set()).add(_start)
@@ -47,7 +47,7 @@ class Health:
     """
 
     hold: float = HOLD
-    active: dict[Event, Report] = field(default_factory=dict)      # conditions on now
+    active: dict[Code, Report] = field(default_factory=dict)      # conditions on now
     recent: list[tuple[float, Report]] = field(default_factory=list)  # one-off faults, newest last
     counts: Counter[str] = field(default_factory=Counter)          # every event reported, by code
 

@@ -19,7 +19,17 @@ from functools import cached_property
 
 import numpy as np
 
-from cdpr_model.control.events import Event, Level, Report
+from cdpr_model.control.events import Code, Event, Level, Report
+
+
+class JointEvent(Code):
+    """What the joint_states reader reports."""
+
+    JOINT_UNKNOWN = 'joint_unknown'             # joint_states names a joint not ours
+    JOINT_MISSING = 'joint_missing'             # ... lacks one of ours, or repeats one
+    STATE_TOO_OLD = 'state_too_old'             # ... stamped more than max_state_age off this node's clock
+    EFFORT_UNAVAILABLE = 'effort_unavailable'   # ... carries no (finite) efforts: the commands stand in
+    VELOCITY_ESTIMATED = 'velocity_estimated'   # ... carries no (finite) velocities: from the positions
 
 
 class Interface(StrEnum):
@@ -154,14 +164,14 @@ class JointStateReader:
         known = set(self.names)
         unknown = [n for n in names if n not in known]
         if unknown:
-            return self._reject(Event.JOINT_UNKNOWN, f'joint_states names unknown joints {unknown} '
+            return self._reject(JointEvent.JOINT_UNKNOWN, f'joint_states names unknown joints {unknown} '
                                 f'(this robot\'s: {list(self.names)}): state ignored')
         missing = [n for n in self.names if n not in names]
         repeated = sorted({n for n in names if names.count(n) > 1})
         if missing or repeated:
             what = ' and '.join([f'lacks joints {missing}'] * bool(missing)
                                 + [f'repeats joints {repeated}'] * bool(repeated))
-            return self._reject(Event.JOINT_MISSING, f'joint_states {what}: state ignored')
+            return self._reject(JointEvent.JOINT_MISSING, f'joint_states {what}: state ignored')
         for field, values, optional in (('position', position, False), ('velocity', velocity, True),
                                         ('effort', effort, True)):
             if len(values) != len(names) and not (optional and len(values) == 0):
@@ -178,11 +188,11 @@ class JointStateReader:
         if not (abs(age) <= self.max_age):
             ahead = f"{-age:.3f} s ahead of this node's clock (use_sim_time?)"
             side = f'{age:.3f} s old' if age > 0 else ahead
-            return self._reject(Event.STATE_TOO_OLD, f'joint_states stamped {side}, more than max_state_age '
-                                f'{self.max_age} s: state ignored')
+            return self._reject(JointEvent.STATE_TOO_OLD, f'joint_states stamped {side}, more than '
+                                f'max_state_age {self.max_age} s: state ignored')
         if stamp <= self.last_stamp:
-            return self._reject(Event.STATE_TOO_OLD, f'joint_states stamp {stamp:.6f} s not newer than the '
-                                f'last one taken ({self.last_stamp:.6f} s): state ignored')
+            return self._reject(JointEvent.STATE_TOO_OLD, f'joint_states stamp {stamp:.6f} s not newer than '
+                                f'the last one taken ({self.last_stamp:.6f} s): state ignored')
         reports = []
         qd = [float(velocity[i]) for i in where] if velocity else [math.nan] * len(q)
         estimated = tuple(n for n, v in zip(self.names, qd, strict=True) if not math.isfinite(v))
@@ -193,7 +203,7 @@ class JointStateReader:
                     qd[i] = 0.0 if self.last_position is None else (q[i] - self.last_position[i]) / span
             if estimated != self.estimating:
                 reports.append(Report(
-                    Event.VELOCITY_ESTIMATED, Level.WARN,
+                    JointEvent.VELOCITY_ESTIMATED, Level.WARN,
                     f'joint_states carry no velocity for {list(estimated)}: estimated from the positions '
                     f'and stamps by a backward difference (it lags half a sample period, {self.dt / 2:g} s '
                     'at this loop)', max(self.tick, 0)))
@@ -203,7 +213,7 @@ class JointStateReader:
             tau = None
         if tau is None and not self.effort_missing:
             reports.append(Report(
-                Event.EFFORT_UNAVAILABLE, Level.WARN,
+                JointEvent.EFFORT_UNAVAILABLE, Level.WARN,
                 'joint_states carry no (finite) effort: the torque last commanded stands for the applied '
                 'one (a rejoin starts from it)', max(self.tick, 0)))
         self.effort_missing = tau is None
@@ -215,7 +225,7 @@ class JointStateReader:
         self.last_position = q
         return JointReading(self.tick, {'position': q, 'velocity': qd, 'applied_torque': tau}, tuple(reports))
 
-    def _reject(self, event: Event, text: str) -> list[Report]:
+    def _reject(self, event: Code, text: str) -> list[Report]:
         self.rejected += 1
         return [Report(event, Level.ERROR, text, max(self.tick, 0))]
 

@@ -4,10 +4,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from cdpr_model.control.events import Event, Level, Report
+from cdpr_model.control.events import Code, Level, Report
 from cdpr_model.control.latency import LatencyHistogram
 
-__all__ = ['RunSummary']
+__all__ = ['RunEvent', 'RunSummary']
+
+
+class RunEvent(Code):
+    """The plant's report at the end of a run."""
+
+    RUN_COMPLETE = 'run_complete'
 
 
 @dataclass(frozen=True)
@@ -39,7 +45,7 @@ class RunSummary:
         values = (('ticks', float(self.ticks)), ('wall_s', self.wall_s), ('dt_s', self.dt),
                   ('real_time_factor', self.real_time_factor), ('late_commands', float(self.late_commands)),
                   ('latency_p50_s', self.latency_p50_s), ('latency_p99_s', self.latency_p99_s))
-        return Report(Event.RUN_COMPLETE, Level.OK, text, self.ticks, values)
+        return Report(RunEvent.RUN_COMPLETE, Level.OK, text, self.ticks, values)
 
     @classmethod
     def from_figures(cls, figures: dict[str, float]) -> RunSummary:

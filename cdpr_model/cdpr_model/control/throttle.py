@@ -3,17 +3,16 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Collection
 from dataclasses import dataclass, replace
 
-from cdpr_model.control.events import Event, Level, Report
+from cdpr_model.control.events import Code, Level, Report
 
 THROTTLE_PERIOD = 1.0      # s between two reports of one kind of fault
-# Each answers one request (a service call, a goal message) and names what was wrong with it: never held.
-ANSWERS = frozenset({Event.TRAJECTORY_REJECTED, Event.GOAL_REJECTED, Event.MODEL_REJECTED})
 _NUMBER = re.compile(r'[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?')
 
 
-def kind_of(report: Report) -> tuple[Event, str]:
+def kind_of(report: Report) -> tuple[Code, str]:
     """A report's kind: its event and its text with the numbers taken out (ticks, values, stamps)."""
     return report.event, _NUMBER.sub('#', report.message)
 
@@ -33,23 +32,26 @@ class ReportThrottle:
     The first of a kind goes out at once. Those that follow within the period are counted, and the
     newest is kept: :meth:`flush` sends it once the period is over, its message followed by how many
     reports it stands for, at the highest level among them. Nothing is lost but repetition. ``ok``
-    reports (state changes) and :data:`ANSWERS` always go out at once.
+    reports (state changes) and ``answers`` always go out at once.
     """
 
-    def __init__(self, period: float = THROTTLE_PERIOD) -> None:
+    def __init__(self, period: float = THROTTLE_PERIOD, answers: Collection[Code] = ()) -> None:
         """Start with nothing reported.
 
         Args:
             period: the shortest time between two reports of one kind, s (0: no throttling).
+            answers: codes that each answer one request (a service call, a goal message) and name what
+                was wrong with it: never held.
         """
         self.period = period
-        self._sent: dict[tuple[Event, str], float] = {}     # when the last report of each kind went out
-        self._held: dict[tuple[Event, str], _Held] = {}
+        self.answers = frozenset(answers)
+        self._sent: dict[tuple[Code, str], float] = {}     # when the last report of each kind went out
+        self._held: dict[tuple[Code, str], _Held] = {}
         self.suppressed = 0                     # reports kept back so far and not yet counted out
 
     def offer(self, report: Report, now: float) -> list[Report]:
         """What goes out now for ``report`` at time ``now`` (s): itself, or nothing (kept back)."""
-        if report.level < Level.WARN or report.event in ANSWERS or self.period <= 0.0:
+        if report.level < Level.WARN or report.event in self.answers or self.period <= 0.0:
             return [report]
         kind = kind_of(report)
         sent = self._sent.get(kind)

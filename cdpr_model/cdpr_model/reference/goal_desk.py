@@ -13,15 +13,25 @@ from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
-from cdpr_model.control.events import Event, Level, Report
+from cdpr_model.control.events import Code, Level, Report
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError
 from cdpr_model.control.goal_timing import SwitchPlanner
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_model.reference.generator import Motion, ReferenceGenerator
 
-__all__ = ['GoalDesk', 'GoalName', 'Make', 'describe']
+__all__ = ['GoalDesk', 'GoalEvent', 'GoalName', 'Make', 'describe']
 
 Make = Callable[[SampledTrajectory, int], SampledTrajectory]   # the motion re-aimed from a switch sample
+
+
+class GoalEvent(Code):
+    """What the goal desk reports about each goal."""
+
+    GOAL_ACCEPTED = 'goal_accepted'
+    GOAL_REJECTED = 'goal_rejected'
+    GOAL_PREEMPTED = 'goal_preempted'
+    GOAL_REACHED = 'goal_reached'
+    GOAL_DEFERRED = 'goal_deferred'         # its references were not ready in time: a later switch
 
 
 @dataclass(frozen=True)
@@ -40,7 +50,7 @@ class GoalName:
         """``goal_stamp_sec`` and ``goal_stamp_nanosec``: its stamp, exactly, for a program to match on."""
         return (('goal_stamp_sec', float(self.sec)), ('goal_stamp_nanosec', float(self.nanosec)))
 
-    def report(self, event: Event, level: Level, text: str, tick: int = 0) -> Report:
+    def report(self, event: GoalEvent, level: Level, text: str, tick: int = 0) -> Report:
         """A report about this goal."""
         return Report(event, level, f'{self}{text}', tick, self.figures)
 
@@ -87,11 +97,11 @@ class GoalDesk:
         A goal still being computed is superseded.
         """
         if motion is None or generator is None:
-            return [name.report(Event.GOAL_REJECTED, Level.ERROR, 'no present motion to start from')]
+            return [name.report(GoalEvent.GOAL_REJECTED, Level.ERROR, 'no present motion to start from')]
         try:
             make = parse()
         except ValueError as exc:
-            return [name.report(Event.GOAL_REJECTED, Level.ERROR, str(exc))]
+            return [name.report(GoalEvent.GOAL_REJECTED, Level.ERROR, str(exc))]
         reports = self.cancel(f'superseded by the {str(name).rstrip(": ")}')
         switch = self.switches.switch(until, now)
         self.pending = _Pending(name, make, switch, motion.end, self.worker.submit(generator.plan, motion,
@@ -104,7 +114,7 @@ class GoalDesk:
         if goal is None:
             return []
         goal.future.cancel()
-        return [goal.name.report(Event.GOAL_REJECTED, Level.WARN, f'{why} before it was ready')]
+        return [goal.name.report(GoalEvent.GOAL_REJECTED, Level.WARN, f'{why} before it was ready')]
 
     def poll(self, generator: ReferenceGenerator | None, motion: Motion | None, until: int,
              now: float) -> tuple[Motion | None, list[Report]]:
@@ -125,8 +135,8 @@ class GoalDesk:
             return []
         (end, name), self.target = self.target, None
         at = max(ticks.start, end)
-        return [name.report(Event.GOAL_REACHED, Level.OK, f'the references are at the goal from tick {at}',
-                            at)]
+        return [name.report(GoalEvent.GOAL_REACHED, Level.OK,
+                            f'the references are at the goal from tick {at}', at)]
 
     def close(self) -> None:
         """Stop the worker thread (a goal being computed is dropped)."""
@@ -136,14 +146,14 @@ class GoalDesk:
         try:
             motion = goal.future.result()
         except (InfeasibleTrajectoryError, ValueError) as exc:
-            return None, [goal.name.report(Event.GOAL_REJECTED, Level.ERROR, str(exc))]
+            return None, [goal.name.report(GoalEvent.GOAL_REJECTED, Level.ERROR, str(exc))]
         self.switches.measured(now - goal.started)
         self.target = (motion.end, goal.name)
-        reports = [goal.name.report(Event.GOAL_ACCEPTED, Level.OK, f'from sample {goal.switch} (computed in '
-                                    f'{now - goal.started:.3f} s), {describe(motion)}', goal.switch)]
+        reports = [goal.name.report(GoalEvent.GOAL_ACCEPTED, Level.OK, f'from sample {goal.switch} (computed '
+                                    f'in {now - goal.started:.3f} s), {describe(motion)}', goal.switch)]
         if goal.switch < goal.old_end:
-            reports.append(goal.name.report(Event.GOAL_PREEMPTED, Level.OK, f'the motion before it ends at '
-                                            f'sample {goal.switch} instead of {goal.old_end}', goal.switch))
+            text = f'the motion before it ends at sample {goal.switch} instead of {goal.old_end}'
+            reports.append(goal.name.report(GoalEvent.GOAL_PREEMPTED, Level.OK, text, goal.switch))
         return motion, reports
 
     def _defer(self, goal: _Pending, generator: ReferenceGenerator, motion: Motion, until: int,
@@ -154,7 +164,7 @@ class GoalDesk:
         if switch is None:
             self.pending = None
             return [goal.name.report(
-                Event.GOAL_REJECTED, Level.ERROR,
+                GoalEvent.GOAL_REJECTED, Level.ERROR,
                 f'not computed in time after {goal.deferrals} deferrals '
                 f'(planned {self.switches.cost():.3f} s a goal)')]
         self.pending = _Pending(goal.name, goal.make, switch, goal.old_end,
@@ -162,4 +172,4 @@ class GoalDesk:
                                 goal.deferrals + 1)
         text = f'not ready {now - goal.started:.3f} s after it came: switches at sample {switch} ' \
                f'instead of {goal.switch}'
-        return [goal.name.report(Event.GOAL_DEFERRED, Level.WARN, text, switch)]
+        return [goal.name.report(GoalEvent.GOAL_DEFERRED, Level.WARN, text, switch)]
