@@ -40,11 +40,9 @@ lint: build
 docs: build
 	$(ENV) python -m cdpr_bringup_scripts.parameters docs/parameters.md
 
-# the tests that start no ROS on both cores (pytest-xdist: 155 -> 94 s, 2026-12-20), then the ROS process
-# tests one at a time (they judge timing: a second worker beside them would be a busy machine)
+# on both cores (pytest-xdist); the ROS process tests one at a time on one worker (tests/conftest.py)
 test: lint
-	$(ENV) python -m pytest tests -m 'not ros_process' -n 2 --durations=5 && \
-	  python -m pytest tests -m ros_process --durations=12
+	$(ENV) python -m pytest tests -n 2 --dist loadgroup --durations=15
 
 demo: build
 	$(ENV) cdpr-demo

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -18,9 +19,13 @@ from typing import Any
 import pytest
 from _pytest.runner import runtestprotocol
 
-# One ROS graph per test session: its own domain id and localhost-only discovery, set before any
-# rclpy import so that every node this session starts (in-process or child) inherits them.
-os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
+# One ROS graph per test session, and per pytest-xdist worker: its own domain id and localhost-only
+# discovery, set before any rclpy import so that every node it starts (in-process or child) inherits them.
+# Each gets a block of four ids (cdpr-experiment --jobs takes the next ones), sessions spread over 56.
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:] or 0)
+_WORKERS = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1'))
+_SESSION = zlib.crc32(os.environ.get('PYTEST_XDIST_TESTRUNUID', str(os.getpid())).encode())
+os.environ['ROS_DOMAIN_ID'] = str(1 + 4 * ((_SESSION * _WORKERS + _WORKER) % 56))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 
@@ -32,6 +37,7 @@ os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 # exits. Nodes started by NodeGroup get SIGINT when the process that started them dies (PR_SET_PDEATHSIG).
 TEST_TIME_LIMIT = 300.0   # s, per test, fixtures included (the slowest here takes under 100)
 ROS_MARK = 'ros_process'
+WALL_MARK = 'wall_clock'
 
 HELPERS = Path(__file__).parent / 'helpers'
 
@@ -77,10 +83,19 @@ def pytest_configure(config: pytest.Config) -> None:
         f'{ROS_MARK}: creates DDS entities in the test process: runs in a forked child '
         'killed at its deadline',
     )
+    config.addinivalue_line(
+        'markers',
+        f'{WALL_MARK}: runs a node set on the wall clock (free-run): one such test at a time (xdist group)',
+    )
     config.pluginmanager.register(HangGuard(), 'cdpr_hang_guard')
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    # Under pytest-xdist (--dist loadgroup) the tests of node sets on the wall clock run one at a time on
+    # one worker, beside the others: two free-running node sets at once would each get half the cores.
+    for item in items:
+        if item.get_closest_marker(WALL_MARK) is not None:
+            item.add_marker(pytest.mark.xdist_group(WALL_MARK))
     if config.getoption('--known-defects'):
         return
     skip = pytest.mark.skip(reason='known defect (docs/known-issues.md): run with --known-defects')

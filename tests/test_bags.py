@@ -155,6 +155,7 @@ def test_replay_names_a_topic_not_in_the_bag_and_one_nobody_subscribes_to(record
 
 
 @pytest.mark.ros_process
+@pytest.mark.wall_clock
 def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_context, tmp_path):
     from cdpr_msgs.msg import Status
     from cdpr_ros.qos import STATUS_MONITOR

@@ -164,8 +164,8 @@ def test_a_transition_outside_the_table_is_refused():
     assert m.phase is Phase.IDLE
 
 
-def test_a_random_walk_of_faults_stays_in_the_table_and_covers_it():
-    # 4,000 inputs drawn at random (seeded): every transition taken is a row, and every row is taken
+def test_a_random_walk_of_faults_never_asks_for_a_transition_outside_the_table():
+    # 4,000 inputs drawn at random (seeded): the machine refuses (raises) any transition not a row
     rng = np.random.default_rng(7)
     b = Bench()
     inputs = [lambda: b.state(ON), lambda: b.state(AWAY), lambda: b.state(BLOCKED),

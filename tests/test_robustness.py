@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from free_run_robot import DT as FREE_RUN_DT, free_run_robot
+from free_run_robot import DT as FREE_RUN_DT, SETTLE, free_run_robot
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from test_throttle import stands_for
@@ -39,7 +39,8 @@ from cdpr_ros.truth import chunk_samples
 
 NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
-pytestmark = pytest.mark.ros_process      # DDS entities in the test: a forked child (conftest)
+# DDS entities in the test (a forked child, conftest); a node set on the wall clock
+pytestmark = [pytest.mark.ros_process, pytest.mark.wall_clock]
 
 class Probe(Node):
     """Talks to one namespace: publishes inputs, collects outputs and status."""
@@ -430,13 +431,13 @@ def _start_free_run(group, ns, bag, robot, **plant_params):
     return plant, ctl, recorder
 
 
-def _lose_the_controller_mid_motion(probe, group, ns, bag, robot, how):
-    """Start the free-run node set, stop or crash the controller 0.5 s into the motion.
+def _lose_the_controller_mid_motion(probe, group, ns, bag, robot, how, into=0.5):
+    """Start the free-run node set, stop or crash the controller ``into`` s into the motion.
 
     Returns (plant, controller, recorder, the newest plant tick heard when it went).
     """
     plant, ctl, recorder = _start_free_run(group, ns, bag, robot)
-    assert _wait_plant_time(probe, 2.5), _failure_log(probe, plant, ctl)()   # the motion starts at 2 s
+    assert _wait_plant_time(probe, SETTLE + into), _failure_log(probe, plant, ctl)()
     # Stopped (SIGINT) or crashed (SIGKILL: its DDS participant stays matched until its lease runs out).
     # (A stalled controller is tested in simulated time: tests/test_supervision.py.)
     if how == 'stop':
@@ -538,7 +539,8 @@ def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, 
     with NodeGroup() as group:
         plant, ctl, recorder = _start_free_run(group, ns, tmp_path / 'bag', path)
         log = _failure_log(probe, plant, ctl)
-        assert _wait_plant_time(probe, 2.5), log()
+        # 2 s into the 3 s motion: the drums still turn, and the reference is close to its end by the reset
+        assert _wait_plant_time(probe, SETTLE + 2.0), log()
         call(estop)
         assert probe.spin_for(60.0, until=lambda: any(s.code == 'estop' for s in probe.status)), log()
         pressed = next(s.tick for s in probe.status if s.code == 'estop')
@@ -576,7 +578,7 @@ def _rogue(probe, ns, robot, bag, plant_params, robot_file):
     with NodeGroup() as group:
         plant, ctl, recorder = _start_free_run(group, ns, bag, robot_file, **plant_params)
         log = _failure_log(probe, plant, ctl)
-        assert _wait_plant_time(probe, 2.5), log()
+        assert _wait_plant_time(probe, SETTLE + 0.5), log()
         end = time.monotonic() + 1.0
         while time.monotonic() < end:        # for the plant's next ticks, by its newest one
             rogue.publish(TorqueCommand(tick=probe.newest_tick + 1, torque=[1e9] * 3, saturated=[False] * 3))
@@ -633,7 +635,7 @@ def test_a_rogue_command_brakes_a_composed_plant_whose_commands_come_in_process(
         def log():
             return '\n'.join([f'{s.node} {s.tick} {s.code} {s.message}' for s in probe.status]
                              + [f'newest tick {probe.newest_tick}', composed.last_lines()])
-        assert _wait_plant_time(probe, 2.5), log()
+        assert _wait_plant_time(probe, SETTLE + 0.5), log()
         assert not braked, log()                  # tracking, commanded in-process
         end = time.monotonic() + 0.3
         while time.monotonic() < end:
@@ -711,7 +713,9 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         return all(i.node_name.removesuffix('_polled') != 'pid_controller' for i in readers)
 
     with NodeGroup() as group:
-        plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(probe, group, ns, bag, path, how)
+        # 2.5 s into the 3 s motion: the reference is near its end when the new controller joins it
+        plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(probe, group, ns, bag, path, how,
+                                                                          into=2.5)
         assert probe.spin_for(10.0, until=lambda: any(s.code == 'command_timeout' for s in probe.status)), (
             _failure_log(probe, plant, ctl)()
         )

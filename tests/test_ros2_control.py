@@ -19,7 +19,8 @@ from test_throttle import stands_for
 from cdpr_bringup_scripts.processes import NodeGroup, ros_args
 from cdpr_model.mechanics.robot import load_robot
 
-pytestmark = pytest.mark.ros_process  # DDS entities in the test: a forked child (conftest)
+# DDS entities in the test (a forked child, conftest); a node set on the wall clock
+pytestmark = [pytest.mark.ros_process, pytest.mark.wall_clock]
 
 HELPERS = Path(__file__).parent / 'helpers'
 NS = '/foreign'

@@ -20,7 +20,8 @@ from cdpr_msgs.msg import Status
 from cdpr_ros.qos import GOAL, STATUS_MONITOR
 from cdpr_ros.status import figures
 
-pytestmark = pytest.mark.ros_process  # DDS entities in the test: a forked child (conftest)
+# DDS entities in the test (a forked child, conftest); a node set on the wall clock
+pytestmark = [pytest.mark.ros_process, pytest.mark.wall_clock]
 
 NS = '/goals'
 START, PAUSE_AT = [0.299, -0.047, 0.623], [0.299, -0.047, 0.723]

@@ -150,6 +150,7 @@ def test_per_tick_inputs_are_reliable_in_lockstep_and_best_effort_in_free_run():
         per_tick_input('freerun')
 
 
+@pytest.mark.wall_clock
 def test_a_free_run_reader_matches_the_reliable_per_tick_writers(ros_context):
     # the writers stay reliable (recorders get every tick); a best-effort reader must still match them
     from cdpr_ros.qos import CONTROL, per_tick_input

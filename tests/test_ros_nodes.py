@@ -124,6 +124,7 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, transport,
         assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key  # 1e-6 m
 
 
+@pytest.mark.wall_clock
 def test_free_run_completes_and_its_plant_replays_the_offline_physics_exactly(short_motion):
     r = load_robot('creator')
     sc = build_scenario(r, SimSettings(), load_trajectory_file(short_motion, r.control.dt_feedforward))
@@ -310,6 +311,7 @@ def _state(pid):
         return 'gone'
 
 
+@pytest.mark.wall_clock
 def test_lockstep_plant_names_a_best_effort_state_reader(ros_context):
     """A controller left in free_run mode reads states best effort; lockstep would stall on a lost one."""
     from cdpr_msgs.msg import ActuatorState, TorqueCommand

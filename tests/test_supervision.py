@@ -477,7 +477,9 @@ def test_braking_anywhere_in_the_motion_stops_every_drum_within_v_over_a_holds_i
 @pytest.mark.parametrize('at', [2.0, 2.25, 2.6, 3.5])
 @pytest.mark.parametrize('outage', [0.27, 0.7, 1.5])
 def test_a_stalled_or_restarted_controller_rejoins_without_slack_and_reaches_the_goal(at, outage):
-    for faults in (Faults(stall=(at, outage)), Faults(lost_at=at, back_at=at + outage)):
+    # restarts from 2.45 s on, 0.2 to 1.5 s later: tests/test_plant_closed_loop.py
+    restart = [Faults(lost_at=at, back_at=at + outage)] if at < 2.45 else []
+    for faults in [Faults(stall=(at, outage)), *restart]:
         log = run(Mode.FREE_RUN, faults)
         assert log.braked.any() == (outage > 0.5)                  # command_timeout
         assert bool(log.events(Event.BRAKES_RELEASED)) == (outage > 0.5)

@@ -22,7 +22,7 @@ stretches it nor falls behind. Why this form, and the offline figures behind it:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,16 +44,24 @@ class RejoinRamp:
     start: int                  # k_0, tick of the state engaged at
     qd_hold: np.ndarray         # v_0, winch speeds at engagement, rad/s
     deceleration: float         # a, rate the hold brings them to rest at, rad/s^2 (inf: at once)
+    # (time every joint is at rest by, the hold from then on): found by the first hold() after it
+    _rest: tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = field(
+        default=None, repr=False, compare=False)
 
     def hold(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """h, h', h'' at time t after engagement (module docstring): rad, rad/s, rad/s^2."""
+        if self._rest is not None and t >= self._rest[0]:
+            return self._rest[1]                # every joint at rest: the same values from then on
         v0 = self.qd_hold
         stop = np.abs(v0) / self.deceleration  # when each joint is at rest: 0 if it is, or if a is inf
         moving = t < stop
         acc = -np.sign(v0) * np.where(moving, self.deceleration, 0.0)   # (no inf * 0 for a joint at rest)
         speed = np.where(moving, v0 + acc * t, 0.0)
         # mean speed times the time moved: q_0 + v_0 t + h'' t^2 / 2 while moving, then where it stopped
-        return self.q_hold + (v0 + speed) / 2.0 * np.minimum(t, stop), speed, acc
+        h = (self.q_hold + (v0 + speed) / 2.0 * np.minimum(t, stop), speed, acc)
+        if not moving.any():
+            self._rest = (float(np.max(stop)), h)
+        return h
 
     def finished(self, tick: int) -> bool:
         """True from the first tick whose PID inputs are the feed-forward ones again."""
