@@ -40,12 +40,10 @@ lint: build
 docs: build
 	$(ENV) python -m cdpr_bringup_scripts.parameters docs/parameters.md
 
-# the tests that start no ROS on both cores (pytest-xdist), then the ROS process tests one at a time. One
-# pool (-n 2 --dist loadgroup, free-run node sets one at a time: the wall_clock group) took 366 s in tree
-# against 441 s, but in a fresh clone free-run tests beside cold numba compiles missed their deadlines.
+# one pytest run on both cores (pytest-xdist); the tests of free-running node sets one at a time on one
+# worker (their wall_clock group), after the numba kernels are compiled once (tests/conftest.py)
 test: lint
-	$(ENV) python -m pytest tests -m 'not ros_process' -n 2 --durations=5 && \
-	  python -m pytest tests -m ros_process --durations=12
+	$(ENV) python -m pytest tests -n 2 --dist loadgroup --durations=15
 
 demo: build
 	$(ENV) cdpr-demo

@@ -88,6 +88,26 @@ def pytest_configure(config: pytest.Config) -> None:
         f'{WALL_MARK}: runs a node set on the wall clock (free-run): one such test at a time (xdist group)',
     )
     config.pluginmanager.register(HangGuard(), 'cdpr_hang_guard')
+    if not hasattr(config, 'workerinput'):        # this session's first process (xdist's controller)
+        warm_numba_kernels()
+
+
+def warm_numba_kernels() -> None:
+    """Every cached numba kernel compiled once, before any worker or node starts (cdpr_model.study.warm).
+
+    On an empty cache (a fresh clone) the workers and the nodes they start would each compile the same
+    kernels at once: in one fresh clone a free-run plant beside them missed its test's 120 s deadline.
+    Its two halves compile in two processes side by side.
+    """
+    from cdpr_model.study.warm import PARTS
+    t0 = time.monotonic()
+    procs = [subprocess.Popen([sys.executable, '-m', 'cdpr_model.study.warm', part], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for part in PARTS]
+    for proc in procs:
+        out, _ = proc.communicate(timeout=TEST_TIME_LIMIT)
+        if proc.returncode != 0:
+            raise pytest.UsageError(f'the numba warm-up failed:\n{out}')
+    print(f'numba kernels ready in {time.monotonic() - t0:.1f} s', file=sys.stderr)
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

@@ -242,6 +242,14 @@ def test_brakes_stop_each_drum_at_the_deceleration_and_report_the_torque_that_ho
         brake_advance(plant, y, 0.0, dt)
 
 
+def _short_pause(robot):
+    """The robot file's motion with 1 s at the goal instead of 3 (the runs go on 2 s past a rejoin)."""
+    from cdpr_model.mechanics.trajectory import point_to_point
+    spec = robot.trajectory
+    dt = robot.control.dt_feedforward
+    return point_to_point(spec.start, spec.goal, spec.duration, 1.0, dt, spec.settle)
+
+
 def _outage(lost, back):
     """The restart scenario of tests/test_robustness.py without middleware (cdpr_model.study.outage)."""
     from cdpr_model.control.controller_io import ControllerSettings
@@ -250,7 +258,7 @@ def _outage(lost, back):
     from cdpr_model.reference.models import reference_trajectory
     from cdpr_model.study.outage import Faults, simulate_supervised
     robot = load_robot('creator')
-    sc = build_scenario(robot, SimSettings())
+    sc = build_scenario(robot, SimSettings(), _short_pause(robot))
     inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
     plant = sc.true_plant()
     dt, delay = robot.control.dt_feedback, robot.control.delay_ticks

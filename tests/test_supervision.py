@@ -12,6 +12,7 @@ from cdpr_model.control.health import HOLD as HEALTH_HOLD, Health
 from cdpr_model.control.plant_supervisor import ForeignCommands, PlantSettings, PlantSupervisor
 from cdpr_model.control.validation import REFERENCE_ARRAYS
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.mechanics.trajectory import point_to_point
 from cdpr_model.reference.models import reference_trajectory
 from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
@@ -25,6 +26,11 @@ DT = ROBOT.control.dt_feedback
 DELAY = ROBOT.control.delay_ticks
 INPUTS = SC.loop_inputs(reference_trajectory(SC, 'elasto_static').q_ref)
 HOLD = [-0.2] * N
+_SPEC = ROBOT.trajectory
+SHORT = build_scenario(ROBOT, SimSettings(), point_to_point(_SPEC.start, _SPEC.goal, _SPEC.duration, 1.0,
+                                                            ROBOT.control.dt_feedforward, _SPEC.settle))
+SHORT_PLANT = SHORT.true_plant()
+SHORT_INPUTS = SHORT.loop_inputs(reference_trajectory(SHORT, 'elasto_static').q_ref)
 
 
 def events(reports):
@@ -480,7 +486,10 @@ def test_a_stalled_or_restarted_controller_rejoins_without_slack_and_reaches_the
     # restarts from 2.45 s on, 0.2 to 1.5 s later: tests/test_plant_closed_loop.py
     restart = [Faults(lost_at=at, back_at=at + outage)] if at < 2.45 else []
     for faults in [Faults(stall=(at, outage)), *restart]:
-        log = run(Mode.FREE_RUN, faults)
+        # the motion with 1 s at the goal (not 3): the run goes on 2 s past the rejoin
+        log = simulate_supervised(SHORT, SHORT_PLANT, SHORT_INPUTS, SHORT.y0, SHORT.zeta0,
+                                  PlantSettings(Mode.FREE_RUN, N, DELAY, DT),
+                                  ControllerSettings(Mode.FREE_RUN), faults)
         assert log.braked.any() == (outage > 0.5)                  # command_timeout
         assert bool(log.events(Event.BRAKES_RELEASED)) == (outage > 0.5)
         assert log.events(Event.REJOINING) and log.events(Event.REJOINED)
