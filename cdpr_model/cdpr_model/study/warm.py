@@ -17,6 +17,7 @@ import numpy as np
 from cdpr_model.control.controller import PidState, pid_torque
 from cdpr_model.control.feedforward import ReferenceModel
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.mechanics.statics import rest_tensions
 from cdpr_model.mechanics.trajectory import point_to_point
 from cdpr_model.reference.models import reference_trajectory
 from cdpr_model.reference.scenario import Scenario, SimSettings, build_scenario
@@ -41,7 +42,7 @@ def _scenario(name: str) -> Scenario:
 def warm(parts: tuple[str, ...] = PARTS, robots: tuple[str, ...] = ROBOTS) -> float:
     """Call each cached kernel of ``parts`` once for each of ``robots``; the wall time it took, s.
 
-    ``loop``: the reference models (tension distribution, prescribed runs) and the offline closed loop;
+    ``loop``: the tension distribution, the reference models (prescribed runs) and the offline loop;
     ``plant``: the plant node's stepper (braked and not) and the PID law.
     """
     unknown = set(parts) - set(PARTS)
@@ -51,6 +52,7 @@ def warm(parts: tuple[str, ...] = PARTS, robots: tuple[str, ...] = ROBOTS) -> fl
     for name in robots:
         sc = _scenario(name)
         if 'loop' in parts:
+            rest_tensions(sc.robot, sc.trajectory.pose[0])      # one pose: the compiled closed form
             for model in ReferenceModel:
                 reference_trajectory(sc, model.value)
             log = simulate_closed_loop(sc.plant, sc.gains, sc.loop_inputs(sc.rigid.q_rg), sc.y0, sc.zeta0, 1)
