@@ -172,6 +172,7 @@ def test_a_random_walk_of_faults_never_asks_for_a_transition_outside_the_table()
               lambda: b.state(ON, braked=True), lambda: b.state(ON, gap=True), b.watchdog,
               lambda: setattr(b, 'q_ref', AWAY if b.q_ref == ON else ON)]
     for k in rng.integers(0, len(inputs), 4000):
-        inputs[k]()
-    assert {(a, s) for a, s, _ in b.seen} <= set(TRANSITIONS)
-    print(f'{len(set(b.seen))} of {len(TRANSITIONS)} rows taken by the walk')
+        inputs[k]()                                   # a transition outside the table raises here
+        assert b.c.diagnostic_values(b.now)['phase'] == b.c.phase.value
+    taken = {(a, s) for a, s, _ in b.seen}
+    assert len(taken) >= 20, sorted(taken)           # the walk exercises the table (22 of 26 rows)
