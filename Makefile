@@ -40,10 +40,13 @@ lint: build
 docs: build
 	$(ENV) python -m cdpr_bringup_scripts.parameters docs/parameters.md
 
-# one pytest run on both cores (pytest-xdist); the tests of free-running node sets one at a time on one
-# worker (their wall_clock group), after the numba kernels are compiled once (tests/conftest.py)
+# the tests that start no ROS on both cores (pytest-xdist), then the ROS process tests alone. One pool
+# (-n 2 --dist loadgroup, the wall_clock group one at a time) took 371-381 s in fresh clones against 524 s,
+# but a free-run goals test beside the CPU-bound tests saw a 0.33 s controller stall and failed (fresh
+# clone, idle, 2026-12-20): a free-run process test needs the machine to itself.
 test: lint
-	$(ENV) python -m pytest tests -n 2 --dist loadgroup --durations=15
+	$(ENV) python -m pytest tests -m 'not ros_process' -n 2 --durations=5 && \
+	  python -m pytest tests -m ros_process --durations=12
 
 demo: build
 	$(ENV) cdpr-demo
