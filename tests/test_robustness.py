@@ -482,8 +482,10 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp
         (time.monotonic(), st) for st in m.status if st.name.startswith(f'{ns}/')), 100)
     with NodeGroup() as group:
         bag = tmp_path / 'bag'
+        # 2 s into the motion (2.5 s of plant time, as before the shorter settle): the probe hears the
+        # plant's OK diagnostics before the command timeout (busy fresh clone: the first heard was WARN)
         plant, ctl, recorder, killed_at = _lose_the_controller_mid_motion(
-            probe, group, ns, bag, path, 'crash')
+            probe, group, ns, bag, path, 'crash', into=2.0)
         log = _failure_log(probe, plant, ctl)
         # command_timeout (0.5 s) and 3 s under the brakes: the drums stop within v / brake_deceleration
         # (< 0.5 s here), then are held
