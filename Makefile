@@ -1,5 +1,6 @@
 # Two commands for a newcomer: `make demo` (the main job) and `make test` (the whole suite).
-# Each sets itself up the first time (venv, pinned wheels, colcon build) and skips that when done.
+# Each sets itself up the first time (venv, pinned wheels, colcon build, the numba kernels compiled) and
+# skips that when done.
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
@@ -28,6 +29,7 @@ $(STAMP_BUILD): $(STAMP_VENV) $(SOURCES)
 	  export AMENT_PREFIX_PATH="$$prefix" CMAKE_PREFIX_PATH="$$prefix" && \
 	  colcon --log-base build/log build --base-paths $(PKGS) --event-handlers console_cohesion- \
 	    --cmake-args -DPython3_EXECUTABLE="$$(which python)" -DBUILD_TESTING=OFF -Wno-dev
+	$(ENV) python -m cdpr_model.study.warm
 	touch $@
 
 build: $(STAMP_BUILD)
@@ -40,13 +42,10 @@ lint: build
 docs: build
 	$(ENV) python -m cdpr_bringup_scripts.parameters docs/parameters.md
 
-# the tests that start no ROS on both cores (pytest-xdist), then the ROS process tests alone. One pool
-# (-n 2 --dist loadgroup, the wall_clock group one at a time) took 371-381 s in fresh clones against 524 s,
-# but a free-run goals test beside the CPU-bound tests saw a 0.33 s controller stall and failed (fresh
-# clone, idle, 2026-12-20): a free-run process test needs the machine to itself.
+# pytest in three sessions (tools/run_tests.sh): the wall_clock tests alone at normal priority with, beside
+# them at nice 10, the tests that start no ROS; then the other ROS process tests. ARGS go to each session.
 test: lint
-	$(ENV) python -m pytest tests -m 'not ros_process' -n 2 --durations=5 && \
-	  python -m pytest tests -m ros_process --durations=12
+	$(ENV) bash tools/run_tests.sh $(ARGS)
 
 demo: build
 	$(ENV) cdpr-demo

@@ -95,19 +95,16 @@ def pytest_configure(config: pytest.Config) -> None:
 def warm_numba_kernels() -> None:
     """Every cached numba kernel compiled once, before any worker or node starts (cdpr_model.study.warm).
 
-    On an empty cache (a fresh clone) the workers and the nodes they start would each compile the same
+    ``make build`` compiles them; a workspace built otherwise (colcon alone, or sources edited since) may
+    not have them. On an empty cache the workers and the nodes they start would each compile the same
     kernels at once: in one fresh clone a free-run plant beside them missed its test's 120 s deadline.
-    Its two halves compile in two processes side by side.
     """
-    from cdpr_model.study.warm import PARTS
-    t0 = time.monotonic()
-    procs = [subprocess.Popen([sys.executable, '-m', 'cdpr_model.study.warm', part], stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, text=True) for part in PARTS]
-    for proc in procs:
-        out, _ = proc.communicate(timeout=TEST_TIME_LIMIT)
-        if proc.returncode != 0:
-            raise pytest.UsageError(f'the numba warm-up failed:\n{out}')
-    print(f'numba kernels ready in {time.monotonic() - t0:.1f} s', file=sys.stderr)
+    from cdpr_model.study.warm import warm_in_processes
+    try:
+        took = warm_in_processes(TEST_TIME_LIMIT)
+    except RuntimeError as e:
+        raise pytest.UsageError(str(e)) from e
+    print(f'numba kernels ready in {took:.1f} s', file=sys.stderr)
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:

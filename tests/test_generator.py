@@ -1,7 +1,5 @@
-"""The reference generator: a goal's window equals the whole history, costs the same at any uptime."""
+"""The reference generator: a goal's window equals the whole history, and is the same work at any uptime."""
 
-import statistics
-import time
 
 import numpy as np
 import pytest
@@ -88,28 +86,20 @@ def test_the_kept_window_does_not_grow_with_uptime_and_a_long_rest_is_carried():
         gen.plan(hour, 10, lambda traj, k: retarget(traj, k, B, LIMITS))
 
 
-def _cost(gen, motion, switch, goal, rounds=5):
-    times = []
-    for _ in range(rounds):
-        t0 = time.thread_time()
-        gen.plan(motion, switch, lambda traj, k: retarget(traj, k, goal, LIMITS))
-        times.append(time.thread_time() - t0)
-    return statistics.median(times)
-
-
-@pytest.mark.parametrize('model', ['rigid', 'elasto_dynamic'])
-def test_a_goal_after_an_hour_of_history_costs_what_it_costs_after_10_s(model):
+# Carrying the elasto-dynamic memory through a rest costs about 13 s of CPU per simulated hour here, so that
+# model rests 10 min. What a goal costs in CPU time after 10 s, 1 h and 10 h: benchmarks/bench_goal_cost.py.
+@pytest.mark.parametrize(('model', 'uptime'), [('rigid', 3_600_000), ('elasto_dynamic', 600_000)])
+def test_a_goal_after_a_long_uptime_is_the_same_computation_as_after_10_s(model, uptime):
     gen = ReferenceGenerator(CREATOR, SimSettings(), model)
-    early = gen.start(default_trajectory(CREATOR))         # 8 s of motion, then at rest at B
-    early = gen.advance(early, 10_000)
-    late = gen.advance(early, 3_600_000)
-    _cost(gen, early, 10_300, A, 1)                        # compiled kernels loaded
-    costs = {'10 s': [], '1 h': []}
-    for _ in range(3):                                     # alternately: a noisy minute hits both
-        costs['10 s'].append(_cost(gen, early, 10_300, A))
-        costs['1 h'].append(_cost(gen, late, 3_600_300, A))
-    ratio = statistics.median(costs['1 h']) / statistics.median(costs['10 s'])
-    assert ratio <= 1.5, costs
+    early = gen.advance(gen.start(default_trajectory(CREATOR)), 10_000)    # 8 s of motion, then at rest at B
+    late = gen.advance(early, uptime)
+    soon = gen.plan(early, 10_300, lambda traj, k: retarget(traj, k, A, LIMITS))
+    after = gen.plan(late, uptime + 300, lambda traj, k: retarget(traj, k, A, LIMITS))
+    # the same window (the work a plan does), the same references sample for sample, shifted
+    assert after.base - soon.base == uptime - 10_000 and after.retained_samples == soon.retained_samples
+    assert soon.arrays.keys() == after.arrays.keys()
+    for key, values in soon.arrays.items():
+        np.testing.assert_allclose(after.arrays[key], values, rtol=0.0, atol=1e-6, err_msg=key)
 
 
 def test_the_switch_planner_leads_by_the_progress_over_twice_the_slowest_goal():

@@ -181,6 +181,9 @@ def test_over_ros2_control_topics_the_loop_tracks_the_motion_whatever_the_joint_
     assert apart.max() < 20e-6 and end < 1e-6 and mixed.slack_ticks.size == 0 and not mixed.braked.any()
 
 
+_LOOPS: dict = {}        # unexported -> its supervised loop
+
+
 @pytest.mark.parametrize('unexported', [('effort',), ('velocity',), ('velocity', 'effort')])
 def test_hardware_that_exports_no_effort_or_no_velocity_is_driven_through_the_motion(unexported):
     # joint_state_broadcaster's NaN for what the hardware lacks: the commands stand in for the efforts,
@@ -194,9 +197,11 @@ def test_hardware_that_exports_no_effort_or_no_velocity_is_driven_through_the_mo
     unnamed = PlantSettings(Mode.FREE_RUN, 3, DELAY, DT, named_commands=False)
 
     def loop(missing):
-        return simulate_supervised(SC, PLANT, INPUTS, SC.y0, SC.zeta0, unnamed,
-                                   ControllerSettings(Mode.FREE_RUN), Faults(), joint_orders=orders,
-                                   unexported=missing)
+        if missing not in _LOOPS:             # the full interface: once for the three cases
+            _LOOPS[missing] = simulate_supervised(SC, PLANT, INPUTS, SC.y0, SC.zeta0, unnamed,
+                                                  ControllerSettings(Mode.FREE_RUN), Faults(),
+                                                  joint_orders=orders, unexported=missing)
+        return _LOOPS[missing]
 
     full, log = loop(()), loop(unexported)
     said = {'effort': JointEvent.EFFORT_UNAVAILABLE, 'velocity': JointEvent.VELOCITY_ESTIMATED}

@@ -39,8 +39,9 @@ from cdpr_ros.truth import chunk_samples
 
 NEWEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
-# DDS entities in the test (a forked child, conftest); a node set on the wall clock
-pytestmark = [pytest.mark.ros_process, pytest.mark.wall_clock]
+# DDS entities in the test (a forked child, conftest); the tests of a free-run loop are wall_clock too (the
+# others drive one node or two from the probe, and judge what they say, not when)
+pytestmark = pytest.mark.ros_process
 
 class Probe(Node):
     """Talks to one namespace: publishes inputs, collects outputs and status."""
@@ -472,6 +473,7 @@ def _assert_nothing_ran_away(robot, truth, context):
     )
 
 
+@pytest.mark.wall_clock
 def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp_path):
     path = free_run_robot(tmp_path)
     robot = load_robot(str(path))
@@ -516,6 +518,7 @@ def test_controller_crash_mid_motion_the_brakes_hold_the_platform(probe_env, tmp
     probe.destroy_node()
 
 
+@pytest.mark.wall_clock
 def test_estop_service_brakes_the_running_loop_and_the_reset_rejoins(probe_env, tmp_path):
     # The wiring of the plant's estop services; the rule itself is tested in simulated time
     # (tests/test_supervision.py). Free-run: a lockstep loop at full speed beside this process's
@@ -593,6 +596,7 @@ def _rogue(probe, ns, robot, bag, plant_params, robot_file):
     return log, rec
 
 
+@pytest.mark.wall_clock
 def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env, tmp_path):
     # Before arbitration the plant applied the rogue's torque: the platform fell to z = -69 m.
     path = free_run_robot(tmp_path)
@@ -613,6 +617,7 @@ def test_a_rogue_command_publisher_is_named_and_moves_nothing(probe_env, tmp_pat
     probe.destroy_node()
 
 
+@pytest.mark.wall_clock
 def test_a_rogue_command_brakes_a_composed_plant_whose_commands_come_in_process(probe_env, tmp_path):
     # cdpr_ros.intra: in one process the controller's commands skip DDS; a rogue's still reach the plant
     import yaml
@@ -652,6 +657,7 @@ def test_a_rogue_command_brakes_a_composed_plant_whose_commands_come_in_process(
     probe.destroy_node()
 
 
+@pytest.mark.wall_clock
 def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_on_the_floor(
     probe_env, tmp_path
 ):
@@ -701,6 +707,7 @@ def test_with_arbitration_off_a_rogue_torque_is_clamped_and_the_platform_lands_o
 # After a crash Fast DDS gives the restarted process the dead one's participant id and shared-memory
 # ports; in 4 of 23 runs here the test's reader then got the new controller's commands and status late
 # or never (docs/known-issues.md), so this variant runs only with --known-defects.
+@pytest.mark.wall_clock
 @pytest.mark.parametrize('how', ['stop', pytest.param('crash', marks=pytest.mark.known_defect)])
 def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_path, how):
     path = free_run_robot(tmp_path)
@@ -750,10 +757,11 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
     after = [c for c in rec.cmds if c.tick > killed_at]
     assert after and all(np.all(np.isfinite(c.torque)) for c in after)
     assert all(np.all(np.abs(c.torque) <= robot.actuator.torque_max) for c in after)
-    final_second = [c for c in after if c.tick > after[-1].tick - _ticks(robot, 1.0)]
-    assert len(final_second) > _ticks(robot, 0.5) and not any(c.safe_stop for c in final_second), (
-        log()
-    )  # the PID law, not a hold
+    # the PID law, not a hold, from the new rejoin on: every command the recorder kept says so (how many it
+    # kept is not judged: it hears a restarted controller only once discovery has matched them, which
+    # took 1.7 s in one in-tree run, 2026-12-22)
+    tracking = [c for c in after if c.tick >= new_rejoin()]
+    assert tracking and not any(c.safe_stop for c in tracking), log()
     _assert_nothing_ran_away(robot, rec.truth, log)
     final = rec.truth[-1]
     assert final.tick > until, (final.tick, until)

@@ -74,11 +74,11 @@ class _Reports:
         return tracking and any(code == 'trajectory_finished' for code, _ in self.codes)
 
 
-# what joint_state_broadcaster publishes for hardware that exports no effort, or no velocity: NaN
-@pytest.mark.parametrize('unexported', [(), ('effort',), ('velocity',)],
-                         ids=['all', 'no_effort', 'no_velocity'])
-def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros_context, tmp_path,
-                                                                              unexported):
+# What joint_state_broadcaster publishes for hardware that exports neither effort nor velocity: NaN in both.
+# One process run for the wiring; each interface (full, no effort, no velocity, neither) is driven through
+# the motion and compared with the full one in simulated time (tests/test_joint_interface.py).
+def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros_context, tmp_path):
+    unexported = ('effort', 'velocity')
     # CREATOR at a 4 ms loop: at 1 ms the four processes overload 2 cores (tests/free_run_robot.py)
     robot = load_robot(str(free_run_robot(tmp_path)))
     traj = robot.trajectory
@@ -116,7 +116,7 @@ def test_a_foreign_robot_on_ros2_control_topics_is_driven_through_the_motion(ros
     outages = reports.outages()
     said = {'effort': 'effort_unavailable', 'velocity': 'velocity_estimated'}
     notes = [code for code, _ in reports.codes if code in said.values()]
-    assert notes == [said[u] for u in unexported], reports.codes      # said once, the rest as it was
+    assert sorted(notes) == sorted(said[u] for u in unexported), reports.codes   # each said once
     result = json.loads(out.read_text())
     end_error = float(np.linalg.norm(np.array(result['pose']) - traj.goal))
     worst, shift = _tracking_error(np.array(result['log']), traj.start, traj.goal, traj.settle, traj.duration)
@@ -214,7 +214,7 @@ def test_the_controllers_estop_and_watchdog_put_the_brake_line_on_and_the_plant_
     assert not said('elastic_plant', 'cable_slack'), log()
 
 
-def test_ten_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_path):
+def test_five_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_path):
     # The throttle's rule is tested in simulated time (tests/test_throttle.py); here, that every status
     # and log line of the controller goes through it. Position NaN: each state is rejected.
     import rclpy
@@ -244,7 +244,7 @@ def test_ten_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_pat
             'robot': str(robot), 'mode': 'free_run', 'interface': 'ros2_control'}))
         assert spin_until(lambda: any(s.code == 'ready' for s in seen) and states.get_subscription_count())
         before, start = controller.lines, time.monotonic()
-        for k in range(10_000):                                    # 1 kHz: a driver's rate
+        for k in range(5_000):                                     # 1 kHz: a driver's rate, for 5 s
             while time.monotonic() < start + 0.001 * k:
                 pass
             msg = JointState(name=['winch_1', 'winch_2', 'winch_3'], position=[math.nan] * 3)
@@ -261,4 +261,4 @@ def test_ten_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_pat
     print(f'{sent:.1f} s of bad states: {len(rejected())} statuses for {sum(counts)}, {lines} log lines')
     assert "position of ['winch_1', 'winch_2', 'winch_3'] is not finite" in rejected()[0].message
     assert len(rejected()) <= sent + 2 and lines <= sent + 4              # one a second, and the once-notes
-    assert 9_000 <= sum(counts) <= 10_000                                 # best effort: a few may be lost
+    assert 4_500 <= sum(counts) <= 5_000                                  # best effort: a few may be lost

@@ -108,7 +108,7 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
                                                                 'initial_pose': START, 'mode': 'free_run'}))
         group.start('cdpr_controller', 'pid_controller', ros_args(NS, {**common, 'mode': 'free_run'}))
         group.start('cdpr_feedforward', 'feedforward', ros_args(NS, {
-            **common, 'reference_model': 'elasto_static', 'goal_duration': 10.0}))
+            **common, 'reference_model': 'elasto_static', 'goal_duration': 4.0}))
         group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(NS, {**common, 'trajectory_file':
                                                                              str(motion)}))
         assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0
@@ -128,8 +128,8 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
             assert spin_until(lambda n=before: len(codes('goal_rejected')) > n), log()
             assert reason in codes('goal_rejected')[-1].message
         assert not codes('goal_accepted') and abs(z() - PAUSE_AT[2]) < 2e-3
-        # a goal 0.2 m up in 10 s of sim time, replaced by one lower down once the platform is on its way
-        # (early in the 10 s: this process may hear the platform seconds late on a loaded machine)
+        # a goal 0.2 m up in 4 s of sim time, replaced by one lower down once the platform is 1 cm on its way
+        # (0.6 s in: this process may hear the platform late on a loaded machine, and 3 s late still preempts)
         goals.publish(_goal(watch, 0.923))
         assert spin_until(lambda: codes('goal_accepted'))
         assert spin_until(lambda: z() > PAUSE_AT[2] + 0.01), z()

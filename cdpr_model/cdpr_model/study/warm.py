@@ -9,6 +9,7 @@ nodes and the offline loop use.
 
 from __future__ import annotations
 
+import subprocess
 import sys
 import time
 
@@ -24,7 +25,7 @@ from cdpr_model.reference.scenario import Scenario, SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import simulate_closed_loop
 from cdpr_model.simulation.plant import PlantStepper
 
-__all__ = ['PARTS', 'ROBOTS', 'warm']
+__all__ = ['PARTS', 'ROBOTS', 'warm', 'warm_in_processes']
 
 ROBOTS = ('creator', 'suspended4', 'spatial8')   # 3 and 6 dof; 3, 4 and 8 cables: every method's types
 PARTS = ('loop', 'plant')    # two halves of the kernels, for two processes at once
@@ -67,6 +68,24 @@ def warm(parts: tuple[str, ...] = PARTS, robots: tuple[str, ...] = ROBOTS) -> fl
     return time.perf_counter() - t0
 
 
+def warm_in_processes(timeout: float = 600.0) -> float:
+    """:func:`warm` of each part in a process of its own, side by side; the wall time it took, s.
+
+    Raises:
+        RuntimeError: a part failed (its output is in the message).
+    """
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, '-m', 'cdpr_model.study.warm', part], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True) for part in PARTS]
+    for proc in procs:
+        out, _ = proc.communicate(timeout=timeout)
+        if proc.returncode != 0:
+            raise RuntimeError(f'the numba warm-up failed:\n{out}')
+    return time.perf_counter() - t0
+
+
 if __name__ == '__main__':
-    chosen = tuple(sys.argv[1:]) or PARTS
-    print(f'numba kernels of {", ".join(chosen)} ready in {warm(chosen):.1f} s')
+    if sys.argv[1:]:
+        print(f'numba kernels of {", ".join(sys.argv[1:])} ready in {warm(tuple(sys.argv[1:])):.1f} s')
+    else:
+        print(f'numba kernels ready in {warm_in_processes():.1f} s (both parts side by side)')
