@@ -6,7 +6,7 @@ PYTHON ?= python3
 VENV := .venv
 STAMP_VENV := $(VENV)/.requirements.stamp
 STAMP_BUILD := install/.build.stamp
-PKGS := cdpr_msgs cdpr_model cdpr_ros cdpr_feedforward cdpr_controller cdpr_sim cdpr_bringup_scripts
+PKGS := cdpr_msgs tf2_msgs cdpr_model cdpr_ros cdpr_feedforward cdpr_controller cdpr_sim cdpr_bringup_scripts
 SOURCES := $(shell find $(PKGS) -type f -not -path '*/__pycache__/*' -not -name '*.pyc' 2>/dev/null)
 ENV := source env.sh &&
 

@@ -17,6 +17,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TorqueCommandChunk.msg"
   "msg/Status.msg"
   "msg/ReferenceRequest.msg"
+  "msg/ControllerState.msg"
   "srv/LoadTrajectory.srv"
   "srv/SetReferenceModel.srv"
   DEPENDENCIES std_msgs builtin_interfaces

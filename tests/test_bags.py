@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import rclpy
 from conftest import experiment_json
+from free_run_robot import free_run_robot
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.rosbag2 import Reader
@@ -160,23 +161,28 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_co
     from cdpr_msgs.msg import Status
     from cdpr_ros.qos import STATUS_MONITOR
     bag = tmp_path / 'killed'
+    # CREATOR at a 4 ms loop: at 1 ms five processes and a per-tick recording load 2 cores by themselves,
+    # and beside the tests without ROS at the start of a fresh clone's session this took 76 s (2026-12-22)
+    robot = {'robot': str(free_run_robot(tmp_path))}
     watch = rclpy.create_node('cdpr_test_killbag_watch')
     progress = []         # the recorder's 'recording' reports
     watch.create_subscription(Status, '/killbag/status', lambda s: progress.append(
         RecordingProgress.from_figures(figures(s))) if s.code == 'recording' else None, STATUS_MONITOR)
     with NodeGroup() as group:
-        group.start('cdpr_sim', 'elastic_plant', ros_args('/killbag', {'end_time': 0.0, 'mode': 'free_run'}))
+        group.start('cdpr_sim', 'elastic_plant', ros_args('/killbag', {**robot, 'end_time': 0.0,
+                                                                       'mode': 'free_run'}))
         group.start(
             'cdpr_controller',
             'pid_controller',
-            ros_args('/killbag', {'use_sim_time': True, 'mode': 'free_run'}),
+            ros_args('/killbag', {**robot, 'use_sim_time': True, 'mode': 'free_run'}),
         )
         group.start(
             'cdpr_feedforward',
             'feedforward',
-            ros_args('/killbag', {'use_sim_time': True, 'reference_model': 'rigid'}),
+            ros_args('/killbag', {**robot, 'use_sim_time': True, 'reference_model': 'rigid'}),
         )
-        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args('/killbag', {'use_sim_time': True}))
+        group.start('cdpr_feedforward', 'trajectory_publisher',
+                    ros_args('/killbag', {**robot, 'use_sim_time': True}))
         rec = group.start(
             'cdpr_bringup_scripts',
             'recorder',
@@ -187,10 +193,10 @@ def test_sigkill_loses_at_most_the_open_chunk_and_repair_restores_the_bag(ros_co
                  'per_tick': True},
             ),
         )
-        # killed once 3 s of the loop are recorded (by its counts, not a fixed time: the start takes
-        # longer on a loaded machine; the latched trajectory alone is 4 chunks)
+        # killed once 3 s of the loop (750 ticks) are recorded (by its counts, not a fixed time: the start
+        # takes longer on a loaded machine; the latched trajectory alone is 4 chunks)
         deadline = time.monotonic() + 120.0
-        while not progress or progress[-1].messages.get('/killbag/plant_state', 0) < 3000:
+        while not progress or progress[-1].messages.get('/killbag/plant_state', 0) < 750:
             assert time.monotonic() < deadline and group.dead() is None, rec.last_lines()
             rclpy.spin_once(watch, timeout_sec=0.05)
         watch.destroy_node()

@@ -73,6 +73,9 @@ def _samples():
             source='/cdpr/pid_controller',
         ),
         'ReferenceRequest': msg.ReferenceRequest(present=40, needed=57),
+        'ControllerState': msg.ControllerState(tick=13, phase='rejoining', q_ref=[40.0, 41.0, 42.0],
+                                               q=[39.9, 41.0, 42.1], error=[0.1, 0.0, -0.1],
+                                               max_abs_error=0.12),
         'Status': msg.Status(
             node='/cdpr/feedforward',
             level=msg.Status.ERROR,

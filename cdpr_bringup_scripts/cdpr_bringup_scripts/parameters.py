@@ -96,7 +96,9 @@ def render() -> str:
              '`tests/test_parameters.py` fails when this file and the declarations disagree. Every node also',
              'takes rclpy\'s `use_sim_time`. Units are SI; "modes" says in which plant/controller mode a',
              'parameter acts. The shipped `cdpr_bringup_scripts/config/creator.yaml` is checked against',
-             'them.\n']
+             'them. "run time": settable while the node runs (`ros2 param set`; docs/integration.md) or',
+             'read-only (the node builds its topics, model and timing on it at start: restart to change',
+             'it).\n']
     for node, info in NODES.items():
         parts.append(f'## {node} (`ros2 run {info.package} {node}`): {info.what}\n')
         parts.append(markdown_table(node_params(node)))

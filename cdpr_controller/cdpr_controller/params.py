@@ -5,8 +5,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from cdpr_model.control.controller_io import SafeBehaviour
 from cdpr_model.control.events import Mode
+from cdpr_model.control.tuning import GainSet
+from cdpr_model.mechanics.robot import Robot
 from cdpr_ros.params import INTERFACE_PARAMS, MODE, ROBOT, TRANSPORT, Param
 from cdpr_ros.realtime import REALTIME_PRIORITY
 
@@ -76,7 +80,13 @@ PARAMS = [
         'rad',
         low=1e-6,
         high=1e6,
+        dynamic=True,
     ),
+    *(Param(f'gains.{name}', 0.0, f'{text} of Eq. (8), every joint (0: the robot file\'s); at run time '
+            'taken at a tick, bumpless, if Eq. (15) stays stable (Kd, Ki > 0, Kd Kp > Ki)', unit,
+            low=0.0, high=1e9, dynamic=True)
+      for name, text, unit in (('kp', 'proportional gain Kp', '1/s^2'), ('kd', 'derivative gain Kd', '1/s'),
+                               ('ki', 'integral gain Ki', '1/s^3'))),
     Param(
         'rejoin_speed',
         1.0,
@@ -103,9 +113,23 @@ PARAMS = [
         high=1e6,
     ),
     Param(
+        'state_period',
+        0.02,
+        'controller_state: one message per this many seconds of ticks (the newest tick, the worst error)',
+        's',
+        low=1e-4,
+        high=10.0,
+    ),
+    Param(
         'safe_behaviour',
         SafeBehaviour.HOLD.value,
         'torque while it cannot track: hold = balance the last static tensions, zero = none',
         choices=tuple(b.value for b in SafeBehaviour),
     ),
 ]
+
+
+def gains_of(values: dict[str, Any], robot: Robot) -> GainSet:
+    """The gains the ``gains.*`` values give: each one set (> 0), else the robot file's."""
+    c = robot.control
+    return GainSet(*(float(values[f'gains.{k}']) or float(getattr(c, k)) for k in ('kp', 'kd', 'ki')))

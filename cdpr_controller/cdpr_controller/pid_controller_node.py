@@ -33,7 +33,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.subscription import Subscription
 
-from cdpr_controller.params import PARAMS
+from cdpr_controller.params import PARAMS, gains_of
 from cdpr_controller.ports import make_port
 from cdpr_model.control.controller import PidGains, PidState, pid_torque
 from cdpr_model.control.controller_io import ControllerSettings, Outcome, SafeBehaviour
@@ -41,16 +41,25 @@ from cdpr_model.control.controller_supervisor import ControllerSupervisor
 from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface
 from cdpr_model.control.streaming import REQUEST_PERIOD
+from cdpr_model.control.tuning import instability
 from cdpr_model.control.validation import REFERENCE_ARRAYS
-from cdpr_msgs.msg import ActuatorState, FeedforwardReference, ReferenceRequest, Status, TorqueCommandChunk
+from cdpr_msgs.msg import (
+    ActuatorState,
+    ControllerState,
+    FeedforwardReference,
+    ReferenceRequest,
+    Status,
+    TorqueCommandChunk,
+)
 from cdpr_ros import intra
 from cdpr_ros.command_chunks import CommandChunks
+from cdpr_ros.convert import controller_state
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import declare, joint_interface, load_robot_param
+from cdpr_ros.params import ParameterError, declare, joint_interface, load_robot_param, on_set
 from cdpr_ros.polling import take_waiting
-from cdpr_ros.qos import CONTROL, REQUEST
+from cdpr_ros.qos import CONTROL, POSE, REQUEST
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
 from cdpr_ros.status import NodeEvent, StatusReporter
@@ -66,7 +75,11 @@ class PidControllerNode(Node):
         self.robot = robot = load_robot_param(p['robot'])
         self.joints = joint_interface(p, robot)
         c = robot.control
-        gains = PidGains(c.kp, c.kd, c.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
+        g = gains_of(p, robot)
+        why = instability(g)
+        if why:
+            raise ParameterError(f"parameters 'gains.*': {why}")
+        gains = PidGains(g.kp, g.kd, g.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
         self.n = robot.n_cables
         # Compile (or load) the PID kernel now, not on the first tick of a run.
         z = np.zeros(self.n)
@@ -74,7 +87,7 @@ class PidControllerNode(Node):
         settings = ControllerSettings(
             Mode(p['mode']), p['watchdog'], p['state_timeout'], p['reference_timeout'], p['max_error'],
             p['rejoin_speed'], p['rejoin_tolerance'], p['rejoin_deceleration'],
-            SafeBehaviour(p['safe_behaviour']))
+            SafeBehaviour(p['safe_behaviour']), state_period=p['state_period'])
         self.sup = ControllerSupervisor(
             settings, gains, self.n, c.delay_ticks, int(round(c.dt_feedback / c.dt_feedforward))
         )
@@ -87,6 +100,7 @@ class PidControllerNode(Node):
         self.chunk_pub = self.create_publisher(TorqueCommandChunk, 'torque_command_chunk', CONTROL)
         self.chunk_readers = Readers(self.chunk_pub)
         self.chunks = CommandChunks(self.n, int(p['command_chunk']), self.get_fully_qualified_name())
+        self.state_pub = self.create_publisher(ControllerState, 'controller_state', POSE)   # monitors
         self.port = make_port(self, self.joints.interface is Interface.ROS2_CONTROL)
         self.ref_sub = self.create_subscription(
             FeedforwardReference, 'feedforward_reference', self._on_reference, CONTROL,
@@ -106,7 +120,18 @@ class PidControllerNode(Node):
         refused = make_realtime(int(p['realtime_priority']))
         if refused:
             self.status.report(Status.WARN, NodeEvent.REALTIME_UNAVAILABLE, refused)
-        self.status.report(Status.OK, NodeEvent.READY, f'robot {robot.name}: Kp {c.kp}, Kd {c.kd}, Ki {c.ki}')
+        on_set(self, PARAMS, self._on_set)     # gains and max_error: the supervisor takes them at a tick
+        self.status.report(Status.OK, NodeEvent.READY, f'robot {robot.name}: Kp {g.kp}, Kd {g.kd}, Ki {g.ki}')
+
+    def _on_set(self, changes: dict) -> str | None:
+        gains = gains_of({**self.p, **changes}, self.robot) if any(k.startswith('gains.') for k in changes) \
+            else None
+        try:
+            self.sup.changes.ask(gains, changes.get('max_error'))
+        except ValueError as exc:
+            return str(exc)
+        self.p.update(changes)
+        return None
 
     def emit(self, out: Outcome) -> None:
         """Publish a supervisor's outcome: its commands (and their log chunks), its reports."""
@@ -155,6 +180,10 @@ class PidControllerNode(Node):
     def _on_states(self, batch: list) -> None:
         self.emit(self.sup.on_states(self.port.read(batch), time.monotonic()))
         self._request()
+        sample = self.sup.monitor.take()            # every state_period of ticks the PID law ran on
+        if sample is not None and self.state_pub.get_subscription_count() > 0:
+            now = self.get_clock().now().to_msg()
+            self.state_pub.publish(controller_state(sample, self.sup.phase.value, now))
 
     def on_state(self, msg: ActuatorState) -> None:
         """One state message (an executor's callback; the hot path takes them in batches)."""

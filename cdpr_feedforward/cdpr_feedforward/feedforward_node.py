@@ -1,17 +1,13 @@
 """``ros2 run cdpr_feedforward feedforward``: the feed-forward unit of Sec. 3.1.3 as a node.
 
-Takes a whole desired trajectory (``desired_trajectory``, latched, or the ``load_trajectory`` service),
-checks it (finite, sizes, tensions feasible along all of it) and streams the references of the selected
-reference model on ``feedforward_reference`` as the controller asks for them on ``reference_request``
-(:mod:`cdpr_model.control.streaming`); past its end the last sample is held. A rejected trajectory moves
-nothing: the reason goes to ``status``.
-
-A goal (``goal_pose``, ``goal_path``, ``goal_trajectory``) replaces the rest of the motion from a switch
-sample: checked like a trajectory, computed from a window before the switch in a worker thread, then
-switched to or deferred (:class:`cdpr_model.reference.goal_desk.GoalDesk`). The node keeps a bounded
-window of the motion (:class:`cdpr_model.reference.generator.Motion`): its memory does not grow with
-uptime. Set-points may also be streamed one by one on ``desired_sample`` (:mod:`cdpr_feedforward.samples`).
-Topics, statuses and rules: ``docs/integration.md``; parameters: :mod:`cdpr_feedforward.params`.
+Takes a whole desired trajectory (``desired_trajectory``, latched, or ``load_trajectory``), checks it
+(finite, sizes, tensions feasible along all of it) and streams the selected reference model's references
+on ``feedforward_reference`` as the controller asks on ``reference_request``; past its end the last sample
+is held. A rejected trajectory moves nothing: the reason goes to ``status``. A goal (``goal_pose``,
+``goal_path``, ``goal_trajectory``) replaces the rest of the motion from a switch sample: checked alike,
+computed from a bounded window (:class:`cdpr_model.reference.generator.Motion`) in a worker thread, then
+switched to or deferred (:class:`cdpr_model.reference.goal_desk.GoalDesk`). Set-points may be streamed on
+``desired_sample`` (:mod:`cdpr_feedforward.samples`). Rules: ``docs/integration.md``.
 """
 
 from __future__ import annotations
@@ -26,12 +22,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from cdpr_feedforward.goal_messages import multidof_goal, path_goal, pose_goal
+from cdpr_feedforward.goal_messages import GoalReader
 from cdpr_feedforward.params import PARAMS
 from cdpr_feedforward.samples import held_reference, sample_reference
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel
 from cdpr_model.control.streaming import ReferenceRequest as Request, ReferenceStream
-from cdpr_model.mechanics.goals import GoalLimits
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 from cdpr_model.reference.generator import Motion, ReferenceGenerator
 from cdpr_model.reference.goal_desk import GoalDesk, GoalEvent, GoalName, Make, describe
@@ -41,7 +36,7 @@ from cdpr_ros import intra
 from cdpr_ros.convert import references_to_msg, stamp, trajectory_from_msg
 from cdpr_ros.hot_path import HotPath, each, hot_group
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import declare, load_robot_param
+from cdpr_ros.params import declare, load_robot_param, on_set
 from cdpr_ros.qos import CONTROL, GOAL, LATCHED, REQUEST
 from cdpr_ros.settings import sim_settings
 from cdpr_ros.status import ANSWERS, NodeEvent, StatusReporter
@@ -65,8 +60,7 @@ class FeedforwardNode(Node):
         publisher = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.pub = intra.offer(self, publisher)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
-        # Composed, the controller's requests come on the process's shared hot path: served by the executor
-        # only every 50 ms, the lockstep loop ran out of references 22 ms of every 50 (2026-12-17).
+        # Composed, requests come on the shared hot path (by the executor, every 50 ms, references ran out).
         composed = intra.active() is not None
         requests = self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST,
                                             callback_group=hot_group(composed))
@@ -76,8 +70,8 @@ class FeedforwardNode(Node):
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, GOAL)
         self.create_subscription(Path, 'goal_path', self._on_path, GOAL)
         self.create_subscription(MultiDOFJointTrajectory, 'goal_trajectory', self._on_multidof, GOAL)
-        limits = GoalLimits(self.p['max_speed'], self.p['max_acceleration'], self.p['goal_duration'])
-        self._goal_frame = (self.p['frame_id'], self.robot.dof, limits)   # what a goal message is read with
+        self.goals = GoalReader.of(self.p, self.robot.dof)   # what a goal message is read with
+        on_set(self, PARAMS, self._on_set)                   # the goal limits, for the next goal
         self.motion: Motion | None = None                   # the motion in force (a window of it)
         self.generator: ReferenceGenerator | None = None    # of the motion in force (its model)
         self.desk = GoalDesk()                              # the goal computed and the goal reached
@@ -88,10 +82,17 @@ class FeedforwardNode(Node):
         self.create_timer(TRIM_PERIOD, self._trim, clock=wall)
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
-        self.ready = False
-        self.finished = False        # trajectory_finished reported for the present trajectory
+        self.ready = self.finished = False   # listeners ready; trajectory_finished said for this trajectory
         self.stream = ReferenceStream(self.p['lookahead'])
         self.status.report(Status.OK, NodeEvent.READY, f'robot {self.robot.name}, model {self.model}')
+
+    def _on_set(self, changes: dict) -> str | None:
+        try:
+            self.goals, text, figures = self.goals.with_limits(changes)
+        except ValueError as exc:
+            return str(exc)
+        self.status.report(Status.OK, NodeEvent.PARAMETER_SET, text, values=figures)
+        return None
 
     def _accept(self, msg: Trajectory) -> tuple[bool, str, float]:
         """A whole trajectory (topic or service): (accepted, why, its lowest tension in N)."""
@@ -125,13 +126,13 @@ class FeedforwardNode(Node):
         return True, text, motion.min_tension
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        self._retarget('goal', msg.header.stamp, lambda: pose_goal(msg, *self._goal_frame))
+        self._retarget('goal', msg.header.stamp, lambda: self.goals.pose(msg))
 
     def _on_path(self, msg: Path) -> None:
-        self._retarget('path', msg.header.stamp, lambda: path_goal(msg, *self._goal_frame))
+        self._retarget('path', msg.header.stamp, lambda: self.goals.path(msg))
 
     def _on_multidof(self, msg: MultiDOFJointTrajectory) -> None:
-        self._retarget('trajectory', msg.header.stamp, lambda: multidof_goal(msg, *self._goal_frame))
+        self._retarget('trajectory', msg.header.stamp, lambda: self.goals.multidof(msg))
 
     def _retarget(self, kind: str, t: Time, parse: Callable[[], Make]) -> None:
         """A goal of any kind: checked here, computed in the worker thread from a window before its switch."""
@@ -181,8 +182,8 @@ class FeedforwardNode(Node):
                       ) -> SetReferenceModel.Response:
         response.success = request.model in tuple(ReferenceModel)
         if not response.success:
-            known = ', '.join(ReferenceModel)
-            response.message = f'unknown reference model {request.model!r}; known: {known}'
+            response.message = (f'unknown reference model {request.model!r}; '
+                                f'known: {", ".join(ReferenceModel)}')
             self.status.report(Status.WARN, NodeEvent.MODEL_REJECTED, response.message)
             return response
         self.model = request.model
@@ -221,8 +222,7 @@ class FeedforwardNode(Node):
         return self.ready
 
     def _send(self, request: Request) -> None:
-        # References are volatile: send only once the controller (and a recorder, if asked) subscribes,
-        # or the first ones are lost to it; the controller asks again until it holds them.
+        # Volatile: sent once the wait_for nodes subscribe (the controller asks again until it holds them).
         motion = self.motion
         if motion is None or not self._listeners_ready():
             return

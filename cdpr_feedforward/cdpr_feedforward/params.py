@@ -29,11 +29,11 @@ PARAMS = [
         high=100000,
     ),
     Param('max_speed', 0.5, 'goal_pose and untimed goal_path / goal_trajectory: peak speed of the motion '
-          'to a goal (rad/s for angles)', 'm/s', low=1e-6, high=100.0),
+          'to a goal (rad/s for angles)', 'm/s', low=1e-6, high=100.0, dynamic=True),
     Param('max_acceleration', 1.0, 'goal_pose and untimed goal_path / goal_trajectory: peak acceleration '
-          'of the motion to a goal', 'm/s^2', low=1e-6, high=1000.0),
+          'of the motion to a goal', 'm/s^2', low=1e-6, high=1000.0, dynamic=True),
     Param('goal_duration', 0.0, 'goal_pose: duration of the motion to a goal (0: from the limits)', 's',
-          low=0.0, high=600.0),
+          low=0.0, high=600.0, dynamic=True),
     FRAME_ID,
     *MODEL_PARAMS,
 ]

@@ -11,9 +11,10 @@ from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Path
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from cdpr_model.control.tracking_monitor import TrackingSample
 from cdpr_model.mechanics.kinematics import orientation_quaternion
 from cdpr_model.mechanics.trajectory import SampledTrajectory
-from cdpr_msgs.msg import FeedforwardReference, Trajectory
+from cdpr_msgs.msg import ControllerState, FeedforwardReference, Trajectory
 from cdpr_ros.builders import builder
 
 _TIME = builder(Time)
@@ -191,3 +192,12 @@ def trajectory_from_msg(msg: Trajectory) -> SampledTrajectory:
     time = np.arange(-k_start, n - k_start) * dt
     return SampledTrajectory(time, arrays['poses'], arrays['twists'], arrays['accelerations'], dt,
                              float(msg.motion_end - msg.motion_start))
+
+
+def controller_state(sample: TrackingSample, phase: str, t: Time) -> ControllerState:
+    """A :class:`cdpr_model.control.tracking_monitor.TrackingSample` as ``cdpr_msgs/ControllerState``."""
+    msg = ControllerState(tick=sample.tick, phase=phase, q_ref=float64_array(sample.q_ref),
+                          q=float64_array(sample.q), error=float64_array(sample.q_ref - sample.q),
+                          max_abs_error=float(sample.max_abs_error))
+    msg.header.stamp = t
+    return msg

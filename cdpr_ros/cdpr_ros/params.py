@@ -17,8 +17,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface, JointNamesError, JointOrder
@@ -43,6 +44,7 @@ class Param:
     choices: Sequence[str] | None = None
     check: Callable[[Any], str | None] | None = None   # returns an error text or None
     modes: tuple[Mode, ...] = ()                         # the modes it acts in (): both
+    dynamic: bool = False                                # settable at run time (on_set); else read-only
 
     @property
     def type_name(self) -> str:
@@ -97,8 +99,8 @@ def check_value(p: Param, value: Any) -> str | None:
 
 def markdown_table(specs: Sequence[Param]) -> str:
     """The parameters as a Markdown table: name, type, default, unit, range or choices, modes, description."""
-    rows = ['| parameter | type | default | unit | range or choices | modes | description |',
-            '|---|---|---|---|---|---|---|']
+    rows = ['| parameter | type | default | unit | range or choices | modes | run time | description |',
+            '|---|---|---|---|---|---|---|---|']
     for p in specs:
         if p.choices:
             allowed = ' \\| '.join(p.choices)
@@ -108,7 +110,8 @@ def markdown_table(specs: Sequence[Param]) -> str:
             allowed = ''
         modes = ', '.join(m.value for m in p.modes) or 'both'
         text = p.description.replace('|', '\\|')
-        cells = (f'`{p.name}`', p.type_name, f'`{json.dumps(p.default)}`', p.unit, allowed, modes, text)
+        cells = (f'`{p.name}`', p.type_name, f'`{json.dumps(p.default)}`', p.unit, allowed, modes,
+                 'settable' if p.dynamic else 'read-only', text)
         rows.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(rows) + '\n'
 
@@ -117,7 +120,9 @@ def _descriptor(p: Param) -> ParameterDescriptor:
     text = p.description + (f' [{p.unit}]' if p.unit else '')
     if p.choices:
         text += f' (one of: {", ".join(p.choices)})'
-    d = ParameterDescriptor(description=text, read_only=True)
+    if not p.dynamic:
+        text += f' ({READ_ONLY})'
+    d = ParameterDescriptor(description=text, read_only=not p.dynamic)
     if p.low is not None and p.high is not None:
         if isinstance(p.default, bool):
             pass
@@ -128,6 +133,36 @@ def _descriptor(p: Param) -> ParameterDescriptor:
                 FloatingPointRange(from_value=float(p.low), to_value=float(p.high), step=0.0)
             ]
     return d
+
+
+# Why the parameters not marked dynamic are read-only (in each one's ROS description).
+READ_ONLY = ('read-only: the node builds its topics, model and timing on it at start; restart to change it')
+
+
+def on_set(node: Node, specs: Sequence[Param], apply: Callable[[dict[str, Any]], str | None]) -> None:
+    """Take run-time values of the dynamic parameters of ``specs`` if each is valid and ``apply`` takes them.
+
+    rclpy refuses a read-only parameter, a wrong type and a value out of its range before this callback; it
+    then checks every value (:func:`check_value`: finite, choices, its own rule) and hands the batch to
+    ``apply``, which returns the reason it refuses them, or None once it has taken them. Parameters not in
+    ``specs`` (rclpy's own, such as use_sim_time) are left to rclpy.
+    """
+    by_name = {p.name: p for p in specs}
+
+    def callback(params: list[Parameter]) -> SetParametersResult:
+        changes: dict[str, Any] = {}
+        for prm in params:
+            spec = by_name.get(prm.name)
+            if spec is None:
+                continue
+            why = check_value(spec, prm.value) if spec.dynamic else f'parameter {prm.name!r} is {READ_ONLY}'
+            if why:
+                return SetParametersResult(successful=False, reason=why)
+            changes[prm.name] = prm.value
+        why = apply(changes) if changes else None
+        return SetParametersResult(successful=why is None, reason=why or '')
+
+    node.add_on_set_parameters_callback(callback)
 
 
 def declare(node: Node, specs: Sequence[Param]) -> dict[str, Any]:

@@ -83,3 +83,11 @@ BRAKE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=Reliab
 # robot_description: latched (transient local, newest only), as robot_state_publisher publishes it.
 DESCRIPTION = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+# /tf: reliable, 100 deep, volatile: tf2_ros's DynamicBroadcasterQoS, so that tf2 listeners and RViz match.
+TF = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                durability=DurabilityPolicy.VOLATILE)
+
+# /tf_static: reliable and latched (transient local, newest only): tf2_ros's StaticBroadcasterQoS.
+TF_STATIC = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -33,6 +33,7 @@ class NodeEvent(Code):
     SAMPLE_REJECTED = 'sample_rejected'
     MODEL_REJECTED = 'model_rejected'
     RECORDING = 'recording'
+    PARAMETER_SET = 'parameter_set'     # a run-time parameter taken (the controller's: gains_changed, ...)
 
 
 # Each answers one request (a service call, a goal message) and names what was wrong with it: never held.

@@ -5,7 +5,7 @@ the motor torques of ``torque_command``, with the delay j_beta and zero-order ho
 [k, k+1] the actuators hold the command computed from the state of tick k - j_beta (before the first
 one, the torque that holds the start pose at rest). Publishes ``/clock`` (t = k dt_a), ``actuator_state``,
 ``status``, the URDF (latched, ``robot_description``), and while someone subscribes ``plant_state``
-(ground truth), ``plant_state_chunk``, ``markers``, ``platform_pose`` and ``platform_twist``.
+(ground truth), ``plant_state_chunk`` and the views of :mod:`cdpr_sim.views` (markers, pose, twist, /tf).
 
 Fault handling is :class:`cdpr_model.control.plant_supervisor.PlantSupervisor`'s: lockstep waits for each
 command; free-run follows the wall clock, counts late commands and brakes after ``command_timeout``.
@@ -19,12 +19,10 @@ import time
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, TwistStamped
 from rclpy.clock import Clock as SteadyClock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
-from visualization_msgs.msg import MarkerArray
 
 from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface
@@ -35,20 +33,19 @@ from cdpr_model.reference.scenario import rest_at
 from cdpr_model.simulation.plant import PlantOutputs, PlantStepper, make_plant_model
 from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk, Status
 from cdpr_ros.builders import builder
-from cdpr_ros.convert import pose_stamped, twist_stamped
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each
 from cdpr_ros.node_main import run_node
 from cdpr_ros.params import ParameterError, declare, joint_interface, load_robot_param
-from cdpr_ros.qos import CONTROL, DESCRIPTION, MARKERS, POSE
+from cdpr_ros.qos import CONTROL, DESCRIPTION
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
 from cdpr_ros.status import NodeEvent, StatusReporter
 from cdpr_ros.transport import fast_transport
 from cdpr_ros.truth import TruthChunks, plant_state
-from cdpr_sim.markers import CableMarkers
 from cdpr_sim.params import PARAMS, start_pose
 from cdpr_sim.ports import make_port
+from cdpr_sim.views import PlantViews
 
 # per-tick messages, built without rosidl's __init__ (cdpr_ros.builders)
 _ACTUATOR_STATE, _HEADER = builder(ActuatorState), builder(Header)
@@ -95,9 +92,6 @@ class ElasticPlantNode(Node):
         self.braked = False  # the brakes held the drums over the interval that ended at tick k
         self.recent: dict[int, ActuatorState] = {}   # the newest j_beta + 1 states
         self.wall_start = time.monotonic()
-        self.marker_every = max(1, int(round(p['marker_period'] / self.dt)))
-        self.markers: CableMarkers | None = None     # built on first use
-        self.pose_every = max(1, int(round(1.0 / (p['pose_rate'] * self.dt)))) if p['pose_rate'] > 0.0 else 0
         self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
         self.fast = fast_transport(p['transport'], self.status)       # the per-tick data path
         self.port = make_port(self, ros2_control)
@@ -105,9 +99,7 @@ class ElasticPlantNode(Node):
         self.chunk_pub = self.create_publisher(PlantStateChunk, 'plant_state_chunk', CONTROL)
         self.truth_readers, self.chunk_readers = Readers(self.truth_pub), Readers(self.chunk_pub)
         self.chunks = TruthChunks(r.n_cables, r.dof, int(p['truth_chunk']), p['frame_id'])
-        self.marker_pub = self.create_publisher(MarkerArray, 'markers', MARKERS)
-        self.pose_pub = self.create_publisher(PoseStamped, 'platform_pose', POSE)
-        self.twist_pub = self.create_publisher(TwistStamped, 'platform_twist', POSE)
+        self.views = PlantViews(self, r, p, self.dt)
         self.hot_path = HotPath(self, [(self.port.commands, each(self.port.on_command))], self.dt,
                                 self._free_run_tick) if self.fast else None
         self.enabled = bool(p['autostart'])
@@ -218,14 +210,7 @@ class ElasticPlantNode(Node):
         if self.truth_readers.any(now):
             self.truth_pub.publish(plant_state(s, out, self.braked, self.p['frame_id']))
         self._chunk_truth(out, t, now)
-        if k % self.marker_every == 0 and self.marker_pub.get_subscription_count() > 0:
-            self.markers = self.markers or CableMarkers(self.robot, self.p['frame_id'])
-            self.marker_pub.publish(self.markers.update(out.pose, out.tensions, out.slack, t))
-        if self.pose_every and k % self.pose_every == 0:
-            if self.pose_pub.get_subscription_count() > 0:
-                self.pose_pub.publish(pose_stamped(out.pose, t, self.p['frame_id']))
-            if self.twist_pub.get_subscription_count() > 0:
-                self.twist_pub.publish(twist_stamped(out.twist, t, self.p['frame_id']))
+        self.views.publish(k, out, t)
 
     def _chunk_truth(self, out: PlantOutputs, t: Time, now: float) -> None:
         # Tick 0 goes alone, as often as it is repeated before time starts; then full chunks.

@@ -43,9 +43,11 @@ PARAMS = [
         high=1000,
     ),
     Param('marker_period', 0.05, 'period of the visualisation markers', 's', low=0.001, high=10.0),
-    Param('pose_rate', 100.0, 'rate of platform_pose and platform_twist in sim time (0: not published)', 'Hz',
+    Param('pose_rate', 100.0, 'rate of platform_pose, platform_twist and /tf in sim time (0: none)', 'Hz',
           low=0.0, high=1000.0),
     FRAME_ID,
+    Param('platform_frame_id', 'cdpr_platform', "the platform's frame on /tf (child of frame_id; both "
+          "prefixed by the namespace there: robot_a/cdpr_base)"),
     Param(
         'command_timeout',
         0.5,

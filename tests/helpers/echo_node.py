@@ -23,6 +23,7 @@ TYPES = [
     'PlantStateChunk',
     'TorqueCommandChunk',
     'ReferenceRequest',
+    'ControllerState',
     'Status',
 ]
 

@@ -32,6 +32,7 @@ class ControllerSettings:
     rejoin_deceleration: float = 5.0    # rad/s^2
     safe_behaviour: SafeBehaviour = SafeBehaviour.HOLD
     report_period: float = 1.0          # s of ticks: states_skipped at most this often, counts summed
+    state_period: float = 0.02          # s of ticks: a controller_state sample (TrackingMonitor) per window
 
 
 class Command(NamedTuple):

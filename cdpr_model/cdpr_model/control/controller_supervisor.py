@@ -24,6 +24,8 @@ from cdpr_model.control.rejoin import RejoinRamp, engage, rejoin_inputs
 from cdpr_model.control.skipped_states import SkippedStates
 from cdpr_model.control.streaming import ReferenceRequest, RequestPacer
 from cdpr_model.control.tick_rate import TickRate
+from cdpr_model.control.tracking_monitor import TrackingMonitor
+from cdpr_model.control.tuning import RunTimeChanges
 from cdpr_model.control.validation import check_arrays, check_samples
 
 
@@ -112,6 +114,8 @@ class ControllerSupervisor:
         self.pacer = RequestPacer()
         self.ref_floor = 0                   # references before this tick were used or are too old
         self.rate = TickRate()
+        self.changes = RunTimeChanges()      # gains and max_error asked for at run time
+        self.monitor = TrackingMonitor(max(1, round(settings.state_period / gains.dt)))   # controller_state
 
     # -- inputs
 
@@ -396,6 +400,7 @@ class ControllerSupervisor:
             )
 
     def _compute(self, st: _State, ref: _Reference, now: float, out: Outcome) -> None:
+        self.s = self.changes.settings(self.s, st.tick, out.reports)
         g = self.gains
         gap = (self.outage is None and self.pid is not None and self.last is not None
                and st.tick - self.last.tick > self.gap_ticks)
@@ -460,6 +465,7 @@ class ControllerSupervisor:
                     )
                 )
         err = max(map(abs, map(operator.sub, q_ref.tolist(), st.q.tolist())))
+        self.monitor.observe(st.tick, q_ref, st.q, err)
         if err > self.s.max_error:
             # e.g. a blocked platform: pulling harder would only load the cables more
             if self.outage is not Event.TRACKING_ERROR:
@@ -481,6 +487,7 @@ class ControllerSupervisor:
         self.pending_since = now if self.pending else None
         self.hold_torque = zeta_rg
         assert self.pid is not None
+        self.gains = g = self.changes.gains(g, self.pid, q_ref - st.q, qd_ref - st.qd, st.tick, out.reports)
         zeta, sat = pid_torque(g, self.pid, st.q, st.qd, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f)
         self._send(Command(st.tick, zeta, sat, self.pid.saturations, stamp=st.stamp), out)
         # the samples of this tick and of every older one (skipped in free-run) are never needed again

@@ -66,6 +66,8 @@ class Event(Code):
     TRACKING_ERROR = 'tracking_error'
     REJOINING = 'rejoining'
     REJOINED = 'rejoined'
+    GAINS_CHANGED = 'gains_changed'             # run-time gains, taken at a tick (bumpless)
+    SETTING_CHANGED = 'setting_changed'         # another run-time setting (max_error), taken at a tick
 
 
 @dataclass(frozen=True)

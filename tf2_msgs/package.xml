@@ -1,0 +1,23 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>tf2_msgs</name>
+  <version>0.36.4</version>
+  <description>ROS 2 Jazzy's tf2_msgs interfaces (upstream: ros2/geometry2, tf2_msgs 0.36.4), built here because no PyPI wheel ships them; the definitions and type hashes are upstream's.</description>
+  <maintainer email="maintainers@cdpr-control.org">CDPR control maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+  <url type="repository">https://github.com/ros2/geometry2</url>
+
+  <buildtool_depend>ament_cmake</buildtool_depend>
+  <buildtool_depend>rosidl_default_generators</buildtool_depend>
+
+  <depend>builtin_interfaces</depend>
+  <depend>geometry_msgs</depend>
+
+  <exec_depend>rosidl_default_runtime</exec_depend>
+  <member_of_group>rosidl_interface_packages</member_of_group>
+
+  <export>
+    <build_type>ament_cmake</build_type>
+  </export>
+</package>
