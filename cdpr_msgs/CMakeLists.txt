@@ -5,6 +5,8 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
+find_package(geometry_msgs REQUIRED)
+find_package(nav_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/EndEffectorSample.msg"
@@ -20,7 +22,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControllerState.msg"
   "srv/LoadTrajectory.srv"
   "srv/SetReferenceModel.srv"
-  DEPENDENCIES std_msgs builtin_interfaces
+  "action/FollowPath.action"
+  DEPENDENCIES std_msgs builtin_interfaces geometry_msgs nav_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

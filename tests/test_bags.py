@@ -18,8 +18,9 @@ from rosbags.rosbag2 import Reader
 from cdpr_bringup_scripts.bag_io import custom_data, mcap_file, read_messages, repair_bag, typestore
 from cdpr_bringup_scripts.processes import NodeGroup, executable, ros_args
 from cdpr_bringup_scripts.progress import RecordingProgress, bag_complete
-from cdpr_bringup_scripts.recorder import records
-from cdpr_msgs.msg import PlantStateChunk
+from cdpr_bringup_scripts.recorder import message_class, records
+from cdpr_msgs.action import FollowPath
+from cdpr_msgs.msg import PlantStateChunk, Status
 from cdpr_ros.qos import CONTROL
 from cdpr_ros.status import figures
 from cdpr_ros.ticks import message_ticks
@@ -278,6 +279,11 @@ def test_the_recorder_records_every_topic_of_its_namespace_and_the_1khz_ones_onl
     assert not records('/cdpr/rosout', 'rcl_interfaces/msg/Log', ns, [], True)
     assert not records('/parameter_events', 'rcl_interfaces/msg/ParameterEvent', '/', [], True)
     assert not records('/cdpr/status', 'cdpr_msgs/msg/Status', ns, ['/cdpr/markers'], True)   # not listed
+    feedback = ('/cdpr/follow_path/_action/feedback', 'cdpr_msgs/action/FollowPath_FeedbackMessage')
+    assert not records(*feedback, ns, [], True)                                            # hidden
+    assert records(*feedback, ns, [feedback[0]], False)                                    # unless listed
+    assert message_class(feedback[1]) is FollowPath.Impl.FeedbackMessage
+    assert message_class('cdpr_msgs/msg/Status') is Status
 
 
 @pytest.mark.ros_process

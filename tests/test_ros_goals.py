@@ -86,10 +86,21 @@ def _short_motion(tmp_path):
     return motion
 
 
+def start_goal_stack(group, tmp_path, **feedforward):
+    """The free-run node set of the goal tests in NS: the 4 ms CREATOR from START and its short motion."""
+    robot = str(free_run_robot(tmp_path))
+    common = {'robot': robot, 'use_sim_time': True}
+    group.start('cdpr_sim', 'elastic_plant', ros_args(NS, {'robot': robot, 'end_time': 0.0,
+                                                            'initial_pose': START, 'mode': 'free_run'}))
+    group.start('cdpr_controller', 'pid_controller', ros_args(NS, {**common, 'mode': 'free_run'}))
+    group.start('cdpr_feedforward', 'feedforward', ros_args(NS, {**common, **feedforward}))
+    group.start('cdpr_feedforward', 'trajectory_publisher',
+                ros_args(NS, {**common, 'trajectory_file': str(_short_motion(tmp_path))}))
+
+
 def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_move_nothing(
     ros_context, tmp_path
 ):
-    motion = _short_motion(tmp_path)
     w = _Watch('cdpr_test_goal_watch')
     watch, seen, poses, goals, paths = w.node, w.seen, w.poses, w.goals, w.paths
     codes, spin_until, log = w.codes, w.spin_until, w.log
@@ -101,16 +112,8 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
         t = poses[-1].header.stamp
         return t.sec + t.nanosec * 1e-9 > status.tick * DT + 1.0
 
-    robot = str(free_run_robot(tmp_path))
-    common = {'robot': robot, 'use_sim_time': True}
     with NodeGroup() as group:
-        group.start('cdpr_sim', 'elastic_plant', ros_args(NS, {'robot': robot, 'end_time': 0.0,
-                                                                'initial_pose': START, 'mode': 'free_run'}))
-        group.start('cdpr_controller', 'pid_controller', ros_args(NS, {**common, 'mode': 'free_run'}))
-        group.start('cdpr_feedforward', 'feedforward', ros_args(NS, {
-            **common, 'reference_model': 'elasto_static', 'goal_duration': 4.0}))
-        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(NS, {**common, 'trajectory_file':
-                                                                             str(motion)}))
+        start_goal_stack(group, tmp_path, reference_model='elasto_static', goal_duration=4.0)
         assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0
                           and paths.get_subscription_count() > 0), log()
         # bad goals: each refused by name, and the platform stays where the motion left it
@@ -164,22 +167,13 @@ def test_goals_are_followed_to_1_mm_a_second_preempts_the_first_and_bad_ones_mov
 
 def test_ten_goals_in_free_run_are_each_reached_without_a_watchdog_status(ros_context, tmp_path):
     """The service wiring: each goal computed off the executor, switched ahead of the controller."""
-    motion = _short_motion(tmp_path)
     w = _Watch('cdpr_test_goal_service')
     watch, seen, poses, goals = w.node, w.seen, w.poses, w.goals
     codes, spin_until, log = w.codes, w.spin_until, w.log
 
-    robot = str(free_run_robot(tmp_path))
-    common = {'robot': robot, 'use_sim_time': True}
     errors = []
     with NodeGroup() as group:
-        group.start('cdpr_sim', 'elastic_plant', ros_args(NS, {'robot': robot, 'end_time': 0.0,
-                                                                'initial_pose': START, 'mode': 'free_run'}))
-        group.start('cdpr_controller', 'pid_controller', ros_args(NS, {**common, 'mode': 'free_run'}))
-        group.start('cdpr_feedforward', 'feedforward',
-                    ros_args(NS, {**common, 'reference_model': 'elasto_dynamic'}))
-        group.start('cdpr_feedforward', 'trajectory_publisher', ros_args(NS, {**common, 'trajectory_file':
-                                                                             str(motion)}))
+        start_goal_stack(group, tmp_path, reference_model='elasto_dynamic')
         assert spin_until(lambda: codes('trajectory_finished') and goals.get_subscription_count() > 0), log()
         for i in range(10):
             z = START[2] if i % 2 else PAUSE_AT[2] + 0.1

@@ -14,6 +14,7 @@ every tick is in the bag (``through``, -1: not tick 0 yet). SIGINT and SIGTERM f
 
 from __future__ import annotations
 
+import importlib
 import json
 import sys
 import time
@@ -115,8 +116,7 @@ class Recorder(Node):
             msgtype = types[0]
             th = infos[0].topic_type_hash
             type_hash = f'RIHS{th.version:02d}_{bytes(th.value).hex()}' if th.version else ''
-            module, _, name = msgtype.replace('/msg/', '.msg/').partition('/')
-            cls = getattr(__import__(module, fromlist=[name]), name)
+            cls = message_class(msgtype)
             self.bag.add_topic(topic, msgtype, qos_dicts(offered), type_hash)
             if msgtype in TICKED:
                 self.coverage[topic] = (msgtype, cls, TickCoverage())
@@ -160,15 +160,29 @@ class Recorder(Node):
         super().destroy_node()
 
 
+def message_class(type_name: str) -> Any:
+    """The rosidl class of ``type_name``: 'pkg/msg/Name', or an action's 'pkg/action/Name_FeedbackMessage'."""
+    package, kind, name = type_name.split('/')
+    module = importlib.import_module(f'{package}.{kind}')
+    if kind == 'action' and '_' in name:          # the types of an action's topics and services
+        action, _, part = name.partition('_')
+        return getattr(getattr(module, action).Impl, part)
+    return getattr(module, name)
+
+
 def records(topic: str, type_name: str, namespace: str, wanted: Sequence[str], per_tick: bool) -> bool:
     """Whether a recorder in ``namespace`` records ``topic`` of ``type_name`` ('pkg/msg/Name').
 
     Listed topics (``wanted``) are recorded whatever their type. Otherwise every topic of the namespace
-    and ``/clock``, but not ``rosout`` and ``parameter_events``, and the 1 kHz types chunks carry too
-    (:data:`cdpr_ros.ticks.CHUNKED_BY`) only with ``per_tick``.
+    and ``/clock``, but not ``rosout`` and ``parameter_events``, nor hidden topics (a name part that
+    starts with ``_``: an action's ``_action/feedback`` and ``_action/status``), as ``ros2 bag record``
+    leaves them out; and the 1 kHz types chunks carry too (:data:`cdpr_ros.ticks.CHUNKED_BY`) only with
+    ``per_tick``.
     """
     if wanted:
         return topic in wanted
+    if any(part.startswith('_') for part in topic.split('/')):
+        return False
     if topic in ('/rosout', '/parameter_events') or topic.endswith(('/rosout', '/parameter_events')):
         return False
     if type_name in CHUNKED_BY and not per_tick:

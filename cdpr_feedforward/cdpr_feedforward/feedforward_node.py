@@ -4,10 +4,9 @@ Takes a whole desired trajectory (``desired_trajectory``, latched, or ``load_tra
 (finite, sizes, tensions feasible along all of it) and streams the selected reference model's references
 on ``feedforward_reference`` as the controller asks on ``reference_request``; past its end the last sample
 is held. A rejected trajectory moves nothing: the reason goes to ``status``. A goal (``goal_pose``,
-``goal_path``, ``goal_trajectory``) replaces the rest of the motion from a switch sample: checked alike,
-computed from a bounded window (:class:`cdpr_model.reference.generator.Motion`) in a worker thread, then
-switched to or deferred (:class:`cdpr_model.reference.goal_desk.GoalDesk`). Set-points may be streamed on
-``desired_sample`` (:mod:`cdpr_feedforward.samples`). Rules: ``docs/integration.md``.
+``goal_path``, ``goal_trajectory``, the ``follow_path`` action) replaces the rest of the motion from a
+switch sample: checked alike, computed from a bounded window in a worker thread, then switched to or
+deferred (:class:`cdpr_model.reference.goal_desk.GoalDesk`). Rules: ``docs/integration.md``.
 """
 
 from __future__ import annotations
@@ -22,6 +21,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from cdpr_feedforward.follow_path import FollowPathServer
 from cdpr_feedforward.goal_messages import GoalReader
 from cdpr_feedforward.params import PARAMS
 from cdpr_feedforward.samples import held_reference, sample_reference
@@ -77,13 +77,13 @@ class FeedforwardNode(Node):
         self.desk = GoalDesk()                              # the goal computed and the goal reached
         self.last_request: Request | None = None
         wall = Clock(clock_type=ClockType.STEADY_TIME)      # goal compute times: wall time, also on sim time
-        self.poll_timer = self.create_timer(POLL_PERIOD, self._poll, clock=wall)   # while a goal is computed
-        self.poll_timer.cancel()
+        self.poll_timer = self.create_timer(POLL_PERIOD, self._poll, clock=wall, autostart=False)  # a goal's
         self.create_timer(TRIM_PERIOD, self._trim, clock=wall)
         self.create_service(LoadTrajectory, 'load_trajectory', self._on_load)
         self.create_service(SetReferenceModel, 'set_reference_model', self._on_set_model)
         self.ready = self.finished = False   # listeners ready; trajectory_finished said for this trajectory
         self.stream = ReferenceStream(self.p['lookahead'])
+        self.follow_path = FollowPathServer(self)           # the follow_path action: goals with outcomes
         self.status.report(Status.OK, NodeEvent.READY, f'robot {self.robot.name}, model {self.model}')
 
     def _on_set(self, changes: dict) -> str | None:
@@ -126,15 +126,15 @@ class FeedforwardNode(Node):
         return True, text, motion.min_tension
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        self._retarget('goal', msg.header.stamp, lambda: self.goals.pose(msg))
+        self.offer_goal('goal', msg.header.stamp, lambda: self.goals.pose(msg))
 
     def _on_path(self, msg: Path) -> None:
-        self._retarget('path', msg.header.stamp, lambda: self.goals.path(msg))
+        self.offer_goal('path', msg.header.stamp, lambda: self.goals.path(msg))
 
     def _on_multidof(self, msg: MultiDOFJointTrajectory) -> None:
-        self._retarget('trajectory', msg.header.stamp, lambda: self.goals.multidof(msg))
+        self.offer_goal('trajectory', msg.header.stamp, lambda: self.goals.multidof(msg))
 
-    def _retarget(self, kind: str, t: Time, parse: Callable[[], Make]) -> None:
+    def offer_goal(self, kind: str, t: Time, parse: Callable[[], Make]) -> None:
         """A goal of any kind: checked here, computed in the worker thread from a window before its switch."""
         name = GoalName(kind, t.sec, t.nanosec)
         self.status.publish(self.desk.offer(name, parse, self.motion, self.generator, self.stream.until,

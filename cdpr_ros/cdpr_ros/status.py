@@ -65,6 +65,7 @@ class StatusReporter:
         self._values = values
         self._diag_pub = node.create_publisher(DiagnosticArray, '/diagnostics', DIAGNOSTICS)
         self.throttle = ReportThrottle(answers=answers)
+        self.listeners: list[Callable[[Report], None]] = []    # hear every report, before the throttle
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(DIAGNOSTICS_PERIOD, self._diagnose, clock=wall)
         node.create_timer(THROTTLE_PERIOD / 4.0, self._flush, clock=wall)
@@ -85,6 +86,8 @@ class StatusReporter:
                level: int | None = None) -> None:
         """Publish and log a supervisor's report (throttled like :meth:`report`)."""
         now = time.monotonic() if now is None else now
+        for listen in self.listeners:                # in-process readers (the follow_path action)
+            listen(report)
         self.health.note(report, now)
         for r in self.throttle.offer(report, now):
             self._send(r, max(int(r.level) if level is None else level, int(r.level)), quiet)

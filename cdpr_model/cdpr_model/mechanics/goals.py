@@ -25,6 +25,7 @@ from cdpr_model.mechanics.trajectory import SampledTrajectory, _euler_to_twist
 
 __all__ = [
     'GoalLimits', 'end_sample', 'goal_vector', 'quintic', 'quintic_to_rest', 'retarget', 'retarget_via',
+    'stop_goal',
 ]
 
 _LONGER = 1.1           # duration factor per step of the search
@@ -145,6 +146,24 @@ def _switch_state(traj: SampledTrajectory, switch: int) -> tuple[np.ndarray, np.
     k = min(switch, last)
     v0, a0 = _coordinate_rates(traj, k) if switch <= last else (np.zeros(m), np.zeros(m))
     return traj.pose[k], v0, a0
+
+
+def stop_goal(traj: SampledTrajectory, switch: int, max_acceleration: float) -> np.ndarray:
+    """Where ``traj`` comes to rest from sample ``switch`` within ``max_acceleration``: p + 3 v |v| / (4 a).
+
+    :func:`retarget` goes to rest on a quintic (zero speed and acceleration at the end). From speed v, the
+    quintic over T = 1.5 |v| / a peaks at deceleration a and covers v T / 2 = 3 v |v| / (4 a) without
+    reversing (a constant deceleration a would take v |v| / (2 a), with a jerk at both ends). Each pose
+    coordinate is stopped so; the retarget to this pose from ``switch`` is the smooth stop.
+
+    Raises:
+        ValueError: a deceleration that is not positive, or a negative switch.
+    """
+    if not max_acceleration > 0.0:
+        raise ValueError(f'max_acceleration must be positive, got {max_acceleration}')
+    p0, v0, _ = _switch_state(traj, switch)
+    stop: np.ndarray = p0 + 0.75 * v0 * np.abs(v0) / max_acceleration
+    return stop
 
 
 def retarget(traj: SampledTrajectory, switch: int, goal: np.ndarray, limits: GoalLimits) -> SampledTrajectory:
