@@ -11,10 +11,11 @@ from cdpr_model.control.controller_io import SafeBehaviour
 from cdpr_model.control.events import Mode
 from cdpr_model.control.tuning import GainSet
 from cdpr_model.mechanics.robot import Robot
-from cdpr_ros.params import INTERFACE_PARAMS, MODE, ROBOT, TRANSPORT, Param
+from cdpr_ros.params import INTERFACE_PARAMS, MANAGED, MODE, ROBOT, TRANSPORT, Param
 from cdpr_ros.realtime import REALTIME_PRIORITY
 
 PARAMS = [
+    MANAGED,
     ROBOT,
     MODE,
     TRANSPORT,

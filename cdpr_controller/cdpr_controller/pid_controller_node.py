@@ -30,7 +30,6 @@ import time
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.subscription import Subscription
 
 from cdpr_controller.params import PARAMS, gains_of
@@ -40,6 +39,7 @@ from cdpr_model.control.controller_io import ControllerSettings, Outcome, SafeBe
 from cdpr_model.control.controller_supervisor import ControllerSupervisor
 from cdpr_model.control.events import Mode
 from cdpr_model.control.joint_interface import Interface
+from cdpr_model.control.lifecycle import ControllerActivation
 from cdpr_model.control.streaming import REQUEST_PERIOD
 from cdpr_model.control.tuning import instability
 from cdpr_model.control.validation import REFERENCE_ARRAYS
@@ -56,22 +56,25 @@ from cdpr_ros.command_chunks import CommandChunks
 from cdpr_ros.convert import controller_state
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each, hot_group
+from cdpr_ros.managed import ManagedNode
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ParameterError, declare, joint_interface, load_robot_param, on_set
+from cdpr_ros.params import ParameterError, joint_interface, load_robot_param, on_set
 from cdpr_ros.polling import take_waiting
 from cdpr_ros.qos import CONTROL, POSE, REQUEST
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
-from cdpr_ros.status import NodeEvent, StatusReporter
-from cdpr_ros.transport import fast_transport
+from cdpr_ros.status import NodeEvent
 
 
-class PidControllerNode(Node):
-    """Feedback loop node."""
+class PidControllerNode(ManagedNode):
+    """Feedback loop node (a lifecycle node: :mod:`cdpr_ros.managed`)."""
 
     def __init__(self) -> None:
-        super().__init__('pid_controller')
-        self.p = p = declare(self, PARAMS)
+        super().__init__('pid_controller', PARAMS)
+
+    def build(self) -> None:
+        """Configure: the robot, the gains, the supervisor, the interface and the hot path."""
+        p = self.p
         self.robot = robot = load_robot_param(p['robot'])
         self.joints = joint_interface(p, robot)
         c = robot.control
@@ -84,15 +87,12 @@ class PidControllerNode(Node):
         # Compile (or load) the PID kernel now, not on the first tick of a run.
         z = np.zeros(self.n)
         pid_torque(gains, PidState(z.copy()), z, z, z, z, z, z, z)
-        settings = ControllerSettings(
-            Mode(p['mode']), p['watchdog'], p['state_timeout'], p['reference_timeout'], p['max_error'],
-            p['rejoin_speed'], p['rejoin_tolerance'], p['rejoin_deceleration'],
-            SafeBehaviour(p['safe_behaviour']), state_period=p['state_period'])
-        self.sup = ControllerSupervisor(
-            settings, gains, self.n, c.delay_ticks, int(round(c.dt_feedback / c.dt_feedforward))
-        )
-        self.status = StatusReporter(self, robot.name, lambda: self.sup.diagnostic_values(time.monotonic()))
-        self.fast = fast_transport(p['transport'], self.status)       # the per-tick data path
+        # a fresh supervisor at each activation, from the parameters in force (cdpr_model.control.lifecycle)
+        self.life = ControllerActivation(self._supervisor)
+        self.sup = self.life.sup
+        settings = self.sup.s
+        self.status.identify(robot.name, lambda: self.sup.diagnostic_values(time.monotonic()))
+        self.fast = self.data_path(p['transport'])       # the per-tick data path
         self.request_pub = intra.offer(
             self, self.create_publisher(ReferenceRequest, 'reference_request', REQUEST)
         )
@@ -109,7 +109,6 @@ class PidControllerNode(Node):
         # moves. With a hot path it runs there, on its own grid: as an executor timer it made the executor
         # rebuild the node's whole wait set every 20 ms in free-run.
         period = p['watchdog_period'] if settings.mode is Mode.FREE_RUN else REQUEST_PERIOD / 2.0
-        self.hot_path: HotPath | None = None
         if self.fast:
             inputs = [(self.port.states, self._on_states), (self.ref_sub, each(self._store_reference))]
             self.hot_path = HotPath(self, inputs, period, self._watchdog)
@@ -122,6 +121,27 @@ class PidControllerNode(Node):
             self.status.report(Status.WARN, NodeEvent.REALTIME_UNAVAILABLE, refused)
         on_set(self, PARAMS, self._on_set)     # gains and max_error: the supervisor takes them at a tick
         self.status.report(Status.OK, NodeEvent.READY, f'robot {robot.name}: Kp {g.kp}, Kd {g.kd}, Ki {g.ki}')
+
+    def _supervisor(self) -> ControllerSupervisor:
+        p, r = self.p, self.robot
+        g = gains_of(p, r)
+        gains = PidGains(g.kp, g.kd, g.ki, r.actuator.inertia, r.actuator.torque_max, r.control.dt_feedback)
+        settings = ControllerSettings(
+            Mode(p['mode']), p['watchdog'], p['state_timeout'], p['reference_timeout'], p['max_error'],
+            p['rejoin_speed'], p['rejoin_tolerance'], p['rejoin_deceleration'],
+            SafeBehaviour(p['safe_behaviour']), state_period=p['state_period'])
+        c = r.control
+        return ControllerSupervisor(settings, gains, self.n, c.delay_ticks,
+                                    int(round(c.dt_feedback / c.dt_feedforward)))
+
+    def on_active(self) -> None:
+        """Engage through the rejoin: a fresh supervisor asks for references and takes the next state."""
+        self.sup = self.life.activate()
+
+    def on_inactive(self) -> None:
+        """The last command asks for the brakes (the plant, or the brake line, holds the drums)."""
+        self.emit(self.life.deactivate())
+        self._flush_commands()
 
     def _on_set(self, changes: dict) -> str | None:
         gains = gains_of({**self.p, **changes}, self.robot) if any(k.startswith('gains.') for k in changes) \
@@ -174,10 +194,14 @@ class PidControllerNode(Node):
         return [m for m, _ in take_waiting(sub, raw=False)]          # rclpy's take, deserialised
 
     def _store_reference(self, msg: FeedforwardReference) -> None:
+        if not self.life.active:
+            return                          # inactive: no command, so no reference is needed
         arrays = {f: getattr(msg, f) for f in REFERENCE_ARRAYS}
         self.emit(self.sup.on_reference(int(msg.tick), arrays, time.monotonic()))
 
     def _on_states(self, batch: list) -> None:
+        if not self.life.active:
+            return                          # inactive: the last command asked for the brakes
         self.emit(self.sup.on_states(self.port.read(batch), time.monotonic()))
         self._request()
         sample = self.sup.monitor.take()            # every state_period of ticks the PID law ran on
@@ -200,8 +224,9 @@ class PidControllerNode(Node):
         states = self._pending(self.port.states)
         if states:
             self._on_states(states)
-        self.emit(self.sup.check(time.monotonic()))
-        self._request()
+        if self.life.active:
+            self.emit(self.sup.check(time.monotonic()))
+            self._request()
         self._flush_commands()
 
 

@@ -73,7 +73,7 @@ class CdprPort:
         intra.publish(self.pub, _TORQUE_COMMAND(
             header=_HEADER(stamp=stamp, frame_id=''), tick=cmd.tick, torque=cmd.torque.tolist(),
             saturated=cmd.saturated.tolist(), saturation_count=cmd.saturation_count, safe_stop=cmd.safe_stop,
-            source=self.source))
+            brake=cmd.brake, source=self.source))
 
     def after(self, out: Outcome) -> None:
         """Nothing: the plant brakes by itself."""
@@ -130,7 +130,7 @@ class Ros2ControlPort:
 
     def after(self, out: Outcome) -> None:
         """The brake line follows the supervisor's condition; a change is sent and said."""
-        changed = self.brakes.update(self.node.sup)
+        changed = self.brakes.update(self.node.sup, self.node.life.active)
         if changed:
             self._send_brakes()
             self.node.status.publish(changed)

@@ -18,13 +18,12 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from cdpr_feedforward.follow_path import FollowPathServer
 from cdpr_feedforward.goal_messages import GoalReader
 from cdpr_feedforward.params import PARAMS
-from cdpr_feedforward.samples import held_reference, sample_reference
+from cdpr_feedforward.samples import on_sample
 from cdpr_model.control.feedforward import InfeasibleTrajectoryError, ReferenceModel
 from cdpr_model.control.streaming import ReferenceRequest as Request, ReferenceStream
 from cdpr_model.mechanics.trajectory import SampledTrajectory
@@ -35,37 +34,39 @@ from cdpr_msgs.srv import LoadTrajectory, SetReferenceModel
 from cdpr_ros import intra
 from cdpr_ros.convert import references_to_msg, stamp, trajectory_from_msg
 from cdpr_ros.hot_path import HotPath, each, hot_group
+from cdpr_ros.managed import ManagedNode
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import declare, load_robot_param, on_set
+from cdpr_ros.params import load_robot_param, on_set
 from cdpr_ros.qos import CONTROL, GOAL, LATCHED, REQUEST
 from cdpr_ros.settings import sim_settings
-from cdpr_ros.status import ANSWERS, NodeEvent, StatusReporter
+from cdpr_ros.status import ANSWERS, NodeEvent
 
 POLL_PERIOD = 0.01      # s of wall time between looks at a goal being computed
 TRIM_PERIOD = 0.5       # s of wall time between two trims of the motion kept
 
 
-class FeedforwardNode(Node):
-    """Validates desired motions and streams the feed-forward references."""
+class FeedforwardNode(ManagedNode):
+    """Validates desired motions and streams the feed-forward references (while active)."""
 
     def __init__(self) -> None:
-        super().__init__('feedforward')
-        self.p = declare(self, PARAMS)
+        super().__init__('feedforward', PARAMS, ANSWERS | {GoalEvent.GOAL_REJECTED})
+
+    def build(self) -> None:
+        """Configure: the robot, the reference settings, the interfaces (inactive: no reference, no goal)."""
         self.robot = load_robot_param(self.p['robot'])
         self.settings = sim_settings(self.p)
         self.model = self.p['reference_model']
         self.min_tension = float('nan')     # N, along the present trajectory
-        self.status = StatusReporter(self, self.robot.name, self._diagnostic_values,
-                                     ANSWERS | {GoalEvent.GOAL_REJECTED})
+        self.status.identify(self.robot.name, self._diagnostic_values)
         publisher = self.create_publisher(FeedforwardReference, 'feedforward_reference', CONTROL)
         self.pub = intra.offer(self, publisher)
         self.create_subscription(Trajectory, 'desired_trajectory', self._on_trajectory, LATCHED)
         # Composed, requests come on the shared hot path (by the executor, every 50 ms, references ran out).
-        composed = intra.active() is not None
+        composed = intra.active() is not None and not self.managed
         requests = self.create_subscription(ReferenceRequest, 'reference_request', self._on_request, REQUEST,
                                             callback_group=hot_group(composed))
         self.hot_path = HotPath(self, [(requests, each(self._on_request))]) if composed else None
-        self.create_subscription(EndEffectorSample, 'desired_sample', self._on_sample, CONTROL)
+        self.create_subscription(EndEffectorSample, 'desired_sample', lambda m: on_sample(self, m), CONTROL)
         self.last_good: FeedforwardReference | None = None
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, GOAL)
         self.create_subscription(Path, 'goal_path', self._on_path, GOAL)
@@ -137,6 +138,9 @@ class FeedforwardNode(Node):
     def offer_goal(self, kind: str, t: Time, parse: Callable[[], Make]) -> None:
         """A goal of any kind: checked here, computed in the worker thread from a window before its switch."""
         name = GoalName(kind, t.sec, t.nanosec)
+        if not self.active:
+            self.status.report(Status.WARN, GoalEvent.GOAL_REJECTED, f'{name}: the feed-forward is inactive')
+            return
         self.status.publish(self.desk.offer(name, parse, self.motion, self.generator, self.stream.until,
                                             time.monotonic()))
         if self.desk.pending is not None:
@@ -159,9 +163,15 @@ class FeedforwardNode(Node):
                 self.last_request is not None:
             self.motion = self.generator.advance(self.motion, self.last_request.present)
 
-    def destroy_node(self) -> None:
+    def release(self) -> None:
         """Stop the worker thread (a goal being computed is dropped)."""
-        self.desk.close()
+        desk = getattr(self, 'desk', None)
+        if desk is not None:
+            desk.close()
+
+    def destroy_node(self) -> None:
+        """Release, then destroy."""
+        self.release()
         super().destroy_node()
 
     def _diagnostic_values(self) -> dict[str, object]:
@@ -190,22 +200,6 @@ class FeedforwardNode(Node):
         response.message = f'reference model {self.model} for the next trajectory'
         return response
 
-    def _on_sample(self, msg: EndEffectorSample) -> None:
-        """A streamed set-point: checked like a trajectory; a bad one is dropped and the last good held."""
-        if self.motion is not None:
-            return                      # a whole trajectory is being streamed: it has priority
-        try:
-            m = sample_reference(self.robot, msg, self.model, self.last_good,
-                                 self.settings.model_friction_scale)
-        except (InfeasibleTrajectoryError, ValueError) as exc:
-            self.status.report(Status.WARN, NodeEvent.SAMPLE_REJECTED, f'sample tick {msg.tick}: {exc}',
-                               int(msg.tick))
-            if self.last_good is not None:
-                intra.publish(self.pub, held_reference(self.last_good, msg))
-            return
-        intra.publish(self.pub, m)
-        self.last_good = m
-
     def _on_request(self, msg: ReferenceRequest) -> None:
         request = Request(int(msg.present), int(msg.needed))
         self.last_request = request
@@ -224,7 +218,7 @@ class FeedforwardNode(Node):
     def _send(self, request: Request) -> None:
         # Volatile: sent once the wait_for nodes subscribe (the controller asks again until it holds them).
         motion = self.motion
-        if motion is None or not self._listeners_ready():
+        if motion is None or not self.active or not self._listeners_ready():
             return
         ticks = self.stream.on_request(request, time.monotonic(), self.desk.limit)
         if not ticks:

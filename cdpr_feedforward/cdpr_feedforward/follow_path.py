@@ -14,7 +14,6 @@ import itertools
 import math
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -24,7 +23,7 @@ from rclpy.task import Future
 from cdpr_model.control.events import Report
 from cdpr_model.mechanics.goals import retarget, stop_goal
 from cdpr_model.mechanics.kinematics import orientation_quaternion
-from cdpr_model.reference.follow_path import FollowCode, FollowedGoal
+from cdpr_model.reference.follow_path import FollowCode, FollowedGoal, progress
 from cdpr_model.reference.goal_desk import GoalName, Make
 from cdpr_msgs.action import FollowPath
 from cdpr_msgs.msg import ControllerState
@@ -44,8 +43,8 @@ class FollowPathServer:
     def __init__(self, node: FeedforwardNode) -> None:
         self.node = node
         self.goals: dict[bytes, tuple[ServerGoalHandle, FollowedGoal, Future]] = {}
-        self.phase, self.max_error = 'idle', 0.0
-        self.pose: np.ndarray | None = None
+        self.phase = 'idle'
+        self.pose: tuple[float, float, float] | None = None
         self._stamps = itertools.count(1)
         ActionServer(node, FollowPath, 'follow_path', execute_callback=self._execute,
                      goal_callback=self._check, cancel_callback=self._cancel)
@@ -72,6 +71,9 @@ class FollowPathServer:
         return reader.path(goal.path)
 
     def _check(self, goal: Any) -> GoalResponse:
+        if not self.node.active:
+            self.node.get_logger().warning('follow_path: goal rejected: the feed-forward is inactive')
+            return GoalResponse.REJECT
         try:
             self._make(goal)
         except ValueError as exc:
@@ -93,9 +95,8 @@ class FollowPathServer:
                                 self.node.robot.control.dt_feedforward)
         done: Future = Future()
         self.goals[bytes(handle.goal_id.uuid)] = (handle, followed, done)
-        self.max_error = 0.0
-        self._goal_pose = np.array([goal.path.poses[-1].pose.position.x, goal.path.poses[-1].pose.position.y,
-                                    goal.path.poses[-1].pose.position.z])
+        end = goal.path.poses[-1].pose.position
+        followed.target = (end.x, end.y, end.z)
         self._offer(followed.name, self._make(goal))
         await done
         code, message = followed.outcome or (FollowCode.CONTROLLER_FAULT, 'ended without an outcome')
@@ -106,7 +107,8 @@ class FollowPathServer:
             handle.canceled()
         else:
             handle.abort()
-        return FollowPath.Result(error_code=int(code), message=message, final_error=self._final_error())
+        error = followed.final_error(self.pose)
+        return FollowPath.Result(error_code=int(code), message=message, final_error=error)
 
     def _cancel(self, handle: ServerGoalHandle) -> CancelResponse:
         entry = self.goals.get(bytes(handle.goal_id.uuid))
@@ -118,25 +120,20 @@ class FollowPathServer:
             traj, switch, stop_goal(traj, switch, limits.max_acceleration), limits))
         return CancelResponse.ACCEPT
 
-    def _final_error(self) -> float:
-        if self.pose is None:
-            return math.nan
-        return float(np.linalg.norm(self.pose - self._goal_pose))
-
     def _on_report(self, report: Report) -> None:
         for _, followed, done in list(self.goals.values()):
             followed.on_report(report)
             self._settle(followed, done)
 
     def _on_state(self, msg: ControllerState) -> None:
-        self.phase, self.max_error = msg.phase, max(self.max_error, float(msg.max_abs_error))
+        self.phase = msg.phase
         for _, followed, done in list(self.goals.values()):
-            followed.on_phase(msg.phase)
+            followed.on_phase(msg.phase, float(msg.max_abs_error))
             self._settle(followed, done)
 
     def _on_pose(self, msg: PoseStamped) -> None:
         p = msg.pose.position
-        self.pose = np.array([p.x, p.y, p.z])
+        self.pose = (p.x, p.y, p.z)
 
     def _settle(self, followed: FollowedGoal, done: Future) -> None:
         if followed.outcome is not None and not done.done():
@@ -146,19 +143,17 @@ class FollowPathServer:
         now = self.node.get_clock().now().nanoseconds * 1e-9
         motion, request = self.node.motion, self.node.last_request
         for handle, followed, done in list(self.goals.values()):
-            followed.judge(now, self._final_error())
+            followed.judge(now, followed.final_error(self.pose))
             self._settle(followed, done)
             if motion is None or request is None or not followed.started or done.done():
                 continue
-            dt = self.node.robot.control.dt_feedforward
-            span = max(1, motion.end - followed.switch)
-            present = request.present
-            traj = motion.trajectory
+            present, traj = request.present, motion.trajectory
             p = traj.pose[min(max(present - motion.first, 0), len(traj) - 1)]
-            fb = FollowPath.Feedback(progress=float(np.clip((present - followed.switch) / span, 0.0, 1.0)),
-                                     time_remaining=max(0.0, (motion.end - present) * dt),
-                                     max_joint_error=self.max_error, min_tension=float(motion.min_tension),
-                                     controller_phase=self.phase)
+            done_part, remaining = progress(followed.switch, motion.end, present,
+                                            self.node.robot.control.dt_feedforward)
+            fb = FollowPath.Feedback(progress=done_part, time_remaining=remaining,
+                                     max_joint_error=followed.max_error,
+                                     min_tension=float(motion.min_tension), controller_phase=self.phase)
             d = fb.desired_pose
             d.position.x, d.position.y, d.position.z = float(p[0]), float(p[1]), float(p[2])
             o = d.orientation

@@ -7,10 +7,11 @@ from __future__ import annotations
 
 from cdpr_model.control.feedforward import ReferenceModel
 from cdpr_model.control.streaming import LOOKAHEAD
-from cdpr_ros.params import FRAME_ID, ROBOT, Param
+from cdpr_ros.params import FRAME_ID, MANAGED, ROBOT, Param
 from cdpr_ros.settings import MODEL_PARAMS
 
 PARAMS = [
+    MANAGED,
     ROBOT,
     Param(
         'reference_model',

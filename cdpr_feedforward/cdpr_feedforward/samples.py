@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from std_msgs.msg import Header
 
-from cdpr_model.control.feedforward import sample_feedforward
+from cdpr_model.control.feedforward import InfeasibleTrajectoryError, sample_feedforward
 from cdpr_model.mechanics.robot import Robot
-from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference
+from cdpr_msgs.msg import EndEffectorSample, FeedforwardReference, Status
+from cdpr_ros import intra
+from cdpr_ros.status import NodeEvent
 
-__all__ = ['held_reference', 'sample_reference']
+if TYPE_CHECKING:
+    from cdpr_feedforward.feedforward_node import FeedforwardNode
+
+__all__ = ['held_reference', 'on_sample', 'sample_reference']
 
 
 def sample_reference(robot: Robot, msg: EndEffectorSample, model: str, prev: FeedforwardReference | None,
@@ -40,3 +47,22 @@ def held_reference(prev: FeedforwardReference, msg: EndEffectorSample) -> Feedfo
     held.qdd_rg = [0.0] * len(prev.q_ref)
     held.header = Header(stamp=msg.header.stamp)     # a new one: prev was sent already
     return held
+
+
+def on_sample(node: FeedforwardNode, msg: EndEffectorSample) -> None:
+    """A streamed set-point: checked like a trajectory; a bad one is dropped and the last good held.
+
+    Nothing while a whole trajectory is streamed (it has priority) or while the node is inactive.
+    """
+    if node.motion is not None or not node.active:
+        return
+    try:
+        m = sample_reference(node.robot, msg, node.model, node.last_good, node.settings.model_friction_scale)
+    except (InfeasibleTrajectoryError, ValueError) as exc:
+        node.status.report(Status.WARN, NodeEvent.SAMPLE_REJECTED, f'sample tick {msg.tick}: {exc}',
+                           int(msg.tick))
+        if node.last_good is not None:
+            intra.publish(node.pub, held_reference(node.last_good, msg))
+        return
+    intra.publish(node.pub, m)
+    node.last_good = m

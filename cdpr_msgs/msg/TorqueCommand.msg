@@ -8,5 +8,7 @@ bool[] saturated         # per winch: true if the PID output was clamped to the 
 uint64 saturation_count  # total number of clamped winch-ticks since the controller started
 bool safe_stop           # true: a watchdog command (stale data); the actuators hold it from the next tick
                          # on, whatever its tick, until a regular command arrives
+bool brake               # true: the controller goes inactive (lifecycle deactivate); the actuators' brakes hold
+                         # the drums from the next tick on, whatever its tick, until a regular command arrives
 string source            # fully qualified name of the sending node; the plant applies commands only from its
                          # configured controller (a forged name cannot be told apart without DDS security)

@@ -209,6 +209,13 @@ TRANSPORT = Param(
     choices=tuple(t.value for t in Transport),
 )
 
+MANAGED = Param(
+    'managed',
+    False,
+    'lifecycle: false configures and activates at start (autostart permitting); true waits unconfigured for '
+    'a lifecycle manager (configure, activate, deactivate, cleanup, shutdown; docs/integration.md)',
+)
+
 # The ros2_control joint interface of the plant and the controller (cdpr_model.control.joint_interface).
 INTERFACE_PARAMS = [
     Param(

@@ -34,6 +34,9 @@ class NodeEvent(Code):
     MODEL_REJECTED = 'model_rejected'
     RECORDING = 'recording'
     PARAMETER_SET = 'parameter_set'     # a run-time parameter taken (the controller's: gains_changed, ...)
+    CONFIGURE_FAILED = 'configure_failed'   # lifecycle: a bad robot or parameter (it stays unconfigured)
+    ACTIVATED = 'activated'             # lifecycle: the node's work starts
+    DEACTIVATED = 'deactivated'         # lifecycle: it stops (inactive, finalized, or after an error)
 
 
 # Each answers one request (a service call, a goal message) and names what was wrong with it: never held.
@@ -69,6 +72,10 @@ class StatusReporter:
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         node.create_timer(DIAGNOSTICS_PERIOD, self._diagnose, clock=wall)
         node.create_timer(THROTTLE_PERIOD / 4.0, self._flush, clock=wall)
+
+    def identify(self, hardware_id: str, values: Callable[[], Mapping[str, object]] | None) -> None:
+        """The robot's name and the node's key values, once known (a managed node's configure)."""
+        self._hardware_id, self._values = hardware_id, values
 
     def report(self, level: int, code: Code, message: str, tick: int = 0, quiet: bool = False,
                values: Mapping[str, float] | None = None) -> None:

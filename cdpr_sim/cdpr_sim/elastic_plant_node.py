@@ -20,7 +20,6 @@ import time
 import numpy as np
 from builtin_interfaces.msg import Time
 from rclpy.clock import Clock as SteadyClock, ClockType
-from rclpy.node import Node
 from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
 
@@ -35,13 +34,13 @@ from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk, Status
 from cdpr_ros.builders import builder
 from cdpr_ros.graph import known_node_names
 from cdpr_ros.hot_path import HotPath, each
+from cdpr_ros.managed import ManagedNode
 from cdpr_ros.node_main import run_node
-from cdpr_ros.params import ParameterError, declare, joint_interface, load_robot_param
+from cdpr_ros.params import ParameterError, joint_interface, load_robot_param
 from cdpr_ros.qos import CONTROL, DESCRIPTION
 from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
-from cdpr_ros.status import NodeEvent, StatusReporter
-from cdpr_ros.transport import fast_transport
+from cdpr_ros.status import NodeEvent
 from cdpr_ros.truth import TruthChunks, plant_state
 from cdpr_sim.params import PARAMS, start_pose
 from cdpr_sim.ports import make_port
@@ -56,12 +55,19 @@ def _wall_clock() -> SteadyClock:
     return SteadyClock(clock_type=ClockType.STEADY_TIME)
 
 
-class ElasticPlantNode(Node):
-    """Simulator node."""
+class ElasticPlantNode(ManagedNode):
+    """Simulator node (a lifecycle node: inactive, the brakes hold the drums; :mod:`cdpr_ros.managed`)."""
 
     def __init__(self) -> None:
-        super().__init__('elastic_plant')
-        self.p = p = declare(self, PARAMS)
+        super().__init__('elastic_plant', PARAMS)
+
+    def activate_at_start(self) -> bool:
+        """Unmanaged: ``autostart`` (else the ``start`` service activates)."""
+        return bool(self.p['autostart'])
+
+    def build(self) -> None:
+        """Configure: the robot, the plant model at rest, the supervisor, the interface and the views."""
+        p = self.p
         self.robot = r = load_robot_param(p['robot'])
         self.joints = joint_interface(p, r)
         ros2_control = self.joints.interface is Interface.ROS2_CONTROL
@@ -92,8 +98,8 @@ class ElasticPlantNode(Node):
         self.braked = False  # the brakes held the drums over the interval that ended at tick k
         self.recent: dict[int, ActuatorState] = {}   # the newest j_beta + 1 states
         self.wall_start = time.monotonic()
-        self.status = StatusReporter(self, r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
-        self.fast = fast_transport(p['transport'], self.status)       # the per-tick data path
+        self.status.identify(r.name, lambda: self.sup.diagnostic_values(time.monotonic()))
+        self.fast = self.data_path(p['transport'])       # the per-tick data path
         self.port = make_port(self, ros2_control)
         self.truth_pub = self.create_publisher(PlantState, 'plant_state', CONTROL)
         self.chunk_pub = self.create_publisher(PlantStateChunk, 'plant_state_chunk', CONTROL)
@@ -102,7 +108,7 @@ class ElasticPlantNode(Node):
         self.views = PlantViews(self, r, p, self.dt)
         self.hot_path = HotPath(self, [(self.port.commands, each(self.port.on_command))], self.dt,
                                 self._free_run_tick) if self.fast else None
-        self.enabled = bool(p['autostart'])
+        self.enabled = False          # time may start: from the first activation on
         self.create_service(Trigger, 'start', self._on_start)
         # latched, as robot_state_publisher's: a node started later gets it
         self.description_pub = self.create_publisher(String, 'robot_description', DESCRIPTION)
@@ -127,17 +133,24 @@ class ElasticPlantNode(Node):
         if not self.started:
             self._publish()
 
-    @property
-    def k(self) -> int:
-        """The plant's tick (the supervisor counts it)."""
-        return self.sup.k
+    k = property(lambda self: self.sup.k, doc="The plant's tick (the supervisor counts it).")
 
     def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        self.enabled = True
-        response.success = True
+        if not self.active:
+            self.trigger_activate()                   # the lifecycle's activate (unmanaged autostart: false)
+        response.success = self.active
         response.message = 'running' if self.started else 'starting on the first command'
-        self.maybe_start()
         return response
+
+    def on_active(self) -> None:
+        """Time may start (or go on): the brakes release, commands drive the winches."""
+        self.enabled = True
+        self.status.publish(self.sup.set_active(True, time.monotonic()))
+        self.maybe_start()
+
+    def on_inactive(self) -> None:
+        """The brakes hold the drums (free-run ticks on braked; lockstep time waits)."""
+        self.status.publish(self.sup.set_active(False, time.monotonic()))
 
     def _check_publishers(self) -> None:
         names = known_node_names(self.get_publishers_info_by_topic(self.port.commands.topic_name))

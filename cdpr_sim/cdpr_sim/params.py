@@ -12,10 +12,11 @@ from cdpr_model.control.plant_supervisor import ForeignCommands
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.simulation.plant import Friction
-from cdpr_ros.params import FRAME_ID, INTERFACE_PARAMS, MODE, ROBOT, TRANSPORT, Param, ParameterError
+from cdpr_ros.params import FRAME_ID, INTERFACE_PARAMS, MANAGED, MODE, ROBOT, TRANSPORT, Param, ParameterError
 from cdpr_ros.realtime import REALTIME_PRIORITY
 
 PARAMS = [
+    MANAGED,
     ROBOT,
     TRANSPORT,
     REALTIME_PRIORITY,
@@ -103,8 +104,8 @@ PARAMS = [
     Param(
         'autostart',
         True,
-        "start on the first command; false: wait for the 'start' service too "
-        '(so a recorder can subscribe first)',
+        "unmanaged: activate at start, time starting on the first command; false: the 'start' service "
+        'activates (so a recorder can subscribe first); managed: the lifecycle activate',
     ),
 ]
 

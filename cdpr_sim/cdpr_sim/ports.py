@@ -80,7 +80,8 @@ class CdprPort:
     def on_command(self, msg: TorqueCommand) -> None:
         """A ``torque_command``: to the supervisor; its state's latency; time may start or step."""
         node, now = self.node, time.monotonic()
-        node.status.publish(node.sup.on_command(int(msg.tick), msg.torque, msg.safe_stop, now, msg.source))
+        node.status.publish(node.sup.on_command(int(msg.tick), msg.torque, msg.safe_stop, now, msg.source,
+                                                    msg.brake))
         self.latency.answered(int(msg.tick), time.monotonic(), count=node.started)
         node.maybe_start()
 

@@ -11,7 +11,7 @@ BRAKING = (Event.STATE_STALE, Event.REFERENCE_STALE, Event.TRACKING_ERROR)
 
 
 class BrakeLine:
-    """Engaged while the controller's e-stop is on, or while it safe-stops for one of :data:`BRAKING`.
+    """Engaged while the controller is inactive or e-stopped, or safe-stops for one of :data:`BRAKING`.
 
     It is what a ``forward_command_controller`` on a ``brake`` command interface per joint takes
     (``std_msgs/Float64MultiArray``, :data:`ENGAGE` or :data:`RELEASE` for every joint). It releases by
@@ -30,9 +30,14 @@ class BrakeLine:
         """The line's message: one value per joint."""
         return [ENGAGE if self.engaged else RELEASE] * self.n
 
-    def update(self, sup: ControllerSupervisor) -> list[Report]:
-        """Follow the supervisor after each of its outcomes: a report when the line or its reason changes."""
-        if sup.estopped:
+    def update(self, sup: ControllerSupervisor, active: bool = True) -> list[Report]:
+        """Follow the supervisor after each of its outcomes: a report when the line or its reason changes.
+
+        ``active``: the controller's lifecycle; inactive (:mod:`cdpr_model.control.lifecycle`) engages it.
+        """
+        if not active:
+            reason = 'inactive'
+        elif sup.estopped:
             reason = 'e-stop'
         elif sup.outage is not None and sup.outage in BRAKING:
             reason = sup.outage.value

@@ -44,6 +44,7 @@ class Command(NamedTuple):
     saturation_count: int
     safe_stop: bool = False
     stamp: Any = None           # the answered state's stamp (None: a safe stop, stamped when sent)
+    brake: bool = False         # the last command before the controller goes inactive: brakes, please
 
 
 @dataclass

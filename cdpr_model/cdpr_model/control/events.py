@@ -54,6 +54,8 @@ class Event(Code):
     FLOOR_CONTACT = 'floor_contact'
     OFF_THE_FLOOR = 'off_the_floor'
     MULTIPLE_COMMAND_PUBLISHERS = 'multiple_command_publishers'
+    BRAKES_ASKED = 'brakes_asked'               # the controller's last command before it goes inactive
+    PLANT_INACTIVE = 'plant_inactive'           # the plant's lifecycle: braked until activate
     # controller
     INPUT_REJECTED = 'input_rejected'
     STATES_SKIPPED = 'states_skipped'
@@ -68,6 +70,7 @@ class Event(Code):
     REJOINED = 'rejoined'
     GAINS_CHANGED = 'gains_changed'             # run-time gains, taken at a tick (bumpless)
     SETTING_CHANGED = 'setting_changed'         # another run-time setting (max_error), taken at a tick
+    CONTROLLER_INACTIVE = 'controller_inactive'   # lifecycle: its last command asks for the brakes
 
 
 @dataclass(frozen=True)

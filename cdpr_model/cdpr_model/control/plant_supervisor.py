@@ -9,19 +9,16 @@ calls it and publishes; :mod:`cdpr_model.study.outage` drives it in simulated ti
 from __future__ import annotations
 
 import math
-import operator
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from itertools import compress
-from typing import Any
 
 import numpy as np
 
 from cdpr_model.control.controller import applied_command_tick
 from cdpr_model.control.events import Event, Level, Mode, Report
+from cdpr_model.control.plant_conditions import observe
 from cdpr_model.control.tick_rate import TickRate
-from cdpr_model.control.validation import _as_list
 
 
 class ForeignCommands(StrEnum):
@@ -70,23 +67,6 @@ class WaitCheck:
     ticks: tuple[int, ...] = ()     # the states the missing command may answer: k - j_beta .. k
 
 
-# The plant's conditions reported when they start (WARN) and end (OK), in this order: the attribute of
-# PlantSupervisor holding it, start event, its message from (the set or flag, the tensions), end event,
-# its message.
-_PLANT_CONDITIONS: tuple[tuple[str, Event, Callable[[Any, Any], str], Event, str], ...] = (
-    ('stops', Event.DRUM_END_STOP,
-     lambda s, _: f'winches {list(s)} at their end stop (cable length_min or length_max): held there',
-     Event.DRUMS_OFF_END_STOPS, 'every drum off its end stops'),
-    ('on_floor', Event.FLOOR_CONTACT, lambda s, _: 'the platform rests on the floor (workspace.floor_z)',
-     Event.OFF_THE_FLOOR, 'the platform left the floor'),
-    ('slack', Event.CABLE_SLACK, lambda s, _: f'cables {list(s)} slack',
-     Event.CABLES_TAUT, 'every cable carries tension again'),
-    ('over', Event.TENSION_LIMIT,
-     lambda s, t: f'cables {list(s)} above tension_max: {[round(float(t[i]), 3) for i in s]} N',
-     Event.TENSIONS_WITHIN_LIMIT, 'every tension within tension_max again'),
-)
-
-
 class PlantSupervisor:
     """Which torque the actuators hold each tick: commands, late and old commands, safe stops, brakes, e-stop.
 
@@ -116,6 +96,8 @@ class PlantSupervisor:
         self.braked = False                     # free-run brakes after command_timeout
         self.estopped = False
         self.line_braked = False          # ros2_control: the brake line asks for the brakes
+        self.brake_asked = False          # the controller's last command asked for the brakes (inactive)
+        self.inactive = False             # this plant is not active (lifecycle): braked; lockstep time waits
         self.last_command = now
         self.last_progress = now                # last advance or republish
         self.waiting_since = now
@@ -148,7 +130,8 @@ class PlantSupervisor:
         self.last_command = self.last_progress = self.waiting_since = now
 
     def on_command(
-        self, tick: int | None, torque: Sequence[float], safe_stop: bool, now: float, source: str | None = ''
+        self, tick: int | None, torque: Sequence[float], safe_stop: bool, now: float, source: str | None = '',
+        brake: bool = False,
     ) -> list[Report]:
         """A torque command arrived.
 
@@ -159,6 +142,8 @@ class PlantSupervisor:
             safe_stop: a controller watchdog's safe torque (held from the next tick on, whatever its tick).
             now: wall time, s.
             source: the sending node's fully qualified name, as the command says; None: it names none.
+            brake: the controller's last command before it goes inactive: the brakes hold the drums from
+                the next tick on, until a regular command arrives (either mode).
 
         Returns:
             The reports (foreign source, rejected, too old, safe stop, resumed, brakes released).
@@ -178,6 +163,8 @@ class PlantSupervisor:
                     tick,
                 )
             ]
+        if brake:
+            return self._brakes_asked(tick)
         reports: list[Report] = []
         value = np.array(torque, dtype=float)
         if safe_stop:
@@ -219,6 +206,10 @@ class PlantSupervisor:
                 Report(Event.RESUMED, Level.OK, f'regular commands again from tick {tick}', self.k)
             )
         self.last_command = now
+        if self.brake_asked:
+            self.brake_asked = False
+            reports.append(Report(Event.BRAKES_RELEASED, Level.OK, f'the controller commands again from tick '
+                                  f'{tick}: brakes released', self.k))
         if self.braked:
             self.braked = False
             if not self.estopped:
@@ -231,6 +222,26 @@ class PlantSupervisor:
             # The first command for a tick wins (the controller may answer a repeated state twice).
             self.commands.setdefault(int(tick), value)
         return reports
+
+    def _brakes_asked(self, tick: int) -> list[Report]:
+        if self.brake_asked:
+            return []
+        self.brake_asked = True
+        return [Report(Event.BRAKES_ASKED, Level.WARN, f'tick {tick}: the controller asked for the brakes '
+                       '(it is inactive): winch brakes engaged until it commands again', self.k)]
+
+    def set_active(self, active: bool, now: float) -> list[Report]:
+        """The plant's lifecycle: inactive, the brakes hold the drums (in lockstep time waits too)."""
+        if active != self.inactive:
+            return []
+        self.inactive = not active
+        if active:
+            self.last_command = self.waiting_since = now     # the controller gets a command_timeout to answer
+            return [Report(Event.BRAKES_RELEASED, Level.OK, f'plant active at tick {self.k}: brakes released',
+                           self.k)]
+        waits = ', time waits for activate' if self.s.mode is Mode.LOCKSTEP else ''
+        return [Report(Event.PLANT_INACTIVE, Level.WARN, f'plant inactive at tick {self.k}: winch brakes '
+                       f'engaged{waits}', self.k)]
 
     def _foreign(self, source: str, tick: int) -> list[Report]:
         self.foreign += 1
@@ -289,6 +300,8 @@ class PlantSupervisor:
         reports: list[Report] = []
         torque: np.ndarray | None
         if s.mode is Mode.LOCKSTEP:
+            if self.inactive:
+                return None
             if src < 0:
                 torque = self.zeta0
             elif src in self.commands:
@@ -298,7 +311,7 @@ class PlantSupervisor:
             for t in [t for t in self.commands if t < src]:   # answers to repeated states, never needed
                 del self.commands[t]
         else:
-            if now - self.last_command > s.command_timeout and not self.braked:
+            if now - self.last_command > s.command_timeout and not (self.braked or self.brake_asked):
                 # No controller: holding a dynamic torque would run the platform away, so the brakes lock the
                 # winches.
                 self.braked = True
@@ -316,7 +329,7 @@ class PlantSupervisor:
                     del self.commands[t]
             torque = None if self.braked else self.override if self.override is not None else \
                 self.zeta0 if src < 0 else self.held
-        if self.estopped or self.line_braked:
+        if self.estopped or self.line_braked or self.brake_asked or self.inactive:
             torque = None
         saturated = self._none_saturated
         any_saturated = False
@@ -361,16 +374,12 @@ class PlantSupervisor:
         if self.started and not self.wait_reported and now - self.waiting_since >= s.wait_report:
             self.wait_reported = True
             src = applied_command_tick(self.k, s.delay)
-            reports.append(
-                Report(
-                    Event.WAITING_FOR_COMMAND,
-                    Level.WARN,
-                    f'tick {self.k}: waiting {now - self.waiting_since:.1f} s for the command of tick {src} '
-                    '(the controller has not answered that state, or has no reference for it); '
-                    'publishing /clock and the states again',
-                    self.k,
-                )
-            )
+            why = ('this plant is inactive: braked until activate' if self.inactive else
+                   'the controller asked for the brakes: braked until it is active again' if self.brake_asked
+                   else 'the controller has not answered that state, or has no reference for it')
+            reports.append(Report(Event.WAITING_FOR_COMMAND, Level.WARN, f'tick {self.k}: waiting '
+                                  f'{now - self.waiting_since:.1f} s for the command of tick {src} ({why}); '
+                                  'publishing /clock and the states again', self.k))
         if now - self.last_progress < s.wait_period:
             return WaitCheck(False, reports)
         self.last_progress = now
@@ -423,6 +432,7 @@ class PlantSupervisor:
         values: dict[str, object] = {
             'mode': self.s.mode.value, 'tick': self.k, 'tick rate (1/s)': self.rate.update(self.k, now),
             'running': self.started, 'braked': self.braking, 'estop': self.estopped,
+            'active': not self.inactive,
             'late commands': self.late, 'commands too old': self.too_old, 'foreign commands': self.foreign,
             'saturated winch-ticks': self.saturated_ticks, 'slack ticks': self.slack_ticks,
             'slack cables': list(self.slack), 'minimum tension (N)': self.min_tension,
@@ -433,8 +443,8 @@ class PlantSupervisor:
 
     @property
     def braking(self) -> bool:
-        """The brakes hold the drums over the next interval (free-run timeout or e-stop)."""
-        return self.braked or self.estopped
+        """The brakes hold the drums over the next interval (timeout, e-stop, asked, inactive)."""
+        return self.braked or self.estopped or self.brake_asked or self.inactive
 
     def observe(
         self,
@@ -447,28 +457,6 @@ class PlantSupervisor:
         """The plant at ``tick``: reports when a set of cables or drums changes or the platform lands.
 
         The sets are the slack cables, the cables above ``tension_max`` and the drums at an end stop; the
-        platform lands on the floor or leaves it.
+        platform lands on the floor or leaves it (:func:`cdpr_model.control.plant_conditions.observe`).
         """
-        limit = self.s.tension_max
-        tensions, slack, end_stop = _as_list(tensions), _as_list(slack), _as_list(end_stop)
-        if tensions:
-            self.min_tension = min(self.min_tension, min(tensions))
-        # each set built only when not empty: on a usual tick every one is (any() stops at the first)
-        now = {
-            'stops': tuple(compress(range(len(end_stop)), end_stop)) if any(end_stop) else (),
-            'on_floor': on_floor,
-            'slack': tuple(compress(range(len(slack)), slack)) if any(slack) else (),
-            'over': tuple(i for i, t in enumerate(tensions) if t > limit[i])
-            if limit and any(map(operator.gt, tensions, limit)) else (),
-        }
-        if now['slack']:
-            self.slack_ticks += 1
-        reports = []
-        for attr, started, start_text, ended, end_text in _PLANT_CONDITIONS:
-            if now[attr] != getattr(self, attr):
-                setattr(self, attr, now[attr])
-                if now[attr]:
-                    reports.append(Report(started, Level.WARN, start_text(now[attr], tensions), tick))
-                else:
-                    reports.append(Report(ended, Level.OK, end_text, tick))
-        return reports
+        return observe(self, self.s.tension_max, tick, slack, tensions, end_stop, on_floor)

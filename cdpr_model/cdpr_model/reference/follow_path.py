@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
 from cdpr_model.control.events import Level, Report
 from cdpr_model.reference.goal_desk import GoalEvent, GoalName
 
-__all__ = ['FAULT_PHASES', 'FollowCode', 'FollowedGoal']
+__all__ = ['FAULT_PHASES', 'FollowCode', 'FollowedGoal', 'progress']
 
 FAULT_PHASES = frozenset({'safe', 'braked'})       # controller phases that end a goal (e-stop, a watchdog)
 
@@ -44,6 +45,8 @@ class FollowedGoal:
     switch: int = 0                     # the sample it took over from
     reached_at: float | None = None     # s: the time of the sample at which it (or its stop) is at the end
     outcome: tuple[FollowCode, str] | None = None
+    target: tuple[float, ...] = ()      # m: the goal's position (its path's last pose)
+    max_error: float = 0.0              # rad: the largest joint tracking error while it was in force
 
     def _names(self, r: Report) -> tuple[bool, bool]:
         figures = dict(r.values)
@@ -70,10 +73,18 @@ class FollowedGoal:
         elif r.event is GoalEvent.GOAL_REACHED and (stop if self.stop is not None else mine):
             self.reached_at = r.tick * self.dt     # goal_reached's tick: the sample at the goal
 
-    def on_phase(self, phase: str) -> None:
-        """The controller's phase (``controller_state``): safe or braked ends a started goal."""
+    def on_phase(self, phase: str, max_abs_error: float = 0.0) -> None:
+        """The controller's phase and joint error (``controller_state``): safe or braked ends a goal."""
+        if self.outcome is None and self.started:
+            self.max_error = max(self.max_error, max_abs_error)
         if self.outcome is None and self.started and phase in FAULT_PHASES:
             self.outcome = (FollowCode.CONTROLLER_FAULT, f'the controller is {phase}: it stopped tracking')
+
+    def final_error(self, position: Sequence[float] | None) -> float:
+        """m: the platform's distance from this goal's position (NaN: no position measured)."""
+        if position is None or not self.target:
+            return math.nan
+        return math.dist(position, self.target)
 
     def judge(self, now: float, final_error: float) -> None:
         """Once ``settle`` s past the end: CANCELED after a stop, else SUCCESS or GOAL_TOLERANCE_VIOLATED.
@@ -90,3 +101,13 @@ class FollowedGoal:
             self.outcome = (FollowCode.GOAL_TOLERANCE_VIOLATED, text)
         else:
             self.outcome = (FollowCode.SUCCESS, 'at the goal')
+
+
+def progress(switch: int, end: int, present: int, dt: float) -> tuple[float, float]:
+    """A goal's feedback figures: the fraction done (0-1) and the time remaining (s).
+
+    Its motion runs from sample ``switch`` to sample ``end``; the controller asks from ``present`` on;
+    ``dt`` is the sample period (s).
+    """
+    span = max(1, end - switch)
+    return min(max((present - switch) / span, 0.0), 1.0), max(0.0, (end - present) * dt)

@@ -5,8 +5,8 @@ Not in the paper. The plant and the controller are the supervisors
 ``cdpr_sim`` and ``cdpr_controller`` with the same physics and PID kernels; only the middleware is
 replaced by a perfect one (carrying the ``cdpr`` messages or, given joint orders, ros2_control's
 ``joint_states`` and unnamed effort commands) that can be told to lose a message, to hold the
-controller or the feed-forward process up, to kill the controller and start a new one, or to press the
-operator's e-stop.
+controller or the feed-forward process up, to kill the controller and start a new one, to deactivate
+the controller and activate it again, or to press the operator's e-stop.
 References travel as the nodes send them: asked for by the controller, answered by
 :class:`cdpr_model.control.streaming.ReferenceStream` in messages of consecutive samples
 (:func:`cdpr_model.control.streaming.sample_chunks`). Time is simulated: ``now`` advances
@@ -25,6 +25,7 @@ from cdpr_model.control.controller_io import ControllerSettings, Outcome
 from cdpr_model.control.controller_supervisor import ControllerSupervisor
 from cdpr_model.control.events import Event, Report
 from cdpr_model.control.joint_interface import JointOrder, JointReading, JointStateReader, effort_command
+from cdpr_model.control.lifecycle import ControllerActivation
 from cdpr_model.control.plant_supervisor import PlantSettings, PlantSupervisor
 from cdpr_model.control.streaming import LOOKAHEAD, ReferenceRequest, ReferenceStream, sample_chunks
 from cdpr_model.reference.scenario import Scenario
@@ -49,6 +50,8 @@ class Faults:
     lost_at: float | None = None                  # the controller process dies
     back_at: float | None = None                  # a new controller process starts
     estop: tuple[float, float] | None = None      # (pressed, reset) e-stop of the plant
+    # (deactivated, activated again): the controller's lifecycle (cdpr_model.control.lifecycle; cdpr only)
+    inactive: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -130,8 +133,11 @@ def simulate_supervised(
         reader = JointStateReader(sc.robot.joint_names, dt, max_state_age)
         return ControllerSupervisor(controller_settings, sc.gains, n, delay)
 
+    if faults.inactive is not None and joint_orders is not None:
+        raise ValueError('the inactive fault is simulated over the cdpr interface only')
     ps = PlantSupervisor(plant_settings, zeta0, 0.0)
-    ctl: ControllerSupervisor | None = new_controller()
+    life = ControllerActivation(new_controller)
+    ctl: ControllerSupervisor | None = life.activate()
     reports: list[tuple[str, Report]] = []
     queue: list[tuple[int, dict[str, list[float]], bool, float]] = []  # published (and when), not taken
     lost_c, lost_s = set(faults.lost_commands), set(faults.lost_states)
@@ -163,7 +169,7 @@ def simulate_supervised(
             recent[k] = ({'position': out.q.tolist(), 'velocity': out.qd.tolist(),
                           'applied_torque': applied_before.tolist()}, braked_before)
             recent.pop(k - delay - 1, None)
-        if ctl is None:                                  # nobody reads it (a new process gets no old state)
+        if ctl is None or not life.active:     # nobody reads it (a new process gets no old state)
             return
         if k in lost_s:
             lost_s.discard(k)
@@ -171,7 +177,7 @@ def simulate_supervised(
         queue.append((k, *recent[k], now))
 
     def running(t: float) -> bool:
-        if ctl is None:
+        if ctl is None or not life.active:
             return False
         return faults.stall is None or not faults.stall[0] <= t < faults.stall[0] + faults.stall[1]
 
@@ -188,7 +194,7 @@ def simulate_supervised(
                 lost_c.discard(cmd.tick)
                 continue
             if joint_orders is None:
-                got = ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t)
+                got = ps.on_command(cmd.tick, cmd.torque.tolist(), cmd.safe_stop, t, '', cmd.brake)
             else:                                     # Float64MultiArray: the efforts alone
                 torque = effort_command(joint_orders[1].from_robot(cmd.torque), joint_orders[1], ps.k)
                 assert isinstance(torque, np.ndarray)
@@ -242,9 +248,17 @@ def simulate_supervised(
                 (faults.back_at is None or now < faults.back_at):
             ctl, queue, asked = None, [], None
         if faults.back_at is not None and ctl is None and now >= faults.back_at:
-            ctl = new_controller()
+            ctl = life.activate()
             if not ticks:
                 total = max(total, ps.k + settle)
+        if faults.inactive is not None and ctl is not None:
+            if life.active and faults.inactive[0] <= now < faults.inactive[1]:
+                deliver(life.deactivate(), now)       # its last command asks for the brakes
+                queue, asked = [], None
+            elif not life.active and now >= faults.inactive[1]:
+                ctl = life.activate()                 # a fresh supervisor: it engages through the rejoin
+                if not ticks:
+                    total = max(total, ps.k + settle)
         if faults.estop is not None:
             if now >= faults.estop[0] and now < faults.estop[1]:
                 reports.extend(('plant', r) for r in ps.estop(now))
