@@ -83,14 +83,19 @@ def test_deactivating_asks_the_brakes_for_the_newest_state_and_activating_starts
     life = _activation()
     assert life.deactivate().commands == []            # never active: nothing to send
     first = life.activate()
+    assert first.pid is None                            # the first activation: a process's first engagement
+    from cdpr_model.control.controller import PidState
+    first.pid = PidState(np.zeros(N))
     first.newest_state = 41                             # as after the states of ticks 0 .. 41
     out = life.deactivate()
     assert [(c.tick, c.brake, c.safe_stop) for c in out.commands] == [(41, True, False)]
     assert np.all(out.commands[0].torque == 0.0)
     assert _events(out.reports) == [Event.CONTROLLER_INACTIVE] and not life.active
     assert life.deactivate().commands == []            # once
+    first.pid.saturations = 7                           # clamped winch-ticks so far
     second = life.activate()
     assert second is not first and second.phase is Phase.IDLE and second.newest_state == -1
+    assert second.saturations == 7                      # engaged before: the count goes on, 'rejoined' said
     line = BrakeLine(N)                                 # ros2_control: the brake line while inactive
     assert _events(line.update(second, active=False)) == [Event.BRAKE_LINE_ENGAGED] and line.engaged
     assert _events(line.update(second, active=True)) == [Event.BRAKE_LINE_RELEASED] and not line.engaged

@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from cdpr_model.control.controller import PidState
 from cdpr_model.control.controller_io import Command, Outcome
 from cdpr_model.control.controller_supervisor import ControllerSupervisor
 from cdpr_model.control.events import Event, Level, Report
@@ -30,10 +31,19 @@ class ControllerActivation:
         self.make = make
         self.sup = make()
         self.active = False
+        self.activations = 0
 
     def activate(self) -> ControllerSupervisor:
-        """A fresh supervisor, engaging on the next state: the one the node now calls."""
+        """A fresh supervisor, engaging on the next state: the one the node now calls.
+
+        From the second activation on it counts as engaged before: its first engagement says ``rejoined``
+        (or ``rejoining``), and the saturation count goes on from the previous one's.
+        """
+        previous = self.sup
         self.sup = self.make()
+        if self.activations:
+            self.sup.pid = PidState(np.zeros(self.sup.n), previous.saturations)
+        self.activations += 1
         self.active = True
         return self.sup
 

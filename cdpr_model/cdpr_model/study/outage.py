@@ -248,7 +248,7 @@ def simulate_supervised(
                 (faults.back_at is None or now < faults.back_at):
             ctl, queue, asked = None, [], None
         if faults.back_at is not None and ctl is None and now >= faults.back_at:
-            ctl = life.activate()
+            ctl = life.sup = new_controller()         # a new process: engaged never before
             if not ticks:
                 total = max(total, ps.k + settle)
         if faults.inactive is not None and ctl is not None:
