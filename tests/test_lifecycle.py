@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from test_supervision import DELAY, DT, HOLD, ROBOT, SC, SHORT, SHORT_INPUTS, SHORT_PLANT, N, running
 
 from cdpr_model.control.brake_line import BrakeLine
 from cdpr_model.control.controller_io import ControllerSettings
@@ -11,7 +12,6 @@ from cdpr_model.control.events import Event, Level, Mode
 from cdpr_model.control.lifecycle import ControllerActivation
 from cdpr_model.control.plant_supervisor import PlantSettings, PlantSupervisor
 from cdpr_model.study.outage import Faults, simulate_supervised
-from test_supervision import DELAY, DT, HOLD, N, ROBOT, SC, SHORT, SHORT_INPUTS, SHORT_PLANT, running
 
 TORQUE = [0.1] * N
 

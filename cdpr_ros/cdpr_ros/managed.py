@@ -8,7 +8,8 @@ did: a bad parameter ends the process with exit code 2. With ``managed: true`` i
   ``status`` (``configure_failed``) and in the log, and the node stays unconfigured;
 - ``activate`` and ``deactivate`` call the node's :meth:`ManagedNode.on_active` and
   :meth:`ManagedNode.on_inactive` (what they mean for each node: its module's docstring);
-- ``cleanup`` destroys what the node created since it started (its ``status`` and lifecycle services stay); ``shutdown`` and error processing deactivate first.
+- ``cleanup`` destroys what the node created since it started (its ``status`` and lifecycle services
+  stay); ``shutdown`` and error processing deactivate first.
 
 The rules about brakes are the core's (:mod:`cdpr_model.control.lifecycle`). A managed node's data path
 is the executor's: the hot path of ``transport: fast`` (:mod:`cdpr_ros.hot_path`) is built at start-up,
