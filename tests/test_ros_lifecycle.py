@@ -9,6 +9,7 @@ import rclpy
 from free_run_robot import free_run_robot
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from test_robustness import Probe, _start, probe_env  # noqa: F401 - its fixture
 
 from cdpr_bringup_scripts.processes import NodeGroup
@@ -16,7 +17,7 @@ from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.reference.scenario import default_trajectory
 from cdpr_msgs.msg import ActuatorState, Status
 from cdpr_ros.convert import trajectory_to_msg
-from cdpr_ros.qos import CONTROL, STATUS_MONITOR
+from cdpr_ros.qos import STATUS_MONITOR
 
 # DDS entities in the test (a forked child, conftest); lockstep: nothing here runs on the wall clock
 pytestmark = pytest.mark.ros_process
@@ -53,11 +54,15 @@ def test_transitions_from_a_client_configure_activate_brake_on_deactivate_and_re
     probe = Probe(ns, refs=False, cmds=False)
     bad_status = []
     probe.create_subscription(Status, f'{bad_ns}/status', bad_status.append, STATUS_MONITOR)
+    # Samples of the lockstep states, not every one: the loop runs as fast as the machine lets it, and a
+    # reader of every state would fall behind it for good (best effort, depth 1: the newest each time).
     states = []
-    probe.polled.add(ActuatorState, f'{ns}/actuator_state', states.append, CONTROL)
+    probe.create_subscription(ActuatorState, f'{ns}/actuator_state', states.append,
+                              QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
     common = {'managed': True, 'robot': str(robot), 'use_sim_time': True}
     with NodeGroup() as group:
-        _start(group, 'elastic_plant', ns, {**common, 'use_sim_time': False})
+        # end_time bounds the flat-out loop's CPU (10,000 ticks); the test is done long before
+        _start(group, 'elastic_plant', ns, {**common, 'use_sim_time': False, 'end_time': 40.0})
         _start(group, 'pid_controller', ns, common)
         _start(group, 'feedforward', ns, {**common, 'reference_model': 'rigid'})
         _start(group, 'elastic_plant', bad_ns, {'managed': True, 'robot': str(tmp_path / 'missing.yaml')})
