@@ -148,7 +148,7 @@ def test_a_built_message_owns_its_sequences():
 def test_a_missing_unknown_or_wrongly_typed_field_is_a_type_error():
     build = builder(TorqueCommand)
     good = dict(header=Header(), tick=1, torque=[0.5], saturated=[False], saturation_count=0,
-                safe_stop=False, source='x')
+                safe_stop=False, brake=False, source='x')
     assert build(**good) == TorqueCommand(**good)
     bad = [{k: v for k, v in good.items() if k != 'tick'}, {**good, 'speed': 1.0},
            {**good, 'torque': ['a']}, {**good, 'saturated': [1]}, {**good, 'header': Time()},
