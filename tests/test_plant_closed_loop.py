@@ -1,5 +1,7 @@
 """Plant and closed loop: compiled kernels vs numpy, sign convention, rest, step convergence."""
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -250,17 +252,22 @@ def _short_pause(robot):
     return point_to_point(spec.start, spec.goal, spec.duration, 1.0, dt, spec.settle)
 
 
+@functools.cache
+def _outage_scenario():
+    """CREATOR's short motion, its elasto-static inputs and plant: built once for every outage run (0.5 s)."""
+    from cdpr_model.reference.models import reference_trajectory
+    robot = load_robot('creator')
+    sc = build_scenario(robot, SimSettings(), _short_pause(robot))
+    return robot, sc, sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref), sc.true_plant()
+
+
 def _outage(lost, back):
     """The restart scenario of tests/test_robustness.py without middleware (cdpr_model.study.outage)."""
     from cdpr_model.control.controller_io import ControllerSettings
     from cdpr_model.control.events import Mode
     from cdpr_model.control.plant_supervisor import PlantSettings
-    from cdpr_model.reference.models import reference_trajectory
     from cdpr_model.study.outage import Faults, simulate_supervised
-    robot = load_robot('creator')
-    sc = build_scenario(robot, SimSettings(), _short_pause(robot))
-    inputs = sc.loop_inputs(reference_trajectory(sc, 'elasto_static').q_ref)
-    plant = sc.true_plant()
+    robot, sc, inputs, plant = _outage_scenario()
     dt, delay = robot.control.dt_feedback, robot.control.delay_ticks
     return simulate_supervised(
         sc,
