@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from test_supervision import DELAY, DT, HOLD, ROBOT, SC, SHORT, SHORT_INPUTS, SHORT_PLANT, N, running
 
-from cdpr_model.control.brake_line import BrakeLine
+from cdpr_model.control.brake_line import BrakeLine, effort_of
 from cdpr_model.control.controller_io import ControllerSettings
 from cdpr_model.control.controller_phase import Phase
 from cdpr_model.control.controller_supervisor import ControllerSupervisor
@@ -96,7 +96,10 @@ def test_deactivating_asks_the_brakes_for_the_newest_state_and_activating_starts
     second = life.activate()
     assert second is not first and second.phase is Phase.IDLE and second.newest_state == -1
     assert second.saturations == 7                      # engaged before: the count goes on, 'rejoined' said
-    line = BrakeLine(N)                                 # ros2_control: the brake line while inactive
+    assert effort_of(out.commands[0]) is None           # ros2_control: no zero effort before the brakes hold
+    regular = out.commands[0]._replace(brake=False, torque=np.full(N, -0.2))
+    assert np.array_equal(effort_of(regular), regular.torque)
+    line = BrakeLine(N)                                 # the brake line while inactive
     assert _events(line.update(second, active=False)) == [Event.BRAKE_LINE_ENGAGED] and line.engaged
     assert _events(line.update(second, active=True)) == [Event.BRAKE_LINE_RELEASED] and not line.engaged
 

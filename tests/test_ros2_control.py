@@ -260,5 +260,7 @@ def test_five_thousand_bad_joint_states_leave_a_readable_log(ros_context, tmp_pa
     counts = [stands_for(s) for s in rejected()]
     print(f'{sent:.1f} s of bad states: {len(rejected())} statuses for {sum(counts)}, {lines} log lines')
     assert "position of ['winch_1', 'winch_2', 'winch_3'] is not finite" in rejected()[0].message
-    assert len(rejected()) <= sent + 2 and lines <= sent + 4              # one a second, and the once-notes
+    # the throttle (tests/test_throttle.py): the first at once, one for each second of faults begun, one for
+    # the tail after the last fault; in the log, the same and the once-notes
+    assert len(rejected()) <= math.ceil(sent) + 2 and lines <= math.ceil(sent) + 4
     assert 4_500 <= sum(counts) <= 5_000                                  # best effort: a few may be lost

@@ -14,7 +14,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
 from std_srvs.srv import Trigger
 
-from cdpr_model.control.brake_line import BrakeLine
+from cdpr_model.control.brake_line import BrakeLine, effort_of
 from cdpr_model.control.controller_io import Command, Outcome
 from cdpr_model.control.joint_interface import JointReading, JointStateReader
 from cdpr_model.control.validation import STATE_ARRAYS
@@ -125,8 +125,10 @@ class Ros2ControlPort:
         return states
 
     def send(self, cmd: Command, stamp: Any) -> None:
-        """The efforts in the joints' order."""
-        intra.publish(self.pub, Float64MultiArray(data=self.order.from_robot(cmd.torque)))
+        """The efforts in the joints' order; a brake command goes on the brake line (:meth:`after`)."""
+        effort = effort_of(cmd)
+        if effort is not None:
+            intra.publish(self.pub, Float64MultiArray(data=self.order.from_robot(effort)))
 
     def after(self, out: Outcome) -> None:
         """The brake line follows the supervisor's condition; a change is sent and said."""

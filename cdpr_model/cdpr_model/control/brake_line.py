@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import numpy as np
+
+from cdpr_model.control.controller_io import Command
 from cdpr_model.control.controller_supervisor import ControllerSupervisor
 from cdpr_model.control.events import Event, Level, Report
 
@@ -53,3 +56,13 @@ class BrakeLine:
                            'brake line)', tick)]
         return [Report(Event.BRAKE_LINE_RELEASED, Level.OK, f'{was} over: brakes released (0.0 on the brake '
                        'line)', tick)]
+
+
+def effort_of(cmd: Command) -> np.ndarray | None:
+    """The effort a command puts on the ros2_control effort line, N m; None for a brake command.
+
+    A brake command (:mod:`cdpr_model.control.lifecycle`) goes on the brake line instead: the hardware
+    keeps its last effort until the brakes hold, where a zero effort sent first would let the platform
+    drop for as long as the brakes take to engage.
+    """
+    return None if cmd.brake else cmd.torque
