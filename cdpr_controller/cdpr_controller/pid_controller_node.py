@@ -77,19 +77,17 @@ class PidControllerNode(ManagedNode):
         p = self.p
         self.robot = robot = load_robot_param(p['robot'])
         self.joints = joint_interface(p, robot)
-        c = robot.control
         g = gains_of(p, robot)
         why = instability(g)
         if why:
             raise ParameterError(f"parameters 'gains.*': {why}")
-        gains = PidGains(g.kp, g.kd, g.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
         self.n = robot.n_cables
-        # Compile (or load) the PID kernel now, not on the first tick of a run.
-        z = np.zeros(self.n)
-        pid_torque(gains, PidState(z.copy()), z, z, z, z, z, z, z)
         # a fresh supervisor at each activation, from the parameters in force (cdpr_model.control.lifecycle)
         self.life = ControllerActivation(self._supervisor)
         self.sup = self.life.sup
+        # Compile (or load) the PID kernel now, not on the first tick of a run.
+        z = np.zeros(self.n)
+        pid_torque(self.sup.gains, PidState(z.copy()), z, z, z, z, z, z, z)
         settings = self.sup.s
         self.status.identify(robot.name, lambda: self.sup.diagnostic_values(time.monotonic()))
         self.fast = self.data_path(p['transport'])       # the per-tick data path

@@ -30,7 +30,10 @@ from cdpr_ros.transport import fast_transport
 
 __all__ = ['ManagedNode']
 
-_KINDS = ('publishers', 'subscriptions', 'clients', 'services', 'timers', 'guards')
+# a node's entity lists, and the method that destroys one of each (waitables: see _destroy_created)
+_DESTROY = {'publishers': 'destroy_publisher', 'subscriptions': 'destroy_subscription',
+            'clients': 'destroy_client', 'services': 'destroy_service', 'timers': 'destroy_timer',
+            'guards': 'destroy_guard_condition'}
 SUCCESS, FAILURE = TransitionCallbackReturn.SUCCESS, TransitionCallbackReturn.FAILURE
 
 
@@ -84,7 +87,7 @@ class ManagedNode(LifecycleNode):
     # -- the transitions
 
     def _entities(self) -> dict[str, list[Any]]:
-        found = {kind: list(getattr(self, kind)) for kind in _KINDS}
+        found = {kind: list(getattr(self, kind)) for kind in _DESTROY}
         found['waitables'] = list(self.waitables)
         return found
 
@@ -147,13 +150,10 @@ class ManagedNode(LifecycleNode):
     def _destroy_created(self) -> None:
         now, self.configured = self._entities(), False
         created = {kind: [e for e in now[kind] if e not in self._base[kind]] for kind in now}
-        for kind, entities in created.items():
-            if kind == 'waitables':
-                continue
-            destroy = getattr(self, f'destroy_{kind.removesuffix("s")}'.replace('guard', 'guard_condition'))
-            for entity in entities:
-                destroy(entity)
-        for waitable in created.get('waitables', []):
+        for kind, method in _DESTROY.items():
+            for entity in created[kind]:
+                getattr(self, method)(entity)
+        for waitable in created['waitables']:
             if waitable in list(self.waitables):
                 destroy_waitable = getattr(waitable, 'destroy', None)
                 if destroy_waitable is not None:
