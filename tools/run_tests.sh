@@ -8,6 +8,7 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 args=("$@")
+SECONDS=0
 log="$(mktemp "${TMPDIR:-/tmp}/cdpr-tests-without-ros.XXXXXX")"
 nice -n 10 python -m pytest tests -m 'not ros_process' -n 2 --durations=5 "${args[@]}" >"$log" 2>&1 &
 beside=$!
@@ -21,5 +22,5 @@ wait "$beside"
 cpu=$?
 echo "== the tests without ROS (beside the wall_clock tests, nice 10):"
 cat "$log"
-echo "== exit status: wall_clock $wall, ROS process $ros, without ROS $cpu"
+echo "== exit status: wall_clock $wall, ROS process $ros, without ROS $cpu; pytest took ${SECONDS} s (the three sessions)"
 [ "$wall" -eq 0 ] && [ "$ros" -eq 0 ] && [ "$cpu" -eq 0 ]
