@@ -3,6 +3,8 @@
 The rules are tested in simulated time: tests/test_tuning.py, tests/test_tracking_monitor.py.
 """
 
+from itertools import pairwise
+
 import pytest
 import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -83,17 +85,24 @@ def test_controller_state_carries_the_tick_phase_and_error_of_the_pid_law():
         _start(group, 'pid_controller', ns, {'use_sim_time': True, 'mode': 'free_run', 'watchdog': False,
                                              'state_period': 0.002})             # every 2 ticks
         assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0
+                              and probe.ref_pub.get_subscription_count() > 0
                               and probe.count_publishers(f'{ns}/controller_state') > 0)
         probe.spin_for(0.5)
-        for k, q in ((0, 40.0), (1, 39.99), (2, 39.98), (3, 39.97)):
+        qs = [40.0 - 0.01 * k for k in range(8)]           # the error grows by 0.01 rad a tick
+        for k, q in enumerate(qs):
             probe.ref_pub.publish(_ref(k))
             probe.state_pub.publish(_state(k, q=q))
             probe.spin_for(0.05)
-        assert probe.spin_for(10.0, until=lambda: len(seen) >= 2), [m.tick for m in seen]
+        assert probe.spin_for(10.0, until=lambda: seen and seen[-1].tick >= 6), [m.tick for m in seen]
         assert group.dead() is None, group.dead().last_lines()
     probe.destroy_node()
-    first, second = seen[0], seen[1]
-    assert (first.tick, second.tick, first.phase) == (1, 3, 'tracking')
-    assert list(second.q_ref) == [40.0] * 3 and list(second.q) == [39.97] * 3
-    assert list(second.error) == [40.0 - 39.97] * 3 and second.max_abs_error == pytest.approx(0.03)
-    assert first.max_abs_error == pytest.approx(0.01)                    # the worst of ticks 0 and 1
+    # One message every 2 ticks the PID law ran on: ticks 1, 3, 5, 7. Discovery may lose the first
+    # state or reference (seen in CI: tick 2 alone), which shifts the windows by a tick; when each window
+    # ends is TrackingMonitor's, tested in simulated time (test_tracking_monitor.py).
+    ticks = [m.tick for m in seen]
+    assert len(ticks) >= 3 and ticks[0] in (1, 2) and all(b - a == 2 for a, b in pairwise(ticks)), ticks
+    for m in seen:
+        q = qs[m.tick]
+        assert m.phase == 'tracking' and list(m.q_ref) == [40.0] * 3 and list(m.q) == [q] * 3
+        assert list(m.error) == [40.0 - q] * 3
+        assert m.max_abs_error == pytest.approx(40.0 - q)     # the worst of its window: its newest tick
