@@ -31,6 +31,7 @@ setup(
             'cdpr-analyze = cdpr_bringup_scripts.analyze_cli:main',
             'cdpr-bag-repair = cdpr_bringup_scripts.bag_repair_cli:main',
             'cdpr-urdf = cdpr_bringup_scripts.urdf_cli:main',
+            'cdpr-identify = cdpr_bringup_scripts.identify_cli:main',
         ],
     },
 )

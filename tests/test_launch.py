@@ -25,13 +25,16 @@ SHARE = get_package_share_directory('cdpr_bringup_scripts')
 
 def test_the_shipped_file_starts_the_four_nodes_with_the_arguments_after_the_params_file(tmp_path):
     assert [a.name for a in declared_args(shipped_launch_file())] == [
-        'namespace', 'robot', 'params_file', 'mode', 'reference_model', 'interface', 'use_sim_time']
+        'namespace', 'robot', 'plant_robot', 'params_file', 'mode', 'reference_model', 'interface',
+        'use_sim_time']
     given = {'namespace': '/r1', 'mode': 'free_run', 'use_sim_time': 'false'}
     nodes = read_launch(shipped_launch_file(), given)
     assert [(n.package, n.executable) for n in nodes] == list(STACK)
     assert all(n.namespace == '/r1' and n.params[0] == f'{SHARE}/config/creator.yaml' for n in nodes)
     plant, controller, feedforward, _ = nodes
     assert plant.params[1:] == [{'robot': 'creator'}, {'mode': 'free_run'}, {'interface': 'cdpr'}]
+    mismatch = read_launch(shipped_launch_file(), {**given, 'plant_robot': 'spatial8'})   # plant_robot: robot
+    assert mismatch[0].params[1] == {'robot': 'spatial8'} and mismatch[1].params[1] == {'robot': 'creator'}
     assert controller.params[-1] == {'use_sim_time': False}              # typed as YAML, as launch_ros does
     assert feedforward.params[1:] == [{'robot': 'creator'}, {'reference_model': 'elasto_static_consistent'},
                                       {'use_sim_time': False}]

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rclpy
+import yaml
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
@@ -122,6 +123,28 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, transport,
     assert np.max(np.abs(run.log.poses(sc.plant) - offline.log.poses(sc.plant))) <= 1e-6  # m
     for key in ('error_at_tf_mm', 'max_error_mm', 'p2p_first_mm', 'min_tension_n', 'tracking_part_max_mm'):
         assert run.metrics[key] == pytest.approx(offline.metrics[key], abs=1e-3), key  # 1e-6 m
+
+
+def test_lockstep_with_another_plant_robot_an_encoder_and_torque_noise_equals_the_offline_loop(short_motion,
+                                                                                               tmp_path):
+    """cdpr-experiment --plant-robot with the drives' measurement: the nodes still equal the offline loop."""
+    r = load_robot('creator')
+    data = yaml.safe_load(Path(r.source).read_text())
+    data['cable_defaults'].update(axial_rigidity=0.8 * data['cable_defaults']['axial_rigidity'], damping=5.0)
+    data['actuator'].update(inertia=1.15 * data['actuator']['inertia'], viscous_friction=0.003)
+    data['platform']['mass'] *= 1.05
+    truth_file = tmp_path / 'true.yaml'
+    truth_file.write_text(yaml.safe_dump(data))
+    settings = SimSettings(encoder_counts=4096, torque_noise=0.01, noise_seed=4)
+    sc = build_scenario(r, settings, load_trajectory_file(short_motion, r.control.dt_feedforward),
+                        plant_robot=load_robot(str(truth_file)))
+    run, _ = run_model_ros(sc, 'elasto_static_consistent', namespace='/eq_truth',
+                           trajectory_file=str(short_motion), timeout=240)
+    offline = run_model(sc, 'elasto_static_consistent')
+    assert np.array_equal(run.log.states, offline.log.states)                       # bit for bit
+    assert run.metrics['max_error_mm'] == offline.metrics['max_error_mm']
+    nominal = run_model(build_scenario(r, SimSettings(), sc.trajectory), 'elasto_static_consistent')
+    assert offline.metrics['max_error_mm'] > 10 * nominal.metrics['max_error_mm']   # the mismatch is felt
 
 
 @pytest.mark.wall_clock

@@ -73,7 +73,10 @@ def analyse_bag(bag: Path) -> tuple[dict[str, Any], ModelRun, Any]:
         raise ValueError(f'bag {bag} has no {ns}/desired_trajectory message')
     settings = SimSettings(friction=info['friction'], model_friction=info['model_friction'], law=info['law'],
                            substeps=int(info['substeps']), tension_method=info['tension_method'])
-    sc = build_scenario(robot, settings, trajectory_from_msg(traj_msg))
+    # bags from before the plant robot was recorded: the plant simulated the controller's robot
+    mismatch = info.get('plant_robot', info['robot']) != info['robot']
+    plant_robot = load_robot(info['plant_robot']) if mismatch else None
+    sc = build_scenario(robot, settings, trajectory_from_msg(traj_msg), plant_robot=plant_robot)
     run = evaluate_messages(sc, info['model'], data)
     results = results_dict(robot.name, first_natural_frequency(sc), [run],
                            {**dataclasses.asdict(settings), 'backend': 'bag', 'bag': str(bag)})

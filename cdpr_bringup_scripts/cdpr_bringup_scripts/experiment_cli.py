@@ -53,6 +53,10 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
         '--robot', default='creator', help='shipped robot name or robot file path (default creator)'
     )
     p.add_argument(
+        '--plant-robot', help='robot file the plant simulates, if not --robot (a model mismatch on purpose: '
+        'the controller and the feed-forward keep --robot; the same joints and periods)',
+    )
+    p.add_argument(
         '--models',
         default=','.join(ReferenceModel),
         help=f'comma-separated reference models, from: {", ".join(ReferenceModel)}',
@@ -69,6 +73,12 @@ def build_parser(prog: str = 'cdpr-experiment') -> argparse.ArgumentParser:
     p.add_argument('--law', choices=tuple(CableLaw), default='eq13', help='cable law of plant and model')
     p.add_argument('--substeps', type=int, default=0,
                    help="RK4 sub-steps per control tick (default 0: the robot file's control.substeps)")
+    p.add_argument('--encoder-counts', type=int, default=0,
+                   help="the plant's encoders, counts per drum turn: the controller reads angles rounded to "
+                   'a count (0: exact)')
+    p.add_argument('--torque-noise', type=float, default=0.0,
+                   help="standard deviation of the noise on the plant's published torque, N m (0: exact)")
+    p.add_argument('--noise-seed', type=int, default=0, help='seed of the torque noise')
     p.add_argument('--trajectory', type=Path, help='motion YAML file (default: the robot file\'s motion)')
     p.add_argument(
         '--uncertainty',
@@ -115,6 +125,10 @@ def run(args: argparse.Namespace) -> int:
     if args.record and args.record.exists():
         print(f'error: --record {args.record} exists already: bags are never overwritten', file=sys.stderr)
         return EXIT_USAGE
+    if args.plant_robot and args.uncertainty > 0:
+        print('error: --uncertainty perturbs the nominal robot: it does not combine with --plant-robot',
+              file=sys.stderr)
+        return EXIT_USAGE
     if args.backend == 'ros' and args.uncertainty > 0:
         print('error: --uncertainty runs offline only (use --backend offline)', file=sys.stderr)
         return EXIT_USAGE
@@ -126,12 +140,14 @@ def run(args: argparse.Namespace) -> int:
     try:
         robot = load_robot(args.robot)
         settings = SimSettings(
-            friction=args.friction, model_friction=args.model_friction, law=args.law, substeps=args.substeps
+            friction=args.friction, model_friction=args.model_friction, law=args.law, substeps=args.substeps,
+            encoder_counts=args.encoder_counts, torque_noise=args.torque_noise, noise_seed=args.noise_seed,
         )
         traj = (
             load_trajectory_file(args.trajectory, robot.control.dt_feedforward) if args.trajectory else None
         )
-        sc = build_scenario(robot, settings, traj)
+        plant_robot = load_robot(args.plant_robot) if args.plant_robot else None
+        sc = build_scenario(robot, settings, traj, plant_robot=plant_robot)
     except (RobotFileError, InfeasibleTrajectoryError, ValueError) as exc:
         print(f'error: {exc}', file=sys.stderr)
         return EXIT_USAGE
@@ -189,6 +205,7 @@ def run(args: argparse.Namespace) -> int:
             'backend': args.backend,
             'mode': args.mode if args.backend == 'ros' else 'offline',
             'robot_source': robot.source,
+            'plant_robot_source': sc.plant_robot.source,
         },
         mc,
     )

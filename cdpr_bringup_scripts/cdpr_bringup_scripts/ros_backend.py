@@ -109,12 +109,16 @@ def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) ->
         duration = sc.trajectory.time[-1] - sc.trajectory.time[0]
         return {
             **common,
+            'robot': sc.plant_robot.source or sc.plant_robot.name,
             'use_sim_time': False,
             'autostart': False,
             'mode': mode,
             'friction': s.friction,
             'law': s.law,
             'substeps': s.substeps,
+            'encoder_counts': s.encoder_counts,
+            'torque_noise': s.torque_noise,
+            'noise_seed': s.noise_seed,
             'initial_pose': sc.trajectory.pose[0].tolist(),
             'end_time': float(duration),
         }
@@ -128,7 +132,9 @@ def node_params(sc: Scenario, model: str, mode: str, package: str, name: str) ->
 
 def run_info(sc: Scenario, model: str, namespace: str, mode: str) -> dict[str, str]:
     """The run settings stored in a bag's custom data (what cdpr-analyze needs to rebuild the run)."""
-    return {'robot': sc.robot.source or sc.robot.name, 'model': model, 'namespace': namespace, 'mode': mode,
+    return {'robot': sc.robot.source or sc.robot.name,
+            'plant_robot': sc.plant_robot.source or sc.plant_robot.name, 'model': model,
+            'namespace': namespace, 'mode': mode,
             **{k: str(v) for k, v in asdict(sc.settings).items()}}
 
 
@@ -222,7 +228,8 @@ class _Run:
             params_path.write_text(params_file(ns, stack))
             # the shipped launch file with this run's parameters: what `ros2 launch` would start
             launch_args = {'namespace': ns, 'params_file': str(params_path), 'mode': str(self.mode),
-                           'robot': str(stack['elastic_plant']['robot']), 'reference_model': self.model}
+                           'robot': str(stack['feedforward']['robot']),
+                           'plant_robot': str(stack['elastic_plant']['robot']), 'reference_model': self.model}
             start_launch(group, read_launch(shipped_launch_file(), launch_args), scratch)
             return
         # composed, the recorder joins the process: no discovery between it and the nodes it records

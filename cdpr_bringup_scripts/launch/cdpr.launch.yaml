@@ -12,6 +12,10 @@ launch:
     default: creator
     description: shipped robot name or robot YAML path
 - arg:
+    name: plant_robot
+    default: $(var robot)
+    description: robot the plant simulates (default the robot; another file is a model mismatch on purpose, as cdpr-experiment --plant-robot)
+- arg:
     name: params_file
     default: $(find-pkg-share cdpr_bringup_scripts)/config/creator.yaml
     description: parameters of the four nodes (docs/parameters.md); the arguments below override it
@@ -37,7 +41,7 @@ launch:
     namespace: $(var namespace)
     param:
     - from: $(var params_file)
-    - {name: robot, value: $(var robot)}
+    - {name: robot, value: $(var plant_robot)}
     - {name: mode, value: $(var mode)}
     - {name: interface, value: $(var interface)}
 - node:

@@ -22,13 +22,17 @@ _PER_WINCH = ('joint_position', 'joint_velocity', 'tensions', 'elongations', 'un
 _PER_POSE = ('pose', 'twist')
 
 
-def plant_state(s: ActuatorState, out: PlantOutputs, braked: bool, frame_id: str) -> PlantState:
-    """The ground truth of the tick whose actuator state is ``s`` (its stamp, tick, joints and torques)."""
+def plant_state(s: ActuatorState, out: PlantOutputs, applied: np.ndarray, braked: bool, frame_id: str
+                ) -> PlantState:
+    """The ground truth of the tick whose actuator state is ``s`` (its stamp, tick and saturation flags).
+
+    The joints and the torque are the true ones (``out``, ``applied``, N m), not ``s``'s measurement.
+    """
     return _PLANT_STATE(
-        header=_HEADER(stamp=s.header.stamp, frame_id=frame_id), tick=s.tick, joint_position=s.position,
-        joint_velocity=s.velocity, pose=out.pose.tolist(), twist=out.twist.tolist(),
+        header=_HEADER(stamp=s.header.stamp, frame_id=frame_id), tick=s.tick, joint_position=out.q.tolist(),
+        joint_velocity=out.qd.tolist(), pose=out.pose.tolist(), twist=out.twist.tolist(),
         tensions=out.tensions.tolist(), elongations=out.elongations.tolist(),
-        unstrained_lengths=out.unstrained.tolist(), applied_torque=s.applied_torque,
+        unstrained_lengths=out.unstrained.tolist(), applied_torque=applied.tolist(),
         slack=out.slack.tolist(), saturated=s.saturated, braked=braked)
 
 

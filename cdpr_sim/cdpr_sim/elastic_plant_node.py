@@ -30,6 +30,7 @@ from cdpr_model.control.run_summary import RunSummary
 from cdpr_model.mechanics.description import urdf
 from cdpr_model.reference.scenario import rest_at
 from cdpr_model.simulation.plant import PlantOutputs, PlantStepper, make_plant_model
+from cdpr_model.simulation.sensors import Sensors
 from cdpr_msgs.msg import ActuatorState, PlantState, PlantStateChunk, Status
 from cdpr_ros.builders import builder
 from cdpr_ros.graph import known_node_names
@@ -42,7 +43,7 @@ from cdpr_ros.readers import Readers
 from cdpr_ros.realtime import make_realtime
 from cdpr_ros.status import NodeEvent
 from cdpr_ros.truth import TruthChunks, plant_state
-from cdpr_sim.params import PARAMS, start_pose
+from cdpr_sim.params import PARAMS, sensor_settings, start_pose
 from cdpr_sim.ports import make_port
 from cdpr_sim.views import PlantViews
 
@@ -93,6 +94,7 @@ class ElasticPlantNode(ManagedNode):
                           ForeignCommands(p['foreign_commands']), named_commands=not ros2_control),
             self.zeta0, time.monotonic())
         self.saturated = np.zeros(r.n_cables, dtype=bool)
+        self.sensors = Sensors(sensor_settings(p), r.n_cables)   # what the drives report (a ParameterError?)
         self.started = self.done = False
         self.applied = self.zeta0.copy()
         self.braked = False  # the brakes held the drums over the interval that ended at tick k
@@ -119,8 +121,8 @@ class ElasticPlantNode(ManagedNode):
             self.status.report(Status.WARN, NodeEvent.REALTIME_UNAVAILABLE, refused)
         self.status.report(Status.OK, NodeEvent.READY,
                            f'robot {r.name}, mode {p["mode"]}, friction {p["friction"]}')
-        # Tick 0 is repeated until the first command arrives (the controller is up and has its
-        # references); only then does time start to run. In lockstep a wait is repeated the same way.
+        # Tick 0 is repeated until the first command (the controller is up, with its references); only
+        # then does time run. In lockstep a wait is repeated the same way.
         self.create_timer(min(p['wait_period'], p['wait_report']) / 2.0, self._check_wait,
                           clock=_wall_clock())
         # Tick 0 goes out on the executor's first turn, once run_nodes has frozen the start-up heap: the
@@ -211,9 +213,10 @@ class ElasticPlantNode(ManagedNode):
     def _publish(self) -> None:
         k, out, now = self.sup.k, self.plant.outputs, time.monotonic()
         t = self.port.stamp(k, self.done)
-        s = _ACTUATOR_STATE(header=_HEADER(stamp=t, frame_id=''), tick=k, position=out.q.tolist(),
-                            velocity=out.qd.tolist(), applied_torque=self.applied.tolist(),
-                            braked=self.braked, saturated=self.saturated.tolist())
+        q, torque = self.sensors.measure(out.q, self.applied, k)      # what the drives report
+        s = _ACTUATOR_STATE(header=_HEADER(stamp=t, frame_id=''), tick=k, position=q,
+                            velocity=out.qd.tolist(), applied_torque=torque, braked=self.braked,
+                            saturated=self.saturated.tolist())
         self.port.publish_state(s, out, now)
         self.recent[k] = s                 # published again while lockstep waits for its command
         self.recent.pop(k - self.robot.control.delay_ticks - 1, None)
@@ -221,7 +224,7 @@ class ElasticPlantNode(ManagedNode):
         # Ground truth and visualisation are built only while someone subscribes: a reader that has not
         # matched yet would not get them anyway (volatile), and one that has is counted.
         if self.truth_readers.any(now):
-            self.truth_pub.publish(plant_state(s, out, self.braked, self.p['frame_id']))
+            self.truth_pub.publish(plant_state(s, out, self.applied, self.braked, self.p['frame_id']))
         self._chunk_truth(out, t, now)
         self.views.publish(k, out, t)
 

@@ -12,6 +12,7 @@ from cdpr_model.control.plant_supervisor import ForeignCommands
 from cdpr_model.mechanics.elastic import CableLaw
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.simulation.plant import Friction
+from cdpr_model.simulation.sensors import SensorSettings
 from cdpr_ros.params import FRAME_ID, INTERFACE_PARAMS, MANAGED, MODE, ROBOT, TRANSPORT, Param, ParameterError
 from cdpr_ros.realtime import REALTIME_PRIORITY
 
@@ -25,6 +26,11 @@ PARAMS = [
     Param('friction', 'literal', 'plant friction: Eq. (9) as printed or near-dry', choices=tuple(Friction)),
     Param('law', 'eq13', 'cable law', choices=tuple(CableLaw)),
     Param('substeps', 0, "RK4 sub-steps per tick (0: the robot file's control.substeps)", low=0, high=1000),
+    Param('encoder_counts', 0, 'encoder counts per drum turn: the published drum angles are rounded to a '
+          'count (0: exact)', 'counts/turn', low=0, high=1 << 40),
+    Param('torque_noise', 0.0, 'standard deviation of the white noise on the published applied torque '
+          '(the drives\' torque measurement; 0: exact)', 'N m', low=0.0, high=1e3),
+    Param('noise_seed', 0, 'seed of the torque noise', low=0, high=1 << 31),
     Param('initial_pose', [0.0], "start pose, m (and rad); [0.0]: the robot file's trajectory start"),
     Param('end_time', 0.0, 'stop stepping at this sim time (0: never)', 's', low=0.0, high=1e9),
     Param(
@@ -108,6 +114,11 @@ PARAMS = [
         'activates (so a recorder can subscribe first); managed: the lifecycle activate',
     ),
 ]
+
+
+def sensor_settings(p: dict) -> SensorSettings:
+    """The drives' measurement model from ``encoder_counts``, ``torque_noise`` and ``noise_seed``."""
+    return SensorSettings(int(p['encoder_counts']), float(p['torque_noise']), int(p['noise_seed']))
 
 
 def start_pose(p: dict, r: Robot) -> np.ndarray:

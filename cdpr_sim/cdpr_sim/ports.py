@@ -170,9 +170,9 @@ class Ros2ControlPort:
         return self.node.get_clock().now().to_msg()
 
     def publish_state(self, s: ActuatorState, out: PlantOutputs, now: float) -> None:
-        """``joint_states`` in the joints' order (effort: the applied torque)."""
+        """``joint_states`` in the joints' order, as ``s`` measured them (effort: the applied torque)."""
         order = self.order
-        js = JointState(name=list(order.names), position=order.from_robot(out.q),
+        js = JointState(name=list(order.names), position=order.from_robot(s.position),
                         velocity=order.from_robot(out.qd), effort=order.from_robot(s.applied_torque))
         js.header.stamp = s.header.stamp
         intra.publish(self.state_pub, js)

@@ -48,6 +48,7 @@ class Cable:
     length_min: float = 0.0     # m, shortest unstrained length the winch can wind in to (its end stop)
     length_max: float = math.inf     # m, longest it can pay out (the end of the cable on the drum)
     joint: str = ''             # its winch's joint name (ros2_control interface); default winch_<i+1>
+    damping: float = 0.0        # N s, force per unit strain rate (Kelvin-Voigt; scales with length like E*S)
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,7 @@ class Robot:
     axial_rigidity = _PerCable('axial_rigidity', 'E*S per cable, N.')
     tension_min = _PerCable('tension_min', 'Lower tension bound per cable, N.')
     tension_max = _PerCable('tension_max', 'Upper tension bound per cable, N.')
+    damping = _PerCable('damping', 'Cable damping per cable, N s (force per unit strain rate).')
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -348,7 +350,8 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
                                  f'got {joint!r}')
         if joint in (k.joint for k in cables):
             raise RobotFileError(f'{c.path("joint")}: joint name {joint!r} is used by another cable')
-        cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax, joint))
+        damping = c.number('damping', 0.0, nonneg=True)
+        cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax, joint, damping))
 
     winch = top.section('winch')
     radius = winch.number('drum_radius', positive=True)

@@ -19,8 +19,9 @@ from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.trajectory import SampledTrajectory, point_to_point
 from cdpr_model.simulation.closed_loop import LoopInputs
 from cdpr_model.simulation.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, rest_state
+from cdpr_model.simulation.sensors import SensorSettings
 
-__all__ = ['Scenario', 'SimSettings', 'build_scenario', 'default_trajectory', 'rest_at']
+__all__ = ['Scenario', 'SimSettings', 'build_scenario', 'check_same_machine', 'default_trajectory', 'rest_at']
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,17 @@ class SimSettings:
     substeps: int = 0           # RK4 sub-steps per Delta t_a (0: the robot file's control.substeps)
     tension_method: str = 'auto'
     near_dry_velocity: float = NEAR_DRY_VELOCITY   # rad/s
+    encoder_counts: int = 0     # the plant's encoders, counts per drum turn (0: exact angles)
+    torque_noise: float = 0.0   # N m, std of the plant's published torque measurement (0: exact)
+    noise_seed: int = 0         # of the torque noise
+
+    def __post_init__(self) -> None:
+        SensorSettings(self.encoder_counts, self.torque_noise, self.noise_seed)      # checked (ValueError)
+
+    @property
+    def sensors(self) -> SensorSettings:
+        """The plant's measurement model."""
+        return SensorSettings(self.encoder_counts, self.torque_noise, self.noise_seed)
 
     @property
     def model_friction_scale(self) -> float:
@@ -49,17 +61,27 @@ class Scenario:
     rigid: RigidFeedforward
     gains: PidGains
     plant: PlantModel           # the controller's nominal model of the plant (model_friction)
-    y0: np.ndarray              # rest state at the first tick (l0 = l_rg(start), sagged)
-    zeta0: np.ndarray           # torque holding y0 at rest, N m
+    y0: np.ndarray              # the model's rest state at the first tick (l0 = l_rg(start), sagged)
+    zeta0: np.ndarray           # torque holding y0 at rest, N m (the simulated start: true_rest)
     ratio: int                  # Delta t_a / Delta t_b
+    truth: Robot | None = None  # the simulated robot, when it is not the controller's model (``plant_robot``)
     memo: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)  # derived, cached by users
 
+    @property
+    def plant_robot(self) -> Robot:
+        """The robot the plant simulates: ``truth``, or the controller's own."""
+        return self.truth if self.truth is not None else self.robot
+
     def true_plant(self) -> PlantModel:
-        """The simulated robot: the nominal robot with the plant friction of the settings."""
+        """The simulated robot: :attr:`plant_robot` with the plant friction of the settings."""
         s = self.settings
-        if s.friction == s.model_friction:
+        if self.truth is None and s.friction == s.model_friction:
             return self.plant
-        return make_plant_model(self.robot, s.friction, s.law, s.substeps, s.near_dry_velocity)
+        made: PlantModel | None = self.memo.get('true_plant')
+        if made is None:
+            made = make_plant_model(self.plant_robot, s.friction, s.law, s.substeps, s.near_dry_velocity)
+            self.memo['true_plant'] = made
+        return made
 
     @property
     def trajectory(self) -> SampledTrajectory:
@@ -107,12 +129,27 @@ class Scenario:
         """Rest state and holding torque of a (possibly perturbed) plant at the start pose.
 
         Args:
-            plant: the plant model.
+            plant: the plant model (the controller's robot's geometry).
 
         Returns:
             (y0, zeta0), see :func:`rest_at`.
         """
         return rest_at(self.robot, plant, self.trajectory.pose[0])
+
+    def true_rest(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rest state and holding torque of :meth:`true_plant` at the start pose (as the simulator starts).
+
+        The node rests at ``initial_pose`` with its own robot file: :attr:`plant_robot`'s geometry.
+        ``y0`` and ``zeta0`` stay the controller's model's (the reference models simulate from them).
+        """
+        if self.truth is None:
+            return self.y0, self.zeta0
+        return rest_at(self.truth, self.true_plant(), self.trajectory.pose[0])
+
+    @property
+    def delay_ticks(self) -> int:
+        """j_beta of the simulated loop: the plant applies each command this many ticks late."""
+        return self.plant_robot.control.delay_ticks
 
 
 def rest_at(robot: Robot, plant: PlantModel, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -157,7 +194,7 @@ def default_trajectory(robot: Robot) -> SampledTrajectory:
 
 def build_scenario(
     robot: Robot, settings: SimSettings | None = None, trajectory: SampledTrajectory | None = None,
-    at_rest: bool = True,
+    at_rest: bool = True, plant_robot: Robot | None = None,
 ) -> Scenario:
     """Prepare a run of ``robot`` along ``trajectory`` (default: the robot file's motion).
 
@@ -167,14 +204,20 @@ def build_scenario(
         trajectory: desired motion sampled at Delta t_b, starting at rest.
         at_rest: compute the rest state at the first pose (False: a window of a motion in progress,
             whose state is carried from before; ``y0`` and ``zeta0`` are then empty).
+        plant_robot: the robot the plant simulates, if not ``robot`` (a model mismatch on purpose: the
+            controller and the feed-forward keep ``robot``); it must have the same joints and periods.
 
     Returns:
         The scenario.
 
     Raises:
         InfeasibleTrajectoryError: tensions out of bounds somewhere along the motion.
+        ValueError: a trajectory too short or at another period, or a ``plant_robot`` that is not
+            the same machine (joints, degrees of freedom, periods).
     """
     settings = settings or SimSettings()
+    if plant_robot is not None:
+        check_same_machine(robot, plant_robot)
     traj = trajectory if trajectory is not None else default_trajectory(robot)
     ctl = robot.control
     if len(traj) < MIN_SAMPLES:
@@ -195,8 +238,27 @@ def build_scenario(
         robot, settings.model_friction, settings.law, settings.substeps, settings.near_dry_velocity
     )
     ratio = int(round(ctl.dt_feedback / ctl.dt_feedforward))
-    scenario = Scenario(robot, settings, rigid, gains, plant, np.zeros(0), np.zeros(0), ratio)
+    scenario = Scenario(robot, settings, rigid, gains, plant, np.zeros(0), np.zeros(0), ratio, plant_robot)
     if not at_rest:
         return scenario
     y0, zeta0 = scenario.rest_of(plant)
-    return Scenario(robot, settings, rigid, gains, plant, y0, zeta0, ratio)
+    return Scenario(robot, settings, rigid, gains, plant, y0, zeta0, ratio, plant_robot)
+
+
+def check_same_machine(robot: Robot, plant_robot: Robot) -> None:
+    """A plant robot must be the controller's machine with other numbers: the same joints and periods.
+
+    Raises:
+        ValueError: naming the first difference.
+    """
+    mine, theirs = robot.control, plant_robot.control
+    pairs = {
+        'dof': (robot.dof, plant_robot.dof),
+        'joint names': (tuple(robot.joint_names), tuple(plant_robot.joint_names)),
+        'control.dt_feedback (s)': (mine.dt_feedback, theirs.dt_feedback),
+        'control.dt_feedforward (s)': (mine.dt_feedforward, theirs.dt_feedforward),
+    }
+    for what, (a, b) in pairs.items():
+        if a != b:
+            raise ValueError(f'the plant robot {plant_robot.name!r} differs from the controller\'s '
+                             f'{robot.name!r} in {what}: {b} against {a}')

@@ -54,11 +54,16 @@ class LoopState:
     history: np.ndarray         # (j_beta, n) commands of the j_beta ticks before, oldest first, N m
 
 
-def start_state(y0: np.ndarray, zeta0: np.ndarray, inputs: LoopInputs, gains: PidGains, delay_ticks: int
-                ) -> LoopState:
-    """The loop at rest before its first tick: ``zeta0`` held, the integrator bumpless (as nodes start)."""
+def start_state(y0: np.ndarray, zeta0: np.ndarray, inputs: LoopInputs, gains: PidGains, delay_ticks: int,
+                measured: np.ndarray | None = None) -> LoopState:
+    """The loop at rest before its first tick: ``zeta0`` held, the integrator bumpless (as nodes start).
+
+    ``measured`` is the torque the drives report at the first tick (default ``zeta0``): the controller
+    loads its integrator from it, as the controller node does from the first actuator state.
+    """
     zeta0 = np.asarray(zeta0, dtype=float)
-    integral = initial_controller_state(zeta0, inputs.zeta_rg[0], inputs.zeta_f[0], gains)
+    start = zeta0 if measured is None else np.asarray(measured, dtype=float)
+    integral = initial_controller_state(start, inputs.zeta_rg[0], inputs.zeta_f[0], gains)
     return LoopState(np.asarray(y0, dtype=float).copy(), integral, np.tile(zeta0, (int(delay_ticks), 1)))
 
 
@@ -99,10 +104,12 @@ def _tensions(states, p):  # type: ignore[no-untyped-def]  # numba types it
 
 @numba.njit(cache=True, nogil=True)
 def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, history,  # type: ignore[no-untyped-def]
-          kp, kd, ki, iact_ctl, tmax, dt, p):
+          kp, kd, ki, iact_ctl, tmax, dt, p, quantum):
     """The whole run in one compiled call (numba types it): PID, delay and zero-order hold, plant.
 
-    ``integral`` is updated in place; ``history`` holds the j_beta commands before the first tick.
+    ``integral`` is updated in place; ``history`` holds the j_beta commands before the first tick. The
+    PID reads the encoders' angles: rounded to a count of ``quantum`` rad (0.0: exact), as
+    :func:`cdpr_model.simulation.sensors.quantise` computes them.
     The returned state is the plant's after the last tick's interval (the next tick's measurement).
     """
     n = p.n
@@ -113,12 +120,15 @@ def _loop(y0, q_ref, qd_ref, qdd_rg, zeta_rg, zeta_f, integral, history,  # type
     applied = np.empty((ticks, n))
     sat = np.zeros(n, dtype=np.bool_)
     zeta = np.empty(n)
+    measured = np.empty(n)
     y = y0.copy()
     stages, per_cable, vectors = _workspace(y.size, n)
     count = 0
     for k in range(ticks):
         states[k] = y
-        count += _pid(y[:n], y[n:2 * n], q_ref[k], qd_ref[k], qdd_rg[k], zeta_rg[k], zeta_f[k], integral,
+        for i in range(n):
+            measured[i] = quantum * np.floor(y[i] / quantum + 0.5) if quantum > 0.0 else y[i]
+        count += _pid(measured, y[n:2 * n], q_ref[k], qd_ref[k], qdd_rg[k], zeta_rg[k], zeta_f[k], integral,
                       kp, kd, ki, iact_ctl, tmax, dt, zeta, sat)
         torques[k] = zeta
         src = k - delay                       # controller.applied_command_tick
@@ -135,6 +145,8 @@ def simulate_closed_loop(
     y0: np.ndarray,
     zeta0: np.ndarray,
     delay_ticks: int,
+    quantum: float = 0.0,
+    measured: np.ndarray | None = None,
 ) -> ClosedLoopLog:
     """Run the feedback loop against the plant over every tick of ``inputs``.
 
@@ -148,17 +160,20 @@ def simulate_closed_loop(
         y0: plant state at the first tick.
         zeta0: torque held before the first delayed command, N m.
         delay_ticks: j_beta.
+        quantum: one encoder count, rad (0.0: exact angles;
+            :func:`~cdpr_model.simulation.sensors.encoder_quantum`).
+        measured: the torque the drives report at the first tick, N m (default ``zeta0``).
 
     Returns:
         The log of the run.
     """
-    state = start_state(y0, zeta0, inputs, gains, delay_ticks)
-    log, _ = simulate_closed_loop_from(plant, gains, inputs, state)
+    state = start_state(y0, zeta0, inputs, gains, delay_ticks, measured)
+    log, _ = simulate_closed_loop_from(plant, gains, inputs, state, quantum)
     return log
 
 
 def simulate_closed_loop_from(
-    plant: PlantModel, gains: PidGains, inputs: LoopInputs, state: LoopState
+    plant: PlantModel, gains: PidGains, inputs: LoopInputs, state: LoopState, quantum: float = 0.0
 ) -> tuple[ClosedLoopLog, LoopState]:
     """Run the feedback loop over every tick of ``inputs`` from a carried ``state``.
 
@@ -167,6 +182,7 @@ def simulate_closed_loop_from(
         gains: PID gains.
         inputs: per-tick references, the first at the state's tick.
         state: the loop at the first tick (:func:`start_state`, or the end of an earlier run).
+        quantum: one encoder count, rad (0.0: exact angles).
 
     Returns:
         The log, and the loop's state at the tick after the last (a run from it continues this one).
@@ -175,6 +191,7 @@ def simulate_closed_loop_from(
     states, torques, applied, count, y = _loop(
         state.y, inputs.q_ref, inputs.qd_ref, inputs.qdd_rg, inputs.zeta_rg, inputs.zeta_f, integral,
         state.history, gains.kp, gains.kd, gains.ki, gains.inertia, gains.torque_max, gains.dt, plant.kernel,
+        float(quantum),
     )
     delay = state.history.shape[0]
     history = np.concatenate([state.history, torques])[len(torques):] if delay else state.history

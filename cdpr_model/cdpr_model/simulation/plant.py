@@ -5,6 +5,7 @@ State y = [q (n), q' (n), pose (m), twist (m)]. Equations (pay-out positive q an
 
 * actuators: I q'' = zeta_m + chi tau - zeta_d tanh(q' / eps) - zeta_v q'   (Eq. 7, Eq. 9)
 * cables: tau = ES dl / (dl + l0), dl = l(x) - chi q, zero when slack        (Eq. 13)
+  (a damped cable, ``damping`` c: tau = max(0, ES dl + c dl') / (dl + l0), Kelvin-Voigt)
 * end-effector: M t' + C t = W tau + w_g                                      (Eq. 4)
 
 The torque is held over each control period (zero-order hold) and the state is integrated with
@@ -87,6 +88,7 @@ class PlantModel:
     q_min: np.ndarray           # (n,), rad: the drums' end stops, length_min / chi
     q_max: np.ndarray           # (n,), rad: length_max / chi (inf: none)
     floor_z: float              # m, the floor under P (-inf: none)
+    damping: np.ndarray         # (n,), N s, cable damping (force per unit strain rate)
 
     @property
     def state_size(self) -> int:
@@ -99,7 +101,7 @@ class PlantModel:
         return KernelParams(self.n, self.dof, self.exit_points, self.anchor_points, self.es, self.chi,
                             self.inertia_act, self.dry, self.viscous, self.eps, self.mass, self.inertia_inv,
                             self.inertia, self.gravity, int(self.law is CableLaw.LINEAR), self.substeps,
-                            self.q_min, self.q_max, self.floor_z)
+                            self.q_min, self.q_max, self.floor_z, self.damping)
 
     @cached_property
     def prescribed_kernel(self) -> KernelParams:
@@ -157,6 +159,7 @@ def make_plant_model(
         q_min=np.array([c.length_min for c in robot.cables]) / a.chi,
         q_max=np.array([c.length_max for c in robot.cables]) / a.chi,
         floor_z=float(robot.floor_z),
+        damping=robot.damping.copy(),
     )
 
 
@@ -386,6 +389,12 @@ def plant_derivative_numpy(robot: Robot, model: PlantModel, y: np.ndarray, zeta:
     q, qd, x, t = y[:n], y[n:2 * n], y[2 * n:2 * n + m], y[2 * n + m:]
     g = cable_geometry(robot, x)
     tau = cable_tensions(g.lengths, model.chi * q, model.es, model.law)
+    if np.any(model.damping):
+        v_anchor = t[:3] + (np.cross(t[3:], g.anchors_base) if m == 6 else 0.0)
+        rate = -np.sum(g.unit_vectors * v_anchor, axis=1) - model.chi * qd      # d(l - chi q)/dt, m/s
+        over = g.lengths if model.law is CableLaw.EQ13 else model.chi * q
+        taut = g.lengths > model.chi * q
+        tau = np.where(taut, np.maximum(0.0, tau + model.damping * rate / over), 0.0)
     qdd = (
         zeta + model.chi * tau - model.dry * np.tanh(qd / model.eps) - model.viscous * qd
     ) / model.inertia_act

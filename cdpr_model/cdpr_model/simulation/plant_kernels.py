@@ -38,12 +38,17 @@ class KernelParams(NamedTuple):
     qmin: np.ndarray        # (n,), rad
     qmax: np.ndarray        # (n,), rad
     floor: float            # m
+    damp: np.ndarray        # (n,), N s: force per unit strain rate (zeros: the elastic cable alone)
 
 
 @numba.njit(cache=True, inline='always')
 def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba types it
-    """Fill cable lengths, unit vectors, rotated anchors and tensions (Eq. 1, 3, 13)."""
-    n, dof, b, a, es, chi, law = p.n, p.dof, p.b, p.a, p.es, p.chi, p.law
+    """Fill cable lengths, unit vectors, rotated anchors and tensions (Eq. 1, 3, 13).
+
+    A damped cable adds ``damp * d(dl)/dt`` to ``es * dl`` over the law's length (Kelvin-Voigt: the
+    strain rate's force), in tension only: a taut cable's damper cannot push.
+    """
+    n, dof, b, a, es, chi, law, damp = p.n, p.dof, p.b, p.a, p.es, p.chi, p.law, p.damp
     off = 2 * n
     if dof == 6:
         r = euler_rotation(y[off + 3], y[off + 4], y[off + 5])
@@ -64,10 +69,30 @@ def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-de
         units[i, 2] = v2 / length
         l0 = chi * y[i]
         dl = length - l0
-        if dl > 0.0:
+        if dl > 0.0 and damp[i] != 0.0:
+            tau[i] = max(0.0, (es[i] * dl + damp[i] * _stretch_rate(y, p, i, units, anchors_b))
+                         / (length if law == 0 else l0))
+        elif dl > 0.0:
             tau[i] = es[i] * dl / (length if law == 0 else l0)
         else:
             tau[i] = 0.0
+
+
+@numba.njit(cache=True, inline='always')
+def _stretch_rate(y, p, i, units, anchors_b):  # type: ignore[no-untyped-def]  # numba types it
+    """d(l - chi q)/dt of cable i, m/s: the length's rate -d_i . (p' + w x R a_i), less chi q'_i."""
+    n, dof = p.n, p.dof
+    off = 2 * n
+    t = off + dof
+    vx, vy, vz = y[t], y[t + 1], y[t + 2]
+    if dof == 6:
+        wx, wy, wz = y[t + 3], y[t + 4], y[t + 5]
+        ax, ay, az = anchors_b[i, 0], anchors_b[i, 1], anchors_b[i, 2]
+        vx += wy * az - wz * ay
+        vy += wz * ax - wx * az
+        vz += wx * ay - wy * ax
+    rate = -(units[i, 0] * vx + units[i, 1] * vy + units[i, 2] * vz)
+    return rate - p.chi * y[n + i]
 
 
 @numba.njit(cache=True, inline='always')

@@ -22,6 +22,7 @@ from cdpr_model.reference.models import IterationSettings, Reference, reference_
 from cdpr_model.reference.scenario import Scenario, SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import ClosedLoopLog, simulate_closed_loop
 from cdpr_model.simulation.plant import PlantModel, make_plant_model
+from cdpr_model.simulation.sensors import Sensors
 from cdpr_model.study.error_split import SplitBasis, split_basis, split_error
 from cdpr_model.study.metrics import error_at, residual_vibration
 
@@ -117,9 +118,9 @@ def evaluate_run(
     if q_ref is not None:
         n = plant.n
         q = log.states[:, :n]
-        lengths, _ = cable_geometry_batch(sc.robot, poses)
+        lengths, _ = cable_geometry_batch(sc.plant_robot, poses)      # the simulated cables' stretch
         q_rg = sc.rigid.q_rg[:: sc.ratio][: len(t)]
-        dl = lengths - sc.robot.actuator.chi * q
+        dl = lengths - plant.chi * q
         split = split_error(sc.robot, poses, desired, q, q_ref[: len(t)], q_rg, dl, _split_basis(sc))
         tracking = np.linalg.norm(split.tracking[:, :3], axis=1)
         cable = np.linalg.norm(split.cable[:, :3], axis=1)
@@ -155,9 +156,14 @@ def run_model(
     """
     ref = reference or reference_trajectory(sc, model, iteration)
     plant = plant or sc.true_plant()
-    y0, zeta0 = (sc.y0, sc.zeta0) if plant is sc.plant else sc.rest_of(plant)
+    if plant is sc.true_plant():
+        y0, zeta0 = sc.true_rest()
+    else:
+        y0, zeta0 = (sc.y0, sc.zeta0) if plant is sc.plant else sc.rest_of(plant)
     inputs = sc.loop_inputs(ref.q_ref, ref.setpoints)
-    log = simulate_closed_loop(plant, sc.gains, inputs, y0, zeta0, sc.robot.control.delay_ticks)
+    sensors = Sensors(sc.settings.sensors, plant.n)        # the PID reads the plant's drives
+    log = simulate_closed_loop(plant, sc.gains, inputs, y0, zeta0, sc.delay_ticks, sensors.quantum,
+                               sensors.torque(zeta0, 0))
     metrics, series = evaluate_run(sc, plant, log, inputs.q_ref)
     for key, value in ref.info.items():
         if isinstance(value, (int, float)):
