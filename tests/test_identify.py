@@ -1,4 +1,8 @@
-"""Identification in simulated time: the excitation run on a perturbed CREATOR, fitted from its drives."""
+"""Identification in simulated time: a motion run on a perturbed CREATOR, fitted from its drives.
+
+The full excitation (50 s) is fitted from a ROS bag in docs/identification.md; here a 2 s move, which
+already determines every parameter, keeps the test short.
+"""
 
 from dataclasses import fields, replace
 
@@ -6,6 +10,7 @@ import numpy as np
 import pytest
 
 from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.mechanics.trajectory_file import load_trajectory_file
 from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.sensors import Sensors, quantise
 from cdpr_model.study.excitation import design_excitation
@@ -16,9 +21,19 @@ from cdpr_model.study.identify import Recording, identify, nominal_values, with_
 BOUNDS = {'axial_rigidity': 0.02, 'inertia': 0.02, 'mass': 0.02, 'dry_friction': 0.05}
 
 
-def recorded_run(nominal, truth, counts=4096, noise=0.01):
-    """The excitation through the loop on ``truth`` with the drives' measurement, as a Recording."""
-    traj = design_excitation(nominal).sampled(nominal.control.dt_feedforward)
+MOVE = ('start: [0.299, -0.047, 0.623]\nsettle: 0.5\n'
+        'segments:\n  - {goal: [0.299, -0.047, 0.923], duration: 1.0, pause: 0.5}\n')
+
+
+@pytest.fixture(scope='module')
+def move(tmp_path_factory):
+    path = tmp_path_factory.mktemp('motion') / 'move.yaml'
+    path.write_text(MOVE)
+    return load_trajectory_file(path, load_robot('creator').control.dt_feedforward)
+
+
+def recorded_run(nominal, truth, traj, counts=4096, noise=0.01):
+    """``traj`` through the loop on ``truth`` with the drives' measurement, as a Recording."""
     sc = build_scenario(nominal, SimSettings(encoder_counts=counts, torque_noise=noise, noise_seed=1), traj,
                         plant_robot=truth)
     run = run_model(sc, 'elasto_static_consistent')
@@ -27,24 +42,27 @@ def recorded_run(nominal, truth, counts=4096, noise=0.01):
     recording = Recording(sc.loop_inputs(run.reference.q_ref, run.reference.setpoints),
                           quantise(run.log.states[:, :n], sensors.quantum), run.log.torques,
                           sensors.torque(sc.true_rest()[1], 0), sc.trajectory.pose[0],
-                          sensors.quantum / np.sqrt(12.0), noise)
+                          max(sensors.quantum / np.sqrt(12.0), 1e-6), max(noise, 1e-3), sensors.quantum)
     return sc, recording
 
 
-def test_a_perturbed_creator_is_identified_from_its_encoders_and_torques():
+def test_a_perturbed_creator_is_identified_from_its_encoders_and_torques(move):
     nominal = load_robot('creator')
     v = nominal_values(nominal)
     truth = with_parameters(nominal, {
         'axial_rigidity': 0.8 * v['axial_rigidity'], 'inertia': 1.15 * v['inertia'],
-        'dry_friction': 1.4 * v['dry_friction'], 'viscous_friction': 0.003, 'mass': 1.05 * v['mass']})
-    sc, recording = recorded_run(nominal, truth)
+        'dry_friction': 1.4 * v['dry_friction'], 'viscous_friction': 0.003, 'mass': 1.05 * v['mass'],
+        'damping': 5.0})
+    sc, recording = recorded_run(nominal, truth, move)
     fit = identify(nominal, recording, sc.gains)
     true = nominal_values(truth)
     for name, bound in BOUNDS.items():
         p = fit.parameters[name]
         assert p.determined and abs(p.value / true[name] - 1.0) < bound, (name, p, true[name])
+    for name, p in fit.parameters.items():              # the encoder's bias corrected: the errors are noise
+        assert abs(p.value - true[name]) <= 3.0 * p.stderr, (name, p, true[name])
     assert abs(fit.parameters['viscous_friction'].value - 0.003) < 0.05 * 0.003
-    assert fit.parameters['damping'].value < 0.05            # N s: none in the truth, none found
+    assert fit.parameters['damping'].determined and abs(fit.parameters['damping'].value - 5.0) < 1.0  # N s
     assert fit.delay_ticks == truth.control.delay_ticks
     # the identified robot carries the determined values, and the run on it matches the recording
     assert fit.robot.mass == fit.parameters['mass'].value

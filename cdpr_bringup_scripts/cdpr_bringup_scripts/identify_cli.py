@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from cdpr_model.mechanics.robot import RobotFileError, load_robot
-from cdpr_model.study.excitation import design_excitation
+from cdpr_model.control.controller import PidGains
+from cdpr_model.mechanics.robot import Robot, RobotFileError, load_robot
+from cdpr_model.mechanics.robot_edit import Change, edit_robot_text
+from cdpr_model.study.excitation import design_excitation, first_mode_hz
+from cdpr_model.study.identify import UNITS, Identification, identify, nominal_values
 
 EXIT_USAGE = 2
 
@@ -31,6 +36,77 @@ def _excitation(args: argparse.Namespace) -> int:
     return 0
 
 
+def identified_text(robot: Robot, fit: Identification, bag: Path) -> str:
+    """``robot``'s file with the determined values and the delay, each commented with its standard error.
+
+    Raises:
+        ValueError: the written file does not load back to the fitted values.
+    """
+    source = Path(robot.source)
+    changes = {name: Change(p.value, f'{UNITS[name]}, fitted from {bag.name}: stderr {p.stderr:.3g}, '
+                                     f'file {p.nominal:.6g}')
+               for name, p in fit.parameters.items() if p.determined}
+    changes['delay_ticks'] = Change(fit.delay_ticks, f'ticks, fitted from {bag.name}')
+    text = edit_robot_text(source.read_text(encoding='utf-8'), changes)
+    return text
+
+
+def _fit(args: argparse.Namespace) -> int:
+    from cdpr_bringup_scripts.identify_bag import read_recording
+    try:
+        robot = load_robot(args.robot)
+        got = read_recording(args.bag, robot, args.namespace, args.angle_noise, args.torque_noise,
+                             args.encoder_counts)
+    except (RobotFileError, ValueError, FileNotFoundError) as exc:
+        print(f'cdpr-identify: error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    if args.out.exists() and not args.force:
+        print(f'cdpr-identify: error: {args.out} exists (--force overwrites it)', file=sys.stderr)
+        return EXIT_USAGE
+    friction = args.friction or got.info.get('friction', 'literal')
+    law = args.law or got.info.get('law', 'eq13')
+    ctl = robot.control
+    gains = PidGains(ctl.kp, ctl.kd, ctl.ki, robot.actuator.inertia, robot.actuator.torque_max,
+                     ctl.dt_feedback)
+    fit = identify(robot, got.recording, gains, law, friction)
+    try:
+        text = identified_text(robot, fit, args.bag)
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text, encoding='utf-8')
+        back = nominal_values(load_robot(str(args.out)))
+    except (RobotFileError, ValueError) as exc:
+        print(f'cdpr-identify: error: the identified robot file: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    wrong = {k: v for k, v in back.items() if fit.parameters[k].determined and v != fit.parameters[k].value}
+    if wrong:
+        print(f'cdpr-identify: error: {args.out} loads back other values: {wrong}', file=sys.stderr)
+        return 1
+    report: dict[str, Any] = {
+        'bag': str(args.bag), 'robot': robot.source or robot.name, 'out': str(args.out), 'ticks': got.ticks,
+        'sources': got.sources, 'friction': friction, 'law': law,
+        'parameters': {k: {'value': p.value, 'stderr': p.stderr, 'nominal': p.nominal,
+                           'determined': p.determined, 'unit': UNITS[k]} for k, p in fit.parameters.items()},
+        'delay_ticks': {'value': fit.delay_ticks, 'nominal': robot.control.delay_ticks},
+        'residual': {'q_rad': fit.residual_q, 'torque_nm': fit.residual_torque, 'cost': fit.cost},
+        'f1_hz': {'before': first_mode_hz(robot), 'after': first_mode_hz(fit.robot)},
+        'undetermined': [k for k, p in fit.parameters.items() if not p.determined],
+        'seconds': fit.seconds}
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print(f'{got.ticks} ticks from {args.bag} ({", ".join(sorted(set(got.sources.values())))}); '
+          f'fit in {fit.seconds:.1f} s')
+    print(f'{"parameter":18} {"nominal":>12} {"fitted":>12} {"stderr":>10}  unit')
+    for k, p in fit.parameters.items():
+        mark = '' if p.determined else '  not determined: left at the nominal value'
+        print(f'{k:18} {p.nominal:12.6g} {p.value:12.6g} {p.stderr:10.3g}  {UNITS[k]}{mark}')
+    print(f'{"delay_ticks":18} {robot.control.delay_ticks:12d} {fit.delay_ticks:12d}')
+    f1 = report['f1_hz']
+    print(f'residual: {fit.residual_q:.3g} rad, {fit.residual_torque:.3g} N m; '
+          f'f1 {f1["before"]:.3f} -> {f1["after"]:.3f} Hz; wrote {args.out}')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command-line interface."""
     parser = argparse.ArgumentParser(prog='cdpr-identify', description=__doc__)
@@ -44,6 +120,29 @@ def build_parser() -> argparse.ArgumentParser:
     exc.add_argument('--out', type=Path, required=True, help='the trajectory file to write (YAML)')
     exc.add_argument('--force', action='store_true', help='overwrite --out')
     exc.set_defaults(run=_excitation)
+    fit = commands.add_parser(
+        'fit', help='fit a robot file to a recording of the robot',
+        description='Output-error fit of the closed loop to the drives\' recorded angles and the commanded '
+        'torques: axial rigidity, cable damping, drum inertia, dry and viscous friction, platform mass and '
+        'the feedback delay (docs/identification.md). The ground truth of a simulated run is never read.')
+    fit.add_argument('bag', type=Path, help='the bag directory (cdpr-experiment --record, ros2 bag record)')
+    fit.add_argument('--robot', required=True, help='the robot file the controller used (the fit\'s start)')
+    fit.add_argument('--out', type=Path, required=True, help='the identified robot file to write (YAML)')
+    fit.add_argument('--json', action='store_true', help='print the result as JSON on standard output')
+    fit.add_argument('--force', action='store_true', help='overwrite --out')
+    fit.add_argument('--namespace', default='', help='the robot\'s namespace (default: the bag\'s)')
+    fit.add_argument('--encoder-counts', type=int, default=-1,
+                     help='counts per drum turn of the encoders (default: the run\'s; 0: exact angles): '
+                     'the fit corrects the bias their rounding causes')
+    fit.add_argument('--angle-noise', type=float, default=0.0,
+                     help='rad, the encoders\' standard deviation (default: a count / sqrt 12 of the run\'s '
+                     'encoder_counts)')
+    fit.add_argument('--torque-noise', type=float, default=0.0,
+                     help='N m, the torque residual\'s weight (default: the run\'s torque_noise)')
+    fit.add_argument('--friction', choices=('literal', 'near_dry'), default='',
+                     help='friction law of the model (default: the run\'s, else literal)')
+    fit.add_argument('--law', choices=('eq13', 'linear'), default='', help='cable law (default: the run\'s)')
+    fit.set_defaults(run=_fit)
     return parser
 
 

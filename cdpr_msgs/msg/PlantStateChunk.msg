@@ -1,5 +1,6 @@
 # Simulator ground truth of k >= 1 consecutive feedback ticks: what k PlantState messages would carry,
-# in one message. Each array holds k samples, sample by sample: entry [j * n + i] is cable / winch i at
+# in one message, and what the k ActuatorState messages reported (measured_*: the encoders' angles and the
+# torque sensors', which a calibration reads; the other fields are the truth a real robot does not know). Each array holds k samples, sample by sample: entry [j * n + i] is cable / winch i at
 # tick `tick + j` (pose and twist: [j * dof + i]). The plant sends one every `truth_chunk` ticks, and the
 # ticks left when the run ends, while someone subscribes: a full-rate log without a message a tick.
 
@@ -16,3 +17,5 @@ float64[] applied_torque # N m, per winch: the torque applied over the interval 
 bool[] slack             # per cable: true if it carries no tension, k * n
 bool[] saturated         # per winch: the command was clamped at torque_max over that interval, k * n
 bool[] braked            # per sample: the winch brakes held the drums over that interval, k
+float64[] measured_position # rad, ActuatorState.position: the drum angles the encoders report, k * n
+float64[] measured_torque   # N m, ActuatorState.applied_torque: the torque the drives report, k * n

@@ -20,6 +20,7 @@ _PLANT_STATE, _HEADER = builder(PlantState), builder(Header)
 _PER_WINCH = ('joint_position', 'joint_velocity', 'tensions', 'elongations', 'unstrained_lengths',
               'applied_torque')
 _PER_POSE = ('pose', 'twist')
+_MEASURED = ('measured_position', 'measured_torque')     # the drives' reports (ActuatorState), per winch
 
 
 def plant_state(s: ActuatorState, out: PlantOutputs, applied: np.ndarray, braked: bool, frame_id: str
@@ -52,6 +53,8 @@ class TruthSample:
     slack: np.ndarray               # bool per cable
     saturated: np.ndarray           # bool per winch
     braked: bool
+    measured_position: np.ndarray   # rad, what the encoders reported
+    measured_torque: np.ndarray     # N m, what the drives reported
 
 
 class TruthChunks:
@@ -68,7 +71,7 @@ class TruthChunks:
         if size < 1:
             raise ValueError(f'a chunk holds at least one sample, got {size}')
         self.n, self.dof, self.size, self.frame_id = n, dof, size, frame_id
-        self._floats = {f: np.empty((size, n)) for f in _PER_WINCH}
+        self._floats = {f: np.empty((size, n)) for f in (*_PER_WINCH, *_MEASURED)}
         self._floats.update({f: np.empty((size, dof)) for f in _PER_POSE})
         self._slack = np.empty((size, n), dtype=bool)
         self._saturated = np.empty((size, n), dtype=bool)
@@ -77,16 +80,18 @@ class TruthChunks:
         self._stamp = Time()
         self.count = 0                      # samples held
 
-    def add(self, tick: int, t: Time, out: PlantOutputs, applied: np.ndarray, saturated: np.ndarray,
-            braked: bool) -> PlantStateChunk | None:
-        """Hold tick ``tick`` (stamped ``t``); a full chunk is returned (and the buffer emptied).
+    def add(self, s: ActuatorState, out: PlantOutputs, applied: np.ndarray, braked: bool
+            ) -> PlantStateChunk | None:
+        """Hold the tick the drives reported in ``s``, with its truth; a full chunk is returned (and emptied).
+
+        ``s`` gives the tick, the stamp, the measurement and the saturation flags.
 
         Raises:
             ValueError: ``tick`` does not follow the held ones.
         """
-        j = self.count
+        j, tick = self.count, int(s.tick)
         if j == 0:
-            self._first, self._stamp = tick, t
+            self._first, self._stamp = tick, s.header.stamp
         elif tick != self._first + j:
             raise ValueError(f'tick {tick} does not follow tick {self._first + j - 1} of the chunk')
         f = self._floats
@@ -98,8 +103,10 @@ class TruthChunks:
         f['applied_torque'][j] = applied
         f['pose'][j] = out.pose
         f['twist'][j] = out.twist
+        f['measured_position'][j] = s.position
+        f['measured_torque'][j] = s.applied_torque
         self._slack[j] = out.slack
-        self._saturated[j] = saturated
+        self._saturated[j] = s.saturated
         self._braked[j] = braked
         self.count = j + 1
         return self.flush() if self.count == self.size else None
@@ -132,7 +139,7 @@ def chunk_samples(msg: PlantStateChunk, n: int, dof: int) -> list[TruthSample]:
         ValueError: array sizes that are not the same whole number of samples.
     """
     k = len(msg.braked)
-    sizes = {name: len(getattr(msg, name)) for name in (*_PER_WINCH, 'slack', 'saturated')}
+    sizes = {name: len(getattr(msg, name)) for name in (*_PER_WINCH, *_MEASURED, 'slack', 'saturated')}
     sizes.update({name: len(getattr(msg, name)) for name in _PER_POSE})
     want = {name: k * (dof if name in _PER_POSE else n) for name in sizes}
     if sizes != want:
@@ -140,7 +147,7 @@ def chunk_samples(msg: PlantStateChunk, n: int, dof: int) -> list[TruthSample]:
         raise ValueError(f'plant_state_chunk at tick {msg.tick}: {k} samples (braked), but {bad} hold '
                          f'{[sizes[b] for b in bad]} values (want {[want[b] for b in bad]})')
     arrays = {name: np.asarray(getattr(msg, name), dtype=float).reshape(k, -1)
-              for name in (*_PER_WINCH, *_PER_POSE)}
+              for name in (*_PER_WINCH, *_PER_POSE, *_MEASURED)}
     slack = np.asarray(msg.slack, dtype=bool).reshape(k, n)
     saturated = np.asarray(msg.saturated, dtype=bool).reshape(k, n)
     return [TruthSample(int(msg.tick) + j, **{name: a[j] for name, a in arrays.items()},

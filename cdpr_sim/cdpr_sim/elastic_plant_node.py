@@ -18,7 +18,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from rclpy.clock import Clock as SteadyClock, ClockType
 from std_msgs.msg import Header, String
 from std_srvs.srv import Trigger
@@ -225,17 +224,17 @@ class ElasticPlantNode(ManagedNode):
         # matched yet would not get them anyway (volatile), and one that has is counted.
         if self.truth_readers.any(now):
             self.truth_pub.publish(plant_state(s, out, self.applied, self.braked, self.p['frame_id']))
-        self._chunk_truth(out, t, now)
+        self._chunk_truth(s, out, now)
         self.views.publish(k, out, t)
 
-    def _chunk_truth(self, out: PlantOutputs, t: Time, now: float) -> None:
+    def _chunk_truth(self, s: ActuatorState, out: PlantOutputs, now: float) -> None:
         # Tick 0 goes alone, as often as it is repeated before time starts; then full chunks.
         if not self.chunk_readers.any(now):
             self.chunks.clear()
             return
         if not self.started:
             self.chunks.clear()
-        chunk = self.chunks.add(self.k, t, out, self.applied, self.saturated, self.braked)
+        chunk = self.chunks.add(s, out, self.applied, self.braked)
         if not self.started:
             chunk = self.chunks.flush()
         if chunk is not None:

@@ -5,7 +5,9 @@ the recorded references through the robot's own PID into a plant with candidate 
 matches the recorded drum angles and commanded torques (what a real robot knows; the platform pose and
 the tensions are never read) by least squares, for each feedback delay in a small range. The model's
 encoders are exact: a quantised feedback makes the cost a staircase in the parameters that finite
-differences cannot follow, so the encoder's rounding is left to the residual.
+differences cannot follow. The rounding in the robot's loop biases that smooth fit (CREATOR, 4096
+counts: axial rigidity +1.4 %, 5 standard errors); one step of indirect inference removes the bias:
+the same fit of the loop simulated at the estimate with the encoder measures it.
 
 Standard errors are heteroskedasticity and autocorrelation consistent (Newey-West, Bartlett weights):
 the residual of a closed loop is coloured, and the textbook ``(J'J)^-1 s^2`` understates them.
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -23,8 +26,9 @@ from scipy.optimize import least_squares
 from cdpr_model.control.controller import PidGains
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.reference.scenario import rest_at
-from cdpr_model.simulation.closed_loop import LoopInputs, simulate_closed_loop
+from cdpr_model.simulation.closed_loop import ClosedLoopLog, LoopInputs, simulate_closed_loop
 from cdpr_model.simulation.plant import make_plant_model
+from cdpr_model.simulation.sensors import quantise
 
 __all__ = ['FittedParameter', 'Identification', 'Recording', 'identify', 'with_parameters']
 
@@ -33,7 +37,8 @@ NAMES = ('axial_rigidity', 'damping', 'inertia', 'dry_friction', 'viscous_fricti
 UNITS = {'axial_rigidity': 'N', 'damping': 'N s', 'inertia': 'kg m^2', 'dry_friction': 'N m',
          'viscous_friction': 'N m s/rad', 'mass': 'kg', 'delay_ticks': 'ticks'}
 DELAYS = (0, 1, 2, 3)           # ticks tried for j_beta
-DETERMINED = 0.5                # a standard error over this fraction of its scale: not determined
+DETERMINED = 0.5                # a standard error over this fraction of its scale and value: not determined
+JAC_STEP = 1e-4                 # the standard errors' difference step, in units of each parameter's scale
 RCOND = 1e-8                    # singular values of the Jacobian under this fraction of the largest: unseen
 
 
@@ -48,6 +53,7 @@ class Recording:
     start_pose: np.ndarray      # the pose the robot rests at before the motion, m (and rad)
     q_noise: float              # rad: the angles' measurement std deviation (an encoder: count / sqrt 12)
     torque_noise: float         # N m: the torques' (the commanded ones are exact: the loop's own jitter)
+    quantum: float = 0.0        # rad, one encoder count (0: exact angles); the fit corrects its bias
 
     def __post_init__(self) -> None:
         ticks, n = self.q.shape
@@ -58,6 +64,8 @@ class Recording:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f'{name} must be a positive measurement standard deviation, got {value}')
+        if not (math.isfinite(self.quantum) and self.quantum >= 0.0):
+            raise ValueError(f'quantum must be one encoder count in rad (0: exact), got {self.quantum}')
         if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.torque))):
             raise ValueError('a recording with NaN or infinite angles or torques cannot be fitted')
 
@@ -95,9 +103,8 @@ def with_parameters(robot: Robot, values: dict[str, float]) -> Robot:
     actuator = replace(robot.actuator, **{k: float(values[k]) for k in ('inertia', 'dry_friction',
                                                                         'viscous_friction') if k in values})
     out = replace(robot, cables=cables, actuator=actuator)
-    if 'mass' in values:
-        scale = float(values['mass']) / robot.mass
-        out = replace(out, mass=float(values['mass']), inertia=np.asarray(robot.inertia) * scale)
+    if 'mass' in values:                    # the mass alone: the platform's inertia stays the file's
+        out = replace(out, mass=float(values['mass']))
     if 'delay_ticks' in values:
         out = replace(out, control=replace(robot.control, delay_ticks=int(values['delay_ticks'])))
     return out
@@ -140,6 +147,30 @@ def _hac_covariance(jac: np.ndarray, res: np.ndarray, ticks: int, lags: int) -> 
     return cov
 
 
+def _loop(candidate: Robot, data: Recording, gains: PidGains, law: str, friction: str, delay: int,
+          quantum: float) -> ClosedLoopLog:
+    """The offline loop on ``candidate`` over the recorded references, from rest at the start pose."""
+    plant = make_plant_model(candidate, friction, law)
+    y0, zeta0 = rest_at(candidate, plant, data.start_pose)
+    return simulate_closed_loop(plant, gains, data.inputs, y0, zeta0, delay, quantum, data.start_torque)
+
+
+def _jacobian(residual: Callable[..., np.ndarray], x: np.ndarray, r0: np.ndarray,
+              upper: np.ndarray, delay: int) -> np.ndarray:
+    """Forward differences of ``residual`` at ``x`` (backward at an upper bound).
+
+    The solver's own Jacobian is scaled down on an active bound (its trust region's scaling), which would
+    make a parameter fitted at a bound look unseen: a damping of zero fitted as zero is a finding.
+    """
+    columns = []
+    for i in range(x.size):
+        step = JAC_STEP * max(1.0, abs(x[i])) * (-1.0 if x[i] + JAC_STEP >= upper[i] else 1.0)
+        xs = x.copy()
+        xs[i] += step
+        columns.append((residual(xs, delay) - r0) / step)
+    return np.stack(columns, axis=1)
+
+
 def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq13',
              friction: str = 'literal', delays: tuple[int, ...] = DELAYS) -> Identification:
     """Fit :data:`NAMES` and the delay so that the simulated loop reproduces the recording.
@@ -153,8 +184,8 @@ def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq
         delays: feedback delays tried, ticks.
 
     Returns:
-        The fit; a parameter whose standard error exceeds half its scale is not determined and keeps
-        its nominal value in the robot.
+        The fit; a parameter whose standard error exceeds half its scale and half its value is not
+        determined and keeps its nominal value in the robot.
     """
     t0 = time.perf_counter()
     n = robot.n_cables
@@ -165,14 +196,10 @@ def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq
     upper = np.array([20.0, 1e4, 20.0, 1e3, 1e3, 20.0]) * np.where(np.array(x0) > 0, x0, 1.0)
     weights = np.array([1.0 / recording.q_noise] * n + [1.0 / recording.torque_noise] * n)
 
-    def residual(x: np.ndarray, delay: int) -> np.ndarray:
-        values = dict(zip(NAMES, x * scale, strict=True))
-        candidate = with_parameters(robot, values)
-        plant = make_plant_model(candidate, friction, law)
-        y0, zeta0 = rest_at(candidate, plant, recording.start_pose)
-        log = simulate_closed_loop(plant, gains, recording.inputs, y0, zeta0, delay, 0.0,
-                                   recording.start_torque)
-        out = np.concatenate([log.states[:, :n] - recording.q, log.torques - recording.torque], axis=1)
+    def residual(x: np.ndarray, delay: int, data: Recording = recording) -> np.ndarray:
+        log = _loop(with_parameters(robot, dict(zip(NAMES, x * scale, strict=True))), data, gains, law,
+                    friction, delay, 0.0)
+        out = np.concatenate([log.states[:, :n] - data.q, log.torques - data.torque], axis=1)
         weighted: np.ndarray = (out * weights).ravel()
         return weighted
 
@@ -191,15 +218,29 @@ def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq
         delay = min(better, key=costs.__getitem__)
         fit = least_squares(residual, fit.x, bounds=(lower, upper), diff_step=1e-4, args=(delay,),
                             max_nfev=60)
+    x = fit.x
+    if recording.quantum > 0.0:
+        # Indirect inference, one step: the smooth model fitted to the quantised loop is biased (the
+        # counts' rounding feeds back through the PID). The same fit of a recording simulated at the
+        # estimate, with the encoder, measures that bias; it is subtracted (within the bounds).
+        found = with_parameters(robot, {**dict(zip(NAMES, x * scale, strict=True)), 'delay_ticks': delay})
+        log = _loop(found, recording, gains, law, friction, delay, recording.quantum)
+        twin = replace(recording, q=quantise(log.states[:, :n], recording.quantum), torque=log.torques)
+        again = least_squares(residual, x, bounds=(lower, upper), diff_step=1e-4, args=(delay, twin),
+                              max_nfev=60)
+        x = np.clip(2.0 * x - again.x, lower, upper)
+        fit.fun = residual(x, delay)
+        fit.cost = 0.5 * float(np.sum(fit.fun ** 2))
     ticks = recording.q.shape[0]
     lags = int(math.ceil(4.0 * (ticks / 100.0) ** (2.0 / 9.0)))          # Newey-West's rule of thumb
     lags = max(lags, int(round(0.5 / max(gains.dt, 1e-9))))                 # at least half a second of ticks
-    cov = _hac_covariance(fit.jac, fit.fun, ticks, lags)
-    values = fit.x * scale
+    cov = _hac_covariance(_jacobian(residual, x, fit.fun, upper, delay), fit.fun, ticks, lags)
+    values = x * scale
     stderr = np.sqrt(np.maximum(np.diag(cov), 0.0)) * scale
     parameters = {}
     for k, v, s, sc in zip(NAMES, values, stderr, scale, strict=True):
-        parameters[k] = FittedParameter(float(v), float(s), nominal[k], bool(s <= DETERMINED * sc))
+        seen = bool(s <= DETERMINED * max(sc, abs(v)))
+        parameters[k] = FittedParameter(float(v), float(s), nominal[k], seen)
     chosen = {k: p.value for k, p in parameters.items() if p.determined}
     r = fit.fun.reshape(ticks, 2 * n) / weights
     return Identification(
