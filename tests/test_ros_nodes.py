@@ -1,5 +1,6 @@
 """The node set over real topics: discovery, lockstep equals offline, free-run, two robots, a killed node."""
 
+import json
 import os
 import subprocess
 import threading
@@ -22,6 +23,7 @@ from cdpr_model.mechanics.trajectory_file import load_trajectory_file
 from cdpr_model.reference.scenario import SimSettings, build_scenario
 from cdpr_model.simulation.plant import actuate
 from cdpr_model.study.experiment import run_model
+from cdpr_model.study.identify import nominal_values
 from cdpr_msgs.msg import Status
 from cdpr_ros.qos import STATUS_MONITOR
 from cdpr_ros.status import figures
@@ -127,7 +129,11 @@ def test_lockstep_run_equals_the_offline_loop(robot, model, composed, transport,
 
 def test_lockstep_with_another_plant_robot_an_encoder_and_torque_noise_equals_the_offline_loop(short_motion,
                                                                                                tmp_path):
-    """cdpr-experiment --plant-robot with the drives' measurement: the nodes still equal the offline loop."""
+    """cdpr-experiment --plant-robot with the drives' measurement: the nodes still equal the offline loop.
+
+    And cdpr-identify fits the recorded bag back to the plant's robot from the drives alone (the fit's
+    rules are test_identify's; here the bag's wiring and the written robot file).
+    """
     r = load_robot('creator')
     data = yaml.safe_load(Path(r.source).read_text())
     data['cable_defaults'].update(axial_rigidity=0.8 * data['cable_defaults']['axial_rigidity'], damping=5.0)
@@ -138,13 +144,32 @@ def test_lockstep_with_another_plant_robot_an_encoder_and_torque_noise_equals_th
     settings = SimSettings(encoder_counts=4096, torque_noise=0.01, noise_seed=4)
     sc = build_scenario(r, settings, load_trajectory_file(short_motion, r.control.dt_feedforward),
                         plant_robot=load_robot(str(truth_file)))
+    bag = tmp_path / 'bag'
     run, _ = run_model_ros(sc, 'elasto_static_consistent', namespace='/eq_truth',
-                           trajectory_file=str(short_motion), timeout=240)
+                           trajectory_file=str(short_motion), timeout=240, record=bag)
     offline = run_model(sc, 'elasto_static_consistent')
     assert np.array_equal(run.log.states, offline.log.states)                       # bit for bit
     assert run.metrics['max_error_mm'] == offline.metrics['max_error_mm']
     nominal = run_model(build_scenario(r, SimSettings(), sc.trajectory), 'elasto_static_consistent')
     assert offline.metrics['max_error_mm'] > 10 * nominal.metrics['max_error_mm']   # the mismatch is felt
+    out = tmp_path / 'identified.yaml'
+    done = subprocess.run(['cdpr-identify', 'fit', str(bag), '--robot', 'creator', '--out', str(out),
+                           '--json'], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert report['ticks'] == len(offline.log.states)
+    assert report['sources']['measurement'].endswith('/plant_state_chunk')       # the drives' reports
+    truth, fitted = nominal_values(sc.plant_robot), nominal_values(load_robot(str(out)))
+    for name, p in report['parameters'].items():
+        assert p['determined'] and abs(p['value'] - truth[name]) <= 3.0 * p['stderr'], (name, p, truth[name])
+        if name != 'damping':                                  # the issue's bounds: 2 %, the frictions 5 %
+            assert abs(p['value'] / truth[name] - 1.0) <= (0.05 if 'friction' in name else 0.02), name
+        assert fitted[name] == p['value']                      # the written file loads back to the fit
+    assert report['delay_ticks']['value'] == 1
+    wrong = subprocess.run(['cdpr-identify', 'fit', str(bag), '--robot', 'creator', '--out', str(out),
+                            '--namespace', '/nowhere', '--force'], capture_output=True, text=True, timeout=120)
+    assert wrong.returncode == 2 and 'has no' in wrong.stderr and 'actuator_state or plant_state_chunk' in wrong.stderr
+    assert nominal_values(load_robot(str(out))) == fitted            # a failed fit leaves the file alone
 
 
 @pytest.mark.wall_clock
