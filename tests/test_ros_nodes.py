@@ -167,8 +167,9 @@ def test_lockstep_with_another_plant_robot_an_encoder_and_torque_noise_equals_th
         assert fitted[name] == p['value']                      # the written file loads back to the fit
     assert report['delay_ticks']['value'] == 1
     wrong = subprocess.run(['cdpr-identify', 'fit', str(bag), '--robot', 'creator', '--out', str(out),
-                            '--namespace', '/nowhere', '--force'], capture_output=True, text=True, timeout=120)
-    assert wrong.returncode == 2 and 'has no' in wrong.stderr and 'actuator_state or plant_state_chunk' in wrong.stderr
+                            '--namespace', '/nowhere', '--force'], capture_output=True, text=True,
+                           timeout=120)
+    assert wrong.returncode == 2 and 'actuator_state or plant_state_chunk' in wrong.stderr
     assert nominal_values(load_robot(str(out))) == fitted            # a failed fit leaves the file alone
 
 

@@ -309,6 +309,8 @@ def read_messages(bag: Path, topics: set[str] | None = None) -> Iterator[tuple[s
     store = typestore()
     with Reader(bag) as reader:
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
+        if not conns:                       # rosbags reads every connection for an empty list
+            return
         for conn, t, raw in reader.messages(connections=conns):
             yield conn.topic, conn.msgtype, t, store.deserialize_cdr(raw, conn.msgtype)
 

@@ -103,12 +103,12 @@ def read_recording(bag: Path, robot: Robot, namespace: str = '', angle_noise: fl
                 'plant_state_chunk': 'measurement', 'torque_command': 'commands',
                 'torque_command_chunk': 'commands', 'desired_trajectory': 'start pose'}[name]
         sources.setdefault(part, topic)
-    missing = [p for p, t in (('references', 'feedforward_reference'),
-                              ('measurement', 'actuator_state or plant_state_chunk'),
-                              ('commands', 'torque_command or torque_command_chunk'),
-                              ('start pose', 'desired_trajectory')) if p not in sources]
+    missing = [f'{p} ({t})' for p, t in (('references', 'feedforward_reference'),
+                                         ('measurement', 'actuator_state or plant_state_chunk'),
+                                         ('commands', 'torque_command or torque_command_chunk'),
+                                         ('start pose', 'desired_trajectory')) if p not in sources]
     if missing or start_pose is None:
-        raise ValueError(f'bag {bag} has no {missing} under {ns}/ (record {", ".join(missing)} topics: '
+        raise ValueError(f'bag {bag} has no {"; no ".join(missing)} under {ns}/ (what to record: '
                          'docs/identification.md)')
     ticks = 0
     while ticks in measured and ticks in commands and ticks * ratio in refs:
