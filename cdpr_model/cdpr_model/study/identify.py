@@ -86,7 +86,7 @@ class Identification:
 
     parameters: dict[str, FittedParameter]
     delay_ticks: int
-    residual_q: float           # rad, RMS of the angle residual
+    residual_q: float           # rad, RMS of the angle residual (the model fit's, before the bias correction)
     residual_torque: float      # N m, RMS of the torque residual
     cost: float                 # the least-squares cost, 0.5 sum of the weighted residuals squared
     seconds: float              # wall time of the fit
@@ -111,9 +111,11 @@ def with_parameters(robot: Robot, values: dict[str, float]) -> Robot:
 
 
 def nominal_values(robot: Robot) -> dict[str, float]:
-    """The robot file's values of :data:`NAMES` (the cables' mean for the cable ones)."""
+    """The robot file's values of :data:`NAMES` (for the cable ones: the cables' value, or their mean)."""
+    def common(values: np.ndarray) -> float:
+        return float(values[0]) if np.all(values == values[0]) else float(np.mean(values))
     a = robot.actuator
-    return {'axial_rigidity': float(np.mean(robot.axial_rigidity)), 'damping': float(np.mean(robot.damping)),
+    return {'axial_rigidity': common(robot.axial_rigidity), 'damping': common(robot.damping),
             'inertia': a.inertia, 'dry_friction': a.dry_friction, 'viscous_friction': a.viscous_friction,
             'mass': robot.mass}
 
@@ -148,9 +150,12 @@ def _hac_covariance(jac: np.ndarray, res: np.ndarray, ticks: int, lags: int) -> 
 
 
 def _loop(candidate: Robot, data: Recording, gains: PidGains, law: str, friction: str, delay: int,
-          quantum: float) -> ClosedLoopLog:
-    """The offline loop on ``candidate`` over the recorded references, from rest at the start pose."""
-    plant = make_plant_model(candidate, friction, law)
+          quantum: float, substeps: int = 0) -> ClosedLoopLog:
+    """The offline loop on ``candidate`` over the recorded references, from rest at the start pose.
+
+    ``substeps`` RK4 sub-steps a tick (0: the robot file's).
+    """
+    plant = make_plant_model(candidate, friction, law, substeps)
     y0, zeta0 = rest_at(candidate, plant, data.start_pose)
     return simulate_closed_loop(plant, gains, data.inputs, y0, zeta0, delay, quantum, data.start_torque)
 
@@ -172,7 +177,8 @@ def _jacobian(residual: Callable[..., np.ndarray], x: np.ndarray, r0: np.ndarray
 
 
 def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq13',
-             friction: str = 'literal', delays: tuple[int, ...] = DELAYS) -> Identification:
+             friction: str = 'literal', delays: tuple[int, ...] = DELAYS, substeps: int = 1
+             ) -> Identification:
     """Fit :data:`NAMES` and the delay so that the simulated loop reproduces the recording.
 
     Args:
@@ -182,6 +188,8 @@ def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq
         law: cable law of the model.
         friction: friction law of the model.
         delays: feedback delays tried, ticks.
+        substeps: RK4 sub-steps a tick of the fitted model (0: the robot file's). Fewer are cheaper; the
+            bias they bring is removed with the encoder's (the twin runs the robot file's).
 
     Returns:
         The fit; a parameter whose standard error exceeds half its scale and half its value is not
@@ -198,7 +206,7 @@ def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq
 
     def residual(x: np.ndarray, delay: int, data: Recording = recording) -> np.ndarray:
         log = _loop(with_parameters(robot, dict(zip(NAMES, x * scale, strict=True))), data, gains, law,
-                    friction, delay, 0.0)
+                    friction, delay, 0.0, substeps)
         out = np.concatenate([log.states[:, :n] - data.q, log.torques - data.torque], axis=1)
         weighted: np.ndarray = (out * weights).ravel()
         return weighted
@@ -219,22 +227,23 @@ def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq
         fit = least_squares(residual, fit.x, bounds=(lower, upper), diff_step=1e-4, args=(delay,),
                             max_nfev=60)
     x = fit.x
-    if recording.quantum > 0.0:
+    jac = _jacobian(residual, fit.x, fit.fun, upper, delay)
+    if recording.quantum > 0.0 or 0 < substeps < robot.control.substeps:
         # Indirect inference, one step: the smooth model fitted to the quantised loop is biased (the
-        # counts' rounding feeds back through the PID). The same fit of a recording simulated at the
-        # estimate, with the encoder, measures that bias; it is subtracted (within the bounds).
+        # counts' rounding feeds back through the PID), and so is one of fewer sub-steps. The same fit
+        # of a recording simulated at the estimate, with the encoder and the robot file's sub-steps,
+        # measures that bias; it is subtracted (within the bounds). The twin's fit is one Gauss-Newton
+        # step from the estimate with the fit's Jacobian (the bias is small). The standard errors stay
+        # the fit's (the correction shifts the estimate; to first order it does not scale it).
         found = with_parameters(robot, {**dict(zip(NAMES, x * scale, strict=True)), 'delay_ticks': delay})
         log = _loop(found, recording, gains, law, friction, delay, recording.quantum)
         twin = replace(recording, q=quantise(log.states[:, :n], recording.quantum), torque=log.torques)
-        again = least_squares(residual, x, bounds=(lower, upper), diff_step=1e-4, args=(delay, twin),
-                              max_nfev=60)
-        x = np.clip(2.0 * x - again.x, lower, upper)
-        fit.fun = residual(x, delay)
-        fit.cost = 0.5 * float(np.sum(fit.fun ** 2))
+        step = np.linalg.lstsq(jac, -residual(x, delay, twin), rcond=None)[0]     # twin's fit - x
+        x = np.clip(x - step, lower, upper)
     ticks = recording.q.shape[0]
     lags = int(math.ceil(4.0 * (ticks / 100.0) ** (2.0 / 9.0)))          # Newey-West's rule of thumb
     lags = max(lags, int(round(0.5 / max(gains.dt, 1e-9))))                 # at least half a second of ticks
-    cov = _hac_covariance(_jacobian(residual, x, fit.fun, upper, delay), fit.fun, ticks, lags)
+    cov = _hac_covariance(jac, fit.fun, ticks, lags)
     values = x * scale
     stderr = np.sqrt(np.maximum(np.diag(cov), 0.0)) * scale
     parameters = {}
