@@ -177,7 +177,7 @@ def _jacobian(residual: Callable[..., np.ndarray], x: np.ndarray, r0: np.ndarray
 
 
 def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq13',
-             friction: str = 'literal', delays: tuple[int, ...] = DELAYS, substeps: int = 1
+             friction: str = 'literal', delays: tuple[int, ...] = DELAYS, substeps: int = -1
              ) -> Identification:
     """Fit :data:`NAMES` and the delay so that the simulated loop reproduces the recording.
 
@@ -188,14 +188,18 @@ def identify(robot: Robot, recording: Recording, gains: PidGains, law: str = 'eq
         law: cable law of the model.
         friction: friction law of the model.
         delays: feedback delays tried, ticks.
-        substeps: RK4 sub-steps a tick of the fitted model (0: the robot file's). Fewer are cheaper; the
-            bias they bring is removed with the encoder's (the twin runs the robot file's).
+        substeps: RK4 sub-steps a tick of the fitted model (0: the robot file's; -1: one for the
+            ``literal`` friction, the robot file's for ``near_dry``, whose steep tanh makes the drum
+            stiff: one 1 ms RK4 step is unstable on CREATOR). Fewer are cheaper; the bias they bring is
+            removed with the encoder's (the twin runs the robot file's).
 
     Returns:
         The fit; a parameter whose standard error exceeds half its scale and half its value is not
         determined and keeps its nominal value in the robot.
     """
     t0 = time.perf_counter()
+    if substeps < 0:
+        substeps = 1 if friction == 'literal' else 0
     n = robot.n_cables
     nominal = nominal_values(robot)
     scale = _scales(nominal)
