@@ -48,7 +48,7 @@ test: lint
 	$(ENV) bash tools/run_tests.sh $(ARGS)
 
 demo: build
-	$(ENV) cdpr-demo
+	$(ENV) cdpr-demo && cdpr-identify demo
 
 bench: build
 	$(ENV) for b in benchmarks/*.py; do python "$$b" || exit 1; done

@@ -12,10 +12,9 @@ import pytest
 from cdpr_model.mechanics.robot import load_robot
 from cdpr_model.mechanics.trajectory_file import load_trajectory_file
 from cdpr_model.reference.scenario import SimSettings, build_scenario
-from cdpr_model.simulation.sensors import Sensors, quantise
 from cdpr_model.study.excitation import design_excitation
 from cdpr_model.study.experiment import run_model
-from cdpr_model.study.identify import Recording, identify, nominal_values, with_parameters
+from cdpr_model.study.identify import Recording, identify, nominal_values, recording_of_run, with_parameters
 
 # within 2 %, the frictions within 5 % (the issue's bounds); absolute for the viscous friction, nominal 0
 BOUNDS = {'axial_rigidity': 0.02, 'inertia': 0.02, 'mass': 0.02, 'dry_friction': 0.05}
@@ -36,14 +35,7 @@ def recorded_run(nominal, truth, traj, counts=4096, noise=0.01):
     """``traj`` through the loop on ``truth`` with the drives' measurement, as a Recording."""
     sc = build_scenario(nominal, SimSettings(encoder_counts=counts, torque_noise=noise, noise_seed=1), traj,
                         plant_robot=truth)
-    run = run_model(sc, 'elasto_static_consistent')
-    sensors = Sensors(sc.settings.sensors, nominal.n_cables)
-    n = nominal.n_cables
-    recording = Recording(sc.loop_inputs(run.reference.q_ref, run.reference.setpoints),
-                          quantise(run.log.states[:, :n], sensors.quantum), run.log.torques,
-                          sensors.torque(sc.true_rest()[1], 0), sc.trajectory.pose[0],
-                          max(sensors.quantum / np.sqrt(12.0), 1e-6), max(noise, 1e-3), sensors.quantum)
-    return sc, recording
+    return sc, recording_of_run(sc, run_model(sc, 'elasto_static_consistent'))
 
 
 def test_a_perturbed_creator_is_identified_from_its_encoders_and_torques(move):

@@ -36,6 +36,12 @@ def _excitation(args: argparse.Namespace) -> int:
     return 0
 
 
+def _gains(robot: Robot) -> PidGains:
+    """The controller's gains from its robot file (as the scenario builds them)."""
+    c = robot.control
+    return PidGains(c.kp, c.kd, c.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
+
+
 def identified_text(robot: Robot, fit: Identification, bag: Path) -> str:
     """``robot``'s file with the determined values and the delay, each commented with its standard error.
 
@@ -65,10 +71,7 @@ def _fit(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     friction = args.friction or got.info.get('friction', 'literal')
     law = args.law or got.info.get('law', 'eq13')
-    ctl = robot.control
-    gains = PidGains(ctl.kp, ctl.kd, ctl.ki, robot.actuator.inertia, robot.actuator.torque_max,
-                     ctl.dt_feedback)
-    fit = identify(robot, got.recording, gains, law, friction)
+    fit = identify(robot, got.recording, _gains(robot), law, friction)
     try:
         text = identified_text(robot, fit, args.bag)
         args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -104,6 +107,74 @@ def _fit(args: argparse.Namespace) -> int:
     f1 = report['f1_hz']
     print(f'residual: {fit.residual_q:.3g} rad, {fit.residual_torque:.3g} N m; '
           f'f1 {f1["before"]:.3f} -> {f1["after"]:.3f} Hz; wrote {args.out}')
+    return 0
+
+
+# The bench's truth, relative to the robot file (the issue's for CREATOR): factors, or absolute values for
+# a nominal value of zero (viscous friction, N m s/rad)
+TRUTHS = {'creator': {'axial_rigidity': 0.8, 'inertia': 1.15, 'dry_friction': 1.4, 'mass': 1.05},
+          'other': {'axial_rigidity': 0.85, 'inertia': 1.1, 'dry_friction': 1.3, 'mass': 1.08}}
+VISCOUS = {'creator': 0.003, 'other': 0.002}
+
+
+def _demo(args: argparse.Namespace) -> int:
+    import tempfile
+
+    from cdpr_model.mechanics.trajectory_file import load_trajectory_file
+    from cdpr_model.reference.scenario import SimSettings, build_scenario
+    from cdpr_model.study.experiment import run_model
+    from cdpr_model.study.identify import recording_of_run, with_parameters
+    try:
+        robot = load_robot(args.robot)
+    except (RobotFileError, ValueError) as exc:
+        print(f'cdpr-identify: error: {exc}', file=sys.stderr)
+        return EXIT_USAGE
+    key = robot.name if robot.name in TRUTHS else 'other'
+    nominal = nominal_values(robot)
+    truth_values = {k: f * nominal[k] for k, f in TRUTHS[key].items()}
+    truth_values['viscous_friction'] = nominal['viscous_friction'] + VISCOUS[key]
+    truth = with_parameters(robot, truth_values)
+    with tempfile.TemporaryDirectory(prefix='cdpr_identify_') as tmp:
+        motion = Path(tmp) / 'excitation.yaml'
+        motion.write_text(design_excitation(robot).to_yaml(robot.name), encoding='utf-8')
+        settings = SimSettings(encoder_counts=4096, torque_noise=0.01, noise_seed=1)
+        traj = load_trajectory_file(motion, robot.control.dt_feedforward)
+        sc = build_scenario(robot, settings, traj, plant_robot=truth)
+        print(f'{robot.name}: the excitation ({traj.time[-1] - traj.time[0]:.1f} s) on a plant with '
+              f'{", ".join(f"{k} {v:.4g}" for k, v in truth_values.items())}; 4096 counts, 0.01 N m '
+              f'({args.backend})', flush=True)
+        if args.backend == 'ros':
+            from cdpr_bringup_scripts.identify_bag import read_recording
+            from cdpr_bringup_scripts.ros_backend import run_model_ros
+            truth_file = Path(tmp) / 'true.yaml'
+            changes = {k: Change(v, 'the bench') for k, v in truth_values.items()}
+            truth_file.write_text(edit_robot_text(Path(robot.source).read_text(encoding='utf-8'), changes),
+                                  encoding='utf-8')
+            sc = build_scenario(robot, settings, traj, plant_robot=load_robot(str(truth_file)))
+            run_model_ros(sc, 'elasto_static_consistent', namespace='/identify_demo',
+                          trajectory_file=str(motion), record=Path(tmp) / 'bag')
+            recording = read_recording(Path(tmp) / 'bag', robot).recording
+        else:
+            recording = recording_of_run(sc, run_model(sc, 'elasto_static_consistent'))
+    fit = identify(robot, recording, _gains(robot))
+    true = nominal_values(truth)
+    print(f'fit of {recording.q.shape[0]} ticks in {fit.seconds:.1f} s')
+    print(f'{"parameter":18} {"file":>11} {"truth":>11} {"fitted":>11} {"error":>9} {"stderr":>9} {"z":>6}')
+    for k, p in fit.parameters.items():
+        err = f'{100 * (p.value / true[k] - 1):+8.3f}%' if true[k] else f'{p.value - true[k]:+9.3g}'
+        z = (p.value - true[k]) / p.stderr if p.stderr > 0 else float('nan')
+        mark = '' if p.determined else '  (not determined)'
+        print(f'{k:18} {p.nominal:11.5g} {true[k]:11.5g} {p.value:11.5g} {err} {p.stderr:9.2g} {z:+6.2f}'
+              f'{mark}')
+    print(f'{"delay_ticks":18} {robot.control.delay_ticks:11d} {truth.control.delay_ticks:11d} '
+          f'{fit.delay_ticks:11d}')
+    print('the robot file\'s motion on the true plant, elasto_static_consistent, max error (mm):')
+    for friction in ('literal', 'near_dry'):
+        s = SimSettings(friction=friction, model_friction=friction)
+        before = run_model(build_scenario(robot, s, plant_robot=truth), 'elasto_static_consistent')
+        after = run_model(build_scenario(fit.robot, s, plant_robot=truth), 'elasto_static_consistent')
+        b, a = before.metrics['max_error_mm'], after.metrics['max_error_mm']
+        print(f'  {friction:9} nominal file {b:.4f}, identified {a:.4f}: {b / a:.0f}x')
     return 0
 
 
@@ -143,6 +214,16 @@ def build_parser() -> argparse.ArgumentParser:
                      help='friction law of the model (default: the run\'s, else literal)')
     fit.add_argument('--law', choices=('eq13', 'linear'), default='', help='cable law (default: the run\'s)')
     fit.set_defaults(run=_fit)
+    demo = commands.add_parser(
+        'demo', help='the identification bench: a perturbed plant, its excitation, the fit, the table',
+        description='Runs the excitation on a plant whose robot differs from ROBOT (for CREATOR: axial '
+        'rigidity -20 %%, inertia +15 %%, dry friction +40 %%, viscous 0.003 N m s/rad, mass +5 %%), '
+        'with 4096-count encoders and 0.01 N m of torque noise, fits it, and prints the fitted values '
+        'against the truth and the identified file\'s tracking against the nominal one\'s.')
+    demo.add_argument('--robot', default='creator', help='a shipped robot name or a robot file')
+    demo.add_argument('--backend', choices=('offline', 'ros'), default='offline',
+                      help='the offline loop, or the nodes with a bag recorded and read back')
+    demo.set_defaults(run=_demo)
     return parser
 
 

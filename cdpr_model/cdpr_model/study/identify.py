@@ -25,12 +25,14 @@ from scipy.optimize import least_squares
 
 from cdpr_model.control.controller import PidGains
 from cdpr_model.mechanics.robot import Robot
-from cdpr_model.reference.scenario import rest_at
+from cdpr_model.reference.scenario import Scenario, rest_at
 from cdpr_model.simulation.closed_loop import ClosedLoopLog, LoopInputs, simulate_closed_loop
 from cdpr_model.simulation.plant import make_plant_model
-from cdpr_model.simulation.sensors import quantise
+from cdpr_model.simulation.sensors import Sensors, quantise
+from cdpr_model.study.experiment import ModelRun
 
-__all__ = ['FittedParameter', 'Identification', 'Recording', 'identify', 'with_parameters']
+__all__ = ['FittedParameter', 'Identification', 'Recording', 'identify', 'nominal_values', 'recording_of_run',
+           'with_parameters']
 
 # The fitted parameters, in the fit's order, with the scale a unit step of the solver means.
 NAMES = ('axial_rigidity', 'damping', 'inertia', 'dry_friction', 'viscous_friction', 'mass')
@@ -91,6 +93,21 @@ class Identification:
     cost: float                 # the least-squares cost, 0.5 sum of the weighted residuals squared
     seconds: float              # wall time of the fit
     robot: Robot                # the input robot with the determined values
+
+
+def recording_of_run(sc: Scenario, run: ModelRun) -> Recording:
+    """What the drives reported in an offline run of ``sc`` (:func:`~.experiment.run_model`), as a Recording.
+
+    The angles through the scenario's encoders, the commands as computed, the start torque as measured;
+    the weights are a count / sqrt 12 and the torque noise (floors 1e-6 rad and 1e-3 N m for exact ones).
+    """
+    sensors = Sensors(sc.settings.sensors, sc.robot.n_cables)
+    n = sc.robot.n_cables
+    return Recording(sc.loop_inputs(run.reference.q_ref, run.reference.setpoints),
+                     quantise(run.log.states[:, :n], sensors.quantum), run.log.torques,
+                     sensors.torque(sc.true_rest()[1], 0), sc.trajectory.pose[0],
+                     max(sensors.quantum / math.sqrt(12.0), 1e-6), max(sc.settings.torque_noise, 1e-3),
+                     sensors.quantum)
 
 
 def with_parameters(robot: Robot, values: dict[str, float]) -> Robot:
