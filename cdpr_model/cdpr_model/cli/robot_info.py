@@ -1,4 +1,4 @@
-"""``cdpr-robot-info ROBOT --pose X Y Z [PHI THETA PSI] [--json]``: a robot's statics at one pose."""
+"""``cdpr-robot-info ROBOT --pose X Y Z [PHI THETA PSI] [--law L] [--json]``: statics at one pose."""
 
 from __future__ import annotations
 
@@ -13,17 +13,19 @@ import numpy as np
 from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
+from cdpr_model.mechanics.sagging import sagging_rest
 from cdpr_model.mechanics.statics import rest_tensions, static_deflection
 
 EXIT_BAD_POSE = 2
 
 
-def analyse(robot_name: str, pose: Sequence[float]) -> dict[str, Any]:
+def analyse(robot_name: str, pose: Sequence[float], law: str = 'eq13') -> dict[str, Any]:
     """Statics of a robot at rest at ``pose``.
 
     Args:
         robot_name: shipped robot name or robot file path.
         pose: pose, m (and rad).
+        law: the cable law of the unstrained lengths (an elastic catenary: ``linear`` only).
 
     Returns:
         The report with the keys documented in cdpr_model/README.md.
@@ -40,28 +42,45 @@ def analyse(robot_name: str, pose: Sequence[float]) -> dict[str, Any]:
         )
     geom = cable_geometry(robot, x)
     methods = ['direct'] if robot.n_cables == robot.dof else ['closed_form', 'qp']
-    results = {m: rest_tensions(robot, x, m) for m in methods}
-    primary = results[methods[0]]
-    if not any(r.feasible for r in results.values()):
-        raise ValueError(
-            f'pose {x.tolist()} is outside the static workspace of {robot.name!r}: {primary.message}'
-        )
+    models = [c.cable_model for c in robot.cables]
+    sagging = 'elastic_catenary' in models
+    if sagging:
+        rests = {m: sagging_rest(robot, x, m, law) for m in methods}
+        feasible = {m: r.feasible for m, r in rests.items()}
+        message = rests[methods[0]].message
+        per_end = {m: (r.tensions, r.tensions_exit, r.unstrained_lengths, r.sag_m) for m, r in rests.items()}
+    else:
+        results = {m: rest_tensions(robot, x, m) for m in methods}
+        feasible = {m: r.feasible for m, r in results.items()}
+        message = results[methods[0]].message
+        per_end = {m: (r.tensions, r.tensions, unstrained_lengths_for(robot, x, r.tensions, law),
+                       np.zeros(robot.n_cables)) for m, r in results.items()}
+    if not any(feasible.values()):
+        raise ValueError(f'pose {x.tolist()} is outside the static workspace of {robot.name!r}: {message}')
+    report: dict[str, Any] = {
+        'robot': robot.name,
+        'pose': x.tolist(),
+        'law': law,
+        'cable_model': models,
+        'lengths': geom.lengths.tolist(),
+        'wrench_matrix': geom.wrench_matrix.tolist(),
+        'tensions': {m: v[0].tolist() for m, v in per_end.items()},
+        'tensions_exit': {m: v[1].tolist() for m, v in per_end.items()},
+        'unstrained_lengths': {m: v[2].tolist() for m, v in per_end.items()},
+        'sag_m': {m: v[3].tolist() for m, v in per_end.items()},
+        'feasible': {m: bool(f) for m, f in feasible.items()},
+    }
+    if sagging:                     # the modes and the deflection of sagging cables are not built yet
+        report['natural_frequencies_hz'] = None
+        report['static_deflection_m'] = None
+        return report
     tau = next(r.tensions for r in results.values() if r.feasible)
     modes = natural_frequencies(robot, x, unstrained_lengths_for(robot, x, tau))
     deflection = static_deflection(robot, x, tau)
-    return {
-        'robot': robot.name,
-        'pose': x.tolist(),
-        'lengths': geom.lengths.tolist(),
-        'wrench_matrix': geom.wrench_matrix.tolist(),
-        'tensions': {m: r.tensions.tolist() for m, r in results.items()},
-        'feasible': {m: bool(r.feasible) for m, r in results.items()},
-        'natural_frequencies_hz': modes.frequencies_hz.tolist(),
-        'static_deflection_m': {
-            'rigid': deflection.rigid.tolist(),
-            'elasto_static': deflection.elasto_static.tolist(),
-        },
-    }
+    report['natural_frequencies_hz'] = modes.frequencies_hz.tolist()
+    report['static_deflection_m'] = {'rigid': deflection.rigid.tolist(),
+                                     'elasto_static': deflection.elasto_static.tolist()}
+    return report
 
 
 def _print_table(report: dict[str, Any]) -> None:
@@ -70,8 +89,17 @@ def _print_table(report: dict[str, Any]) -> None:
     print(f"  lengths (m):                {np.array(report['lengths'])}")
     for m, t in report['tensions'].items():
         print(f"  tensions {m:<12} (N):   {np.array(t)}  feasible={report['feasible'][m]}")
-    print(f"  natural frequencies (Hz):   {np.array(report['natural_frequencies_hz'])}")
+    for m, t in report['tensions_exit'].items():
+        print(f"  exit tensions {m:<7} (N):   {np.array(t)}")
+    for m, t in report['unstrained_lengths'].items():
+        print(f"  unstrained lengths {m:<3} (m): {np.array(t)}  ({report['law']})")
+    for m, t in report['sag_m'].items():
+        print(f"  sag {m:<17} (m):   {np.array(t)}")
     d = report['static_deflection_m']
+    if d is None:
+        print('  natural frequencies and static deflection: not built for sagging cables')
+        return
+    print(f"  natural frequencies (Hz):   {np.array(report['natural_frequencies_hz'])}")
     print(
         f"  static deflection rigid (m):         {np.array(d['rigid'])}  "
         f"|p|={np.linalg.norm(d['rigid'][:3]):.6f}"
@@ -89,10 +117,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         '--pose', type=float, nargs='+', required=True, help='X Y Z [PHI THETA PSI], m and rad'
     )
+    parser.add_argument('--law', choices=('eq13', 'linear'), default='eq13',
+                        help='cable law of the unstrained lengths (an elastic catenary: linear)')
     parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
     args = parser.parse_args(argv)
     try:
-        report = analyse(args.robot, args.pose)
+        report = analyse(args.robot, args.pose, args.law)
     except (RobotFileError, ValueError) as exc:
         print(f'cdpr-robot-info: error: {exc}', file=sys.stderr)
         return EXIT_BAD_POSE

@@ -36,6 +36,9 @@ class RobotFileError(ValueError):
     """A robot file is missing a key, has a wrong shape, or holds a non-physical value."""
 
 
+CABLE_MODELS = ('straight', 'elastic_catenary')
+
+
 @dataclass(frozen=True)
 class Cable:
     """One cable: exit point on the base, anchor on the platform, elastic and tension limits."""
@@ -49,6 +52,8 @@ class Cable:
     length_max: float = math.inf     # m, longest it can pay out (the end of the cable on the drum)
     joint: str = ''             # its winch's joint name (ros2_control interface); default winch_<i+1>
     damping: float = 0.0        # N s, force per unit strain rate (Kelvin-Voigt; scales with length like E*S)
+    linear_mass: float = 0.0    # kg/m, the cable's mass per unstrained length (its weight: linear_mass * g)
+    cable_model: str = 'straight'   # 'straight' (a massless spring) or 'elastic_catenary' (Irvine's)
 
 
 @dataclass(frozen=True)
@@ -141,6 +146,7 @@ class Robot:
     tension_min = _PerCable('tension_min', 'Lower tension bound per cable, N.')
     tension_max = _PerCable('tension_max', 'Upper tension bound per cable, N.')
     damping = _PerCable('damping', 'Cable damping per cable, N s (force per unit strain rate).')
+    linear_mass = _PerCable('linear_mass', 'Mass per unstrained length per cable, kg/m.')
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -351,7 +357,13 @@ def robot_from_dict(data: Mapping[str, Any], source: str = '') -> Robot:
         if joint in (k.joint for k in cables):
             raise RobotFileError(f'{c.path("joint")}: joint name {joint!r} is used by another cable')
         damping = c.number('damping', 0.0, nonneg=True)
-        cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax, joint, damping))
+        linear_mass = c.number('linear_mass', 0.0, nonneg=True)
+        model = c.data.get('cable_model', 'straight')
+        if model not in CABLE_MODELS:
+            raise RobotFileError(f'{c.path("cable_model")} must be one of {list(CABLE_MODELS)}, '
+                                 f'got {model!r}')
+        cables.append(Cable(exit_point, anchor, es, tmin, tmax, lmin, lmax, joint, damping, linear_mass,
+                            model))
 
     winch = top.section('winch')
     radius = winch.number('drum_radius', positive=True)

@@ -129,8 +129,12 @@ def make_plant_model(
         The plant model.
 
     Raises:
-        ValueError: unknown friction model or cable law, or substeps < 0.
+        ValueError: unknown friction model or cable law, substeps < 0, or a sagging cable.
     """
+    sagging = [i for i, c in enumerate(robot.cables) if c.cable_model != 'straight']
+    if sagging:
+        raise ValueError(f'robot {robot.name!r}: cables {sagging} are elastic_catenary, which the plant and '
+                         'the reference models do not simulate yet (cdpr-robot-info does its statics)')
     friction_law = parse_choice(Friction, friction, 'friction model')
     cable_law = parse_choice(CableLaw, law, 'cable law')
     if substeps < 0:

@@ -1,0 +1,73 @@
+"""A robot at rest with heavy catenary cables (cdpr_model.mechanics.sagging, cdpr-robot-info --law)."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from cdpr_model.mechanics.catenary import solve_cable
+from cdpr_model.mechanics.robot import load_robot
+from cdpr_model.simulation.plant import make_plant_model
+
+# three steel ropes over a 15 m triangle, 12 m up, holding 20 kg: the sag is tens of centimetres
+ROBOT = """name: heavy3
+dof: 3
+gravity: [0.0, 0.0, -9.81]
+platform: {{mass: 20.0}}
+cables:
+  - exit_point: [8.66, 0.0, 12.0]
+  - exit_point: [-4.33, 7.5, 12.0]
+  - exit_point: [-4.33, -7.5, 12.0]
+cable_defaults: {{axial_rigidity: 1200000.0, tension_min: 1.0, tension_max: 5000.0, linear_mass: {mass},
+                 cable_model: {model}}}
+winch: {{drum_radius: 0.1, pitch: 0.0}}
+actuator: {{inertia: 0.05, dry_friction: 1.0, viscous_friction: 0.0, torque_max: 500.0}}
+control: {{dt_feedback: 0.001, dt_feedforward: 0.001, delay_ticks: 1, substeps: 2,
+          gains: {{kp: 1000.0, kd: 50.0, ki: 5000.0}}}}
+"""
+POSE = ['1.0', '0.5', '2.0']
+
+
+def _info(tmp_path, mass, model, law='linear'):
+    path = tmp_path / f'{model}_{mass}.yaml'
+    path.write_text(ROBOT.format(mass=mass, model=model))
+    done = subprocess.run(['cdpr-robot-info', str(path), '--pose', *POSE, '--law', law, '--json'],
+                          capture_output=True, text=True, timeout=60)
+    return path, done
+
+
+def test_heavy_cables_hold_the_platform_in_static_equilibrium_at_the_pose(tmp_path):
+    path, done = _info(tmp_path, 0.3, 'elastic_catenary')
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    robot = load_robot(str(path))
+    t, l0 = np.array(report['tensions']['direct']), np.array(report['unstrained_lengths']['direct'])
+    weight = robot.linear_mass * 9.81
+    forces = [solve_cable(np.array(POSE, float), robot.exit_points[i], l0[i], robot.axial_rigidity[i],
+                          weight[i]) for i in range(3)]
+    total = sum(f[1] for f in forces) + robot.mass * robot.gravity
+    assert np.abs(total).max() <= 1e-9                                        # N
+    assert [float(np.linalg.norm(f[1])) for f in forces] == pytest.approx(t, rel=1e-12)
+    assert [float(np.linalg.norm(f[2])) for f in forces] == pytest.approx(report['tensions_exit']['direct'],
+                                                                          rel=1e-12)
+    # each rope's weight is carried by its two ends: the exit end pulls more, the rope sags
+    assert np.all(np.array(report['tensions_exit']['direct']) > t)
+    assert np.all(np.array(report['sag_m']['direct']) > 0.01)
+    assert report['cable_model'] == ['elastic_catenary'] * 3 and report['natural_frequencies_hz'] is None
+
+
+def test_weightless_catenary_cables_are_the_straight_ones(tmp_path):
+    _, straight = _info(tmp_path, 0.0, 'straight')
+    _, light = _info(tmp_path, '1.0e-12', 'elastic_catenary')          # YAML 1.1 needs the dot
+    a, b = json.loads(straight.stdout), json.loads(light.stdout)
+    for key in ('tensions', 'tensions_exit', 'unstrained_lengths'):
+        assert b[key]['direct'] == pytest.approx(a[key]['direct'], rel=1e-9), key
+    assert b['sag_m']['direct'] == pytest.approx([0.0] * 3, abs=1e-9)
+
+
+def test_a_catenary_with_the_eq13_law_or_in_the_plant_is_refused(tmp_path):
+    path, done = _info(tmp_path, 0.3, 'elastic_catenary', law='eq13')
+    assert done.returncode == 2 and 'law linear only' in done.stderr
+    with pytest.raises(ValueError, match='elastic_catenary, which the plant'):
+        make_plant_model(load_robot(str(path)))
