@@ -54,7 +54,10 @@ def test_heavy_cables_hold_the_platform_in_static_equilibrium_at_the_pose(tmp_pa
     # each rope's weight is carried by its two ends: the exit end pulls more, the rope sags
     assert np.all(np.array(report['tensions_exit']['direct']) > t)
     assert np.all(np.array(report['sag_m']['direct']) > 0.01)
-    assert report['cable_model'] == ['elastic_catenary'] * 3 and report['natural_frequencies_hz'] is None
+    assert report['cable_model'] == ['elastic_catenary'] * 3 and report['static_deflection_m'] is None
+    # the ropes' sag softens the platform: its first mode is lower than on straight ropes at the pose
+    _, straight = _info(tmp_path, 0.0, 'straight')
+    assert report['natural_frequencies_hz'][0] < json.loads(straight.stdout)['natural_frequencies_hz'][0]
 
 
 def test_weightless_catenary_cables_are_the_straight_ones(tmp_path):
@@ -64,6 +67,7 @@ def test_weightless_catenary_cables_are_the_straight_ones(tmp_path):
     for key in ('tensions', 'tensions_exit', 'unstrained_lengths'):
         assert b[key]['direct'] == pytest.approx(a[key]['direct'], rel=1e-9), key
     assert b['sag_m']['direct'] == pytest.approx([0.0] * 3, abs=1e-9)
+    assert b['natural_frequencies_hz'] == pytest.approx(a['natural_frequencies_hz'], rel=1e-9)
 
 
 def test_a_catenary_with_the_eq13_law_or_in_the_plant_is_refused(tmp_path):

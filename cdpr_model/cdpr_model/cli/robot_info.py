@@ -13,7 +13,7 @@ import numpy as np
 from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
-from cdpr_model.mechanics.sagging import sagging_rest
+from cdpr_model.mechanics.sagging import sagging_modes, sagging_rest
 from cdpr_model.mechanics.statics import rest_tensions, static_deflection
 
 EXIT_BAD_POSE = 2
@@ -70,12 +70,14 @@ def analyse(robot_name: str, pose: Sequence[float], law: str = 'eq13') -> dict[s
         'sag_m': {m: v[3].tolist() for m, v in per_end.items()},
         'feasible': {m: bool(f) for m, f in feasible.items()},
     }
-    if sagging:                     # the modes and the deflection of sagging cables are not built yet
-        report['natural_frequencies_hz'] = None
+    if sagging:                     # the deflection of sagging cables is not built yet, nor a body's modes
+        rest = next(r for r in rests.values() if r.feasible)
+        modes = sagging_modes(robot, x, rest).frequencies_hz.tolist() if robot.dof == 3 else None
+        report['natural_frequencies_hz'] = modes
         report['static_deflection_m'] = None
         return report
     tau = next(r.tensions for r in results.values() if r.feasible)
-    modes = natural_frequencies(robot, x, unstrained_lengths_for(robot, x, tau))
+    modes = natural_frequencies(robot, x, unstrained_lengths_for(robot, x, tau, law), law)
     deflection = static_deflection(robot, x, tau)
     report['natural_frequencies_hz'] = modes.frequencies_hz.tolist()
     report['static_deflection_m'] = {'rigid': deflection.rigid.tolist(),
@@ -95,11 +97,12 @@ def _print_table(report: dict[str, Any]) -> None:
         print(f"  unstrained lengths {m:<3} (m): {np.array(t)}  ({report['law']})")
     for m, t in report['sag_m'].items():
         print(f"  sag {m:<17} (m):   {np.array(t)}")
+    nf = report['natural_frequencies_hz']
+    print(f"  natural frequencies (Hz):   {np.array(nf) if nf is not None else 'not built (a body)'}")
     d = report['static_deflection_m']
     if d is None:
-        print('  natural frequencies and static deflection: not built for sagging cables')
+        print('  static deflection: not built for sagging cables')
         return
-    print(f"  natural frequencies (Hz):   {np.array(report['natural_frequencies_hz'])}")
     print(
         f"  static deflection rigid (m):         {np.array(d['rigid'])}  "
         f"|p|={np.linalg.norm(d['rigid'][:3]):.6f}"

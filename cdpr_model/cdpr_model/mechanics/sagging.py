@@ -15,13 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from cdpr_model.mechanics.catenary import sag, solve_cable
-from cdpr_model.mechanics.dynamics import gravity_wrench
+from cdpr_model.mechanics.catenary import sag, solve_cable, tangent_stiffness
+from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
+from cdpr_model.mechanics.elastic import Modes
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.tension_distribution import TensionDistribution
 
-__all__ = ['SaggingRest', 'sagging_rest']
+__all__ = ['SaggingRest', 'sagging_modes', 'sagging_rest']
 
 ITERATIONS = 100
 TANGENT_TOL = 1e-14           # rad: the tangents' largest change at which the fixed point is taken
@@ -112,3 +113,35 @@ def sagging_rest(robot: Robot, x: np.ndarray, method: str = 'auto', law: str = '
     raise ValueError(f'the catenary tangents at {np.asarray(x).tolist()} did not settle in {ITERATIONS} '
                      f'rounds (last change {change:.3g} rad)')
 
+
+
+def sagging_modes(robot: Robot, x: np.ndarray, rest: SaggingRest) -> Modes:
+    """Natural frequencies of a point mass on sagging cables: K = -sum of the cables' tangent stiffness.
+
+    The straight cables' terms are the ``linear`` law's, k d d' + (tau / l)(I - d d'), which the
+    catenary's become as its weight goes to 0.
+
+    Raises:
+        ValueError: a rigid body (dof 6: its rotational terms are not built), or K not positive definite.
+    """
+    if robot.dof != 3:
+        raise ValueError('the modes on sagging cables are built for a point mass (dof 3) only')
+    geom = cable_geometry(robot, x)
+    p = np.asarray(x, float)[:3]
+    weight = robot.linear_mass * -float(robot.gravity[2])
+    k = np.zeros((3, 3))
+    for i, cable in enumerate(robot.cables):
+        if cable.cable_model == 'elastic_catenary':
+            k -= tangent_stiffness(p, robot.exit_points[i], rest.unstrained_lengths[i], cable.axial_rigidity,
+                                   weight[i])
+        else:
+            d = geom.unit_vectors[i]
+            k += (cable.axial_rigidity / rest.unstrained_lengths[i]) * np.outer(d, d) + \
+                (rest.tensions[i] / geom.lengths[i]) * (np.eye(3) - np.outer(d, d))
+    k = 0.5 * (k + k.T)
+    from scipy import linalg
+
+    w2, shapes = linalg.eigh(k, mass_matrix(robot, x))
+    if np.min(w2) <= 0.0:
+        raise ValueError(f'stiffness matrix not positive definite at {np.asarray(x).tolist()}')
+    return Modes(np.sqrt(w2) / (2 * np.pi), shapes, k)
