@@ -60,6 +60,22 @@ def test_heavy_cables_hold_the_platform_in_static_equilibrium_at_the_pose(tmp_pa
     assert report['natural_frequencies_hz'][0] < json.loads(straight.stdout)['natural_frequencies_hz'][0]
 
 
+def test_the_tension_bound_holds_at_the_end_that_carries_more(tmp_path):
+    """The heavy ropes' exit ends carry 108-146 N where the platform ends carry 79-117 N."""
+    path = tmp_path / 'tight.yaml'
+    path.write_text(ROBOT.format(mass=0.3, model='elastic_catenary').replace('tension_max: 5000.0',
+                                                                             'tension_max: 140.0'))
+    done = subprocess.run(['cdpr-robot-info', str(path), '--pose', *POSE, '--law', 'linear', '--json'],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and 'outside the static workspace' in done.stderr
+    relaxed = path.read_text().replace('tension_max: 140.0', 'tension_max: 150.0')
+    path.write_text(relaxed)
+    done = subprocess.run(['cdpr-robot-info', str(path), '--pose', *POSE, '--law', 'linear', '--json'],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert max(json.loads(done.stdout)['tensions_exit']['direct']) <= 150.0
+
+
 def test_weightless_catenary_cables_are_the_straight_ones(tmp_path):
     _, straight = _info(tmp_path, 0.0, 'straight')
     _, light = _info(tmp_path, '1.0e-12', 'elastic_catenary')          # YAML 1.1 needs the dot

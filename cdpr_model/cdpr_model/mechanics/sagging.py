@@ -1,7 +1,9 @@
 """A robot at rest with elastic-catenary cables: tensions at both ends, unstrained lengths and sags.
 
 The force on the platform is along each cable's end tangent, not its chord. The tension distribution
-(Eq. 5) is solved with the wrench matrix of the end tangents, each cable's unstrained length is the one
+(Eq. 5) is solved with the wrench matrix of the end tangents and bounds that hold at both ends (the
+larger end tension under ``tension_max``, the smaller over ``tension_min``), each cable's unstrained
+length is the one
 whose platform-end tension is the distribution's, and the tangents are taken again from those cables
 until they no longer change (a fixed point: the sag turns the tangents by little). Cables whose model is
 ``straight`` keep today's unstrained lengths of the ``linear`` law. Only the ``linear`` law is built for
@@ -86,10 +88,14 @@ def sagging_rest(robot: Robot, x: np.ndarray, method: str = 'auto', law: str = '
     exits = robot.exit_points
     weight = robot.linear_mass * -g[2]
     ea = robot.axial_rigidity
-    distribution = TensionDistribution(robot.tension_min, robot.tension_max, method)
     tangents = geom.unit_vectors.copy()
     n = robot.n_cables
+    gap = np.zeros(n)                  # N, exit-end minus platform-end tension of the last round
     for _ in range(ITERATIONS):
+        # the bounds hold at both ends: the larger end tension under tension_max, the smaller over
+        # tension_min, so the platform end's bounds narrow by the ends' difference
+        distribution = TensionDistribution(robot.tension_min + np.maximum(0.0, -gap),
+                                           robot.tension_max - np.maximum(0.0, gap), method)
         w_matrix = geom.wrench_matrix.copy()
         w_matrix[:3] = tangents.T
         if robot.dof == 6:
@@ -105,6 +111,7 @@ def sagging_rest(robot: Robot, x: np.ndarray, method: str = 'auto', law: str = '
             lengths[i] = _length_for(t[i], platform[i], exits[i], ea[i], weight[i])
             sol, forces[i], f_exit = solve_cable(platform[i], exits[i], lengths[i], ea[i], weight[i])
             exit_t[i], sags[i] = float(np.linalg.norm(f_exit)), sag(sol, lengths[i], ea[i], weight[i])
+        gap = exit_t - t
         new = forces / np.linalg.norm(forces, axis=1, keepdims=True)
         change = float(np.max(np.linalg.norm(new - tangents, axis=1)))
         tangents = np.where(catenary[:, None], new, tangents)
