@@ -348,6 +348,12 @@ def _recording(probe, since=0):
             for s in probe.status[since:] if s.code == NodeEvent.RECORDING]
 
 
+def _chunks_recorded(probe, ns, since=0):
+    """torque_command_chunk messages in the bag by the newest recorder report after ``since`` (0: none)."""
+    reports = _recording(probe, since)
+    return reports[-1].messages.get(f'{ns}/torque_command_chunk', 0) if reports else 0
+
+
 def _start_recorder(group, ns, bag, topics=RECORDED):
     params = {'output': str(bag), 'topics': [f'{ns}/{t}' for t in topics]}
     return _start(group, 'recorder', ns, params)
@@ -745,10 +751,18 @@ def test_controller_restarted_mid_run_resumes_safely_in_free_run(probe_env, tmp_
         def new_rejoin():
             return next((s.tick for s in probe.status[seen_before:] if s.code == 'rejoined'), None)
         assert probe.spin_for(60.0, until=lambda: new_rejoin() is not None), log()
+        at_rejoin = len(probe.status)
+        chunks_then = _chunks_recorded(probe, ns)
         # ... and then tracks to the goal of the motion and holds it (for 1.5 s after both the motion's
         # end and the rejoin)
         until = max(end_tick, new_rejoin()) + _ticks(robot, 1.5)
         assert probe.spin_for(90.0, until=lambda: probe.newest_tick > until), log()
+        # The recorder hears the restarted controller once discovery has matched them: 1.7 s in one
+        # in-tree run, not within the 1.5 s above in one CI run (2026-12-22). What is judged below needs
+        # two of its chunks after the rejoin in the bag: wait for the recorder to say it has them.
+        def heard_new():
+            return _chunks_recorded(probe, ns, at_rejoin) >= chunks_then + 2
+        assert probe.spin_for(60.0, until=heard_new), ('the recorder never recorded the new commands', log())
         assert all(n.proc.poll() is None for n in group.nodes if n is not ctl), log()
         rec = _finish(probe, group, recorder, bag, robot)
     rejoins = [s for s in probe.status[seen_before:] if s.code == 'rejoining']
