@@ -96,11 +96,13 @@ def test_controller_state_carries_the_tick_phase_and_error_of_the_pid_law():
         assert probe.spin_for(10.0, until=lambda: seen and seen[-1].tick >= 6), [m.tick for m in seen]
         assert group.dead() is None, group.dead().last_lines()
     probe.destroy_node()
-    # One message every 2 ticks the PID law ran on: ticks 1, 3, 5, 7. Discovery may lose the first
-    # state or reference (seen in CI: tick 2 alone), which shifts the windows by a tick; when each window
-    # ends is TrackingMonitor's, tested in simulated time (test_tracking_monitor.py).
+    # One message a window of 2 ticks the PID law ran on: ticks 1, 3, 5, 7 when every state and reference
+    # is taken in order. A state or reference the controller did not take in time skips a tick and shifts
+    # the windows (seen in CI: tick 2 alone at the start; 1, 3, 6 in the middle). When each window ends is
+    # TrackingMonitor's, tested in simulated time (test_tracking_monitor.py); here: throttled to windows of
+    # at least 2 ticks, each message right for its tick.
     ticks = [m.tick for m in seen]
-    assert len(ticks) >= 3 and ticks[0] in (1, 2) and all(b - a == 2 for a, b in pairwise(ticks)), ticks
+    assert len(ticks) >= 3 and ticks[0] in (1, 2) and all(b - a >= 2 for a, b in pairwise(ticks)), ticks
     for m in seen:
         q = qs[m.tick]
         assert m.phase == 'tracking' and list(m.q_ref) == [40.0] * 3 and list(m.q) == [q] * 3
