@@ -77,8 +77,9 @@ def test_a_parameter_the_data_cannot_fix_is_named_and_left_at_its_nominal_value(
     fit = identify(nominal, recording, sc.gains, delays=(1,))
     undetermined = {k for k, p in fit.parameters.items() if not p.determined}
     assert {'dry_friction', 'viscous_friction', 'damping'} <= undetermined, fit.parameters
+    kept = nominal_values(fit.robot)
     for k in undetermined:
-        assert getattr(fit.robot.actuator, k, None) in (None, fit.parameters[k].nominal)
+        assert kept[k] == fit.parameters[k].nominal, k
     assert fit.robot.actuator.dry_friction == nominal.actuator.dry_friction
 
 

@@ -89,8 +89,12 @@ def test_controller_state_carries_the_tick_phase_and_error_of_the_pid_law():
                               and probe.count_publishers(f'{ns}/controller_state') > 0)
         probe.spin_for(0.5)
         qs = [40.0 - 0.01 * k for k in range(8)]           # the error grows by 0.01 rad a tick
-        for k, q in enumerate(qs):
+        # the references first, so that each state finds its reference held (two topics keep no order
+        # between them)
+        for k in range(len(qs)):
             probe.ref_pub.publish(_ref(k))
+        probe.spin_for(0.3)
+        for k, q in enumerate(qs):
             probe.state_pub.publish(_state(k, q=q))
             probe.spin_for(0.05)
         assert probe.spin_for(10.0, until=lambda: seen and seen[-1].tick >= 6), [m.tick for m in seen]

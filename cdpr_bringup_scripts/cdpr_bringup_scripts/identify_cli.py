@@ -36,25 +36,18 @@ def _excitation(args: argparse.Namespace) -> int:
     return 0
 
 
-def _gains(robot: Robot) -> PidGains:
-    """The controller's gains from its robot file (as the scenario builds them)."""
-    c = robot.control
-    return PidGains(c.kp, c.kd, c.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
-
-
 def identified_text(robot: Robot, fit: Identification, bag: Path) -> str:
     """``robot``'s file with the determined values and the delay, each commented with its standard error.
 
     Raises:
-        ValueError: the written file does not load back to the fitted values.
+        ValueError: the file's text cannot take a value (``edit_robot_text``).
     """
     source = Path(robot.source)
     changes = {name: Change(p.value, f'{UNITS[name]}, fitted from {bag.name}: stderr {p.stderr:.3g}, '
                                      f'file {p.nominal:.6g}')
                for name, p in fit.parameters.items() if p.determined}
     changes['delay_ticks'] = Change(fit.delay_ticks, f'ticks, fitted from {bag.name}')
-    text = edit_robot_text(source.read_text(encoding='utf-8'), changes)
-    return text
+    return edit_robot_text(source.read_text(encoding='utf-8'), changes)
 
 
 def _fit(args: argparse.Namespace) -> int:
@@ -71,7 +64,7 @@ def _fit(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     friction = args.friction or got.info.get('friction', 'literal')
     law = args.law or got.info.get('law', 'eq13')
-    fit = identify(robot, got.recording, _gains(robot), law, friction)
+    fit = identify(robot, got.recording, PidGains.of_robot(robot), law, friction)
     try:
         text = identified_text(robot, fit, args.bag)
         args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -156,7 +149,7 @@ def _demo(args: argparse.Namespace) -> int:
             recording = read_recording(Path(tmp) / 'bag', robot).recording
         else:
             recording = recording_of_run(sc, run_model(sc, 'elasto_static_consistent'))
-    fit = identify(robot, recording, _gains(robot))
+    fit = identify(robot, recording, PidGains.of_robot(robot))
     true = nominal_values(truth)
     print(f'fit of {recording.q.shape[0]} ticks in {fit.seconds:.1f} s')
     print(f'{"parameter":18} {"file":>11} {"truth":>11} {"fitted":>11} {"error":>9} {"stderr":>9} {"z":>6}')

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from cdpr_model.mechanics.robot import Robot
+
 __all__ = ['PidGains', 'PidState', 'applied_command_tick', 'initial_controller_state', 'pid_torque']
 
 
@@ -27,6 +29,12 @@ class PidGains:
     inertia: float              # I, kg m^2 (Eq. 7)
     torque_max: float           # N m
     dt: float                   # Delta t_a, s
+
+    @classmethod
+    def of_robot(cls, robot: Robot) -> PidGains:
+        """The gains of a robot file's ``control`` section, with its actuator's inertia and limit."""
+        c = robot.control
+        return cls(c.kp, c.kd, c.ki, robot.actuator.inertia, robot.actuator.torque_max, c.dt_feedback)
 
 
 @dataclass

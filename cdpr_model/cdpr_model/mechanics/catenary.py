@@ -94,11 +94,6 @@ class CableSolution:
         """N, the tension at the exit end."""
         return math.hypot(self.h, self.v)
 
-    @property
-    def tension_platform(self) -> float:
-        """N, the tension at the platform end."""
-        return math.hypot(self.h, self.v_platform)
-
 
 def solve_plane(span: float, rise: float, l0: float, ea: float, w: float) -> CableSolution:
     """(H, V) that put the exit end at (span, rise) from the platform end (Newton on Eq. 2.32-2.33).

@@ -27,6 +27,7 @@ from cdpr_model.mechanics.tension_distribution import TensionDistribution
 __all__ = ['SaggingRest', 'sagging_modes', 'sagging_rest']
 
 ITERATIONS = 100
+BRACKET = tuple(min(0.5, 1e-6 * 2.0 ** k) for k in range(21))   # relative steps of the bracket search
 TANGENT_TOL = 1e-14           # rad: the tangents' largest change at which the fixed point is taken
 
 
@@ -51,14 +52,20 @@ def _length_for(tension: float, platform: np.ndarray, exit_point: np.ndarray, ea
     def excess(l0: float) -> float:
         return float(np.linalg.norm(solve_cable(platform, exit_point, l0, ea, w)[1])) - tension
 
-    lo, hi, f = straight, straight, 1e-6           # excess falls as the cable gets longer: bracket it
-    while excess(lo) <= 0.0:
-        f = min(2.0 * f, 0.5)
+    # excess falls as the cable gets longer: bracket it, from the straight cable's length out to half
+    # and to twice it
+    lo, hi = straight, straight
+    for f in BRACKET:
+        if excess(lo) > 0.0:
+            break
         lo = straight * (1.0 - f)
-    f = 1e-6
-    while excess(hi) >= 0.0:
-        f *= 2.0
-        hi = straight * (1.0 + f)
+    for f in BRACKET:
+        if excess(hi) < 0.0:
+            break
+        hi = straight * (1.0 + 2.0 * f)
+    if not excess(lo) > 0.0 > excess(hi):
+        raise ValueError(f'no unstrained length between {lo:.6g} and {hi:.6g} m gives a platform-end '
+                         f'tension of {tension:.6g} N')
     return float(brentq(excess, lo, hi, xtol=1e-15 * chord, rtol=8.9e-16, maxiter=200))
 
 
@@ -109,8 +116,8 @@ def sagging_rest(robot: Robot, x: np.ndarray, method: str = 'auto', law: str = '
                 forces[i], exit_t[i] = t[i] * tangents[i], t[i]
                 continue
             lengths[i] = _length_for(t[i], platform[i], exits[i], ea[i], weight[i])
-            sol, forces[i], f_exit = solve_cable(platform[i], exits[i], lengths[i], ea[i], weight[i])
-            exit_t[i], sags[i] = float(np.linalg.norm(f_exit)), sag(sol, lengths[i], ea[i], weight[i])
+            sol, forces[i], _ = solve_cable(platform[i], exits[i], lengths[i], ea[i], weight[i])
+            exit_t[i], sags[i] = sol.tension_exit, sag(sol, lengths[i], ea[i], weight[i])
         gap = exit_t - t
         new = forces / np.linalg.norm(forces, axis=1, keepdims=True)
         change = float(np.max(np.linalg.norm(new - tangents, axis=1)))

@@ -231,9 +231,7 @@ def build_scenario(
     rigid = rigid_feedforward(
         robot, traj, settings.tension_method, friction_velocity_scale=settings.model_friction_scale
     )
-    gains = PidGains(
-        ctl.kp, ctl.kd, ctl.ki, robot.actuator.inertia, robot.actuator.torque_max, ctl.dt_feedback
-    )
+    gains = PidGains.of_robot(robot)
     plant = make_plant_model(
         robot, settings.model_friction, settings.law, settings.substeps, settings.near_dry_velocity
     )

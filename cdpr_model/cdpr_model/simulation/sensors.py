@@ -30,11 +30,6 @@ class SensorSettings:
             raise ValueError(f'torque_noise must be a finite standard deviation >= 0 N m, got '
                              f'{self.torque_noise}')
 
-    @property
-    def exact(self) -> bool:
-        """Nothing is altered."""
-        return self.encoder_counts == 0 and self.torque_noise == 0.0
-
 
 def encoder_quantum(counts: int) -> float:
     """One encoder count in rad (0.0 for an exact encoder, ``counts`` = 0)."""
