@@ -205,7 +205,7 @@ def test_the_executor_never_serves_a_hot_path_subscription_and_the_hot_path_take
 
 def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_over_dds(ros_context):
     # cdpr_ros.intra: the bus hands the object over; DDS carries it only while someone else listens
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message
 
     from cdpr_ros import intra
     from cdpr_ros.hot_path import HotPath, hot_group
@@ -228,8 +228,11 @@ def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_o
         side = path.entries[0][2]
         sent = msg.ActuatorState(tick=1)
         intra.publish(pub, sent)
-        written = serialize_message(sent)                   # the object in-process, its bytes to DDS
-        assert list(side.queue) == [sent] and [(c.number, c.data) for c in side.copies] == [(1, written)]
+        # the object in-process, its bytes to DDS; those are compared as messages: a serialisation's
+        # alignment padding is whatever the buffer held, so two serialisations of one message may differ
+        assert list(side.queue) == [sent] and [c.number for c in side.copies] == [1]
+        written = side.copies[0].data
+        assert deserialize_message(written, msg.ActuatorState) == sent
         while not outside and time.monotonic() < deadline:
             rclpy.spin_once(c, timeout_sec=0.05)
         assert [m.tick for m in outside] == [1]
@@ -251,11 +254,12 @@ def test_in_a_composition_a_message_reaches_in_process_readers_once_and_others_o
         # it was not written in the bus's call. By its bytes alone it was taken for the copy and dropped.
         same = msg.ActuatorState(tick=3)
         intra.publish(pub, same)
-        assert [(c.number, c.data) for c in side.copies] == [(2, serialize_message(same))]
+        assert [c.number for c in side.copies] == [2]
+        assert deserialize_message(side.copies[0].data, msg.ActuatorState) == same
         lost = []
         while not lost and time.monotonic() < deadline:
             lost = take_waiting(sub, raw=True)                       # the copy, not handed to the bus
-        foreign.publish(serialize_message(msg.ActuatorState(tick=3)))    # its bytes, padding and all
+        foreign.publish(lost[0][0])                          # the copy's bytes, padding and all
         taken = []
         while not taken and time.monotonic() < deadline:
             taken = take_waiting(sub, raw=True)

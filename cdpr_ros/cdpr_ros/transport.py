@@ -55,7 +55,7 @@ def installed_versions() -> dict[str, str | None]:
 def _layout_problem() -> str | None:
     """What of the internals the fast path uses is missing or behaves otherwise here, or None."""
     from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message, serialize_message
     from std_msgs.msg import Header
 
     from cdpr_msgs.msg import ActuatorState
@@ -76,7 +76,8 @@ def _layout_problem() -> str | None:
     if decode(serialize_message(msg), ActuatorState) != msg:
         return 'the CDR decoder does not read back what rclpy serialises'
     built = builder(ActuatorState)(**fields)
-    if serialize_message(built) != serialize_message(msg):
+    # judged as messages, not bytes: a serialisation's alignment padding is whatever its buffer held
+    if built != msg or deserialize_message(serialize_message(built), ActuatorState) != msg:
         return 'a built message does not serialise as the generated one'
     return None
 
