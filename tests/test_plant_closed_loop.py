@@ -34,7 +34,8 @@ def test_compiled_derivative_equals_numpy_reference(name, friction):
     zeta = rng.normal(0, 0.2, model.n)
     out = np.empty(y.size)
     n = model.n
-    _derivative(y, zeta, model.kernel, out, np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
+    _derivative(y, zeta, model.kernel, out, np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n),
+                np.empty(n))
     assert np.allclose(out, plant_derivative_numpy(robot, model, y, zeta), rtol=1e-9, atol=1e-9)
 
 

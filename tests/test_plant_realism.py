@@ -173,11 +173,13 @@ def test_the_damped_cables_compiled_derivative_equals_the_numpy_reference(name, 
     y[2 * model.n + model.dof:] = rng.normal(0, 0.05, model.dof)      # and the platform moves
     zeta = rng.normal(0, 0.2, model.n)
     out, n = np.empty(y.size), model.n
-    _derivative(y, zeta, model.kernel, out, np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
+    _derivative(y, zeta, model.kernel, out, np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n),
+                np.empty(n))
     assert np.allclose(out, plant_derivative_numpy(robot, model, y, zeta), rtol=1e-9, atol=1e-9)
     undamped = np.empty(y.size)
     plain = make_plant_model(load_robot(name), law=law)
-    _derivative(y, zeta, plain.kernel, undamped, np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n))
+    _derivative(y, zeta, plain.kernel, undamped, np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty(n),
+                np.empty(n))
     assert not np.allclose(out, undamped)
 
 

@@ -37,15 +37,16 @@ def _info(tmp_path, mass, model, law='linear'):
     return path, done
 
 
-def test_heavy_cables_hold_the_platform_in_static_equilibrium_at_the_pose(tmp_path):
-    path, done = _info(tmp_path, 0.3, 'elastic_catenary')
+@pytest.mark.parametrize('law', ['linear', 'eq13'])
+def test_heavy_cables_hold_the_platform_in_static_equilibrium_at_the_pose(tmp_path, law):
+    path, done = _info(tmp_path, 0.3, 'elastic_catenary', law)
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     robot = load_robot(str(path))
     t, l0 = np.array(report['tensions']['direct']), np.array(report['unstrained_lengths']['direct'])
     weight = robot.linear_mass * 9.81
     forces = [solve_cable(np.array(POSE, float), robot.exit_points[i], l0[i], robot.axial_rigidity[i],
-                          weight[i]) for i in range(3)]
+                          weight[i], law) for i in range(3)]
     total = sum(f[1] for f in forces) + robot.mass * robot.gravity
     assert np.abs(total).max() <= 1e-9                                        # N
     assert [float(np.linalg.norm(f[1])) for f in forces] == pytest.approx(t, rel=1e-12)
@@ -54,9 +55,15 @@ def test_heavy_cables_hold_the_platform_in_static_equilibrium_at_the_pose(tmp_pa
     # each rope's weight is carried by its two ends: the exit end pulls more, the rope sags
     assert np.all(np.array(report['tensions_exit']['direct']) > t)
     assert np.all(np.array(report['sag_m']['direct']) > 0.01)
-    assert report['cable_model'] == ['elastic_catenary'] * 3 and report['static_deflection_m'] is None
+    assert report['cable_model'] == ['elastic_catenary'] * 3
+    # set to their chords the sagging ropes are too short and lift the platform by centimetres; with
+    # the straight cables' stretch compensated (shorter still), by more; with the catenary's lengths
+    # it stays at the pose
+    drop = report['static_deflection_m']
+    assert 0.01 < drop['rigid'][2] < drop['elasto_static'][2]
+    assert np.abs(drop['elasto_static_catenary']).max() <= 1e-9
     # the ropes' sag softens the platform: its first mode is lower than on straight ropes at the pose
-    _, straight = _info(tmp_path, 0.0, 'straight')
+    _, straight = _info(tmp_path, 0.0, 'straight', law)
     assert report['natural_frequencies_hz'][0] < json.loads(straight.stdout)['natural_frequencies_hz'][0]
 
 
@@ -76,18 +83,26 @@ def test_the_tension_bound_holds_at_the_end_that_carries_more(tmp_path):
     assert max(json.loads(done.stdout)['tensions_exit']['direct']) <= 150.0
 
 
-def test_weightless_catenary_cables_are_the_straight_ones(tmp_path):
-    _, straight = _info(tmp_path, 0.0, 'straight')
-    _, light = _info(tmp_path, '1.0e-12', 'elastic_catenary')          # YAML 1.1 needs the dot
+@pytest.mark.parametrize('law', ['linear', 'eq13'])
+def test_weightless_catenary_cables_are_the_straight_ones(tmp_path, law):
+    _, straight = _info(tmp_path, 0.0, 'straight', law)
+    _, light = _info(tmp_path, '1.0e-12', 'elastic_catenary', law)          # YAML 1.1 needs the dot
     a, b = json.loads(straight.stdout), json.loads(light.stdout)
     for key in ('tensions', 'tensions_exit', 'unstrained_lengths'):
         assert b[key]['direct'] == pytest.approx(a[key]['direct'], rel=1e-9), key
     assert b['sag_m']['direct'] == pytest.approx([0.0] * 3, abs=1e-9)
     assert b['natural_frequencies_hz'] == pytest.approx(a['natural_frequencies_hz'], rel=1e-9)
+    for key in ('rigid', 'elasto_static'):
+        got, want = b['static_deflection_m'][key], a['static_deflection_m'][key]
+        assert got == pytest.approx(want, rel=1e-6, abs=1e-12)
 
 
-def test_a_catenary_with_the_eq13_law_or_in_the_plant_is_refused(tmp_path):
-    path, done = _info(tmp_path, 0.3, 'elastic_catenary', law='eq13')
-    assert done.returncode == 2 and 'law linear only' in done.stderr
-    with pytest.raises(ValueError, match='elastic_catenary, which the plant'):
+def test_a_damped_catenary_or_one_under_sideways_gravity_is_refused_by_the_plant(tmp_path):
+    path = tmp_path / 'damped.yaml'
+    heavy = ROBOT.format(mass=0.3, model='elastic_catenary')
+    path.write_text(heavy.replace('linear_mass: 0.3,', 'linear_mass: 0.3, damping: 5.0,'))
+    with pytest.raises(ValueError, match='damped elastic catenaries'):
+        make_plant_model(load_robot(str(path)))
+    path.write_text(heavy.replace('[0.0, 0.0, -9.81]', '[0.0, 1.0, -9.81]'))
+    with pytest.raises(ValueError, match='hangs along -z'):
         make_plant_model(load_robot(str(path)))

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
+from cdpr_model.mechanics.elastic import natural_frequencies, static_equilibrium, unstrained_lengths_for
 from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import RobotFileError, load_robot
 from cdpr_model.mechanics.sagging import sagging_modes, sagging_rest
@@ -25,7 +25,7 @@ def analyse(robot_name: str, pose: Sequence[float], law: str = 'eq13') -> dict[s
     Args:
         robot_name: shipped robot name or robot file path.
         pose: pose, m (and rad).
-        law: the cable law of the unstrained lengths (an elastic catenary: ``linear`` only).
+        law: the cable law of the unstrained lengths (element by element in an elastic catenary).
 
     Returns:
         The report with the keys documented in cdpr_model/README.md.
@@ -70,15 +70,21 @@ def analyse(robot_name: str, pose: Sequence[float], law: str = 'eq13') -> dict[s
         'sag_m': {m: v[3].tolist() for m, v in per_end.items()},
         'feasible': {m: bool(f) for m, f in feasible.items()},
     }
-    if sagging:                     # the deflection of sagging cables is not built yet, nor a body's modes
+    if sagging:
         rest = next(r for r in rests.values() if r.feasible)
-        modes = sagging_modes(robot, x, rest).frequencies_hz.tolist() if robot.dof == 3 else None
-        report['natural_frequencies_hz'] = modes
-        report['static_deflection_m'] = None
+        report['natural_frequencies_hz'] = sagging_modes(robot, x, rest, law).frequencies_hz.tolist()
+        # where the platform settles on catenaries whose unstrained lengths are the chords (rigid), the
+        # straight cables' elasto-static ones, or the catenary's own (sag and stretch compensated)
+        straight = rest_tensions(robot, x, methods[0])
+        settle = {'rigid': geom.lengths,
+                  'elasto_static': unstrained_lengths_for(robot, x, straight.tensions, law),
+                  'elasto_static_catenary': rest.unstrained_lengths}
+        report['static_deflection_m'] = {k: (static_equilibrium(robot, l0, x, law).pose - x).tolist()
+                                         for k, l0 in settle.items()}
         return report
     tau = next(r.tensions for r in results.values() if r.feasible)
     modes = natural_frequencies(robot, x, unstrained_lengths_for(robot, x, tau, law), law)
-    deflection = static_deflection(robot, x, tau)
+    deflection = static_deflection(robot, x, tau, law)
     report['natural_frequencies_hz'] = modes.frequencies_hz.tolist()
     report['static_deflection_m'] = {'rigid': deflection.rigid.tolist(),
                                      'elasto_static': deflection.elasto_static.tolist()}
@@ -97,12 +103,10 @@ def _print_table(report: dict[str, Any]) -> None:
         print(f"  unstrained lengths {m:<3} (m): {np.array(t)}  ({report['law']})")
     for m, t in report['sag_m'].items():
         print(f"  sag {m:<17} (m):   {np.array(t)}")
-    nf = report['natural_frequencies_hz']
-    print(f"  natural frequencies (Hz):   {np.array(nf) if nf is not None else 'not built (a body)'}")
+    print(f"  natural frequencies (Hz):   {np.array(report['natural_frequencies_hz'])}")
     d = report['static_deflection_m']
-    if d is None:
-        print('  static deflection: not built for sagging cables')
-        return
+    if 'elasto_static_catenary' in d:
+        print(f"  static deflection elasto_static_catenary (m): {np.array(d['elasto_static_catenary'])}")
     print(
         f"  static deflection rigid (m):         {np.array(d['rigid'])}  "
         f"|p|={np.linalg.norm(d['rigid'][:3]):.6f}"
@@ -121,7 +125,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         '--pose', type=float, nargs='+', required=True, help='X Y Z [PHI THETA PSI], m and rad'
     )
     parser.add_argument('--law', choices=('eq13', 'linear'), default='eq13',
-                        help='cable law of the unstrained lengths (an elastic catenary: linear)')
+                        help='cable law of the unstrained lengths (element by element in a catenary)')
     parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
     args = parser.parse_args(argv)
     try:

@@ -55,6 +55,8 @@ class RigidFeedforward:
     zeta_rg: np.ndarray         # (N, n), N m
     zeta_f: np.ndarray          # (N, n), N m
     method: str                 # tension distribution method used
+    tensions_exit: np.ndarray | None = None     # (N, n), N, at the drums' end: elastic catenaries only
+    unstrained: np.ndarray | None = None        # (N, n), m, the catenaries' elasto-static lengths
 
     @property
     def min_tension(self) -> float:
@@ -287,6 +289,9 @@ def sample_feedforward(
         raise ValueError(
             f'reference model {model!r} needs a whole trajectory; streamed samples take {STREAMABLE_MODELS}'
         )
+    if any(c.cable_model == 'elastic_catenary' and c.linear_mass > 0.0 for c in robot.cables):
+        raise ValueError(f'robot {robot.name!r} has sagging cables: their references need a whole trajectory '
+                         '(goal_trajectory is refused; goal_pose, goal_path and follow_path serve them)')
     arrays = {'pose': pose, 'twist': twist, 'acceleration': acceleration}
     for name, value in arrays.items():
         a = np.asarray(value, dtype=float)

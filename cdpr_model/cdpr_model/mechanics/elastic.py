@@ -267,9 +267,14 @@ def static_equilibrium(
     """
     unstrained = np.asarray(unstrained, dtype=float)
     wg = gravity_wrench(robot)
+    if any(c.cable_model == 'elastic_catenary' and c.linear_mass > 0.0 for c in robot.cables):   # sagging
+        from cdpr_model.mechanics.sagging import catenary_wrench  # it builds on this module
+        cables = catenary_wrench
+    else:
+        cables = elastic_wrench
 
     def residual(x: np.ndarray) -> np.ndarray:
-        r: np.ndarray = elastic_wrench(robot, x, unstrained, law) + wg
+        r: np.ndarray = cables(robot, x, unstrained, law) + wg
         return r
 
     from scipy import optimize
@@ -284,4 +289,7 @@ def static_equilibrium(
         raise ValueError(f'no elastic equilibrium found: {sol.message} (residual {res:.3g} N)')
     g = cable_geometry(robot, sol.x)
     tau = cable_tensions(g.lengths, unstrained, robot.axial_rigidity, law)
+    if cables is not elastic_wrench:              # the catenaries' platform-end tensions
+        from cdpr_model.mechanics.sagging import cable_forces
+        tau = np.linalg.norm(cable_forces(robot, sol.x, unstrained, law), axis=1)
     return Equilibrium(sol.x, tau, tau <= 0.0, res)

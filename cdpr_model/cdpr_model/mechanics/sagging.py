@@ -1,13 +1,15 @@
-"""A robot at rest with elastic-catenary cables: tensions at both ends, unstrained lengths and sags.
+"""Robots with elastic-catenary cables at rest or along a motion: both ends' tensions, lengths, sags.
 
-The force on the platform is along each cable's end tangent, not its chord. The tension distribution
-(Eq. 5) is solved with the wrench matrix of the end tangents and bounds that hold at both ends (the
-larger end tension under ``tension_max``, the smaller over ``tension_min``), each cable's unstrained
-length is the one
-whose platform-end tension is the distribution's, and the tangents are taken again from those cables
-until they no longer change (a fixed point: the sag turns the tangents by little). Cables whose model is
-``straight`` keep today's unstrained lengths of the ``linear`` law. Only the ``linear`` law is built for
-the catenary: Irvine's elements stretch by Hooke's law on their unstrained length.
+The force on the platform is along each cable's end tangent, not its chord: a catenary of unstrained
+length l0 pulls with f_i(l0), which traces a curve as l0 changes. The tension distribution (Eq. 5) is
+solved for the platform-end tensions T with each cable's force linearised on that curve,
+f_i ~ f_i + (df_i/dT_i)(T_i' - T_i) (a straight cable's is T d_i exactly), and each catenary's l0 moved
+by (T_i' - T_i) / (dT_i/dl0) (:func:`~cdpr_model.mechanics.catenary.catenary_states`): Newton's method
+on the equilibrium, whose solution satisfies the distribution's own criterion with the exact
+Jacobian. The bounds hold at both ends (the larger end tension under ``tension_max``, the smaller
+over ``tension_min``): the platform end's narrow by each cable's largest end-to-end difference.
+Straight cables keep the elasto-static lengths of Sec. 3.2.2. Both cable laws hold element by element
+(:mod:`cdpr_model.mechanics.catenary`).
 """
 
 from __future__ import annotations
@@ -15,20 +17,136 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
-from cdpr_model.mechanics.catenary import sag, solve_cable, tangent_stiffness
+from cdpr_model.mechanics.catenary import (
+    catenary_states,
+    law_code,
+    lengths_for_tensions,
+    sag,
+    solve_cable,
+    tangent_stiffness,
+)
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
-from cdpr_model.mechanics.elastic import Modes
-from cdpr_model.mechanics.kinematics import cable_geometry
+from cdpr_model.mechanics.elastic import Modes, _perturbed_pose, elasto_static_elongation
+from cdpr_model.mechanics.kinematics import cable_geometry, rotation_matrix
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.tension_distribution import TensionDistribution
 
-__all__ = ['SaggingRest', 'sagging_modes', 'sagging_rest']
+__all__ = ['SaggingRest', 'SaggingStatics', 'cable_forces', 'catenary_wrench', 'sagging_cables',
+           'sagging_modes', 'sagging_rest', 'sagging_statics']
 
-ITERATIONS = 100
-BRACKET = tuple(min(0.5, 1e-6 * 2.0 ** k) for k in range(21))   # relative steps of the bracket search
-TANGENT_TOL = 1e-14           # rad: the tangents' largest change at which the fixed point is taken
+ROUNDS = 60
+TENSION_TOL = 1e-12           # the largest tension step (relative to the largest tension) ending Newton
+FLOOR = 1e-9                  # ... or under which it stops once a step no longer halves (rounding's floor)
+
+
+def sagging_cables(robot: Robot) -> np.ndarray:
+    """(n,) bool: the cables that are elastic catenaries with a weight."""
+    return np.array([c.cable_model == 'elastic_catenary' and c.linear_mass > 0.0 for c in robot.cables])
+
+
+@dataclass(frozen=True)
+class SaggingStatics:
+    """K samples of a robot on sagging cables under given external wrenches."""
+
+    tensions: np.ndarray             # (K, n) N, at the platform end
+    tensions_exit: np.ndarray        # (K, n) N, at the exit end
+    unstrained_lengths: np.ndarray   # (K, n) m
+    forces: np.ndarray               # (K, n, 3) N, base frame: what each cable applies on the platform
+    feasible: np.ndarray             # (K,) bool: the distribution's
+    messages: tuple[str, ...]        # (K,) its reasons, '' where feasible
+    rounds: int                      # Newton rounds taken
+
+
+def _platform_points(robot: Robot, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K, n, 3) anchor offsets R a_i and platform ends p + R a_i of K poses, m."""
+    k_count = len(poses)
+    if robot.dof == 6:
+        rot = np.array([rotation_matrix(o) for o in poses[:, 3:]])
+        anchors = np.einsum('kij,nj->kni', rot, robot.anchor_points)
+    else:
+        anchors = np.zeros((k_count, robot.n_cables, 3))
+    return anchors, poses[:, None, :3] + anchors
+
+
+def sagging_statics(robot: Robot, poses: np.ndarray, wrench_ex: np.ndarray, law: str = 'eq13',
+                    method: str = 'auto', solver: str | None = None) -> SaggingStatics:
+    """Tensions and unstrained lengths that hold K poses under external wrenches ``wrench_ex`` (Eq. 5).
+
+    Args:
+        robot: the robot (gravity along -z where a cable sags).
+        poses: (K, m) poses, m (and rad).
+        wrench_ex: (K, m) external wrenches on the platform, N (and N m): gravity and inertia.
+        law: the cables' law, ``eq13`` or ``linear``.
+        method: tension distribution method.
+        solver: QP backend for method ``qp``.
+
+    Raises:
+        ValueError: gravity not along -z, a sample with no catenary holding it, or no convergence.
+    """
+    poses = np.asarray(poses, float).reshape(-1, robot.dof)
+    wrench_ex = np.asarray(wrench_ex, float).reshape(-1, robot.dof)
+    sagging = sagging_cables(robot)
+    g = np.asarray(robot.gravity, float)
+    if sagging.any() and (g[0] != 0.0 or g[1] != 0.0 or g[2] >= 0.0):
+        raise ValueError(f'the catenary hangs along -z: gravity must be [0, 0, -g], got {g.tolist()}')
+    anchors, platform = _platform_points(robot, poses)
+    chords = robot.exit_points[None] - platform
+    lengths = np.linalg.norm(chords, axis=2)
+    units = chords / lengths[..., None]
+    weight = np.where(sagging, robot.linear_mass * -g[2], 0.0)
+    ea, code = robot.axial_rigidity, law_code(law)
+    t = np.zeros_like(lengths)
+    l0 = lengths.copy()
+    gap = np.zeros(robot.n_cables)
+    first, last = True, np.inf
+    for rounds in range(1, ROUNDS + 1):  # noqa: B007  # the count is reported
+        if first:                  # the straight cables' distribution, and the catenaries that carry it
+            forces, slopes = t[..., None] * units, units
+        else:
+            forces, t_a, t_b, slopes, dtdl, status = catenary_states(platform, robot.exit_points, l0, ea,
+                                                                     weight, code)
+            if np.any(status[:, sagging] != 0):
+                k, i = (int(v[0]) for v in np.nonzero(status * sagging))
+                raise ValueError(f'sample {k}, cable {i}: no elastic catenary of {l0[k, i]:.6g} m spans '
+                                 'the pose')
+            t = np.where(sagging, t_a, t)
+            forces = np.where(sagging[:, None], forces, t[..., None] * units)
+            slopes = np.where(sagging[:, None], slopes, units)
+            gap = np.max(np.where(sagging, t_b - t, 0.0), axis=0)
+        offset = (forces - slopes * t[..., None]).sum(axis=1)
+        w = np.swapaxes(slopes, 1, 2)
+        if robot.dof == 6:
+            w = np.concatenate([w, np.swapaxes(np.cross(anchors, slopes), 1, 2)], axis=1)
+            moments = np.cross(anchors, forces - slopes * t[..., None]).sum(axis=1)
+            offset = np.concatenate([offset, moments], axis=1)
+        batch = TensionDistribution(robot.tension_min + np.maximum(0.0, -gap),
+                                    robot.tension_max - np.maximum(0.0, gap), method, solver).solve_batch(
+                                        w, wrench_ex + offset)
+        step = batch.tensions - t
+        if first:
+            guess = lengths - elasto_static_elongation(lengths, batch.tensions, ea, law)
+            l0, *_ = lengths_for_tensions(platform, robot.exit_points, batch.tensions, ea, weight, code,
+                                          guess)
+            first = False
+        else:
+            l0 = np.where(sagging, l0 + step / np.where(sagging, dtdl, 1.0), l0)
+        t = batch.tensions
+        size, scale = float(np.max(np.abs(step))), max(1.0, float(np.max(t)))
+        # converged; or at the floor of the catenaries' own precision, where a step no longer halves
+        floor = size <= FLOOR * scale and size > 0.5 * last
+        if not np.all(batch.feasible) or size <= TENSION_TOL * scale or floor:
+            break
+        last = size
+    else:
+        raise ValueError(f'the sagging cables\' statics did not converge in {ROUNDS} rounds (last step '
+                         f'{np.max(np.abs(step)):.3g} N)')
+    forces, t_a, t_b, _, _, _ = catenary_states(platform, robot.exit_points, l0, ea, weight, code)
+    straight = ~sagging
+    l0[:, straight] = (lengths - elasto_static_elongation(lengths, t, ea, law))[:, straight]
+    forces[:, straight] = t[:, straight, None] * units[:, straight]
+    return SaggingStatics(np.where(sagging, t_a, t), np.where(sagging, t_b, t), l0, forces, batch.feasible,
+                          batch.messages, rounds)
 
 
 @dataclass(frozen=True)
@@ -44,31 +162,6 @@ class SaggingRest:
     message: str
 
 
-def _length_for(tension: float, platform: np.ndarray, exit_point: np.ndarray, ea: float, w: float) -> float:
-    """The unstrained length whose platform-end tension is ``tension`` (N)."""
-    chord = float(np.linalg.norm(exit_point - platform))
-    straight = chord * ea / (ea + tension)
-
-    def excess(l0: float) -> float:
-        return float(np.linalg.norm(solve_cable(platform, exit_point, l0, ea, w)[1])) - tension
-
-    # excess falls as the cable gets longer: bracket it, from the straight cable's length out to half
-    # and to twice it
-    lo, hi = straight, straight
-    for f in BRACKET:
-        if excess(lo) > 0.0:
-            break
-        lo = straight * (1.0 - f)
-    for f in BRACKET:
-        if excess(hi) < 0.0:
-            break
-        hi = straight * (1.0 + 2.0 * f)
-    if not excess(lo) > 0.0 > excess(hi):
-        raise ValueError(f'no unstrained length between {lo:.6g} and {hi:.6g} m gives a platform-end '
-                         f'tension of {tension:.6g} N')
-    return float(brentq(excess, lo, hi, xtol=1e-15 * chord, rtol=8.9e-16, maxiter=200))
-
-
 def sagging_rest(robot: Robot, x: np.ndarray, method: str = 'auto', law: str = 'linear') -> SaggingRest:
     """Tensions, unstrained lengths and sags that hold the platform at rest at ``x`` (Eq. 5).
 
@@ -76,85 +169,98 @@ def sagging_rest(robot: Robot, x: np.ndarray, method: str = 'auto', law: str = '
         robot: the robot (``cable_model`` and ``linear_mass`` per cable).
         x: pose, m (and rad).
         method: tension distribution method.
-        law: the cables' law; only ``linear`` for a catenary.
+        law: the cables' law, ``eq13`` or ``linear``.
 
     Raises:
-        ValueError: ``law`` other than ``linear`` with a catenary cable, gravity not along -z, or no
-            fixed point.
+        ValueError: an unknown law, gravity not along -z, or no convergence.
     """
-    catenary = np.array([c.cable_model == 'elastic_catenary' for c in robot.cables])
-    if law != 'linear' and catenary.any():
-        raise ValueError(f'the elastic catenary is built for law linear only (Hooke on each element), '
-                         f'got {law!r}')
-    g = np.asarray(robot.gravity, float)
-    if catenary.any() and (g[0] != 0.0 or g[1] != 0.0 or g[2] >= 0.0):
-        raise ValueError(f'the catenary hangs along -z: gravity must be [0, 0, -g], got {g.tolist()}')
-    geom = cable_geometry(robot, x)
-    p = np.asarray(x, float)[:3]
-    platform = p + geom.anchors_base
-    exits = robot.exit_points
-    weight = robot.linear_mass * -g[2]
-    ea = robot.axial_rigidity
-    tangents = geom.unit_vectors.copy()
-    n = robot.n_cables
-    gap = np.zeros(n)                  # N, exit-end minus platform-end tension of the last round
-    for _ in range(ITERATIONS):
-        # the bounds hold at both ends: the larger end tension under tension_max, the smaller over
-        # tension_min, so the platform end's bounds narrow by the ends' difference
-        distribution = TensionDistribution(robot.tension_min + np.maximum(0.0, -gap),
-                                           robot.tension_max - np.maximum(0.0, gap), method)
-        w_matrix = geom.wrench_matrix.copy()
-        w_matrix[:3] = tangents.T
-        if robot.dof == 6:
-            w_matrix[3:] = np.cross(geom.anchors_base, tangents).T
-        result = distribution.solve(w_matrix, gravity_wrench(robot))
-        t = result.tensions
-        lengths, forces, exit_t, sags = np.empty(n), np.empty((n, 3)), np.empty(n), np.zeros(n)
-        for i in range(n):
-            if not catenary[i]:
-                lengths[i] = geom.lengths[i] * ea[i] / (ea[i] + t[i])
-                forces[i], exit_t[i] = t[i] * tangents[i], t[i]
-                continue
-            lengths[i] = _length_for(t[i], platform[i], exits[i], ea[i], weight[i])
-            sol, forces[i], _ = solve_cable(platform[i], exits[i], lengths[i], ea[i], weight[i])
-            exit_t[i], sags[i] = sol.tension_exit, sag(sol, lengths[i], ea[i], weight[i])
-        gap = exit_t - t
-        new = forces / np.linalg.norm(forces, axis=1, keepdims=True)
-        change = float(np.max(np.linalg.norm(new - tangents, axis=1)))
-        tangents = np.where(catenary[:, None], new, tangents)
-        if change <= TANGENT_TOL or not catenary.any():
-            return SaggingRest(t, exit_t, lengths, sags, forces, bool(result.feasible), result.message)
-    raise ValueError(f'the catenary tangents at {np.asarray(x).tolist()} did not settle in {ITERATIONS} '
-                     f'rounds (last change {change:.3g} rad)')
-
-
-
-def sagging_modes(robot: Robot, x: np.ndarray, rest: SaggingRest) -> Modes:
-    """Natural frequencies of a point mass on sagging cables: K = -sum of the cables' tangent stiffness.
-
-    The straight cables' terms are the ``linear`` law's, k d d' + (tau / l)(I - d d'), which the
-    catenary's become as its weight goes to 0.
-
-    Raises:
-        ValueError: a rigid body (dof 6: its rotational terms are not built), or K not positive definite.
-    """
-    if robot.dof != 3:
-        raise ValueError('the modes on sagging cables are built for a point mass (dof 3) only')
-    geom = cable_geometry(robot, x)
-    p = np.asarray(x, float)[:3]
+    x = np.asarray(x, float)
+    st = sagging_statics(robot, x[None], gravity_wrench(robot)[None], law, method)
+    platform = _platform_points(robot, x[None])[1][0]
     weight = robot.linear_mass * -float(robot.gravity[2])
-    k = np.zeros((3, 3))
+    sags = np.zeros(robot.n_cables)
+    for i in np.flatnonzero(sagging_cables(robot)):
+        l0 = float(st.unstrained_lengths[0, i])
+        ea = robot.cables[i].axial_rigidity
+        sol = solve_cable(platform[i], robot.exit_points[i], l0, ea, weight[i], law)[0]
+        sags[i] = sag(sol, l0, ea, weight[i], law=law)
+    return SaggingRest(st.tensions[0], st.tensions_exit[0], st.unstrained_lengths[0], sags, st.forces[0],
+                       bool(st.feasible[0]), st.messages[0])
+
+
+def cable_forces(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law: str = 'eq13',
+                 rotation: np.ndarray | None = None) -> np.ndarray:
+    """(n, 3) forces of the cables on the platform at pose x for unstrained lengths ``unstrained`` (m), N.
+
+    Catenary cables pull along their end tangents (:func:`~cdpr_model.mechanics.catenary.solve_cable`),
+    straight ones along their chords by the cable law; a slack straight cable pulls nothing.
+    """
+    from cdpr_model.mechanics.elastic import cable_tensions
+
+    geom = cable_geometry(robot, x, rotation)
+    platform = np.asarray(x, float)[:3] + geom.anchors_base
+    weight = robot.linear_mass * -float(robot.gravity[2])
+    tau = cable_tensions(geom.lengths, unstrained, robot.axial_rigidity, law)
+    forces: np.ndarray = tau[:, None] * geom.unit_vectors
     for i, cable in enumerate(robot.cables):
-        if cable.cable_model == 'elastic_catenary':
-            k -= tangent_stiffness(p, robot.exit_points[i], rest.unstrained_lengths[i], cable.axial_rigidity,
-                                   weight[i])
-        else:
-            d = geom.unit_vectors[i]
-            k += (cable.axial_rigidity / rest.unstrained_lengths[i]) * np.outer(d, d) + \
-                (rest.tensions[i] / geom.lengths[i]) * (np.eye(3) - np.outer(d, d))
-    k = 0.5 * (k + k.T)
+        if cable.cable_model == 'elastic_catenary' and weight[i] > 0.0:   # weightless: the straight cable
+            forces[i] = solve_cable(platform[i], robot.exit_points[i], float(unstrained[i]),
+                                    cable.axial_rigidity, float(weight[i]), law)[1]
+    return forces
+
+
+def catenary_wrench(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law: str = 'eq13',
+                    rotation: np.ndarray | None = None) -> np.ndarray:
+    """The cables' wrench on the platform (:func:`cable_forces`), N (and N m about P)."""
+    forces = cable_forces(robot, x, unstrained, law, rotation)
+    f: np.ndarray = forces.sum(axis=0)
+    if robot.dof == 3:
+        return f
+    anchors = cable_geometry(robot, x, rotation).anchors_base
+    wrench: np.ndarray = np.concatenate([f, np.cross(anchors, forces).sum(axis=0)])
+    return wrench
+
+
+def sagging_modes(robot: Robot, x: np.ndarray, rest: SaggingRest, law: str = 'eq13', step: float = 1e-7
+                  ) -> Modes:
+    """Natural frequencies on sagging cables: K = -d(cables' wrench)/dx at the rest's unstrained lengths.
+
+    A point mass sums the cables' tangent stiffness (the straight cables' terms are the law's,
+    k d d' + (tau / l)(I - d d'), which the catenary's become as its weight goes to 0); a rigid body
+    takes the central-difference Jacobian of :func:`catenary_wrench` for a small twist displacement
+    [dp, rotation vector], as :func:`~cdpr_model.mechanics.elastic.stiffness_matrix` does.
+
+    Raises:
+        ValueError: K not positive definite.
+    """
     from scipy import linalg
 
+    from cdpr_model.mechanics.elastic import cable_stiffness
+
+    x = np.asarray(x, float)
+    l0 = rest.unstrained_lengths
+    if robot.dof == 6:
+        k = np.zeros((6, 6))
+        for j in range(6):
+            dx = np.zeros(6)
+            dx[j] = step
+            xp, rp = _perturbed_pose(robot, x, dx)
+            xm, rm = _perturbed_pose(robot, x, -dx)
+            change = catenary_wrench(robot, xp, l0, law, rp) - catenary_wrench(robot, xm, l0, law, rm)
+            k[:, j] = -change / (2 * step)
+    else:
+        geom = cable_geometry(robot, x)
+        weight = robot.linear_mass * -float(robot.gravity[2])
+        axial = cable_stiffness(geom.lengths, l0, robot.axial_rigidity, law)
+        k = np.zeros((3, 3))
+        for i, cable in enumerate(robot.cables):
+            if cable.cable_model == 'elastic_catenary':
+                k -= tangent_stiffness(x, robot.exit_points[i], l0[i], cable.axial_rigidity, weight[i], law)
+            else:
+                d = geom.unit_vectors[i]
+                dd = np.outer(d, d)
+                k += axial[i] * dd + (rest.tensions[i] / geom.lengths[i]) * (np.eye(3) - dd)
+    k = 0.5 * (k + k.T)
     w2, shapes = linalg.eigh(k, mass_matrix(robot, x))
     if np.min(w2) <= 0.0:
         raise ValueError(f'stiffness matrix not positive definite at {np.asarray(x).tolist()}')

@@ -195,7 +195,10 @@ def window_reference(
     blend = _blend(sc.trajectory.time, origin)[:, None]
     if model == 'rigid':
         return Reference(model, r.q_rg.copy())                                        # Eq. (11)
-    dl_es = elasto_static_elongation(r.lengths, r.tensions, sc.robot.axial_rigidity, sc.plant.law)
+    if r.unstrained is None:
+        dl_es = elasto_static_elongation(r.lengths, r.tensions, sc.robot.axial_rigidity, sc.plant.law)
+    else:                                     # sagging cables: their sag and stretch together
+        dl_es = r.lengths - r.unstrained
     q_es = r.q_rg - blend * dl_es / chi                                               # Eq. (12)
     if model == 'elasto_static':
         return Reference(model, q_es)
@@ -203,6 +206,9 @@ def window_reference(
         t = sc.trajectory.time
         setpoints = consistent_setpoints(sc.robot, t, q_es, r.zeta_rg, sc.settings.model_friction_scale)
         return Reference(model, q_es, setpoints=setpoints)
+    if model == 'elasto_static_weight' and r.unstrained is not None:
+        raise ValueError('elasto_static_weight is built for straight cables: the sagging cables\' lengths '
+                         'follow the motion\'s whole wrench (use elasto_static)')
     if model == 'elasto_static_weight':
         t_static = static_tensions(sc.robot, sc.trajectory, sc.settings.tension_method)
         dl_w = elasto_static_elongation(r.lengths, t_static, sc.robot.axial_rigidity, sc.plant.law)

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from cdpr_model.control.catenary_feedforward import catenary_feedforward
 from cdpr_model.control.controller import PidGains
 from cdpr_model.control.feedforward import RigidFeedforward, TorqueSetpoints, rigid_feedforward
 from cdpr_model.mechanics.elastic import cable_tensions
@@ -18,7 +19,13 @@ from cdpr_model.mechanics.kinematics import cable_geometry
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.trajectory import SampledTrajectory, point_to_point
 from cdpr_model.simulation.closed_loop import LoopInputs
-from cdpr_model.simulation.plant import NEAR_DRY_VELOCITY, PlantModel, make_plant_model, rest_state
+from cdpr_model.simulation.plant import (
+    NEAR_DRY_VELOCITY,
+    PlantModel,
+    make_plant_model,
+    plant_outputs,
+    rest_state,
+)
 from cdpr_model.simulation.sensors import SensorSettings
 
 __all__ = ['Scenario', 'SimSettings', 'build_scenario', 'check_same_machine', 'default_trajectory', 'rest_at']
@@ -167,6 +174,8 @@ def rest_at(robot: Robot, plant: PlantModel, pose: np.ndarray) -> tuple[np.ndarr
     """
     q0 = cable_geometry(robot, pose).lengths / plant.chi
     y0 = rest_state(robot, plant, q0, pose)
+    if np.any(plant.weight_per_length > 0.0):             # catenaries: the drums hold their exit ends
+        return y0, -plant.chi * plant_outputs(plant, y0).tensions_exit
     geom = cable_geometry(robot, y0[2 * plant.n:2 * plant.n + plant.dof])
     tau = cable_tensions(geom.lengths, plant.chi * y0[:plant.n], plant.es, plant.law)
     return y0, -plant.chi * tau
@@ -231,6 +240,7 @@ def build_scenario(
     rigid = rigid_feedforward(
         robot, traj, settings.tension_method, friction_velocity_scale=settings.model_friction_scale
     )
+    rigid = catenary_feedforward(robot, rigid, settings.law, settings.tension_method)   # sagging cables only
     gains = PidGains.of_robot(robot)
     plant = make_plant_model(
         robot, settings.model_friction, settings.law, settings.substeps, settings.near_dry_velocity

@@ -96,8 +96,9 @@ def _tensions(states, p):  # type: ignore[no-untyped-def]  # numba types it
     units = np.empty((n, 3))
     anchors = np.empty((n, 3))
     tau = np.empty(n)
+    tau_exit = np.empty(n)
     for k in range(states.shape[0]):
-        _cables(states[k], p, lengths, units, anchors, tau)
+        _cables(states[k], p, lengths, units, anchors, tau, tau_exit)
         out[k] = tau
     return out
 

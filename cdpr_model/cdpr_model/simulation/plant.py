@@ -89,6 +89,7 @@ class PlantModel:
     q_max: np.ndarray           # (n,), rad: length_max / chi (inf: none)
     floor_z: float              # m, the floor under P (-inf: none)
     damping: np.ndarray         # (n,), N s, cable damping (force per unit strain rate)
+    weight_per_length: np.ndarray   # (n,), N/m: an elastic catenary's w (linear mass times g); 0: straight
 
     @property
     def state_size(self) -> int:
@@ -101,7 +102,7 @@ class PlantModel:
         return KernelParams(self.n, self.dof, self.exit_points, self.anchor_points, self.es, self.chi,
                             self.inertia_act, self.dry, self.viscous, self.eps, self.mass, self.inertia_inv,
                             self.inertia, self.gravity, int(self.law is CableLaw.LINEAR), self.substeps,
-                            self.q_min, self.q_max, self.floor_z, self.damping)
+                            self.q_min, self.q_max, self.floor_z, self.damping, self.weight_per_length)
 
     @cached_property
     def prescribed_kernel(self) -> KernelParams:
@@ -129,12 +130,18 @@ def make_plant_model(
         The plant model.
 
     Raises:
-        ValueError: unknown friction model or cable law, substeps < 0, or a sagging cable.
+        ValueError: unknown friction model or cable law, substeps < 0, or an elastic catenary with
+            damping or under gravity that is not along -z.
     """
-    sagging = [i for i, c in enumerate(robot.cables) if c.cable_model != 'straight']
-    if sagging:
-        raise ValueError(f'robot {robot.name!r}: cables {sagging} are elastic_catenary, which the plant and '
-                         'the reference models do not simulate yet (cdpr-robot-info does its statics)')
+    sagging = np.array([c.cable_model == 'elastic_catenary' for c in robot.cables])
+    g = np.asarray(robot.gravity, float)
+    if sagging.any() and (g[0] != 0.0 or g[1] != 0.0 or g[2] >= 0.0):
+        raise ValueError(f'robot {robot.name!r}: an elastic catenary hangs along -z; gravity must be '
+                         f'[0, 0, -g], got {g.tolist()}')
+    if np.any(sagging & (robot.damping != 0.0)):
+        damped = np.flatnonzero(sagging & (robot.damping != 0.0)).tolist()
+        raise ValueError(f'robot {robot.name!r}: cables {damped} '
+                         'are damped elastic catenaries, which the plant does not simulate (damping: 0.0)')
     friction_law = parse_choice(Friction, friction, 'friction model')
     cable_law = parse_choice(CableLaw, law, 'cable law')
     if substeps < 0:
@@ -164,6 +171,7 @@ def make_plant_model(
         q_max=np.array([c.length_max for c in robot.cables]) / a.chi,
         floor_z=float(robot.floor_z),
         damping=robot.damping.copy(),
+        weight_per_length=np.where(sagging, robot.linear_mass * -g[2], 0.0),
     )
 
 
@@ -237,7 +245,7 @@ def brake_advance(model: PlantModel, y: np.ndarray, deceleration: float, dt: flo
     n = model.n
     qd = y[n:2 * n]
     qdd = -np.sign(qd) * np.minimum(np.abs(qd) / dt, deceleration)
-    tau = plant_outputs(model, y).tensions
+    tau = plant_outputs(model, y).tensions_exit
     torque = (
         model.inertia_act * qdd - model.chi * tau + model.dry * np.tanh(qd / model.eps) + model.viscous * qd
     )
@@ -271,12 +279,13 @@ class PlantOutputs(NamedTuple):
     qd: np.ndarray              # rad/s
     pose: np.ndarray            # m (and rad)
     twist: np.ndarray           # m/s (and rad/s)
-    tensions: np.ndarray        # N
+    tensions: np.ndarray        # N, at the platform end
     elongations: np.ndarray     # m, l - chi q
     unstrained: np.ndarray      # m, chi q
     slack: np.ndarray           # bool
     end_stop: np.ndarray        # bool per winch: the drum is at one of its end stops
     on_floor: bool              # P rests on the floor
+    tensions_exit: np.ndarray   # N, at the exit end (the drum's): the platform end's but for a catenary
 
 
 def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
@@ -303,6 +312,7 @@ def plant_outputs(model: PlantModel, y: np.ndarray) -> PlantOutputs:
         slack=flags[0, :n],
         end_stop=flags[1, :n],
         on_floor=bool(flags[2, 0]),
+        tensions_exit=values[7, :n],
     )
 
 
@@ -333,14 +343,15 @@ class PlantStepper:
         self._torque_shape = (n,)
         self._fields = tuple(model.kernel)
         self._scratch = _workspace(self.y.size, n)
-        self._values = np.zeros((7, max(n, m)))
+        self._values = np.zeros((8, max(n, m)))
         self._flags = np.zeros((3, max(n, m)), dtype=np.bool_)
         v, f = self._values, self._flags
         # q, q', pose, twist, tau, l - chi q, chi q, slack, end stop: the fields of PlantOutputs
         self._views = (v[0, :n], v[1, :n], v[2, :m], v[3, :m], v[4, :n], v[5, :n], v[6, :n],
                        f[0, :n], f[1, :n])
+        self._exit = v[7, :n]
         _fill_outputs(self.y, model.kernel, self._scratch[1], self._scratch[2], v, f)
-        self.outputs = PlantOutputs(*self._views, bool(f[2, 0]))
+        self.outputs = PlantOutputs(*self._views, bool(f[2, 0]), self._exit)
 
     def actuate(self, torque: np.ndarray | None, brake_deceleration: float, dt: float) -> np.ndarray:
         """One tick under a held motor torque, or with the winch brakes engaged for None (:func:`actuate`).
@@ -371,7 +382,7 @@ class PlantStepper:
             stages, per_cable, vectors = self._scratch
             _tick(self.y, torque, dt, self._fields, stages, per_cable, vectors, v, f)
             applied = torque
-        self.outputs = PlantOutputs(*self._views, bool(f[2, 0]))
+        self.outputs = PlantOutputs(*self._views, bool(f[2, 0]), self._exit)
         return applied
 
 
@@ -399,11 +410,23 @@ def plant_derivative_numpy(robot: Robot, model: PlantModel, y: np.ndarray, zeta:
         over = g.lengths if model.law is CableLaw.EQ13 else model.chi * q
         taut = g.lengths > model.chi * q
         tau = np.where(taut, np.maximum(0.0, tau + model.damping * rate / over), 0.0)
+    tau_exit = tau
+    wrench = g.wrench_matrix @ tau
+    if np.any(model.weight_per_length > 0.0):       # catenaries: their end tangents and exit tensions
+        from cdpr_model.mechanics.catenary import solve_cable
+        from cdpr_model.mechanics.sagging import catenary_wrench
+        tau_exit = tau.copy()
+        platform = x[:3] + g.anchors_base
+        for i in np.flatnonzero(model.weight_per_length > 0.0):
+            sol = solve_cable(platform[i], model.exit_points[i], model.chi * q[i], model.es[i],
+                              model.weight_per_length[i], model.law)[0]
+            tau_exit[i] = sol.tension_exit
+        wrench = catenary_wrench(robot, x, model.chi * q, model.law)
     qdd = (
-        zeta + model.chi * tau - model.dry * np.tanh(qd / model.eps) - model.viscous * qd
+        zeta + model.chi * tau_exit - model.dry * np.tanh(qd / model.eps) - model.viscous * qd
     ) / model.inertia_act
     mm = mass_matrix(robot, x)
-    rhs = g.wrench_matrix @ tau + gravity_wrench(robot)
+    rhs = wrench + gravity_wrench(robot)
     if m == 6:
         ib = mm[3:, 3:]
         rhs[3:] -= np.cross(t[3:], ib @ t[3:])

@@ -13,6 +13,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from cdpr_model.mechanics.catenary import _solve
 from cdpr_model.mechanics.kinematics import euler_rotation
 
 
@@ -39,16 +40,21 @@ class KernelParams(NamedTuple):
     qmax: np.ndarray        # (n,), rad
     floor: float            # m
     damp: np.ndarray        # (n,), N s: force per unit strain rate (zeros: the elastic cable alone)
+    wl: np.ndarray          # (n,), N/m: an elastic catenary's weight per unstrained length (0: straight)
 
 
 @numba.njit(cache=True, inline='always')
-def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba types it
+def _cables(y, p, lengths, units, anchors_b, tau, tau_exit):  # type: ignore[no-untyped-def]  # numba types it
     """Fill cable lengths, unit vectors, rotated anchors and tensions (Eq. 1, 3, 13).
 
-    A damped cable adds ``damp * d(dl)/dt`` to ``es * dl`` over the law's length (Kelvin-Voigt: the
-    strain rate's force), in tension only: a taut cable's damper cannot push.
+    ``units`` and ``tau`` are the pull on the platform (its direction, and the platform-end tension),
+    ``tau_exit`` the tension at the exit end, which the drum feels. A straight cable pulls along its
+    chord with one tension. A damped cable adds ``damp * d(dl)/dt`` to ``es * dl`` over the law's length
+    (Kelvin-Voigt: the strain rate's force), in tension only: a taut cable's damper cannot push. An
+    elastic catenary (``wl`` > 0, quasi-static) pulls along its end tangent (H e_h + V_a e_z) with
+    :func:`~cdpr_model.mechanics.catenary._solve`'s tensions, the exit end's sqrt(H^2 + V^2).
     """
-    n, dof, b, a, es, chi, law, damp = p.n, p.dof, p.b, p.a, p.es, p.chi, p.law, p.damp
+    n, dof, b, a, es, chi, law, damp, wl = p.n, p.dof, p.b, p.a, p.es, p.chi, p.law, p.damp, p.wl
     off = 2 * n
     if dof == 6:
         r = euler_rotation(y[off + 3], y[off + 4], y[off + 5])
@@ -69,6 +75,19 @@ def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-de
         units[i, 2] = v2 / length
         l0 = chi * y[i]
         dl = length - l0
+        span = np.sqrt(v0 * v0 + v1 * v1)
+        if wl[i] > 0.0 and span > 1e-9 * length:
+            h, v, status = _solve(span, v2, l0, es[i], wl[i], law)
+            if status != 0:
+                raise ValueError('an elastic catenary of the plant has no equilibrium (Newton failed)')
+            va = v - wl[i] * l0
+            tp = np.sqrt(h * h + va * va)
+            units[i, 0] = h * v0 / (span * tp)
+            units[i, 1] = h * v1 / (span * tp)
+            units[i, 2] = va / tp
+            tau[i] = tp
+            tau_exit[i] = np.sqrt(h * h + v * v)
+            continue
         if dl > 0.0 and damp[i] != 0.0:
             tau[i] = max(0.0, (es[i] * dl + damp[i] * _stretch_rate(y, p, i, units, anchors_b))
                          / (length if law == 0 else l0))
@@ -76,6 +95,7 @@ def _cables(y, p, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-de
             tau[i] = es[i] * dl / (length if law == 0 else l0)
         else:
             tau[i] = 0.0
+        tau_exit[i] = tau[i] + wl[i] * l0 if wl[i] > 0.0 else tau[i]    # a vertical catenary: its weight
 
 
 @numba.njit(cache=True, inline='always')
@@ -96,20 +116,20 @@ def _stretch_rate(y, p, i, units, anchors_b):  # type: ignore[no-untyped-def]  #
 
 
 @numba.njit(cache=True, inline='always')
-def _derivative(y, zeta, p, out, lengths, units, anchors_b, tau):  # type: ignore[no-untyped-def]  # numba
+def _derivative(y, zeta, p, out, lengths, units, anchors_b, tau, tau_exit):  # type: ignore[no-untyped-def]
     """The plant's right-hand side y' at y under the held torque zeta, into out.
 
-    ``lengths`` (n,), ``units`` (n, 3), ``anchors_b`` (n, 3) and ``tau`` (n,) are scratch arrays it fills
+    ``lengths``, ``tau``, ``tau_exit`` (n,), ``units`` and ``anchors_b`` (n, 3) are scratch arrays it fills
     (allocated once per tick by the caller, not once per evaluation).
     """
     n, dof, chi, iact, dry, visc, eps = p.n, p.dof, p.chi, p.iact, p.dry, p.visc, p.eps
     mass, iinv, ip, g = p.mass, p.iinv, p.ip, p.g
-    _cables(y, p, lengths, units, anchors_b, tau)
+    _cables(y, p, lengths, units, anchors_b, tau, tau_exit)
     for i in range(n):
         qd = y[n + i]
         out[i] = qd
         if iact > 0.0:
-            out[n + i] = (zeta[i] + chi * tau[i] - dry * np.tanh(qd / eps) - visc * qd) / iact
+            out[n + i] = (zeta[i] + chi * tau_exit[i] - dry * np.tanh(qd / eps) - visc * qd) / iact
         else:
             out[n + i] = zeta[i]               # prescribed winch acceleration (end-effector-only model)
     off = 2 * n
@@ -180,8 +200,8 @@ def _limits(out, p):  # type: ignore[no-untyped-def]  # numba types it
 
 @numba.njit(cache=True)
 def _workspace(size, n):  # type: ignore[no-untyped-def]  # numba types it
-    """Scratch of _step: RK4 stages (5, size), lengths and tensions (2, n), units, anchors (2, n, 3)."""
-    return np.empty((5, size)), np.empty((2, n)), np.empty((2, n, 3))
+    """Scratch of _step: RK4 stages (5, size), lengths and both ends' tensions (3, n), units and anchors."""
+    return np.empty((5, size)), np.empty((3, n)), np.empty((2, n, 3))
 
 
 @numba.njit(cache=True, inline='always')
@@ -195,19 +215,19 @@ def _step(out, zeta, dt, p, stages, per_cable, vectors):  # type: ignore[no-unty
     size = out.size
     h = dt / substeps
     k1, k2, k3, k4, tmp = stages[0], stages[1], stages[2], stages[3], stages[4]
-    lengths, tau = per_cable[0], per_cable[1]
+    lengths, tau, tau_exit = per_cable[0], per_cable[1], per_cable[2]
     units, anchors_b = vectors[0], vectors[1]
     for _ in range(substeps):
-        _derivative(out, zeta, p, k1, lengths, units, anchors_b, tau)
+        _derivative(out, zeta, p, k1, lengths, units, anchors_b, tau, tau_exit)
         for j in range(size):
             tmp[j] = out[j] + 0.5 * h * k1[j]
-        _derivative(tmp, zeta, p, k2, lengths, units, anchors_b, tau)
+        _derivative(tmp, zeta, p, k2, lengths, units, anchors_b, tau, tau_exit)
         for j in range(size):
             tmp[j] = out[j] + 0.5 * h * k2[j]
-        _derivative(tmp, zeta, p, k3, lengths, units, anchors_b, tau)
+        _derivative(tmp, zeta, p, k3, lengths, units, anchors_b, tau, tau_exit)
         for j in range(size):
             tmp[j] = out[j] + h * k3[j]
-        _derivative(tmp, zeta, p, k4, lengths, units, anchors_b, tau)
+        _derivative(tmp, zeta, p, k4, lengths, units, anchors_b, tau, tau_exit)
         for j in range(size):
             out[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         _limits(out, p)
@@ -224,14 +244,15 @@ def _advance(y, zeta, dt, p):  # type: ignore[no-untyped-def]  # numba types it
 
 @numba.njit(cache=True, inline='always')
 def _fill_outputs(y, p, per_cable, vectors, values, flags):  # type: ignore[no-untyped-def]  # numba types it
-    """The values of :func:`plant_outputs` (Eq. 1, Eq. 13) into ``values`` (7, w) and ``flags`` (3, w).
+    """The values of :func:`plant_outputs` (Eq. 1, Eq. 13) into ``values`` (8, w) and ``flags`` (3, w).
 
-    Rows q, q', pose, twist, tau, l - chi q, chi q (their first n or dof entries), and flags slack and
-    end stop (per cable), on the floor ([2, 0]); the other entries are left as they are.
+    Rows q, q', pose, twist, tau, l - chi q, chi q, the exit end's tension (their first n or dof
+    entries), and flags slack and end stop (per cable), on the floor ([2, 0]); the other entries are
+    left as they are.
     """
     n, dof = p.n, p.dof
-    lengths, tau = per_cable[0], per_cable[1]
-    _cables(y, p, lengths, vectors[0], vectors[1], tau)
+    lengths, tau, tau_exit = per_cable[0], per_cable[1], per_cable[2]
+    _cables(y, p, lengths, vectors[0], vectors[1], tau, tau_exit)
     for i in range(n):
         l0 = p.chi * y[i]
         values[0, i] = y[i]
@@ -239,6 +260,7 @@ def _fill_outputs(y, p, per_cable, vectors, values, flags):  # type: ignore[no-u
         values[4, i] = tau[i]
         values[5, i] = lengths[i] - l0
         values[6, i] = l0
+        values[7, i] = tau_exit[i]
         flags[0, i] = tau[i] <= 0.0
         flags[1, i] = y[i] >= p.qmax[i] or y[i] <= p.qmin[i]
     for j in range(dof):
@@ -251,9 +273,9 @@ def _fill_outputs(y, p, per_cable, vectors, values, flags):  # type: ignore[no-u
 def _outputs(y, p):  # type: ignore[no-untyped-def]  # numba types it
     """The values of :func:`plant_outputs`, in fresh arrays (:func:`_fill_outputs`)."""
     width = max(p.n, p.dof)
-    values = np.zeros((7, width))
+    values = np.zeros((8, width))
     flags = np.zeros((3, width), dtype=np.bool_)
-    _fill_outputs(y, p, np.empty((2, p.n)), np.empty((2, p.n, 3)), values, flags)
+    _fill_outputs(y, p, np.empty((3, p.n)), np.empty((2, p.n, 3)), values, flags)
     return values, flags
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from cdpr_model.mechanics.elastic import natural_frequencies, unstrained_lengths_for
 from cdpr_model.mechanics.kinematics import cable_geometry_batch
 from cdpr_model.mechanics.robot import Robot
+from cdpr_model.mechanics.sagging import sagging_cables, sagging_modes, sagging_rest
 from cdpr_model.reference.models import IterationSettings, Reference, reference_trajectory
 from cdpr_model.reference.scenario import Scenario, SimSettings, build_scenario
 from cdpr_model.simulation.closed_loop import ClosedLoopLog, simulate_closed_loop
@@ -62,8 +63,11 @@ class ModelRun:
 def first_natural_frequency(sc: Scenario) -> float:
     """f1 at the start pose with the rigid tension distribution (ref. [38] method), Hz."""
     x0 = sc.trajectory.pose[0]
+    if sagging_cables(sc.robot).any():          # the catenaries' tangent stiffness at their rest
+        rest = sagging_rest(sc.robot, x0, sc.settings.tension_method, sc.plant.law)
+        return float(sagging_modes(sc.robot, x0, rest, sc.plant.law).frequencies_hz[0])
     l0 = unstrained_lengths_for(sc.robot, x0, sc.rigid.tensions[0], sc.plant.law)
-    return float(natural_frequencies(sc.robot, x0, l0).frequencies_hz[0])
+    return float(natural_frequencies(sc.robot, x0, l0, sc.plant.law).frequencies_hz[0])
 
 
 def _split_basis(sc: Scenario) -> SplitBasis:
