@@ -201,6 +201,14 @@ def _length_for(span, rise, tension, ea, w, law, guess):  # type: ignore[no-unty
 
 
 @numba.njit(cache=True)
+def _in_plane(platform, exit_point):  # type: ignore[no-untyped-def]  # numba types it
+    """(e_x, e_y, span, rise): the horizontal unit vector platform -> exit, the exit end in the plane (m)."""
+    dx, dy = exit_point[0] - platform[0], exit_point[1] - platform[1]
+    span = math.sqrt(dx * dx + dy * dy)
+    return dx / span, dy / span, span, exit_point[2] - platform[2]
+
+
+@numba.njit(cache=True)
 def lengths_for_tensions(platform, exits, tensions, ea, w, law, guess):  # type: ignore[no-untyped-def]
     """Unstrained lengths of catenary cables with the given platform-end tensions, samples at once.
 
@@ -225,16 +233,11 @@ def lengths_for_tensions(platform, exits, tensions, ea, w, law, guess):  # type:
         for i in range(n):
             if w[i] <= 0.0:
                 continue
-            dx = exits[i, 0] - platform[k, i, 0]
-            dy = exits[i, 1] - platform[k, i, 1]
-            span = math.sqrt(dx * dx + dy * dy)
-            rise = exits[i, 2] - platform[k, i, 2]
+            ex, ey, span, rise = _in_plane(platform[k, i], exits[i])
             length, h, v, st = _length_for(span, rise, tensions[k, i], ea[i], w[i], law, guess[k, i])
             status[k, i] = st
             l0[k, i] = length
-            forces[k, i, 0] = h * dx / span
-            forces[k, i, 1] = h * dy / span
-            forces[k, i, 2] = v - w[i] * length
+            forces[k, i, 0], forces[k, i, 1], forces[k, i, 2] = h * ex, h * ey, v - w[i] * length
             exit_t[k, i] = math.sqrt(h * h + v * v)
     return l0, forces, exit_t, status
 
@@ -271,10 +274,7 @@ def catenary_states(platform, exits, l0, ea, w, law):  # type: ignore[no-untyped
         for i in range(n):
             if w[i] <= 0.0:
                 continue
-            dx = exits[i, 0] - platform[k, i, 0]
-            dy = exits[i, 1] - platform[k, i, 1]
-            span = math.sqrt(dx * dx + dy * dy)
-            rise = exits[i, 2] - platform[k, i, 2]
+            ex, ey, span, rise = _in_plane(platform[k, i], exits[i])
             h, v, st = _solve(span, rise, l0[k, i], ea[i], w[i], law)
             status[k, i] = st
             if st != 0:
@@ -288,7 +288,6 @@ def catenary_states(platform, exits, l0, ea, w, law):  # type: ignore[no-untyped
             dh, dv = -(jzv * gx - jxv * gz) / det, -(jxh * gz - jxv * gx) / det
             dva = dv - w[i]
             dt = (h * dh + va * dva) / ta
-            ex, ey = dx / span, dy / span
             forces[k, i, 0], forces[k, i, 1], forces[k, i, 2] = h * ex, h * ey, va
             slopes[k, i, 0], slopes[k, i, 1], slopes[k, i, 2] = dh * ex / dt, dh * ey / dt, dva / dt
             t_a[k, i], t_b[k, i], dtdl[k, i] = ta, math.sqrt(h * h + v * v), dt

@@ -13,6 +13,7 @@ A cable whose length is below its unstrained length is slack and carries nothing
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -187,15 +188,22 @@ def stiffness_matrix(
         geo = (tau / g.lengths)[:, None, None] * (np.eye(3) - dd)
         point: np.ndarray = np.einsum('i,ijk->jk', k, dd) + geo.sum(axis=0)
         return point
+    return body_stiffness(robot, x, lambda xs, r: elastic_wrench(robot, xs, unstrained, law, r), step)
+
+
+def body_stiffness(robot: Robot, x: np.ndarray, wrench: Callable[[np.ndarray, np.ndarray | None], np.ndarray],
+                   step: float = 1e-7) -> np.ndarray:
+    """-d wrench / d[dp, rotation vector] of a rigid body at x by central differences, (6, 6).
+
+    ``wrench(pose, rotation)`` is the cables' wrench with the rotation overriding the pose's angles.
+    """
     kmat = np.zeros((6, 6))
     for j in range(6):
         dx = np.zeros(6)
         dx[j] = step
         xp, rp = _perturbed_pose(robot, x, dx)
         xm, rm = _perturbed_pose(robot, x, -dx)
-        kmat[:, j] = -(
-            elastic_wrench(robot, xp, unstrained, law, rp) - elastic_wrench(robot, xm, unstrained, law, rm)
-        ) / (2 * step)
+        kmat[:, j] = -(wrench(xp, rp) - wrench(xm, rm)) / (2 * step)
     return kmat
 
 

@@ -27,7 +27,7 @@ from cdpr_model.mechanics.catenary import (
     tangent_stiffness,
 )
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
-from cdpr_model.mechanics.elastic import Modes, _perturbed_pose, elasto_static_elongation
+from cdpr_model.mechanics.elastic import Modes, body_stiffness, elasto_static_elongation
 from cdpr_model.mechanics.kinematics import cable_geometry, rotation_matrix
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.tension_distribution import TensionDistribution
@@ -240,14 +240,7 @@ def sagging_modes(robot: Robot, x: np.ndarray, rest: SaggingRest, law: str = 'eq
     x = np.asarray(x, float)
     l0 = rest.unstrained_lengths
     if robot.dof == 6:
-        k = np.zeros((6, 6))
-        for j in range(6):
-            dx = np.zeros(6)
-            dx[j] = step
-            xp, rp = _perturbed_pose(robot, x, dx)
-            xm, rm = _perturbed_pose(robot, x, -dx)
-            change = catenary_wrench(robot, xp, l0, law, rp) - catenary_wrench(robot, xm, l0, law, rm)
-            k[:, j] = -change / (2 * step)
+        k = body_stiffness(robot, x, lambda xs, r: catenary_wrench(robot, xs, l0, law, r), step)
     else:
         geom = cable_geometry(robot, x)
         weight = robot.linear_mass * -float(robot.gravity[2])
