@@ -13,25 +13,27 @@ STEEL = 1.2e6          # N, EA of a steel rope of about 10 mm
 W = 0.3 * 9.81         # N/m, 0.3 kg/m
 
 
-def _integrated_end(h, va, l0, ea, w):
+def _integrated_end(h, va, l0, ea, w, law='linear'):
     """The exit end of a cable by integrating its equilibrium element by element (not Irvine's form)."""
     def rhs(s, y):
         tz = va + w * s
         t = math.hypot(h, tz)
-        stretch = 1.0 + t / ea                     # Hooke's law on the unstrained element
+        # Hooke's law on the unstrained element, or Eq. (13) on it: T = EA (ds - ds0) / ds
+        stretch = 1.0 + t / ea if law == 'linear' else ea / (ea - t)
         return [stretch * h / t, stretch * tz / t]
     sol = solve_ivp(rhs, (0.0, l0), [0.0, 0.0], method='DOP853', rtol=1e-13, atol=1e-14)
     return sol.y[:, -1]
 
 
+@pytest.mark.parametrize('law', ['linear', 'eq13'])
 @pytest.mark.parametrize(('span', 'rise', 'extra'), [(12.0, 6.0, -0.02), (15.0, -3.0, 0.05), (8.0, 0.5, 0.2)])
-def test_the_end_forces_agree_with_an_integration_of_the_cable_element_by_element(span, rise, extra):
+def test_the_end_forces_agree_with_an_integration_of_the_cable_element_by_element(span, rise, extra, law):
     l0 = math.hypot(span, rise) * (1.0 + extra)      # taut (shorter than the chord) to sagging (longer)
-    sol = solve_plane(span, rise, l0, STEEL, W)
-    end = _integrated_end(sol.h, sol.v_platform, l0, STEEL, W)
+    sol = solve_plane(span, rise, l0, STEEL, W, law)
+    end = _integrated_end(sol.h, sol.v_platform, l0, STEEL, W, law)
     assert end == pytest.approx([span, rise], rel=1e-10, abs=1e-10)
     # and shooting the integration for the forces, from a start 20 % off, finds the same ones
-    shot = fsolve(lambda hv: _integrated_end(hv[0], hv[1] - W * l0, l0, STEEL, W) - [span, rise],
+    shot = fsolve(lambda hv: _integrated_end(hv[0], hv[1] - W * l0, l0, STEEL, W, law) - [span, rise],
                   [1.2 * sol.h, 0.8 * sol.v], xtol=1e-13)
     assert shot == pytest.approx([sol.h, sol.v], rel=1e-9)
 
