@@ -51,3 +51,35 @@ def test_markers_follow_the_platform_and_colour_each_cable_by_its_tension(ros_co
             for c in cables.colors[2 * i: 2 * i + 2]:
                 assert (c.r, c.g, c.b, c.a) == pytest.approx(want, abs=1e-6)
     assert sent[2][0].slack[1] and not sent[1][0].slack[1]
+
+
+def test_sagging_cables_are_drawn_along_their_catenary():
+    from cdpr_model.mechanics.catenary import sag, solve_cable
+    from cdpr_model.mechanics.robot import load_robot
+    from cdpr_model.mechanics.sagging import sagging_rest
+    from cdpr_ros.convert import stamp
+    from cdpr_sim.markers import SEGMENTS, CableMarkers
+    robot = load_robot('large_suspended')
+    x = robot.trajectory.start
+    rest = sagging_rest(robot, x, law='eq13')
+    markers = CableMarkers(robot, 'world', 'eq13')
+    array = markers.update(x, rest.tensions, rest.tensions <= 0.0, stamp(0.0), rest.unstrained_lengths)
+    cables = array.markers[0]
+    pts = np.array([[q.x, q.y, q.z] for q in cables.points]).reshape(robot.n_cables, SEGMENTS, 2, 3)
+    weight = robot.linear_mass * 9.81
+    for i in range(robot.n_cables):
+        line = np.concatenate([pts[i, :, 0], pts[i, -1:, 1]])           # the pieces join end to end
+        assert np.array_equal(pts[i, 1:, 0], pts[i, :-1, 1])
+        assert np.array_equal(line[0], robot.exit_points[i]) and np.allclose(line[-1], x, atol=1e-9)
+        chord = (x - robot.exit_points[i]) / np.linalg.norm(x - robot.exit_points[i])
+        off = line - robot.exit_points[i]
+        dist = np.linalg.norm(off - np.outer(off @ chord, chord), axis=1)
+        ea, l0 = robot.cables[i].axial_rigidity, rest.unstrained_lengths[i]
+        sol = solve_cable(x, robot.exit_points[i], l0, ea, weight[i], 'eq13')[0]
+        # 17 points of the sagged line: the largest distance from the chord is the sag, to the sampling
+        assert dist.max() == pytest.approx(sag(sol, l0, ea, weight[i], law='eq13'), rel=2e-3)
+        assert np.all(line[1:-1, 2] < robot.exit_points[i, 2] + off[1:-1] @ chord * chord[2])   # below it
+    # without lengths, the same robot's cables are drawn as chords
+    chords = markers.update(x, rest.tensions, rest.tensions <= 0.0, stamp(0.0)).markers[0]
+    straight = np.array([[q.x, q.y, q.z] for q in chords.points]).reshape(robot.n_cables, SEGMENTS, 2, 3)
+    assert np.allclose(straight[:, -1, 1], x, atol=1e-12)

@@ -29,7 +29,7 @@ class PlantViews:
     """
 
     def __init__(self, node: Node, robot: Robot, p: dict[str, Any], dt: float) -> None:
-        self.robot, self.frame_id = robot, str(p['frame_id'])
+        self.robot, self.frame_id, self.law = robot, str(p['frame_id']), str(p['law'])
         self.frames = Frames.of(robot, node.get_namespace(), self.frame_id, str(p['platform_frame_id']))
         self.marker_every = max(1, int(round(p['marker_period'] / dt)))
         self.pose_every = max(1, int(round(1.0 / (p['pose_rate'] * dt)))) if p['pose_rate'] > 0.0 else 0
@@ -47,8 +47,8 @@ class PlantViews:
             self.tf_static_pub.publish(TFMessage(transforms=self.frames.exit_transforms(self.robot, t)))
             self.static_sent = True
         if k % self.marker_every == 0 and self.marker_pub.get_subscription_count() > 0:
-            self.markers = self.markers or CableMarkers(self.robot, self.frames.base)
-            self.marker_pub.publish(self.markers.update(out.pose, out.tensions, out.slack, t))
+            self.markers = self.markers or CableMarkers(self.robot, self.frames.base, self.law)
+            self.marker_pub.publish(self.markers.update(out.pose, out.tensions, out.slack, t, out.unstrained))
         if self.pose_every and k % self.pose_every == 0:
             if self.pose_pub.get_subscription_count() > 0:
                 self.pose_pub.publish(pose_stamped(out.pose, t, self.frame_id))

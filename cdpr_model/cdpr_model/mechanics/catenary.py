@@ -32,7 +32,7 @@ from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.elastic import CableLaw
 
 __all__ = ['CableSolution', 'catenary_end', 'catenary_end_jacobian', 'catenary_states', 'law_code',
-           'lengths_for_tensions', 'plane_of', 'sag', 'shape',
+           'plane_of', 'sag', 'shape',
            'solve_cable', 'solve_plane', 'tangent_stiffness']
 
 NEWTON_TOL = 1e-13            # relative end-point mismatch after which one more Newton step is taken
@@ -119,7 +119,13 @@ def _solve(span, rise, l0, ea, w, law):  # type: ignore[no-untyped-def]  # numba
         return 0.0, 0.0, 1
     over = chord if law == EQ13 else l0
     t0 = max(ea * (chord - l0) / over, w * l0, 1e-6 * ea)
-    h, v = t0 * span / chord, t0 * rise / chord + 0.5 * w * l0
+    return _newton(span, rise, l0, ea, w, law, t0 * span / chord, t0 * rise / chord + 0.5 * w * l0)
+
+
+@numba.njit(cache=True)
+def _newton(span, rise, l0, ea, w, law, h, v):  # type: ignore[no-untyped-def]  # numba types it
+    """:func:`_solve`'s Newton iteration from (h, v), N (h > 0)."""
+    chord = math.sqrt(span * span + rise * rise)
     done = False
     for _ in range(NEWTON_ITERATIONS):
         x, z, jxh, jxv, jzv = _end(h, v, l0, ea, w, law)
@@ -139,68 +145,6 @@ def _solve(span, rise, l0, ea, w, law):  # type: ignore[no-untyped-def]  # numba
 
 
 @numba.njit(cache=True)
-def _platform_tension(span, rise, l0, ea, w, law):  # type: ignore[no-untyped-def]  # numba types it
-    """(platform-end tension, H, V, status) of the cable of unstrained length l0 (N; :func:`_solve`)."""
-    h, v, status = _solve(span, rise, l0, ea, w, law)
-    va = v - w * l0
-    return math.sqrt(h * h + va * va), h, v, status
-
-
-@numba.njit(cache=True)
-def _length_for(span, rise, tension, ea, w, law, guess):  # type: ignore[no-untyped-def]  # numba types it
-    """(l0, H, V, status): the unstrained length whose platform-end tension is ``tension``, N.
-
-    The tension falls as the cable gets longer: a bracket grown from ``guess`` (doubling steps from a
-    relative 1e-7 up to half and twice ``guess``), then the Illinois variant of regula falsi to 1e-15 of
-    the chord. status 0: found; 2: no catenary on the way; 3: no bracket.
-    """
-    chord = math.sqrt(span * span + rise * rise)
-    lo, hi, step = guess, guess, 1e-7
-    f_lo, _, _, status = _platform_tension(span, rise, lo, ea, w, law)
-    if status == 2:
-        return lo, 0.0, 0.0, 2
-    f_lo -= tension
-    f_hi = f_lo
-    while f_lo <= 0.0 or f_hi >= 0.0:
-        if step > 0.5:
-            return guess, 0.0, 0.0, 3
-        if f_lo <= 0.0:
-            lo = guess * (1.0 - step)
-            f_lo, _, _, status = _platform_tension(span, rise, lo, ea, w, law)
-            f_lo -= tension
-        if f_hi >= 0.0:
-            hi = guess * (1.0 + 2.0 * step)
-            f_hi, _, _, status = _platform_tension(span, rise, hi, ea, w, law)
-            f_hi -= tension
-        if status == 2:
-            return guess, 0.0, 0.0, 2
-        step *= 2.0
-    side = 0
-    for _ in range(200):
-        mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        if not lo < mid < hi:
-            mid = 0.5 * (lo + hi)
-        f_mid, h, v, status = _platform_tension(span, rise, mid, ea, w, law)
-        if status == 2:
-            return mid, 0.0, 0.0, 2
-        f_mid -= tension
-        if f_mid == 0.0 or hi - lo <= 1e-15 * chord:
-            return mid, h, v, 0
-        if f_mid > 0.0:
-            lo, f_lo = mid, f_mid
-            if side == 1:
-                f_hi *= 0.5
-            side = 1
-        else:
-            hi, f_hi = mid, f_mid
-            if side == -1:
-                f_lo *= 0.5
-            side = -1
-    f_mid, h, v, status = _platform_tension(span, rise, mid, ea, w, law)
-    return mid, h, v, status
-
-
-@numba.njit(cache=True)
 def _in_plane(platform, exit_point):  # type: ignore[no-untyped-def]  # numba types it
     """(e_x, e_y, span, rise): the horizontal unit vector platform -> exit, the exit end in the plane (m)."""
     dx, dy = exit_point[0] - platform[0], exit_point[1] - platform[1]
@@ -209,41 +153,7 @@ def _in_plane(platform, exit_point):  # type: ignore[no-untyped-def]  # numba ty
 
 
 @numba.njit(cache=True)
-def lengths_for_tensions(platform, exits, tensions, ea, w, law, guess):  # type: ignore[no-untyped-def]
-    """Unstrained lengths of catenary cables with the given platform-end tensions, samples at once.
-
-    Args:
-        platform: (K, n, 3) platform ends, m (base frame, z up).
-        exits: (n, 3) exit points, m.
-        tensions: (K, n) platform-end tensions, N.
-        ea: (n,) axial rigidity, N.
-        w: (n,) weight per unstrained length, N/m; a cable with 0 is skipped (its rows stay as given).
-        law: the kernels' law code.
-        guess: (K, n) starting lengths, m.
-
-    Returns:
-        (l0 (K, n) m, forces on the platform (K, n, 3) N, exit-end tensions (K, n) N, status (K, n)).
-    """
-    k_count, n = tensions.shape
-    l0 = guess.copy()
-    forces = np.zeros((k_count, n, 3))
-    exit_t = tensions.copy()
-    status = np.zeros((k_count, n), dtype=np.int64)
-    for k in range(k_count):
-        for i in range(n):
-            if w[i] <= 0.0:
-                continue
-            ex, ey, span, rise = _in_plane(platform[k, i], exits[i])
-            length, h, v, st = _length_for(span, rise, tensions[k, i], ea[i], w[i], law, guess[k, i])
-            status[k, i] = st
-            l0[k, i] = length
-            forces[k, i, 0], forces[k, i, 1], forces[k, i, 2] = h * ex, h * ey, v - w[i] * length
-            exit_t[k, i] = math.sqrt(h * h + v * v)
-    return l0, forces, exit_t, status
-
-
-@numba.njit(cache=True)
-def catenary_states(platform, exits, l0, ea, w, law):  # type: ignore[no-untyped-def]  # numba types it
+def catenary_states(platform, exits, l0, ea, w, law, start):  # type: ignore[no-untyped-def]  # numba types it
     """Catenary cables of given unstrained lengths, samples at once, with their tension curves' slopes.
 
     Paying out dl0 at the exit end with the exit end's force held adds an element at the platform end:
@@ -257,6 +167,8 @@ def catenary_states(platform, exits, l0, ea, w, law):  # type: ignore[no-untyped
         ea: (n,) axial rigidity, N.
         w: (n,) weight per unstrained length, N/m; a cable with 0 is skipped (its rows are zeros).
         law: the kernels' law code.
+        start: (K, n, 2) the exit end's (H, V) to start Newton from (H <= 0: a cold start), N; each
+            solution is written back, the start of the next call at nearby lengths.
 
     Returns:
         (f (K, n, 3) forces on the platform N, platform-end tensions (K, n) N, exit-end tensions (K, n) N,
@@ -275,10 +187,15 @@ def catenary_states(platform, exits, l0, ea, w, law):  # type: ignore[no-untyped
             if w[i] <= 0.0:
                 continue
             ex, ey, span, rise = _in_plane(platform[k, i], exits[i])
-            h, v, st = _solve(span, rise, l0[k, i], ea[i], w[i], law)
+            h, v, st = 0.0, 0.0, 2
+            if start[k, i, 0] > 0.0:
+                h, v, st = _newton(span, rise, l0[k, i], ea[i], w[i], law, start[k, i, 0], start[k, i, 1])
+            if st != 0:
+                h, v, st = _solve(span, rise, l0[k, i], ea[i], w[i], law)
             status[k, i] = st
             if st != 0:
                 continue
+            start[k, i, 0], start[k, i, 1] = h, v
             va = v - w[i] * l0[k, i]
             ta = math.sqrt(h * h + va * va)
             stretch = 1.0 + (ta / ea[i] if law == LINEAR else ta / (ea[i] - ta))

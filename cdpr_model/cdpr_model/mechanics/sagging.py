@@ -21,8 +21,9 @@ import numpy as np
 from cdpr_model.mechanics.catenary import (
     catenary_states,
     law_code,
-    lengths_for_tensions,
+    plane_of,
     sag,
+    shape,
     solve_cable,
     tangent_stiffness,
 )
@@ -32,8 +33,8 @@ from cdpr_model.mechanics.kinematics import cable_geometry, rotation_matrix
 from cdpr_model.mechanics.robot import Robot
 from cdpr_model.mechanics.tension_distribution import TensionDistribution
 
-__all__ = ['SaggingRest', 'SaggingStatics', 'cable_forces', 'catenary_wrench', 'sagging_cables',
-           'sagging_modes', 'sagging_rest', 'sagging_statics']
+__all__ = ['SaggingRest', 'SaggingStatics', 'cable_forces', 'cable_shapes', 'catenary_wrench',
+           'sagging_cables', 'sagging_modes', 'sagging_rest', 'sagging_statics']
 
 ROUNDS = 60
 TENSION_TOL = 1e-12           # the largest tension step (relative to the largest tension) ending Newton
@@ -100,12 +101,13 @@ def sagging_statics(robot: Robot, poses: np.ndarray, wrench_ex: np.ndarray, law:
     l0 = lengths.copy()
     gap = np.zeros(robot.n_cables)
     first, last = True, np.inf
+    start = np.zeros((*lengths.shape, 2))     # each catenary's (H, V), carried from round to round
     for rounds in range(1, ROUNDS + 1):  # noqa: B007  # the count is reported
         if first:                  # the straight cables' distribution, and the catenaries that carry it
             forces, slopes = t[..., None] * units, units
         else:
             forces, t_a, t_b, slopes, dtdl, status = catenary_states(platform, robot.exit_points, l0, ea,
-                                                                     weight, code)
+                                                                     weight, code, start)
             if np.any(status[:, sagging] != 0):
                 k, i = (int(v[0]) for v in np.nonzero(status * sagging))
                 raise ValueError(f'sample {k}, cable {i}: no elastic catenary of {l0[k, i]:.6g} m spans '
@@ -125,9 +127,12 @@ def sagging_statics(robot: Robot, poses: np.ndarray, wrench_ex: np.ndarray, law:
                                         w, wrench_ex + offset)
         step = batch.tensions - t
         if first:
-            guess = lengths - elasto_static_elongation(lengths, batch.tensions, ea, law)
-            l0, *_ = lengths_for_tensions(platform, robot.exit_points, batch.tensions, ea, weight, code,
-                                          guess)
+            # the chord less the stretch, plus the parabola's extra length under the weight across the
+            # chord, w_n^2 l^3 / (24 T^2): Newton starts near the catenary that carries T
+            across = weight * np.hypot(chords[..., 0], chords[..., 1]) / lengths
+            extra = across ** 2 * lengths ** 3 / (24.0 * np.maximum(batch.tensions, 1e-9) ** 2)
+            l0 = lengths - elasto_static_elongation(lengths, batch.tensions, ea, law)
+            l0 += np.where(sagging, extra, 0.0)
             first = False
         else:
             l0 = np.where(sagging, l0 + step / np.where(sagging, dtdl, 1.0), l0)
@@ -141,7 +146,7 @@ def sagging_statics(robot: Robot, poses: np.ndarray, wrench_ex: np.ndarray, law:
     else:
         raise ValueError(f'the sagging cables\' statics did not converge in {ROUNDS} rounds (last step '
                          f'{np.max(np.abs(step)):.3g} N)')
-    forces, t_a, t_b, _, _, _ = catenary_states(platform, robot.exit_points, l0, ea, weight, code)
+    forces, t_a, t_b, _, _, _ = catenary_states(platform, robot.exit_points, l0, ea, weight, code, start)
     straight = ~sagging
     l0[:, straight] = (lengths - elasto_static_elongation(lengths, t, ea, law))[:, straight]
     forces[:, straight] = t[:, straight, None] * units[:, straight]
@@ -207,6 +212,27 @@ def cable_forces(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law: str =
             forces[i] = solve_cable(platform[i], robot.exit_points[i], float(unstrained[i]),
                                     cable.axial_rigidity, float(weight[i]), law)[1]
     return forces
+
+
+def cable_shapes(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law: str = 'eq13', segments: int = 16
+                 ) -> np.ndarray:
+    """(n, segments + 1, 3) points of each cable from its exit point to the platform, m (base frame).
+
+    A sagging cable follows its catenary (:func:`~cdpr_model.mechanics.catenary.shape`, equal steps of
+    unstrained length); a straight one, or a slack weightless one, its chord in equal steps.
+    """
+    geom = cable_geometry(robot, x)
+    platform = np.asarray(x, float)[:3] + geom.anchors_base
+    steps = np.linspace(0.0, 1.0, segments + 1)[:, None]
+    out: np.ndarray = robot.exit_points[:, None, :] + steps[None] * (platform - robot.exit_points)[:, None, :]
+    weight = robot.linear_mass * -float(robot.gravity[2])
+    for i in np.flatnonzero(sagging_cables(robot)):
+        ea, l0 = robot.cables[i].axial_rigidity, float(unstrained[i])
+        sol = solve_cable(platform[i], robot.exit_points[i], l0, ea, weight[i], law)[0]
+        e_h = plane_of(platform[i], robot.exit_points[i])[0]
+        pts = shape(sol, l0, ea, weight[i], segments + 1, law)[::-1]              # exit end first
+        out[i] = platform[i] + pts[:, :1] * e_h + pts[:, 1:] * np.array([0.0, 0.0, 1.0])
+    return out
 
 
 def catenary_wrench(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law: str = 'eq13',
