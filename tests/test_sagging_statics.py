@@ -106,3 +106,34 @@ def test_a_damped_catenary_or_one_under_sideways_gravity_is_refused_by_the_plant
     path.write_text(heavy.replace('[0.0, 0.0, -9.81]', '[0.0, 1.0, -9.81]'))
     with pytest.raises(ValueError, match='hangs along -z'):
         make_plant_model(load_robot(str(path)))
+
+
+def _spatial8(tmp_path, mass):
+    from importlib.resources import files
+    text = (files('cdpr_model') / 'robots' / 'spatial8.yaml').read_text()
+    keys = f'cable_defaults:\n  cable_model: elastic_catenary\n  linear_mass: {mass}\n'
+    path = tmp_path / f'spatial8_{mass}.yaml'
+    path.write_text(text.replace('cable_defaults:\n', keys, 1))
+    return path
+
+
+def test_a_rigid_body_on_sagging_cables_balances_forces_and_moments_and_has_its_modes(tmp_path):
+    # spatial8 with 0.5 kg/m cables (2 m cube; 8 cables pulling on a 5 kg body at its anchors)
+    pose = ['0.1', '-0.05', '1.0', '0.05', '-0.03', '0.02']
+    heavy = _spatial8(tmp_path, '0.5')
+    done = subprocess.run(['cdpr-robot-info', str(heavy), '--pose', *pose, '--json'], capture_output=True,
+                          text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert np.abs(report['static_deflection_m']['elasto_static_catenary']).max() <= 1e-9     # m, rad
+    assert np.abs(report['static_deflection_m']['rigid']).max() > 1e-4
+    assert np.array(report['sag_m']['closed_form']).max() > 1e-3
+    assert len(report['natural_frequencies_hz']) == 6 and min(report['natural_frequencies_hz']) > 0.0
+    # weightless, the same body's six modes are the straight cables'
+    light = subprocess.run(['cdpr-robot-info', str(_spatial8(tmp_path, '1.0e-12')), '--pose', *pose, '--json'],
+                           capture_output=True, text=True, timeout=60)
+    straight = subprocess.run(['cdpr-robot-info', 'spatial8', '--pose', *pose, '--json'], capture_output=True,
+                              text=True, timeout=60)
+    a, b = json.loads(straight.stdout), json.loads(light.stdout)
+    assert b['natural_frequencies_hz'] == pytest.approx(a['natural_frequencies_hz'], rel=1e-6)
+    assert b['tensions']['closed_form'] == pytest.approx(a['tensions']['closed_form'], rel=1e-9)

@@ -14,10 +14,10 @@ cables:                      # exit points (pulleys) at the corners of a 15 m x 
   - exit_point: [7.5, -7.5, 12.0]
 cable_defaults:
   cable_model: elastic_catenary   # straight | elastic_catenary
-  linear_mass: 0.3           # kg/m: a 9 mm stranded steel rope (about 0.0037 d^2 kg/m, d in mm)
-  axial_rigidity: 3000000.0  # N, E*S: 100 GPa (a stranded rope's modulus) x 30 mm^2 of metal
+  linear_mass: 0.3           # kg/m: a 9 mm stranded steel rope (ASTM A1023 Table C.1: 0.279 kg/m)
+  axial_rigidity: 3000000.0  # N, E*S: a 16 mm 6x19 rope's 9.8 MN scaled by d^2
   tension_min: 20.0          # N
-  tension_max: 2000.0        # N: under a tenth of the rope's breaking force (about 50 kN)
+  tension_max: 2000.0        # N: a 25th of the rope's breaking force (about 50 kN)
   length_max: 30.0           # m
 winch:
   drum_radius: 0.1           # m
