@@ -130,8 +130,9 @@ def test_a_rigid_body_on_sagging_cables_balances_forces_and_moments_and_has_its_
     assert np.array(report['sag_m']['closed_form']).max() > 1e-3
     assert len(report['natural_frequencies_hz']) == 6 and min(report['natural_frequencies_hz']) > 0.0
     # weightless, the same body's six modes are the straight cables'
-    light = subprocess.run(['cdpr-robot-info', str(_spatial8(tmp_path, '1.0e-12')), '--pose', *pose, '--json'],
-                           capture_output=True, text=True, timeout=60)
+    weightless = str(_spatial8(tmp_path, '1.0e-12'))
+    light = subprocess.run(['cdpr-robot-info', weightless, '--pose', *pose, '--json'], capture_output=True,
+                           text=True, timeout=60)
     straight = subprocess.run(['cdpr-robot-info', 'spatial8', '--pose', *pose, '--json'], capture_output=True,
                               text=True, timeout=60)
     a, b = json.loads(straight.stdout), json.loads(light.stdout)
