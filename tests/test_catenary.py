@@ -26,7 +26,8 @@ def _integrated_end(h, va, l0, ea, w, law='linear'):
 
 
 @pytest.mark.parametrize('law', ['linear', 'eq13'])
-@pytest.mark.parametrize(('span', 'rise', 'extra'), [(12.0, 6.0, -0.02), (15.0, -3.0, 0.05), (8.0, 0.5, 0.2)])
+@pytest.mark.parametrize(('span', 'rise', 'extra'), [(12.0, 6.0, -0.02), (15.0, -3.0, 0.05), (8.0, 0.5, 0.2),
+                                                   (10.0, 1.0, -0.1)])   # the last stretched by 11 %
 def test_the_end_forces_agree_with_an_integration_of_the_cable_element_by_element(span, rise, extra, law):
     l0 = math.hypot(span, rise) * (1.0 + extra)      # taut (shorter than the chord) to sagging (longer)
     sol = solve_plane(span, rise, l0, STEEL, W, law)

@@ -124,23 +124,33 @@ def _solve(span, rise, l0, ea, w, law):  # type: ignore[no-untyped-def]  # numba
 
 @numba.njit(cache=True)
 def _newton(span, rise, l0, ea, w, law, h, v):  # type: ignore[no-untyped-def]  # numba types it
-    """:func:`_solve`'s Newton iteration from (h, v), N (h > 0)."""
+    """:func:`_solve`'s Newton iteration from (h, v), N (h > 0).
+
+    A step is halved while it would make H non-positive or leave the law (an ``eq13`` element at EA).
+    """
     chord = math.sqrt(span * span + rise * rise)
+    x, z, jxh, jxv, jzv = _end(h, v, l0, ea, w, law)
+    if not (math.isfinite(x) and math.isfinite(z)):
+        return h, v, 2
     done = False
     for _ in range(NEWTON_ITERATIONS):
-        x, z, jxh, jxv, jzv = _end(h, v, l0, ea, w, law)
         ex, ez = x - span, z - rise
-        if not (math.isfinite(ex) and math.isfinite(ez)):
-            return h, v, 2
         if done:
             return h, v, 0
         done = abs(ex) + abs(ez) <= NEWTON_TOL * chord     # then one more step: full precision
         det = jxh * jzv - jxv * jxv
         dh, dv = (jzv * ex - jxv * ez) / det, (jxh * ez - jxv * ex) / det
         scale = 1.0
-        while h - scale * dh <= 0.0:                        # H stays positive: halve the step
+        while True:
+            hn, vn = h - scale * dh, v - scale * dv
+            if hn > 0.0:
+                xn, zn, a, b, c = _end(hn, vn, l0, ea, w, law)
+                if math.isfinite(xn) and math.isfinite(zn):
+                    break
             scale *= 0.5
-        h, v = h - scale * dh, v - scale * dv
+            if scale < 1e-12:
+                return h, v, 2
+        h, v, x, z, jxh, jxv, jzv = hn, vn, xn, zn, a, b, c
     return h, v, 2
 
 
