@@ -58,11 +58,20 @@ class Probe(Node):
         self.polled = PolledSubscriptions(self)
         if refs:                 # 1 kHz of it: a test that does not look at it spares the 2 cores the load
             self.polled.add(FeedforwardReference, f'{ns}/feedforward_reference', self.refs.append, CONTROL)
+        self.cmd_sub = None
         if cmds:
-            self.polled.add(TorqueCommand, f'{ns}/torque_command', self.cmds.append, CONTROL)
+            self.cmd_sub = self.polled.add(TorqueCommand, f'{ns}/torque_command', self.cmds.append, CONTROL)
+        self.reads_refs = refs
         self.state_pub = self.create_publisher(ActuatorState, f'{ns}/actuator_state', CONTROL)
         self.ref_pub = self.create_publisher(FeedforwardReference, f'{ns}/feedforward_reference', CONTROL)
         self.load = self.create_client(LoadTrajectory, f'{ns}/load_trajectory')
+
+    def wired(self):
+        """The controller's state and reference readers and the probe's command reader all matched."""
+        refs = self.count_subscribers(f'{self.ns}/feedforward_reference')    # the probe's own reader too
+        return (self.state_pub.get_subscription_count() > 0
+                and refs >= (2 if self.reads_refs else 1) and self.ref_pub.get_subscription_count() >= refs
+                and (self.cmd_sub is None or self.cmd_sub.get_publisher_count() > 0))
 
     def spin_for(self, seconds, until=None):
         end = time.monotonic() + seconds
@@ -199,10 +208,7 @@ def test_controller_drops_non_finite_input_and_watchdog_holds_then_resumes(probe
         # the watchdog is a free-run rule (in lockstep time belongs to the plant)
         controller = {'use_sim_time': True, 'state_timeout': 0.2, 'mode': 'free_run'}
         _start(group, 'pid_controller', '/robust_ctl', controller)
-        assert probe.spin_for(
-            30.0,
-            until=lambda: probe.state_pub.get_subscription_count() and probe.ref_pub.get_subscription_count(),
-        )
+        assert probe.spin_for(30.0, until=probe.wired)
         probe.spin_for(0.5)
         probe.ref_pub.publish(_ref(0))
         bad = _state(0)
@@ -243,7 +249,9 @@ def test_fuzz_feedforward_and_controller_never_crash_nor_command_non_finite_torq
         feedforward = {'use_sim_time': True, 'reference_model': 'rigid', 'wait_for': ['cdpr_test_probe']}
         _start(group, 'feedforward', '/fuzz', feedforward)
         assert probe.load.wait_for_service(timeout_sec=30.0)
-        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0)
+        # every path matched before the burst (a CI run's went out before the controller's readers and
+        # writer had all matched, and the probe heard no command)
+        assert probe.spin_for(30.0, until=probe.wired)
         specials = [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0]
 
         def values(n, valid=False):
