@@ -46,7 +46,7 @@ def test_gains_and_goal_limits_are_set_at_run_time_and_a_bad_value_is_refused_wi
     with NodeGroup() as group:
         _start(group, 'pid_controller', ns, {'use_sim_time': True, 'mode': 'free_run', 'watchdog': False})
         _start(group, 'feedforward', ns, {'use_sim_time': True, 'reference_model': 'rigid'})
-        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0)
+        assert probe.spin_for(30.0, until=probe.wired)        # a reference lost now would leave no tick
         refused = _set(probe, ctl, _double('gains.kd', -5.0))                   # below its range
         assert not refused[0].successful and 'out of range' in refused[0].reason, refused      # rclpy's
         unstable = _set(probe, ctl, _double('gains.ki', 1e6))                   # Kd Kp < Ki
@@ -79,14 +79,12 @@ def test_controller_state_carries_the_tick_phase_and_error_of_the_pid_law():
     ns = '/monitored'
     probe = Probe(ns)
     seen = []
-    probe.create_subscription(ControllerState, f'{ns}/controller_state', seen.append, POSE)
+    seen_sub = probe.create_subscription(ControllerState, f'{ns}/controller_state', seen.append, POSE)
     from cdpr_bringup_scripts.processes import NodeGroup
     with NodeGroup() as group:
         _start(group, 'pid_controller', ns, {'use_sim_time': True, 'mode': 'free_run', 'watchdog': False,
                                              'state_period': 0.002})             # every 2 ticks
-        assert probe.spin_for(30.0, until=lambda: probe.state_pub.get_subscription_count() > 0
-                              and probe.ref_pub.get_subscription_count() > 0
-                              and probe.count_publishers(f'{ns}/controller_state') > 0)
+        assert probe.spin_for(30.0, until=lambda: probe.wired() and seen_sub.get_publisher_count() > 0)
         probe.spin_for(0.5)
         qs = [40.0 - 0.01 * k for k in range(8)]           # the error grows by 0.01 rad a tick
         # the references first, so that each state finds its reference held (two topics keep no order
