@@ -32,12 +32,16 @@ def _creator_with(tmp_path, cable_model, linear_mass):
     return load_robot(str(path))
 
 
+def _large_at_rest(law):
+    """large_suspended's plant model, start pose and the catenary statics' rest there."""
+    robot = load_robot('large_suspended')
+    x = robot.trajectory.start
+    return robot, make_plant_model(robot, law=law), x, sagging_rest(robot, x, law=law)
+
+
 @pytest.mark.parametrize('law', LAWS)
 def test_the_compiled_catenary_derivative_equals_the_numpy_reference(law):
-    robot = load_robot('large_suspended')
-    model = make_plant_model(robot, law=law)
-    x = robot.trajectory.start
-    rest = sagging_rest(robot, x, law=law)
+    robot, model, x, rest = _large_at_rest(law)
     y = rest_state(robot, model, rest.unstrained_lengths / model.chi, x)
     rng = np.random.default_rng(3)
     y = y + rng.normal(0, 1e-3, y.size)
@@ -51,10 +55,7 @@ def test_the_compiled_catenary_derivative_equals_the_numpy_reference(law):
 @pytest.mark.parametrize('law', LAWS)
 def test_the_plant_holds_the_catenary_rest_where_the_statics_put_it(law):
     # the statics' unstrained lengths and exit tensions: the platform stays at the pose, the drums still
-    robot = load_robot('large_suspended')
-    model = make_plant_model(robot, law=law)
-    x = robot.trajectory.start
-    rest = sagging_rest(robot, x, law=law)
+    robot, model, x, rest = _large_at_rest(law)
     y = np.concatenate([rest.unstrained_lengths / model.chi, np.zeros(model.n), x, np.zeros(3)])
     out = plant_outputs(model, y)
     assert out.tensions == pytest.approx(rest.tensions, rel=1e-9)

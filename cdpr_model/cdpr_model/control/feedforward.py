@@ -19,6 +19,7 @@ from cdpr_model.mechanics.dynamics import external_wrench, gravity_wrench
 from cdpr_model.mechanics.elastic import elasto_static_elongation
 from cdpr_model.mechanics.kinematics import cable_geometry, cable_geometry_batch, rotation_matrix
 from cdpr_model.mechanics.robot import Robot
+from cdpr_model.mechanics.sagging import sagging_cables
 from cdpr_model.mechanics.tension_distribution import TensionDistribution
 from cdpr_model.mechanics.trajectory import SampledTrajectory
 
@@ -289,7 +290,7 @@ def sample_feedforward(
         raise ValueError(
             f'reference model {model!r} needs a whole trajectory; streamed samples take {STREAMABLE_MODELS}'
         )
-    if any(c.cable_model == 'elastic_catenary' and c.linear_mass > 0.0 for c in robot.cables):
+    if sagging_cables(robot).any():
         raise ValueError(f'robot {robot.name!r} has sagging cables: their references need a whole trajectory '
                          '(goal_trajectory is refused; goal_pose, goal_path and follow_path serve them)')
     arrays = {'pose': pose, 'twist': twist, 'acceleration': acceleration}

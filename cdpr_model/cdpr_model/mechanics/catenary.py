@@ -32,8 +32,7 @@ from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.elastic import CableLaw
 
 __all__ = ['CableSolution', 'catenary_end', 'catenary_end_jacobian', 'catenary_states', 'law_code',
-           'plane_of', 'sag', 'shape',
-           'solve_cable', 'solve_plane', 'tangent_stiffness']
+           'plane_of', 'sag', 'shape', 'solve_cable', 'solve_plane', 'tangent_stiffness']
 
 NEWTON_TOL = 1e-13            # relative end-point mismatch after which one more Newton step is taken
 NEWTON_ITERATIONS = 60

@@ -275,8 +275,8 @@ def static_equilibrium(
     """
     unstrained = np.asarray(unstrained, dtype=float)
     wg = gravity_wrench(robot)
-    if any(c.cable_model == 'elastic_catenary' and c.linear_mass > 0.0 for c in robot.cables):   # sagging
-        from cdpr_model.mechanics.sagging import catenary_wrench  # it builds on this module
+    from cdpr_model.mechanics.sagging import cable_forces, catenary_wrench, sagging_cables  # builds on this
+    if sagging_cables(robot).any():
         cables = catenary_wrench
     else:
         cables = elastic_wrench
@@ -298,6 +298,5 @@ def static_equilibrium(
     g = cable_geometry(robot, sol.x)
     tau = cable_tensions(g.lengths, unstrained, robot.axial_rigidity, law)
     if cables is not elastic_wrench:              # the catenaries' platform-end tensions
-        from cdpr_model.mechanics.sagging import cable_forces
         tau = np.linalg.norm(cable_forces(robot, sol.x, unstrained, law), axis=1)
     return Equilibrium(sol.x, tau, tau <= 0.0, res)

@@ -28,10 +28,16 @@ from cdpr_model.mechanics.catenary import (
     tangent_stiffness,
 )
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
-from cdpr_model.mechanics.elastic import Modes, body_stiffness, elasto_static_elongation
+from cdpr_model.mechanics.elastic import (
+    Modes,
+    body_stiffness,
+    cable_stiffness,
+    cable_tensions,
+    elasto_static_elongation,
+)
 from cdpr_model.mechanics.kinematics import cable_geometry, rotation_matrix
 from cdpr_model.mechanics.robot import Robot
-from cdpr_model.mechanics.tension_distribution import TensionDistribution
+from cdpr_model.mechanics.tension_distribution import TensionBatch, TensionDistribution
 
 __all__ = ['SaggingRest', 'SaggingStatics', 'cable_forces', 'cable_shapes', 'catenary_wrench',
            'sagging_cables', 'sagging_modes', 'sagging_rest', 'sagging_statics']
@@ -70,6 +76,23 @@ def _platform_points(robot: Robot, poses: np.ndarray) -> tuple[np.ndarray, np.nd
     return anchors, poses[:, None, :3] + anchors
 
 
+def _distribute(robot: Robot, anchors: np.ndarray, slopes: np.ndarray, offsets: np.ndarray, gap: np.ndarray,
+                wrench_ex: np.ndarray, method: str, solver: str | None) -> TensionBatch:
+    """Eq. (5) with each cable's force f_i = offset_i + T_i slope_i, its bounds narrowed by ``gap``.
+
+    ``slopes`` and ``offsets`` (K, n, 3) N/N and N; ``gap`` (n,) each cable's exit-end tension less its
+    platform end's, N: the larger end stays under ``tension_max``, the smaller over ``tension_min``.
+    """
+    w = np.swapaxes(slopes, 1, 2)
+    offset = offsets.sum(axis=1)
+    if robot.dof == 6:
+        w = np.concatenate([w, np.swapaxes(np.cross(anchors, slopes), 1, 2)], axis=1)
+        offset = np.concatenate([offset, np.cross(anchors, offsets).sum(axis=1)], axis=1)
+    distribution = TensionDistribution(robot.tension_min + np.maximum(0.0, -gap),
+                                       robot.tension_max - np.maximum(0.0, gap), method, solver)
+    return distribution.solve_batch(w, wrench_ex + offset)
+
+
 def sagging_statics(robot: Robot, poses: np.ndarray, wrench_ex: np.ndarray, law: str = 'eq13',
                     method: str = 'auto', solver: str | None = None) -> SaggingStatics:
     """Tensions and unstrained lengths that hold K poses under external wrenches ``wrench_ex`` (Eq. 5).
@@ -97,55 +120,40 @@ def sagging_statics(robot: Robot, poses: np.ndarray, wrench_ex: np.ndarray, law:
     units = chords / lengths[..., None]
     weight = np.where(sagging, robot.linear_mass * -g[2], 0.0)
     ea, code = robot.axial_rigidity, law_code(law)
-    t = np.zeros_like(lengths)
-    l0 = lengths.copy()
     gap = np.zeros(robot.n_cables)
-    first, last = True, np.inf
+    # the straight cables' distribution; each catenary starts at the chord less the stretch, plus the
+    # parabola's extra length under the weight across the chord, w_n^2 l^3 / (24 T^2)
+    batch = _distribute(robot, anchors, units, np.zeros_like(units), gap, wrench_ex, method, solver)
+    t = batch.tensions
+    across = weight * np.hypot(chords[..., 0], chords[..., 1]) / lengths
+    extra = across ** 2 * lengths ** 3 / (24.0 * np.maximum(t, 1e-9) ** 2)
+    l0 = lengths - elasto_static_elongation(lengths, t, ea, law) + np.where(sagging, extra, 0.0)
     start = np.zeros((*lengths.shape, 2))     # each catenary's (H, V), carried from round to round
-    for rounds in range(1, ROUNDS + 1):  # noqa: B007  # the count is reported
-        if first:                  # the straight cables' distribution, and the catenaries that carry it
-            forces, slopes = t[..., None] * units, units
-        else:
-            forces, t_a, t_b, slopes, dtdl, status = catenary_states(platform, robot.exit_points, l0, ea,
-                                                                     weight, code, start)
-            if np.any(status[:, sagging] != 0):
-                k, i = (int(v[0]) for v in np.nonzero(status * sagging))
-                raise ValueError(f'sample {k}, cable {i}: no elastic catenary of {l0[k, i]:.6g} m spans '
-                                 'the pose')
-            t = np.where(sagging, t_a, t)
-            forces = np.where(sagging[:, None], forces, t[..., None] * units)
-            slopes = np.where(sagging[:, None], slopes, units)
-            gap = np.max(np.where(sagging, t_b - t, 0.0), axis=0)
-        offset = (forces - slopes * t[..., None]).sum(axis=1)
-        w = np.swapaxes(slopes, 1, 2)
-        if robot.dof == 6:
-            w = np.concatenate([w, np.swapaxes(np.cross(anchors, slopes), 1, 2)], axis=1)
-            moments = np.cross(anchors, forces - slopes * t[..., None]).sum(axis=1)
-            offset = np.concatenate([offset, moments], axis=1)
-        batch = TensionDistribution(robot.tension_min + np.maximum(0.0, -gap),
-                                    robot.tension_max - np.maximum(0.0, gap), method, solver).solve_batch(
-                                        w, wrench_ex + offset)
+    rounds, last, step = 1, np.inf, t
+    while np.all(batch.feasible):
+        if rounds == ROUNDS:
+            raise ValueError(f'the sagging cables\' statics did not converge in {ROUNDS} rounds (last step '
+                             f'{np.max(np.abs(step)):.3g} N)')
+        rounds += 1
+        forces, t_a, t_b, slopes, dtdl, status = catenary_states(platform, robot.exit_points, l0, ea, weight,
+                                                                 code, start)
+        if np.any(status[:, sagging] != 0):
+            k, i = (int(v[0]) for v in np.nonzero(status * sagging))
+            raise ValueError(f'sample {k}, cable {i}: no elastic catenary of {l0[k, i]:.6g} m spans the pose')
+        t = np.where(sagging, t_a, t)
+        forces = np.where(sagging[:, None], forces, t[..., None] * units)
+        slopes = np.where(sagging[:, None], slopes, units)
+        gap = np.max(np.where(sagging, t_b - t, 0.0), axis=0)
+        batch = _distribute(robot, anchors, slopes, forces - slopes * t[..., None], gap, wrench_ex, method,
+                            solver)
         step = batch.tensions - t
-        if first:
-            # the chord less the stretch, plus the parabola's extra length under the weight across the
-            # chord, w_n^2 l^3 / (24 T^2): Newton starts near the catenary that carries T
-            across = weight * np.hypot(chords[..., 0], chords[..., 1]) / lengths
-            extra = across ** 2 * lengths ** 3 / (24.0 * np.maximum(batch.tensions, 1e-9) ** 2)
-            l0 = lengths - elasto_static_elongation(lengths, batch.tensions, ea, law)
-            l0 += np.where(sagging, extra, 0.0)
-            first = False
-        else:
-            l0 = np.where(sagging, l0 + step / np.where(sagging, dtdl, 1.0), l0)
+        l0 = np.where(sagging, l0 + step / np.where(sagging, dtdl, 1.0), l0)
         t = batch.tensions
         size, scale = float(np.max(np.abs(step))), max(1.0, float(np.max(t)))
         # converged; or at the floor of the catenaries' own precision, where a step no longer halves
-        floor = size <= FLOOR * scale and size > 0.5 * last
-        if not np.all(batch.feasible) or size <= TENSION_TOL * scale or floor:
+        if size <= TENSION_TOL * scale or (size <= FLOOR * scale and size > 0.5 * last):
             break
         last = size
-    else:
-        raise ValueError(f'the sagging cables\' statics did not converge in {ROUNDS} rounds (last step '
-                         f'{np.max(np.abs(step)):.3g} N)')
     forces, t_a, t_b, _, _, _ = catenary_states(platform, robot.exit_points, l0, ea, weight, code, start)
     straight = ~sagging
     l0[:, straight] = (lengths - elasto_static_elongation(lengths, t, ea, law))[:, straight]
@@ -200,17 +208,14 @@ def cable_forces(robot: Robot, x: np.ndarray, unstrained: np.ndarray, law: str =
     Catenary cables pull along their end tangents (:func:`~cdpr_model.mechanics.catenary.solve_cable`),
     straight ones along their chords by the cable law; a slack straight cable pulls nothing.
     """
-    from cdpr_model.mechanics.elastic import cable_tensions
-
     geom = cable_geometry(robot, x, rotation)
     platform = np.asarray(x, float)[:3] + geom.anchors_base
     weight = robot.linear_mass * -float(robot.gravity[2])
     tau = cable_tensions(geom.lengths, unstrained, robot.axial_rigidity, law)
     forces: np.ndarray = tau[:, None] * geom.unit_vectors
-    for i, cable in enumerate(robot.cables):
-        if cable.cable_model == 'elastic_catenary' and weight[i] > 0.0:   # weightless: the straight cable
-            forces[i] = solve_cable(platform[i], robot.exit_points[i], float(unstrained[i]),
-                                    cable.axial_rigidity, float(weight[i]), law)[1]
+    for i in np.flatnonzero(sagging_cables(robot)):          # weightless: the straight cable
+        forces[i] = solve_cable(platform[i], robot.exit_points[i], float(unstrained[i]),
+                                robot.cables[i].axial_rigidity, float(weight[i]), law)[1]
     return forces
 
 
@@ -261,8 +266,6 @@ def sagging_modes(robot: Robot, x: np.ndarray, rest: SaggingRest, law: str = 'eq
     """
     from scipy import linalg
 
-    from cdpr_model.mechanics.elastic import cable_stiffness
-
     x = np.asarray(x, float)
     l0 = rest.unstrained_lengths
     if robot.dof == 6:
@@ -272,9 +275,10 @@ def sagging_modes(robot: Robot, x: np.ndarray, rest: SaggingRest, law: str = 'eq
         weight = robot.linear_mass * -float(robot.gravity[2])
         axial = cable_stiffness(geom.lengths, l0, robot.axial_rigidity, law)
         k = np.zeros((3, 3))
-        for i, cable in enumerate(robot.cables):
-            if cable.cable_model == 'elastic_catenary':
-                k -= tangent_stiffness(x, robot.exit_points[i], l0[i], cable.axial_rigidity, weight[i], law)
+        for i, sagging in enumerate(sagging_cables(robot)):
+            if sagging:
+                k -= tangent_stiffness(x, robot.exit_points[i], l0[i], robot.cables[i].axial_rigidity,
+                                       weight[i], law)
             else:
                 d = geom.unit_vectors[i]
                 dd = np.outer(d, d)

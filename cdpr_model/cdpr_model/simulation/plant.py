@@ -24,11 +24,13 @@ from typing import NamedTuple
 
 import numpy as np
 
+from cdpr_model.mechanics.catenary import solve_cable
 from cdpr_model.mechanics.choices import parse_choice
 from cdpr_model.mechanics.dynamics import gravity_wrench, mass_matrix
 from cdpr_model.mechanics.elastic import CableLaw, cable_tensions, static_equilibrium
 from cdpr_model.mechanics.kinematics import angular_velocity_map, cable_geometry
 from cdpr_model.mechanics.robot import Robot
+from cdpr_model.mechanics.sagging import catenary_wrench, sagging_cables
 from cdpr_model.simulation.plant_kernels import (
     KernelParams,
     _advance,
@@ -133,7 +135,7 @@ def make_plant_model(
         ValueError: unknown friction model or cable law, substeps < 0, or an elastic catenary with
             damping or under gravity that is not along -z.
     """
-    sagging = np.array([c.cable_model == 'elastic_catenary' for c in robot.cables])
+    sagging = sagging_cables(robot)
     g = np.asarray(robot.gravity, float)
     if sagging.any() and (g[0] != 0.0 or g[1] != 0.0 or g[2] >= 0.0):
         raise ValueError(f'robot {robot.name!r}: an elastic catenary hangs along -z; gravity must be '
@@ -413,8 +415,6 @@ def plant_derivative_numpy(robot: Robot, model: PlantModel, y: np.ndarray, zeta:
     tau_exit = tau
     wrench = g.wrench_matrix @ tau
     if np.any(model.weight_per_length > 0.0):       # catenaries: their end tangents and exit tensions
-        from cdpr_model.mechanics.catenary import solve_cable
-        from cdpr_model.mechanics.sagging import catenary_wrench
         tau_exit = tau.copy()
         platform = x[:3] + g.anchors_base
         for i in np.flatnonzero(model.weight_per_length > 0.0):

@@ -75,8 +75,8 @@ def _cables(y, p, lengths, units, anchors_b, tau, tau_exit):  # type: ignore[no-
         units[i, 2] = v2 / length
         l0 = chi * y[i]
         dl = length - l0
-        span = np.sqrt(v0 * v0 + v1 * v1)
-        if wl[i] > 0.0 and span > 1e-9 * length:
+        span = np.sqrt(v0 * v0 + v1 * v1) if wl[i] > 0.0 else 0.0     # straight cables skip the plane
+        if span > 1e-9 * length:
             h, v, status = _solve(span, v2, l0, es[i], wl[i], law)
             if status != 0:
                 raise ValueError('an elastic catenary of the plant has no equilibrium (Newton failed)')
